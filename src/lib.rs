@@ -1,0 +1,13 @@
+//! flexcrank: a deterministic reproduction harness for Ben Abdallah, Khemili and
+//! Aifaoui, *Dynamic Synthesis of a Flexible Multibody System*.
+//!
+//! Layers (arrows run one way):
+//! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
+//! `ga` knows only the `problem::Problem` trait ; `experiment` uses `problem` and `ga` ;
+//! `report` reads experiment outputs.
+
+pub mod ga;
+pub mod integrate;
+pub mod mechanism;
+pub mod problem;
+pub mod rig;
