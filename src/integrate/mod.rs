@@ -1,1 +1,82 @@
-//! Integrators (placeholder).
+//! Time integrators for explicit ODEs y' = f(t, y) on fixed-size state vectors.
+//!
+//! This module knows nothing about slider cranks: a model implements [`OdeSystem`]
+//! and the integrators sample the solution at given output times.
+//! - [`rk4`]: classical fixed-step Runge-Kutta of order 4.
+//! - [`dopri5`]: Dormand-Prince 5(4) embedded pair with PI step-size control and the
+//!   4th-order dense output of Hairer, Norsett & Wanner, *Solving ODEs I*, sec. II.5-II.6.
+
+pub mod dopri5;
+pub mod rk4;
+
+use nalgebra::SVector;
+use thiserror::Error;
+
+/// An explicit ODE system of state dimension `S`.
+///
+/// The right-hand side cannot fail; a model that meets an impossible state returns
+/// non-finite values and the adaptive integrator reports it.
+pub trait OdeSystem<const S: usize> {
+    fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S>;
+}
+
+/// Counters of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub rhs_evaluations: usize,
+}
+
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum IntegrateError {
+    #[error("step size underflow at t = {t:e} (h = {h:e})")]
+    StepUnderflow { t: f64, h: f64 },
+    #[error("more than {max_steps} steps before t = {t:e}")]
+    TooManySteps { max_steps: usize, t: f64 },
+    #[error("non-finite state at t = {t:e}")]
+    NonFinite { t: f64 },
+    #[error("output times must be ascending and start at t0")]
+    BadOutputTimes,
+}
+
+/// Check that `times` starts at `t0` and never decreases.
+pub(crate) fn check_times(t0: f64, times: &[f64]) -> Result<(), IntegrateError> {
+    let ascending = times.windows(2).all(|w| w[1] >= w[0]);
+    if times.is_empty() || times[0] != t0 || !ascending {
+        return Err(IntegrateError::BadOutputTimes);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod test_systems {
+    use super::OdeSystem;
+    use nalgebra::SVector;
+
+    /// Harmonic oscillator y'' = -w^2 y; exact solution cos(w t) from (1, 0).
+    pub struct Oscillator {
+        pub w: f64,
+    }
+
+    impl OdeSystem<2> for Oscillator {
+        fn rhs(&self, _t: f64, y: &SVector<f64, 2>) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new(y[1], -self.w * self.w * y[0])
+        }
+    }
+
+    impl Oscillator {
+        pub fn exact(&self, t: f64) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new((self.w * t).cos(), -self.w * (self.w * t).sin())
+        }
+    }
+
+    /// Non-autonomous scalar test y' = cos(t) y, y(0) = 1; exact exp(sin t).
+    pub struct Growth;
+
+    impl OdeSystem<1> for Growth {
+        fn rhs(&self, t: f64, y: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(t.cos() * y[0])
+        }
+    }
+}

@@ -1,0 +1,339 @@
+//! Index-1 augmented equations of motion (paper eqs. 1-5):
+//!
+//! [ M(p)  G(p)^T ] [ p''    ]   [ f(t, p, p') ]
+//! [ G(p)  0      ] [ lambda ] = [ gamma(p, p') ]
+//!
+//! from the Lagrangian of the crank (inertia J1 about the pivot), the rod (continuum
+//! kinetic energy 1/2 int rho A |r_dot|^2 ds with r = r_A + R(theta2) (s + u, v), plus
+//! strain energy 1/2 q^T K q) and the slider (1/2 m3 x'^2). Constraints, in the order of
+//! the Simeon benchmark: phi_1 = l1 sin th1 + (l2 + u_e) sin th2, phi_2 = x - l1 cos th1
+//! - (l2 + u_e) cos th2, phi_3 = th1 - theta0 - omega t (driven crank only).
+//!
+//! With c = cos(th1 - th2), s = sin(th1 - th2), P = S2 + a.q, the mass matrix is
+//! M11 = J1 + m2 l1^2, M12 = l1 (c P + s b.q), M1q = l1 (-s a + c b), M22 = J2 + 2 su.q +
+//! q^T Me q, M2q = sv + B^T q, M33 = m3, Mqq = Me; and the forces are
+//! f1 = l1 th2'^2 (-s P + c b.q) - 2 l1 th2' (c a.q' + s b.q'),
+//! f2 = l1 th1'^2 (s P - c b.q) - 2 th2' (su.q' + q'^T Me q),
+//! fq = l1 th1'^2 (c a + s b) + th2'^2 (su + Me q) + 2 th2' B q' - (K + K_g) q - D q',
+//! plus gravity. These reproduce the Simeon test set's equations term by term.
+//!
+//! The system is solved by a Cholesky factorisation of M and the 3x3 Schur complement
+//! G M^-1 G^T, on fixed-size nalgebra types: no heap allocation per right-hand side.
+
+use super::axial_force::AxialLoad;
+use super::kinematics::SliderCrank;
+use super::Mechanism;
+use crate::integrate::OdeSystem;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Augmented model with D generalised coordinates and state size S = 2 D.
+#[derive(Debug, Clone)]
+pub struct Augmented<const D: usize, const S: usize> {
+    l1: f64,
+    l2: f64,
+    m1: f64,
+    s2: f64,
+    j2: f64,
+    gravity: f64,
+    driven: bool,
+    omega: f64,
+    theta0: f64,
+    /// Constant part of M (M11, M33 and the elastic block).
+    m_const: SMatrix<f64, D, D>,
+    /// Elastic mass block embedded in D x D (zero rigid rows/columns).
+    me: SMatrix<f64, D, D>,
+    k: SMatrix<f64, D, D>,
+    damp: SMatrix<f64, D, D>,
+    coupling: SMatrix<f64, D, D>,
+    geometric: Option<([SMatrix<f64, D, D>; 3], AxialLoad, SliderCrank)>,
+    a: SVector<f64, D>,
+    b: SVector<f64, D>,
+    su: SVector<f64, D>,
+    sv: SVector<f64, D>,
+    mid: SVector<f64, D>,
+    axial_end: Option<usize>,
+}
+
+/// Accelerations and multipliers at one state.
+#[derive(Debug, Clone, Copy)]
+pub struct Solved<const D: usize> {
+    pub acc: SVector<f64, D>,
+    pub lambda: Vector3<f64>,
+}
+
+fn embed<const D: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, D, D> {
+    let mut out = SMatrix::<f64, D, D>::zeros();
+    out.view_mut((3, 3), (D - 3, D - 3)).copy_from(m);
+    out
+}
+
+fn embed_vec<const D: usize>(v: &nalgebra::DVector<f64>) -> SVector<f64, D> {
+    let mut out = SVector::<f64, D>::zeros();
+    out.rows_mut(3, D - 3).copy_from(v);
+    out
+}
+
+impl<const D: usize, const S: usize> Augmented<D, S> {
+    pub fn new(mech: &Mechanism) -> Self {
+        assert!(S == 2 * D && D == mech.dofs(), "state size mismatch");
+        let sh = &mech.shape;
+        let me = embed::<D>(&sh.mass);
+        let mut m_const = me;
+        m_const[(0, 0)] = mech.j1 + mech.m2 * mech.l1 * mech.l1;
+        m_const[(2, 2)] = mech.m3;
+        let geometric = mech.geometric_stiffening.then(|| {
+            (
+                [
+                    embed::<D>(&sh.geometric[0]),
+                    embed::<D>(&sh.geometric[1]),
+                    embed::<D>(&sh.geometric[2]),
+                ],
+                mech.axial_load(),
+                mech.slider_crank(),
+            )
+        });
+        Self {
+            l1: mech.l1,
+            l2: mech.l2,
+            m1: mech.m1,
+            s2: mech.s2,
+            j2: mech.j2,
+            gravity: mech.gravity,
+            driven: mech.driven,
+            omega: mech.omega,
+            theta0: mech.theta0,
+            m_const,
+            me,
+            k: embed::<D>(&sh.stiffness),
+            damp: embed::<D>(&mech.damping),
+            coupling: embed::<D>(&sh.coupling),
+            geometric,
+            a: embed_vec::<D>(&sh.a),
+            b: embed_vec::<D>(&sh.b),
+            su: embed_vec::<D>(&sh.su),
+            sv: embed_vec::<D>(&sh.sv),
+            mid: embed_vec::<D>(&sh.mid_weights),
+            axial_end: sh.axial_end().map(|i| 3 + i),
+        }
+    }
+
+    fn axial_end_value(&self, p: &SVector<f64, D>) -> f64 {
+        self.axial_end.map_or(0.0, |i| p[i])
+    }
+
+    /// Mass matrix M(p).
+    pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
+        let (s, c) = (p[0] - p[1]).sin_cos();
+        let aq = self.a.dot(p);
+        let bq = self.b.dot(p);
+        let mut m = self.m_const;
+        let row1 = (self.a * (-s) + self.b * c) * self.l1;
+        let row2 = self.sv + self.coupling.tr_mul(p);
+        for k in 3..D {
+            m[(0, k)] = row1[k];
+            m[(k, 0)] = row1[k];
+            m[(1, k)] = row2[k];
+            m[(k, 1)] = row2[k];
+        }
+        let m12 = self.l1 * (c * (self.s2 + aq) + s * bq);
+        m[(0, 1)] = m12;
+        m[(1, 0)] = m12;
+        m[(1, 1)] = self.j2 + 2.0 * self.su.dot(p) + p.dot(&(self.me * p));
+        m
+    }
+
+    /// Geometric stiffness K_g(t) from the driven rigid motion (`axial_force`), if enabled.
+    pub fn geometric_stiffness(&self, t: f64) -> Option<SMatrix<f64, D, D>> {
+        self.geometric.as_ref().map(|(g, load, sc)| {
+            let kin = sc.driven(self.theta0, self.omega, t);
+            let [n0, n1, n2] = load.coefficients(&kin);
+            g[0] * n0 + g[1] * n1 + g[2] * n2
+        })
+    }
+
+    /// Generalised forces f(t, p, v): velocity-dependent inertia terms, elastic, damping,
+    /// geometric stiffening and gravity (everything but the constraint forces).
+    pub fn forces(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+        let (s, c) = (p[0] - p[1]).sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let (w1, w2) = (v[0], v[1]);
+        let aq = self.a.dot(p);
+        let bq = self.b.dot(p);
+        let aqd = self.a.dot(v);
+        let bqd = self.b.dot(v);
+        let big_p = self.s2 + aq;
+        let me_q = self.me * p;
+        let g = self.gravity;
+        let mut stiff = self.k * p + self.damp * v;
+        if let Some(kg) = self.geometric_stiffness(t) {
+            stiff += kg * p;
+        }
+        let mut f = (self.a * c + self.b * s) * (self.l1 * w1 * w1)
+            + (self.su + me_q) * (w2 * w2)
+            + self.coupling * v * (2.0 * w2)
+            - stiff
+            - (self.a * s2 + self.b * c2) * g;
+        f[0] = self.l1 * w2 * w2 * (-s * big_p + c * bq)
+            - 2.0 * self.l1 * w2 * (c * aqd + s * bqd)
+            - g * (0.5 * self.m1 + self.m2()) * self.l1 * p[0].cos();
+        f[1] = self.l1 * w1 * w1 * (s * big_p - c * bq)
+            - 2.0 * w2 * (self.su.dot(v) + v.dot(&me_q))
+            - g * (c2 * big_p - s2 * bq);
+        f[2] = 0.0;
+        f
+    }
+
+    fn m2(&self) -> f64 {
+        2.0 * self.s2 / self.l2
+    }
+
+    /// Constraint Jacobian G (3 x D; the third row is zero for a free crank).
+    pub fn jacobian(&self, p: &SVector<f64, D>) -> SMatrix<f64, 3, D> {
+        let (s1, c1) = p[0].sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let len = self.l2 + self.axial_end_value(p);
+        let mut g = SMatrix::<f64, 3, D>::zeros();
+        g[(0, 0)] = self.l1 * c1;
+        g[(0, 1)] = len * c2;
+        g[(1, 0)] = self.l1 * s1;
+        g[(1, 1)] = len * s2;
+        g[(1, 2)] = 1.0;
+        if let Some(i) = self.axial_end {
+            g[(0, i)] = s2;
+            g[(1, i)] = -c2;
+        }
+        if self.driven {
+            g[(2, 0)] = 1.0;
+        }
+        g
+    }
+
+    /// Right-hand side gamma of the acceleration-level constraints G p'' = gamma.
+    pub fn gamma(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
+        let (s1, c1) = p[0].sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let len = self.l2 + self.axial_end_value(p);
+        let ud = self.axial_end.map_or(0.0, |i| v[i]);
+        let (w1, w2) = (v[0], v[1]);
+        Vector3::new(
+            self.l1 * s1 * w1 * w1 + len * s2 * w2 * w2 - 2.0 * w2 * c2 * ud,
+            -self.l1 * c1 * w1 * w1 - len * c2 * w2 * w2 - 2.0 * w2 * s2 * ud,
+            0.0,
+        )
+    }
+
+    /// Position constraints phi(t, p) (paper eq. 5 and the drive).
+    pub fn constraints(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64> {
+        let (s1, c1) = p[0].sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let len = self.l2 + self.axial_end_value(p);
+        let drive = if self.driven {
+            p[0] - self.theta0 - self.omega * t
+        } else {
+            0.0
+        };
+        Vector3::new(
+            self.l1 * s1 + len * s2,
+            p[2] - self.l1 * c1 - len * c2,
+            drive,
+        )
+    }
+
+    /// Velocity constraints G v - nu, nu = (0, 0, omega) for a driven crank.
+    pub fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
+        self.jacobian(p) * v - self.nu()
+    }
+
+    fn nu(&self) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, if self.driven { self.omega } else { 0.0 })
+    }
+
+    /// Schur-complement solve of the augmented system with right-hand sides `f`, `gamma`.
+    /// Returns NaNs if M is not positive definite (the integrator then reports it).
+    fn solve_with(
+        &self,
+        p: &SVector<f64, D>,
+        f: &SVector<f64, D>,
+        gamma: &Vector3<f64>,
+    ) -> Solved<D> {
+        let Some(chol) = self.mass_matrix(p).cholesky() else {
+            return Solved {
+                acc: SVector::from_element(f64::NAN),
+                lambda: Vector3::from_element(f64::NAN),
+            };
+        };
+        let g = self.jacobian(p);
+        let y = chol.solve(&g.transpose()); // M^-1 G^T
+        let z = chol.solve(f);
+        let mut schur: Matrix3<f64> = g * y;
+        let mut rhs = g * z - gamma;
+        if !self.driven {
+            schur[(2, 2)] = 1.0;
+            rhs[2] = 0.0;
+        }
+        let lambda = schur
+            .cholesky()
+            .map_or(Vector3::from_element(f64::NAN), |c| c.solve(&rhs));
+        Solved {
+            acc: z - y * lambda,
+            lambda,
+        }
+    }
+
+    /// Accelerations and multipliers at (t, p, v).
+    pub fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
+        self.solve_with(p, &self.forces(t, p, v), &self.gamma(p, v))
+    }
+
+    /// Velocities corrected by an impulse in the mass metric so that G v = nu:
+    /// dv = -M^-1 G^T (G M^-1 G^T)^-1 (G v - nu); positions are left as given.
+    pub fn project_velocity(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+        let viol = self.velocity_constraints(p, v);
+        let sol = self.solve_with(p, &SVector::zeros(), &(-viol));
+        // solve_with returns acc = -M^-1 G^T (G M^-1 G^T)^-1 (viol): exactly dv.
+        v + sol.acc
+    }
+
+    /// Kinetic energy 1/2 v^T M v and potential energy (strain + gravity).
+    pub fn energy(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
+        let kin = 0.5 * v.dot(&(self.mass_matrix(p) * v));
+        let (s2, c2) = p[1].sin_cos();
+        let grav = self.gravity
+            * ((0.5 * self.m1 + self.m2()) * self.l1 * p[0].sin()
+                + s2 * (self.s2 + self.a.dot(p))
+                + c2 * self.b.dot(p));
+        (kin, 0.5 * p.dot(&(self.k * p)) + grav)
+    }
+
+    /// Midpoint deflection perpendicular to the chord crank pin -> slider pin, which is the
+    /// floating x-axis, positive to its left: w_mid = v(l2 / 2).
+    pub fn w_mid(&self, p: &SVector<f64, D>) -> f64 {
+        self.mid.dot(p)
+    }
+
+    /// Split a state into positions and velocities.
+    #[inline]
+    pub fn split(y: &SVector<f64, S>) -> (SVector<f64, D>, SVector<f64, D>) {
+        (
+            y.fixed_rows::<D>(0).into_owned(),
+            y.fixed_rows::<D>(D).into_owned(),
+        )
+    }
+
+    #[inline]
+    pub fn join(p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, S> {
+        let mut y = SVector::<f64, S>::zeros();
+        y.fixed_rows_mut::<D>(0).copy_from(p);
+        y.fixed_rows_mut::<D>(D).copy_from(v);
+        y
+    }
+}
+
+impl<const D: usize, const S: usize> OdeSystem<S> for Augmented<D, S> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
+        let (p, v) = Self::split(y);
+        let acc = self.solve(t, &p, &v).acc;
+        Self::join(&v, &acc)
+    }
+}

@@ -1,0 +1,266 @@
+//! Simulation front: builds the fixed-size model for a rig, integrates it and samples the
+//! outputs (coordinates, w_mid, multipliers, constraint residuals).
+//!
+//! The model sizes are compile-time constants (fixed-size nalgebra types); this module
+//! maps the rig's runtime mode count onto them.
+
+use super::augmented::Augmented;
+use super::reduced::Reduced;
+use super::Mechanism;
+use crate::integrate::{dopri5, rk4, IntegrateError, OdeSystem, Stats};
+use crate::rig::{Formulation, InitialKind, IntegratorKind, Rig};
+use nalgebra::SVector;
+use thiserror::Error;
+
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum SimError {
+    #[error("integration failed: {0}")]
+    Integrate(#[from] IntegrateError),
+}
+
+/// One output sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub t: f64,
+    /// Generalised coordinates (theta1, theta2, x, q...).
+    pub p: Vec<f64>,
+    /// Their rates.
+    pub v: Vec<f64>,
+    /// Multipliers of (phi_1 vertical loop, phi_2 horizontal loop, phi_3 drive).
+    pub lambda: [f64; 3],
+    /// Midpoint deflection (m).
+    pub w_mid: f64,
+}
+
+impl Sample {
+    /// Force exerted by the slider on the rod at the slider pin (N), from the multipliers:
+    /// the constraint force is -G^T lambda, so F = (lambda_2, -lambda_1).
+    pub fn slider_pin_force(&self) -> [f64; 2] {
+        [self.lambda[1], -self.lambda[0]]
+    }
+    /// Torque the drive applies to the crank (N m): -lambda_3.
+    pub fn drive_torque(&self) -> f64 {
+        -self.lambda[2]
+    }
+}
+
+/// Full simulation output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pub formulation: Formulation,
+    pub samples: Vec<Sample>,
+    pub stats: Stats,
+    /// Largest |phi| over the samples (m or rad).
+    pub max_position_residual: f64,
+    /// Largest |G v - nu| over the samples.
+    pub max_velocity_residual: f64,
+}
+
+impl Trajectory {
+    pub fn w_mid(&self) -> Vec<f64> {
+        self.samples.iter().map(|s| s.w_mid).collect()
+    }
+}
+
+/// Only the response w_mid(t_i) (the GA's fast path).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    pub w_mid: Vec<f64>,
+    pub stats: Stats,
+}
+
+/// A rig ready to simulate.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    pub rig: Rig,
+    pub mech: Mechanism,
+    pub times: Vec<f64>,
+}
+
+/// Simulate a validated rig with all outputs.
+pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
+    Simulator::new(rig).run()
+}
+
+macro_rules! by_size {
+    ($n:expr, $f:ident ($arg:expr); $($k:literal => $s:literal $(, $d:literal, $s2:literal)?);+ $(;)?) => {
+        match $n {
+            $($k => $f::<$k, $s $(, $d, $s2)?>($arg),)+
+            other => unreachable!("size {other} is excluded by Rig::validate"),
+        }
+    };
+}
+
+impl Simulator {
+    /// `rig` must have passed [`Rig::validate`].
+    pub fn new(rig: &Rig) -> Self {
+        let n = rig.simulation.samples;
+        let t_end = rig.simulation.t_end;
+        let times = (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect();
+        Self {
+            rig: rig.clone(),
+            mech: Mechanism::from_rig(rig),
+            times,
+        }
+    }
+
+    pub fn formulation(&self) -> Formulation {
+        self.rig.resolved_formulation()
+    }
+
+    /// Full trajectory.
+    pub fn run(&self) -> Result<Trajectory, SimError> {
+        match self.formulation() {
+            Formulation::Reduced => by_size!(self.mech.shape.dofs(), run_reduced(self);
+                1 => 2, 4, 8; 2 => 4, 5, 10; 3 => 6, 6, 12; 4 => 8, 7, 14;
+                5 => 10, 8, 16; 6 => 12, 9, 18; 7 => 14, 10, 20; 8 => 16, 11, 22),
+            _ => by_size!(self.mech.dofs(), run_augmented(self);
+                4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16; 9 => 18; 10 => 20;
+                11 => 22; 12 => 24; 13 => 26),
+        }
+    }
+
+    /// Only w_mid at the sample times.
+    pub fn response(&self) -> Result<Response, SimError> {
+        match self.formulation() {
+            Formulation::Reduced => by_size!(self.mech.shape.dofs(), response_reduced(self);
+                1 => 2; 2 => 4; 3 => 6; 4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16),
+            _ => {
+                let traj = self.run()?;
+                Ok(Response {
+                    w_mid: traj.w_mid(),
+                    stats: traj.stats,
+                })
+            }
+        }
+    }
+
+    fn integrate<const S: usize, F: OdeSystem<S>>(
+        &self,
+        sys: &F,
+        y0: SVector<f64, S>,
+        out: impl FnMut(usize, f64, &SVector<f64, S>),
+    ) -> Result<Stats, IntegrateError> {
+        let sim = &self.rig.simulation;
+        match sim.integrator {
+            IntegratorKind::Dopri5 => {
+                let opts = dopri5::Options {
+                    rtol: sim.rtol,
+                    atol: sim.atol,
+                    ..Default::default()
+                };
+                dopri5::integrate(sys, y0, &self.times, &opts, out)
+            }
+            IntegratorKind::Rk4 => rk4::integrate(sys, y0, &self.times, sim.rk4_substeps, out),
+        }
+    }
+
+    /// Initial generalised coordinates and rates (before velocity projection).
+    fn initial_state<const D: usize>(&self) -> (SVector<f64, D>, SVector<f64, D>) {
+        let init = &self.rig.initial;
+        match init.kind {
+            InitialKind::Explicit => (
+                SVector::<f64, D>::from_column_slice(&init.p),
+                SVector::<f64, D>::from_column_slice(&init.v),
+            ),
+            InitialKind::Rigid => {
+                let k = self
+                    .mech
+                    .slider_crank()
+                    .state(self.mech.theta0, self.mech.omega, 0.0);
+                let mut p = SVector::<f64, D>::zeros();
+                let mut v = SVector::<f64, D>::zeros();
+                p[0] = k.th1;
+                p[1] = k.th2;
+                p[2] = k.x;
+                v[0] = k.dth1;
+                v[1] = k.dth2;
+                v[2] = k.dx;
+                (p, v)
+            }
+        }
+    }
+}
+
+fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Trajectory, SimError> {
+    let model = Augmented::<D, S>::new(&sim.mech);
+    let (p0, mut v0) = sim.initial_state::<D>();
+    if sim.rig.initial.velocity_projection {
+        v0 = model.project_velocity(&p0, &v0);
+    }
+    let mut samples = Vec::with_capacity(sim.times.len());
+    let stats = sim.integrate(&model, Augmented::<D, S>::join(&p0, &v0), |_, t, y| {
+        let (p, v) = Augmented::<D, S>::split(y);
+        samples.push(sample(&model, t, &p, &v));
+    })?;
+    Ok(finish(&model, Formulation::Augmented, samples, stats))
+}
+
+fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
+    sim: &Simulator,
+) -> Result<Trajectory, SimError> {
+    let model = Reduced::<N, S>::new(&sim.mech);
+    let full = Augmented::<D, S2>::new(&sim.mech);
+    let mut samples = Vec::with_capacity(sim.times.len());
+    let stats = sim.integrate(&model, SVector::<f64, S>::zeros(), |_, t, y| {
+        let (q, qd) = Reduced::<N, S>::split(y);
+        let k = model.rigid(t);
+        let mut p = SVector::<f64, D>::zeros();
+        let mut v = SVector::<f64, D>::zeros();
+        p.fixed_rows_mut::<3>(0)
+            .copy_from_slice(&[k.th1, k.th2, k.x]);
+        v.fixed_rows_mut::<3>(0)
+            .copy_from_slice(&[k.dth1, k.dth2, k.dx]);
+        p.fixed_rows_mut::<N>(3).copy_from(&q);
+        v.fixed_rows_mut::<N>(3).copy_from(&qd);
+        samples.push(sample(&full, t, &p, &v));
+    })?;
+    Ok(finish(&full, Formulation::Reduced, samples, stats))
+}
+
+fn response_reduced<const N: usize, const S: usize>(sim: &Simulator) -> Result<Response, SimError> {
+    let model = Reduced::<N, S>::new(&sim.mech);
+    let mut w_mid = Vec::with_capacity(sim.times.len());
+    let stats = sim.integrate(&model, SVector::<f64, S>::zeros(), |_, _, y| {
+        w_mid.push(model.w_mid(&y.fixed_rows::<N>(0).into_owned()));
+    })?;
+    Ok(Response { w_mid, stats })
+}
+
+fn sample<const D: usize, const S: usize>(
+    model: &Augmented<D, S>,
+    t: f64,
+    p: &SVector<f64, D>,
+    v: &SVector<f64, D>,
+) -> Sample {
+    let lambda = model.solve(t, p, v).lambda;
+    Sample {
+        t,
+        p: p.as_slice().to_vec(),
+        v: v.as_slice().to_vec(),
+        lambda: [lambda[0], lambda[1], lambda[2]],
+        w_mid: model.w_mid(p),
+    }
+}
+
+fn finish<const D: usize, const S: usize>(
+    model: &Augmented<D, S>,
+    formulation: Formulation,
+    samples: Vec<Sample>,
+    stats: Stats,
+) -> Trajectory {
+    let (mut pos, mut vel) = (0.0f64, 0.0f64);
+    for s in &samples {
+        let p = SVector::<f64, D>::from_column_slice(&s.p);
+        let v = SVector::<f64, D>::from_column_slice(&s.v);
+        pos = pos.max(model.constraints(s.t, &p).amax());
+        vel = vel.max(model.velocity_constraints(&p, &v).amax());
+    }
+    Trajectory {
+        formulation,
+        samples,
+        stats,
+        max_position_residual: pos,
+        max_velocity_residual: vel,
+    }
+}

@@ -1,0 +1,38 @@
+//! Shared fixtures: rigs from `experiments/rigs/` and published reference data.
+#![allow(dead_code)]
+
+use flexcrank::rig::Rig;
+use std::path::PathBuf;
+
+pub fn rig_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/rigs")
+        .join(name)
+}
+
+/// Load a preset with `--set`-style overrides.
+pub fn rig(name: &str, overrides: &[&str]) -> Rig {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Rig::load(&rig_path(name), &o).expect("preset loads")
+}
+
+/// Reference solution of the IVP Test Set `crank` at t = 0.1 (MEBDFI, atol = rtol = 1e-14),
+/// first seven components (phi1, phi2, x3, q1..q4), from shared/reference/simeon-crank.md.
+pub const SIMEON_REF: [f64; 7] = [
+    0.1500000000000104e+02,
+    -0.3311734988256260e+00,
+    0.1697373328427860e+00,
+    0.1893192899613509e-03,
+    0.2375751249879174e-04,
+    -0.5323896770569702e-05,
+    -0.8363313279112129e-05,
+];
+
+/// Mixed error significant digits of the test set over the first seven components.
+pub fn mescd(y: &[f64]) -> f64 {
+    SIMEON_REF
+        .iter()
+        .zip(y)
+        .map(|(r, v)| -((v - r).abs() / (1.0 + r.abs())).log10())
+        .fold(f64::INFINITY, f64::min)
+}
