@@ -8,6 +8,7 @@
 
 pub mod ga;
 pub mod integrate;
+pub mod io;
 pub mod mechanism;
 pub mod problem;
 pub mod rig;

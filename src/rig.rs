@@ -186,6 +186,12 @@ pub struct Initial {
     /// the velocity constraints; positions stay as given (default: true).
     #[serde(default = "yes")]
     pub velocity_projection: bool,
+    /// Move the initial positions onto the position constraints (mass metric) before the
+    /// velocity correction. Off by default: the Simeon reference keeps its published
+    /// positions, which violate phi by ~2e-10 m, and the integration then preserves that
+    /// residual (default: false).
+    #[serde(default)]
+    pub position_projection: bool,
 }
 
 fn yes() -> bool {
@@ -210,6 +216,7 @@ impl Default for Initial {
             p: Vec::new(),
             v: Vec::new(),
             velocity_projection: true,
+            position_projection: false,
         }
     }
 }
@@ -257,6 +264,12 @@ pub struct Simulation {
     /// RK4 steps per sample interval (default: 4).
     #[serde(default = "default_rk4_substeps")]
     pub rk4_substeps: usize,
+    /// Augmented formulation: after a step whose drift of the position constraints from
+    /// their initial residual, or whose velocity constraint residual, exceeds this, project
+    /// the state back (m, rad, m/s, rad/s); a negative value disables projection
+    /// (default: 1e-12).
+    #[serde(default = "default_projection_tolerance")]
+    pub projection_tolerance: f64,
 }
 
 fn default_formulation() -> Formulation {
@@ -273,6 +286,9 @@ fn default_atol() -> f64 {
 }
 fn default_rk4_substeps() -> usize {
     4
+}
+fn default_projection_tolerance() -> f64 {
+    1e-12
 }
 
 /// One complete rig.
@@ -391,6 +407,10 @@ impl Rig {
         check_finite("drive.omega", self.drive.omega)?;
         check_finite("drive.theta0", self.drive.theta0)?;
         check_finite("gravity", self.gravity)?;
+        check_finite(
+            "simulation.projection_tolerance",
+            self.simulation.projection_tolerance,
+        )?;
         if self.crank.length >= self.rod.length {
             return Err(invalid(
                 "crank.length",

@@ -239,18 +239,32 @@ pub fn integrate<const S: usize, F: OdeSystem<S>>(
                 ],
             };
             let t_new = if last { t_end } else { t + h };
-            while next_out < times.len() && times[next_out] <= t_new {
-                let ti = times[next_out];
-                let yi = if ti == t_new { y_new } else { dense.eval(ti) };
-                out(next_out, ti, &yi);
-                next_out += 1;
-            }
             if !y_new.iter().all(|v| v.is_finite()) {
                 return Err(IntegrateError::NonFinite { t: t_new });
             }
+            let mut y_proj = y_new;
+            let projected = sys.project(t_new, &mut y_proj);
+            while next_out < times.len() && times[next_out] <= t_new {
+                let ti = times[next_out];
+                let yi = if ti == t_new {
+                    y_proj
+                } else {
+                    let mut yi = dense.eval(ti);
+                    sys.project(ti, &mut yi);
+                    yi
+                };
+                out(next_out, ti, &yi);
+                next_out += 1;
+            }
             t = t_new;
-            y = y_new;
-            k1 = k7;
+            y = y_proj;
+            if projected {
+                stats.projections += 1;
+                stats.rhs_evaluations += 1;
+                k1 = sys.rhs(t, &y);
+            } else {
+                k1 = k7;
+            }
             h_new = h_new.min(h_max);
             if last_rejected {
                 h_new = h_new.min(h);

@@ -18,6 +18,13 @@ use thiserror::Error;
 /// non-finite values and the adaptive integrator reports it.
 pub trait OdeSystem<const S: usize> {
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S>;
+
+    /// Map a state back onto an invariant manifold after an accepted step (coordinate
+    /// projection, Hairer-Lubich-Wanner, *Geometric Numerical Integration*, sec. IV.4).
+    /// Returns whether `y` changed. Default: no projection.
+    fn project(&self, _t: f64, _y: &mut SVector<f64, S>) -> bool {
+        false
+    }
 }
 
 /// Counters of one integration.
@@ -26,6 +33,8 @@ pub struct Stats {
     pub accepted: usize,
     pub rejected: usize,
     pub rhs_evaluations: usize,
+    /// Accepted steps after which the state was projected.
+    pub projections: usize,
 }
 
 #[derive(Debug, Clone, Error, PartialEq)]

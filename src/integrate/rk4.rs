@@ -32,11 +32,18 @@ pub fn integrate<const S: usize, F: OdeSystem<S>>(
     check_times(times.first().copied().unwrap_or(f64::NAN), times)?;
     let substeps = substeps.max(1);
     let mut y = y0;
+    let mut projections = 0;
     out(0, times[0], &y);
     for (i, w) in times.windows(2).enumerate() {
         let h = (w[1] - w[0]) / substeps as f64;
         for k in 0..substeps {
+            let t_next = if k + 1 == substeps {
+                w[1]
+            } else {
+                w[0] + (k + 1) as f64 * h
+            };
             y = step(sys, w[0] + k as f64 * h, &y, h);
+            projections += usize::from(sys.project(t_next, &mut y));
         }
         if !y.iter().all(|v| v.is_finite()) {
             return Err(IntegrateError::NonFinite { t: w[1] });
@@ -48,6 +55,7 @@ pub fn integrate<const S: usize, F: OdeSystem<S>>(
         accepted: steps,
         rejected: 0,
         rhs_evaluations: 4 * steps,
+        projections,
     })
 }
 

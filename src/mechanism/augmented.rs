@@ -52,6 +52,12 @@ pub struct Augmented<const D: usize, const S: usize> {
     sv: SVector<f64, D>,
     mid: SVector<f64, D>,
     axial_end: Option<usize>,
+    /// Project onto the constraint manifold after a step when |phi - phi0| or |G v - nu|
+    /// exceeds this; `None` disables projection.
+    projection: Option<f64>,
+    /// Position residual the projection preserves (the initial one: the index-1 system
+    /// with consistent velocities keeps phi constant, as an index-2 solver does).
+    phi0: Vector3<f64>,
 }
 
 /// Accelerations and multipliers at one state.
@@ -114,7 +120,37 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
             sv: embed_vec::<D>(&sh.sv),
             mid: embed_vec::<D>(&sh.mid_weights),
             axial_end: sh.axial_end().map(|i| 3 + i),
+            projection: None,
+            phi0: Vector3::zeros(),
         }
+    }
+
+    /// Enable coordinate projection with the given residual threshold, onto
+    /// phi(t, p) = phi0.
+    pub fn with_projection(mut self, tolerance: Option<f64>, phi0: Vector3<f64>) -> Self {
+        self.projection = tolerance;
+        self.phi0 = phi0;
+        self
+    }
+
+    /// Positions moved onto phi(t, p) = phi0 along M^-1 G^T (simplified Newton, minimal
+    /// change in the mass metric), then velocities onto G v = nu.
+    pub fn project_state(
+        &self,
+        t: f64,
+        p: &SVector<f64, D>,
+        v: &SVector<f64, D>,
+    ) -> (SVector<f64, D>, SVector<f64, D>) {
+        let mut p = *p;
+        for _ in 0..3 {
+            let phi = self.constraints(t, &p) - self.phi0;
+            if phi.amax() < 1e-15 {
+                break;
+            }
+            p += self.solve_with(&p, &SVector::zeros(), &(-phi)).acc;
+        }
+        let v = self.project_velocity(&p, v);
+        (p, v)
     }
 
     fn axial_end_value(&self, p: &SVector<f64, D>) -> f64 {
@@ -335,5 +371,21 @@ impl<const D: usize, const S: usize> OdeSystem<S> for Augmented<D, S> {
         let (p, v) = Self::split(y);
         let acc = self.solve(t, &p, &v).acc;
         Self::join(&v, &acc)
+    }
+
+    fn project(&self, t: f64, y: &mut SVector<f64, S>) -> bool {
+        let Some(tol) = self.projection else {
+            return false;
+        };
+        let (p, v) = Self::split(y);
+        let drift = (self.constraints(t, &p) - self.phi0)
+            .amax()
+            .max(self.velocity_constraints(&p, &v).amax());
+        if drift <= tol {
+            return false;
+        }
+        let (p, v) = self.project_state(t, &p, &v);
+        *y = Self::join(&p, &v);
+        true
     }
 }

@@ -135,6 +135,21 @@ impl Simulator {
         }
     }
 
+    /// Position constraint values phi of a sample (m, m, rad).
+    pub fn position_residuals(&self, s: &Sample) -> [f64; 3] {
+        macro_rules! residual {
+            ($($d:literal => $s:literal),+) => {
+                match s.p.len() {
+                    $($d => Augmented::<$d, $s>::new(&self.mech)
+                        .constraints(s.t, &SVector::<f64, $d>::from_column_slice(&s.p))
+                        .into(),)+
+                    other => unreachable!("size {other} is excluded by Rig::validate"),
+                }
+            };
+        }
+        residual!(4 => 8, 5 => 10, 6 => 12, 7 => 14, 8 => 16, 9 => 18, 10 => 20, 11 => 22, 12 => 24, 13 => 26)
+    }
+
     fn integrate<const S: usize, F: OdeSystem<S>>(
         &self,
         sys: &F,
@@ -184,10 +199,16 @@ impl Simulator {
 
 fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Trajectory, SimError> {
     let model = Augmented::<D, S>::new(&sim.mech);
-    let (p0, mut v0) = sim.initial_state::<D>();
+    let (mut p0, mut v0) = sim.initial_state::<D>();
+    if sim.rig.initial.position_projection {
+        (p0, v0) = model.project_state(0.0, &p0, &v0);
+    }
     if sim.rig.initial.velocity_projection {
         v0 = model.project_velocity(&p0, &v0);
     }
+    let tol = sim.rig.simulation.projection_tolerance;
+    let phi0 = model.constraints(0.0, &p0);
+    let model = model.with_projection((tol >= 0.0).then_some(tol), phi0);
     let mut samples = Vec::with_capacity(sim.times.len());
     let stats = sim.integrate(&model, Augmented::<D, S>::join(&p0, &v0), |_, t, y| {
         let (p, v) = Augmented::<D, S>::split(y);

@@ -1,0 +1,231 @@
+//! Acceptance tests of the dynamics engine (issue 2, tests 2-4, 6, 7).
+mod common;
+use common::rig;
+use flexcrank::mechanism::kinematics::SliderCrank;
+use flexcrank::mechanism::{simulate, Simulator};
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Test 3: position-constraint residual <= 1e-10 at every sample, both presets and both
+/// formulations of the paper rig. The published Simeon initial vector itself violates phi
+/// by 2.03e-10 m (shared/reference/simeon-crank.md) and its reference keeps those
+/// positions; the integration preserves that residual (drift <= 1e-10 from it), and with
+/// `initial.position_projection = true` the residual is below 1e-10 everywhere, at the
+/// price of a 2e-10 shift of the solution (mescd about 9.8 instead of 12.6).
+#[test]
+fn constraint_residuals_stay_below_1e_10() {
+    for (name, set, absolute) in [
+        ("simeon.toml", vec![], false),
+        (
+            "simeon.toml",
+            vec!["initial.position_projection=true"],
+            true,
+        ),
+        ("paper-rig.toml", vec![], true),
+        (
+            "paper-rig.toml",
+            vec!["simulation.formulation=augmented"],
+            true,
+        ),
+    ] {
+        let r = rig(name, &set);
+        let traj = simulate(&r).unwrap();
+        let sim = Simulator::new(&r);
+        let residuals: Vec<[f64; 3]> = traj
+            .samples
+            .iter()
+            .map(|s| sim.position_residuals(s))
+            .collect();
+        let at0 = residuals[0].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let drift = residuals
+            .iter()
+            .flat_map(|r| r.iter().zip(&residuals[0]).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max);
+        let worst = residuals
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        eprintln!(
+            "{name} {set:?}: |phi(0)| {at0:.2e}, max |phi| {worst:.2e}, max drift {drift:.2e}, max |G v - nu| {:.2e}, {:?}",
+            traj.max_velocity_residual, traj.stats
+        );
+        assert!(drift <= 1e-10, "{name}: drift {drift:e}");
+        if absolute {
+            assert!(worst <= 1e-10, "{name}: {worst:e}");
+        } else {
+            assert!(
+                (at0 - 2.03e-10).abs() < 0.01e-10,
+                "published residual {at0:e}"
+            );
+        }
+    }
+}
+
+/// Test 2: with E x 1e6 the flexible mechanism (axial field on, so the rod length enters
+/// the constraints) follows the closed-form rigid slider-crank to 1e-9 relative. The
+/// axial modes reach ~1e8 rad/s, so the explicit integrator is stability-limited
+/// (h ~ 1.5e-8 s): the run covers 5 ms (1.5 rad of crank motion).
+#[test]
+fn rigid_limit_matches_closed_form_kinematics() {
+    let r = rig(
+        "paper-rig.toml",
+        &[
+            "rod.youngs_modulus=2.0e17",
+            "rod.axial=true",
+            "rod.geometric_stiffening=false",
+            "simulation.formulation=augmented",
+            "simulation.t_end=0.005",
+            "simulation.samples=51",
+            "simulation.rtol=1e-10",
+            "simulation.atol=1e-6",
+        ],
+    );
+    let traj = simulate(&r).unwrap();
+    let sc = SliderCrank {
+        l1: r.crank.length,
+        l2: r.rod.length,
+    };
+    let mut worst: f64 = 0.0;
+    for s in &traj.samples {
+        let k = sc.driven(0.0, r.drive.omega, s.t);
+        worst = worst.max((s.p[1] - k.th2).abs() / k.th2.abs().max(1e-3));
+        worst = worst.max((s.p[2] - k.x).abs() / k.x.abs());
+    }
+    eprintln!(
+        "rigid limit: worst relative deviation {worst:.2e}, {:?}",
+        traj.stats
+    );
+    assert!(worst <= 1e-9, "worst relative deviation {worst:e}");
+}
+
+/// Test 4: free crank, no damping, no drive: total energy constant to 1e-8 relative.
+#[test]
+fn free_crank_conserves_energy() {
+    use flexcrank::mechanism::augmented::Augmented;
+    use nalgebra::SVector;
+    for axial in [false, true] {
+        let r = rig(
+            "paper-rig.toml",
+            &[
+                "drive.mode=\"free\"",
+                "rod.geometric_stiffening=false",
+                &format!("rod.axial={axial}"),
+                "simulation.formulation=augmented",
+                "simulation.rtol=1e-12",
+                "simulation.atol=1e-14",
+                "simulation.samples=101",
+            ],
+        );
+        let traj = simulate(&r).unwrap();
+        let sim = Simulator::new(&r);
+        let energy = |p: &[f64], v: &[f64]| -> f64 {
+            macro_rules! e {
+                ($d:literal, $s:literal) => {{
+                    let m = Augmented::<$d, $s>::new(&sim.mech);
+                    let (t, u) = m.energy(
+                        &SVector::<f64, $d>::from_column_slice(p),
+                        &SVector::<f64, $d>::from_column_slice(v),
+                    );
+                    t + u
+                }};
+            }
+            match p.len() {
+                5 => e!(5, 10),
+                7 => e!(7, 14),
+                n => panic!("unexpected size {n}"),
+            }
+        };
+        let e0 = energy(&traj.samples[0].p, &traj.samples[0].v);
+        let drift = traj
+            .samples
+            .iter()
+            .map(|s| (energy(&s.p, &s.v) - e0).abs() / e0)
+            .fold(0.0, f64::max);
+        let last = traj.samples.last().unwrap();
+        eprintln!(
+            "axial={axial}: E0 {e0:.6} J, max relative drift {drift:.2e}, crank speed at end {:.3}",
+            last.v[0]
+        );
+        assert!(drift <= 1e-8, "energy drift {drift:e}");
+        // the crank really moved freely: its speed changed
+        assert!((last.v[0] - 300.0).abs() > 1e-3);
+    }
+}
+
+/// Test 6: fixed-step RK4 shows order 4 on the paper rig.
+#[test]
+fn rk4_has_order_four_on_paper_rig() {
+    let reference = Simulator::new(&rig(
+        "paper-rig.toml",
+        &["simulation.rtol=1e-13", "simulation.atol=1e-16"],
+    ))
+    .response()
+    .unwrap()
+    .w_mid;
+    let err = |sub: usize| {
+        let w = Simulator::new(&rig(
+            "paper-rig.toml",
+            &[
+                "simulation.integrator=\"rk4\"",
+                &format!("simulation.rk4_substeps={sub}"),
+            ],
+        ))
+        .response()
+        .unwrap()
+        .w_mid;
+        max_abs_diff(&w, &reference)
+    };
+    let (e1, e2, e3) = (err(4), err(8), err(16));
+    eprintln!(
+        "rk4 errors {e1:.3e} {e2:.3e} {e3:.3e}, ratios {:.2} {:.2}",
+        e1 / e2,
+        e2 / e3
+    );
+    for ratio in [e1 / e2, e2 / e3] {
+        assert!((13.0..19.0).contains(&ratio), "error ratio {ratio}");
+    }
+}
+
+/// Test 7: augmented and reduced formulations agree on the paper rig.
+#[test]
+fn augmented_and_reduced_agree() {
+    for stiffening in [false, true] {
+        let set = |f: &str| {
+            vec![
+                format!("rod.geometric_stiffening={stiffening}"),
+                format!("simulation.formulation=\"{f}\""),
+                "simulation.rtol=1e-12".to_string(),
+                "simulation.atol=1e-15".to_string(),
+            ]
+        };
+        let run = |f: &str| {
+            let s = set(f);
+            let s: Vec<&str> = s.iter().map(String::as_str).collect();
+            simulate(&rig("paper-rig.toml", &s)).unwrap()
+        };
+        let (a, r) = (run("augmented"), run("reduced"));
+        let d = max_abs_diff(&a.w_mid(), &r.w_mid());
+        eprintln!(
+            "stiffening={stiffening}: max |w_aug - w_red| = {d:.2e} m (rms w {:.2e})",
+            rms(&r.w_mid())
+        );
+        assert!(d <= 1e-10, "difference {d:e}");
+        // the multipliers agree too (reduced reconstructs them from the augmented solve)
+        let l = a
+            .samples
+            .iter()
+            .zip(&r.samples)
+            .map(|(x, y)| (x.lambda[1] - y.lambda[1]).abs())
+            .fold(0.0, f64::max);
+        assert!(l < 1e-3, "lambda2 difference {l}");
+    }
+}
