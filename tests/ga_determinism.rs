@@ -1,0 +1,107 @@
+//! Determinism: the same seed gives byte-identical results for any rayon
+//! thread count and across consecutive runs; another seed differs.
+
+use flexcrank::ga::{Ga, GaOptions, GaResult, Initial, NoopObserver};
+use flexcrank::problem::{Bound, CostError, Problem};
+
+/// A smooth cost with an infeasible region (l1 >= 0.9 * l2 is rejected,
+/// like a crank longer than its rod), so penalties are exercised too.
+struct Crankish([Bound; 2]);
+
+impl Problem for Crankish {
+    fn bounds(&self) -> &[Bound] {
+        &self.0
+    }
+    fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
+        if x[0] >= 0.9 * x[1] {
+            return Err(CostError::Infeasible(format!("l1 = {} >= 0.9 l2", x[0])));
+        }
+        Ok(((x[0] - 0.05).powi(2) + (x[1] - 0.35).powi(2)).sqrt() + 1e-3 * (40.0 * x[0]).sin())
+    }
+}
+
+fn problem() -> Crankish {
+    Crankish([Bound::new(0.02, 0.4), Bound::new(0.1, 0.4)])
+}
+
+fn options() -> GaOptions {
+    GaOptions {
+        population_size: 16,
+        generations: 30,
+        elitism: 2,
+        ..GaOptions::default()
+    }
+}
+
+fn run(seed: u64) -> GaResult {
+    Ga::new(options())
+        .run(&problem(), Initial::Random, seed, &mut NoopObserver)
+        .unwrap()
+}
+
+fn bytes(result: &GaResult) -> Vec<u8> {
+    serde_json::to_vec(result).unwrap()
+}
+
+fn run_in_pool(threads: usize, seed: u64) -> Vec<u8> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| bytes(&run(seed)))
+}
+
+#[test]
+fn same_seed_same_bytes_for_1_2_and_8_threads() {
+    let reference = run_in_pool(1, 99);
+    for threads in [2, 8] {
+        assert!(
+            run_in_pool(threads, 99) == reference,
+            "{threads} threads differ from 1 thread"
+        );
+    }
+    // The run is not trivial: it penalises designs and uses the cache.
+    let r: GaResult = serde_json::from_slice(&reference).unwrap();
+    assert!(r.totals.penalised > 0 && r.totals.cache_hits > 0);
+    assert_eq!(r.history.len(), 31);
+}
+
+#[test]
+fn consecutive_runs_are_identical() {
+    let first = bytes(&run(5));
+    let second = bytes(&run(5));
+    assert!(first == second);
+}
+
+#[test]
+fn a_different_seed_gives_a_different_history() {
+    let a = run(5);
+    let b = run(6);
+    assert_ne!(
+        serde_json::to_vec(&a.history).unwrap(),
+        serde_json::to_vec(&b.history).unwrap()
+    );
+    assert_ne!(a.history[0].best_chromosome, b.history[0].best_chromosome);
+}
+
+#[test]
+fn explicit_population_runs_are_reproducible_too() {
+    let initial = Initial::Explicit(vec![
+        vec![0.0458, 0.3544],
+        vec![0.0541, 0.3456],
+        vec![0.0536, 0.3529],
+        vec![0.0458, 0.3549],
+    ]);
+    let go = || {
+        let mut options = options();
+        options.elitism = 1;
+        Ga::new(options)
+            .run(&problem(), initial.clone(), 1, &mut NoopObserver)
+            .unwrap()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(8)
+        .build()
+        .unwrap();
+    assert!(bytes(&go()) == bytes(&pool.install(go)));
+}
