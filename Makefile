@@ -1,0 +1,42 @@
+# flexcrank: the two commands a fresh machine needs are `make reproduce` and `make test`.
+CARGO ?= cargo
+BIN := target/release/flexcrank
+RESULTS ?= results
+
+.PHONY: all build test reproduce bench bench-ci golden fmt clippy clean
+
+all: build
+
+build:
+	$(CARGO) build --release --locked
+
+## make test: formatting, lints (warnings are errors), every test (release profile), snapshots checked.
+test:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --release --locked --all-targets -- -D warnings
+	INSTA_UPDATE=no $(CARGO) test --release --locked
+
+## make reproduce: the main job. Builds in release mode, then regenerates every result under $(RESULTS)/.
+reproduce: build
+	mkdir -p $(RESULTS)/rigs
+	$(BIN) simulate experiments/rigs/simeon.toml --out $(RESULTS)/rigs/simeon.csv
+	$(BIN) simulate experiments/rigs/paper-rig.toml --out $(RESULTS)/rigs/paper-rig.csv
+
+## make bench: criterion benchmarks (wall clock).
+bench:
+	$(CARGO) bench --locked
+
+## make bench-ci: a short criterion smoke run.
+bench-ci:
+	$(CARGO) bench --locked -- --warm-up-time 0.5 --measurement-time 1 --sample-size 10
+
+## make golden: re-bless insta snapshots under golden/ after reviewing the diff.
+golden:
+	INSTA_UPDATE=always $(CARGO) test --release --locked
+
+fmt:
+	$(CARGO) fmt --all
+
+clean:
+	$(CARGO) clean
+	rm -rf $(RESULTS)
