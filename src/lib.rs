@@ -10,4 +10,5 @@ pub mod ga;
 pub mod integrate;
 pub mod mechanism;
 pub mod problem;
+pub mod report;
 pub mod rig;

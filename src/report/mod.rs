@@ -1,0 +1,94 @@
+//! Report layer: figures (and, later, tables) built from experiment outputs.
+//!
+//! [`plot`] draws PNG figures from plain data structures (SI values in, axis
+//! labels state the units). It knows nothing about the GA or the simulator.
+//! Every file is written atomically with [`write_atomic`].
+
+pub mod plot;
+mod style;
+mod ticks;
+
+pub use plot::{
+    draw_heatmap, draw_line_chart, Heatmap, LineChart, LineStyle, Marker, MarkerShape, Series,
+    SeriesStyle,
+};
+pub use style::{palette_color, viridis, PALETTE};
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Why a report file could not be produced. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The data handed in cannot be drawn (empty, NaN, mismatched lengths...).
+    #[error("{}: invalid figure data: {reason}", path.display())]
+    InvalidData { path: PathBuf, reason: String },
+    /// Rendering or PNG encoding failed.
+    #[error("{}: rendering failed: {reason}", path.display())]
+    Render { path: PathBuf, reason: String },
+    /// The file could not be written.
+    #[error("{}: cannot write file: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl ReportError {
+    /// The file this error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            ReportError::InvalidData { path, .. }
+            | ReportError::Render { path, .. }
+            | ReportError::Io { path, .. } => path,
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically: write a uniquely named temporary file
+/// in the same directory (`<name>.<pid>-<n>.tmp`), flush it to disk, then
+/// rename it onto `path`. An interrupted run leaves either the old file or
+/// the complete new one, never a truncated file; on error the temporary file
+/// is removed. The parent directory must exist.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    let io_err = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let name = path.file_name().ok_or_else(|| {
+        io_err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "path has no file name",
+        ))
+    })?;
+    let seq = SEQ.fetch_add(1, Ordering::Relaxed);
+    let tmp_name = format!(
+        "{}.{}-{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        seq
+    );
+    let tmp = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp_name),
+        _ => PathBuf::from(tmp_name),
+    };
+    let result = (|| {
+        let mut file = fs::File::options()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    if let Err(source) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(io_err(source));
+    }
+    Ok(())
+}
