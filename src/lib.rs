@@ -11,4 +11,5 @@ pub mod integrate;
 pub mod io;
 pub mod mechanism;
 pub mod problem;
+pub mod report;
 pub mod rig;
