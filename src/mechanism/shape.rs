@@ -201,6 +201,10 @@ impl RodShape {
 mod tests {
     use super::*;
 
+    /// pi as written in the Simeon test set's elastic matrices (a quirk, on purpose).
+    #[allow(clippy::approx_constant)]
+    const SIMEON_PI: f64 = 3.1415927;
+
     fn simeon() -> RodShape {
         let sec = RodSection {
             length: 0.3,
@@ -209,14 +213,14 @@ mod tests {
             width: 0.008,
             height: 0.008,
         };
-        RodShape::new(&sec, 2, true, 15.0, 3.1415927)
+        RodShape::new(&sec, 2, true, 15.0, SIMEON_PI)
     }
 
     /// The closed forms reproduce the Simeon test set's FE matrices (crank.f, 1998).
     #[test]
     fn matches_simeon_matrices() {
         let s = simeon();
-        let pi: f64 = 3.1415927;
+        let pi = SIMEON_PI;
         let (rho, bh, l) = (7870.0, 0.008 * 0.008, 0.3);
         let facm = rho * bh * l;
         let fack = 0.2e12 * bh / l;
