@@ -5,6 +5,8 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use flexcrank::io::{atomic_write, trajectory_csv};
+use flexcrank::experiment::{output, synth, LoadedExperiment};
+use flexcrank::ga::{GenerationRecord, Observer};
 use flexcrank::mechanism::simulate;
 use flexcrank::rig::Rig;
 use std::io::Write;
@@ -34,6 +36,21 @@ enum Command {
         /// Output CSV file (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Identify (l1, l2) with the genetic algorithm of an experiment file.
+    Synth {
+        /// Experiment file (TOML), e.g. experiments/paper/reduced-20x250.toml.
+        experiment: PathBuf,
+        /// Seed of the random streams (default: the experiment's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override an experiment field (ga.generations=10) or, with the prefix `rig.`,
+        /// a rig field (rig.drive.omega=150).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default: results/synth/<experiment name>).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
     },
 }
 
@@ -73,7 +90,67 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Synth {
+            experiment,
+            seed,
+            set,
+            out_dir,
+        } => run_synth(experiment, seed, set, out_dir),
     }
+}
+
+/// One line per 10 % of the generations on stderr.
+struct Progress {
+    name: String,
+    generations: usize,
+}
+
+impl Observer for Progress {
+    fn on_generation(&mut self, g: &GenerationRecord) {
+        let step = (self.generations / 10).max(1);
+        if g.generation % step == 0 || g.generation == self.generations {
+            eprintln!(
+                "{}: generation {}/{} best error {:.4e} m at l1 = {:.3} mm, l2 = {:.3} mm",
+                self.name,
+                g.generation,
+                self.generations,
+                g.best,
+                g.best_chromosome[0] * 1e3,
+                g.best_chromosome[1] * 1e3
+            );
+        }
+    }
+}
+
+fn run_synth(experiment: PathBuf, seed: Option<u64>, set: Vec<String>, out_dir: Option<PathBuf>) -> Result<()> {
+    let exp = LoadedExperiment::load(&experiment, &set).map_err(input)?;
+    let e = &exp.experiment;
+    let seed = seed.unwrap_or(e.seed);
+    let start = std::time::Instant::now();
+    let (rig, problem) = synth::problem_for(&exp).map_err(input)?;
+    let mut progress = Progress {
+        name: e.name.clone(),
+        generations: e.ga.generations,
+    };
+    let result = synth::run_with(&exp, &rig, &problem, seed, &mut progress).map_err(input)?;
+    let timing = output::Timing {
+        wall_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    let dir = out_dir.unwrap_or_else(|| PathBuf::from("results/synth").join(&e.name));
+    output::write_all(&dir, e, &result, &timing)
+        .with_context(|| format!("cannot write results into {}", dir.display()))?;
+    eprintln!(
+        "{}: best l1 = {:.3} mm, l2 = {:.3} mm, error {:.4e} m, {} evaluations, {:.2} s -> {}",
+        e.name,
+        result.ga.best_chromosome[0] * 1e3,
+        result.ga.best_chromosome[1] * 1e3,
+        result.ga.best_cost,
+        result.ga.totals.evaluations,
+        timing.wall_s,
+        dir.display()
+    );
+    Ok(())
 }
 
 fn main() -> ExitCode {

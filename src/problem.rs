@@ -48,3 +48,88 @@ pub trait Problem: Sync {
         self.bounds().len()
     }
 }
+
+use crate::mechanism::Simulator;
+use crate::rig::{Rig, RigError};
+
+/// The paper's synthesis problem (sec. III-IV, eqs. 6-8): find X = [l1, l2] (m) whose
+/// response w_mid(t_i) matches a target response, minimising eq. 7,
+/// error = sqrt(1/n sum_i (w_i(X) - w_i,target)^2).
+///
+/// Masses and inertias follow the lengths (paper sec. III.A): the rig's crank mass per
+/// length, rod density and section, and slider mass ratio are kept, so m1 = mu l1,
+/// J1 = m1 l1^2 / 3, m2 = rho A l2, J2 = m2 l2^2 / 3, m3 = ratio m2 (unless the rig fixes
+/// an inertia explicitly).
+#[derive(Debug, Clone)]
+pub struct LengthIdentification {
+    base: Rig,
+    bounds: [Bound; 2],
+    target: Vec<f64>,
+}
+
+impl LengthIdentification {
+    /// Target = response of `base` with lengths `reference` (m), computed once.
+    pub fn new(base: Rig, bounds: [Bound; 2], reference: [f64; 2]) -> Result<Self, RigError> {
+        let mut problem = Self {
+            base,
+            bounds,
+            target: Vec::new(),
+        };
+        let rig = problem.rig_for(&reference)?;
+        problem.target = Simulator::new(&rig)
+            .response()
+            .map_err(|e| RigError::Invalid {
+                field: "reference".into(),
+                value: format!("[{}, {}]", reference[0], reference[1]),
+                rule: format!("the reference design must simulate: {e}"),
+            })?
+            .w_mid;
+        Ok(problem)
+    }
+
+    /// The target response w_mid(t_i) (m).
+    pub fn target(&self) -> &[f64] {
+        &self.target
+    }
+
+    /// Sample times (s).
+    pub fn times(&self) -> Vec<f64> {
+        Simulator::new(&self.base).times
+    }
+
+    /// The base rig with the design's lengths (validated).
+    pub fn rig_for(&self, x: &[f64]) -> Result<Rig, RigError> {
+        let mut rig = self.base.clone();
+        rig.crank.length = x[0];
+        rig.rod.length = x[1];
+        rig.validate()?;
+        Ok(rig)
+    }
+
+    /// Response of design `x`.
+    pub fn response(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
+        let rig = self
+            .rig_for(x)
+            .map_err(|e| CostError::Infeasible(e.to_string()))?;
+        Simulator::new(&rig)
+            .response()
+            .map(|r| r.w_mid)
+            .map_err(|e| CostError::Failed(e.to_string()))
+    }
+}
+
+/// RMS of the difference of two equally long series (paper eq. 7).
+pub fn rms_error(a: &[f64], b: &[f64]) -> f64 {
+    let sum: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    (sum / a.len() as f64).sqrt()
+}
+
+impl Problem for LengthIdentification {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+
+    fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
+        Ok(rms_error(&self.response(x)?, &self.target))
+    }
+}

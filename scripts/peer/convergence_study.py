@@ -18,6 +18,7 @@ import sys
 import time
 
 import numpy as np
+import exudyn as exu
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from exudyn_slider_crank import build_and_solve  # noqa: E402
@@ -70,10 +71,13 @@ def main():
                    default=[2e-5, 1e-5, 5e-6, 2.5e-6, 1.25e-6, 6.25e-7])
     p.add_argument("--h-fixed", type=float, default=1.25e-6, help="step for the element sweep")
     p.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32, 64, 128])
+    p.add_argument("--golden-n", type=int, default=64)
+    p.add_argument("--golden-h", type=float, default=6.25e-7)
     p.add_argument("--json", default=None)
     a = p.parse_args()
     os.makedirs(a.workdir, exist_ok=True)
     summary = {}
+    print("Exudyn %s, numpy %s" % (exu.__version__, np.__version__))
     for om in a.omegas:
         print("\n## omega = %g rad/s\n" % om)
         res = {}
@@ -114,8 +118,8 @@ def main():
             ("generalized-alpha rho_inf=1.0", "ga1", dict(integrator="genalpha", rho_inf=1.0)),
             ("generalized-alpha rho_inf=0.9", "ga09", dict(integrator="genalpha", rho_inf=0.9)),
             ("trapezoidal, Newton rtol=atol=1e-4", "tol4", dict(newton_rel_tol=1e-4, newton_abs_tol=1e-4)),
-            ("trapezoidal, Newton rtol=1e-8 atol=1e-7", "tol8",
-             dict(newton_rel_tol=1e-8, newton_abs_tol=1e-7)),
+            ("trapezoidal, Newton rtol=1e-8 (atol default)", "rtol8",
+             dict(newton_rel_tol=1e-8)),
         ]
         for label, tag, kw in checks:
             try:
@@ -125,6 +129,18 @@ def main():
                 rows.append([label, "-", "failed: %s" % ex, "-"])
         print("\n### cross-checks vs trapezoidal N=%d h=%g\n" % (a.n_fixed, a.h_fixed))
         print(table(rows, ["variant", "wall [s]", "rel RMS diff", "rel max diff"]))
+        # --- golden setting: error estimates by halving h and halving N ---
+        if a.golden_n:
+            gN, gh = a.golden_n, a.golden_h
+            wg, wallg = run(a.workdir, om, gN, gh)
+            rows = [["%d" % gN, "%g" % gh, "%.1f" % wallg, "%.6e" % np.max(np.abs(wg)), "%.6e" % rms(wg), "-", "-"]]
+            for (n, h, what) in [(gN, 2 * gh, "h x 2"), (gN // 2, gh, "N / 2"), (gN, 0.5 * gh, "h / 2")]:
+                w, wall = run(a.workdir, om, n, h)
+                rows.append(["%d" % n, "%g" % h, "%.1f" % wall, "%.6e" % np.max(np.abs(w)), "%.6e" % rms(w),
+                             "%.3e (%s)" % (rel_rms(w, wg), what), "%.3e" % rel_max(w, wg)])
+            print("\n### golden setting N=%d h=%g vs neighbours\n" % (gN, gh))
+            print(table(rows, ["N", "h [s]", "wall [s]", "max abs w [m]", "RMS w [m]",
+                               "rel RMS diff to golden", "rel max diff"]))
         summary[om] = {"%s=%g" % k: float(np.max(np.abs(v))) for k, v in res.items()}
     if a.json:
         with open(a.json, "w") as f:

@@ -18,6 +18,8 @@ pub fn rig(name: &str, overrides: &[&str]) -> Rig {
 
 /// Reference solution of the IVP Test Set `crank` at t = 0.1 (MEBDFI, atol = rtol = 1e-14),
 /// first seven components (phi1, phi2, x3, q1..q4), from shared/reference/simeon-crank.md.
+/// Digits as published (more than an f64 holds, on purpose).
+#[allow(clippy::excessive_precision)]
 pub const SIMEON_REF: [f64; 7] = [
     0.1500000000000104e+02,
     -0.3311734988256260e+00,

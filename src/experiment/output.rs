@@ -1,0 +1,130 @@
+//! Result files of `flexcrank synth`: `history.csv`, `summary.json`, `response.csv`
+//! (deterministic: same experiment and seed give the same bytes) and `timing.json`
+//! (wall-clock, never compared).
+
+use super::synth::SynthResult;
+use super::Experiment;
+use crate::io::atomic_write;
+use crate::rig::Rig;
+use serde::Serialize;
+use std::path::Path;
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub experiment: String,
+    pub best_l1_m: f64,
+    pub best_l2_m: f64,
+    pub best_l1_mm: f64,
+    pub best_l2_mm: f64,
+    pub best_error_m: f64,
+    pub convergence_generation: usize,
+    pub evaluations: u64,
+    pub cache_hits: u64,
+    pub penalised: u64,
+    pub seed: u64,
+    pub generations: usize,
+    pub population_size: usize,
+    pub flexcrank_version: String,
+    /// The experiment as run (overrides applied).
+    pub settings: Experiment,
+    /// The rig as run.
+    pub rig: Rig,
+}
+
+impl Summary {
+    pub fn new(exp: &Experiment, r: &SynthResult) -> Self {
+        let best = &r.ga.best_chromosome;
+        Self {
+            experiment: exp.name.clone(),
+            best_l1_m: best[0],
+            best_l2_m: best[1],
+            best_l1_mm: best[0] * 1e3,
+            best_l2_mm: best[1] * 1e3,
+            best_error_m: r.ga.best_cost,
+            convergence_generation: r.ga.convergence_generation,
+            evaluations: r.ga.totals.evaluations,
+            cache_hits: r.ga.totals.cache_hits,
+            penalised: r.ga.totals.penalised,
+            seed: r.seed,
+            generations: exp.ga.generations,
+            population_size: r.ga.history.first().map_or(0, |_| match exp.initial_chromosomes() {
+                Some(c) => c.len(),
+                None => exp.ga.population_size,
+            }),
+            flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
+            settings: exp.clone(),
+            rig: r.rig.clone(),
+        }
+    }
+}
+
+fn csv_bytes(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header).expect("in-memory write");
+    for row in rows {
+        w.write_record(row).expect("in-memory write");
+    }
+    w.into_inner().expect("in-memory flush")
+}
+
+/// `history.csv`: one row per generation.
+pub fn history_csv(r: &SynthResult) -> Vec<u8> {
+    let header = [
+        "generation",
+        "best_error_m",
+        "mean_error_m",
+        "worst_error_m",
+        "best_l1_m",
+        "best_l2_m",
+        "evaluations",
+        "cache_hits",
+        "penalised",
+    ];
+    csv_bytes(
+        &header,
+        r.ga.history.iter().map(|g| {
+            vec![
+                g.generation.to_string(),
+                g.best.to_string(),
+                g.mean.to_string(),
+                g.worst.to_string(),
+                g.best_chromosome[0].to_string(),
+                g.best_chromosome[1].to_string(),
+                g.evaluations.to_string(),
+                g.cache_hits.to_string(),
+                g.penalised.to_string(),
+            ]
+        }),
+    )
+}
+
+/// `response.csv`: t, target, best.
+pub fn response_csv(r: &SynthResult) -> Vec<u8> {
+    csv_bytes(
+        &["t", "target", "best"],
+        r.times
+            .iter()
+            .zip(&r.target)
+            .zip(&r.best_response)
+            .map(|((t, a), b)| vec![t.to_string(), a.to_string(), b.to_string()]),
+    )
+}
+
+/// Wall-clock facts of a run (`timing.json`), kept apart from the deterministic files.
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    pub wall_s: f64,
+    pub threads: usize,
+}
+
+/// Write the four result files into `dir` (each atomically).
+pub fn write_all(dir: &Path, exp: &Experiment, r: &SynthResult, timing: &Timing) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let summary = serde_json::to_vec_pretty(&Summary::new(exp, r)).expect("summary serialises");
+    atomic_write(&dir.join("history.csv"), &history_csv(r))?;
+    atomic_write(&dir.join("response.csv"), &response_csv(r))?;
+    atomic_write(&dir.join("summary.json"), &summary)?;
+    let timing = serde_json::to_vec_pretty(timing).expect("timing serialises");
+    atomic_write(&dir.join("timing.json"), &timing)
+}
