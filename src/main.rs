@@ -4,9 +4,9 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use flexcrank::io::{atomic_write, trajectory_csv};
 use flexcrank::experiment::{output, synth, LoadedExperiment};
 use flexcrank::ga::{GenerationRecord, Observer};
+use flexcrank::io::{atomic_write, trajectory_csv};
 use flexcrank::mechanism::simulate;
 use flexcrank::rig::Rig;
 use std::io::Write;
@@ -122,7 +122,12 @@ impl Observer for Progress {
     }
 }
 
-fn run_synth(experiment: PathBuf, seed: Option<u64>, set: Vec<String>, out_dir: Option<PathBuf>) -> Result<()> {
+fn run_synth(
+    experiment: PathBuf,
+    seed: Option<u64>,
+    set: Vec<String>,
+    out_dir: Option<PathBuf>,
+) -> Result<()> {
     let exp = LoadedExperiment::load(&experiment, &set).map_err(input)?;
     let e = &exp.experiment;
     let seed = seed.unwrap_or(e.seed);

@@ -85,6 +85,7 @@ fn rigid_limit_matches_closed_form_kinematics() {
             "simulation.formulation=augmented",
             "simulation.t_end=0.005",
             "simulation.samples=51",
+            "simulation.integrator=\"dopri5\"",
             "simulation.rtol=1e-10",
             "simulation.atol=1e-6",
         ],
@@ -97,7 +98,7 @@ fn rigid_limit_matches_closed_form_kinematics() {
     let mut worst: f64 = 0.0;
     for s in &traj.samples {
         let k = sc.driven(0.0, r.drive.omega, s.t);
-        worst = worst.max((s.p[1] - k.th2).abs() / k.th2.abs().max(1e-3));
+        worst = worst.max((s.p[1] - k.th2()).abs() / k.th2().abs().max(1e-3));
         worst = worst.max((s.p[2] - k.x).abs() / k.x.abs());
     }
     eprintln!(
@@ -120,6 +121,7 @@ fn free_crank_conserves_energy() {
                 "rod.geometric_stiffening=false",
                 &format!("rod.axial={axial}"),
                 "simulation.formulation=augmented",
+                "simulation.integrator=\"dopri5\"",
                 "simulation.rtol=1e-12",
                 "simulation.atol=1e-14",
                 "simulation.samples=101",
@@ -166,7 +168,11 @@ fn free_crank_conserves_energy() {
 fn rk4_has_order_four_on_paper_rig() {
     let reference = Simulator::new(&rig(
         "paper-rig.toml",
-        &["simulation.rtol=1e-13", "simulation.atol=1e-16"],
+        &[
+            "simulation.integrator=\"dopri5\"",
+            "simulation.rtol=1e-13",
+            "simulation.atol=1e-16",
+        ],
     ))
     .response()
     .unwrap()
@@ -203,6 +209,7 @@ fn augmented_and_reduced_agree() {
             vec![
                 format!("rod.geometric_stiffening={stiffening}"),
                 format!("simulation.formulation=\"{f}\""),
+                "simulation.integrator=\"dopri5\"".to_string(),
                 "simulation.rtol=1e-12".to_string(),
                 "simulation.atol=1e-15".to_string(),
             ]

@@ -133,12 +133,12 @@ impl Experiment {
     /// Parse TOML text with `--set` overrides. Keys starting with `rig.` go to the rig
     /// (`rig.drive.omega=150` becomes a rig override `drive.omega=150`).
     pub fn from_toml_str(text: &str, overrides: &[String]) -> Result<Self, ExperimentError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ExperimentError::File {
-                path: "<experiment>".into(),
-                reason: e.message().to_string(),
-            }
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ExperimentError::File {
+                    path: "<experiment>".into(),
+                    reason: e.message().to_string(),
+                })?;
         let mut rig_set = Vec::new();
         for o in overrides {
             match o.strip_prefix("rig.") {
@@ -201,7 +201,10 @@ impl Experiment {
 
     /// Check bounds, population and GA options; errors name the field.
     pub fn validate(&self) -> Result<(), ExperimentError> {
-        for (field, b) in [("bounds_mm.l1", self.bounds_mm.l1), ("bounds_mm.l2", self.bounds_mm.l2)] {
+        for (field, b) in [
+            ("bounds_mm.l1", self.bounds_mm.l1),
+            ("bounds_mm.l2", self.bounds_mm.l2),
+        ] {
             if !(b[0].is_finite() && b[1].is_finite()) || b[0] <= 0.0 {
                 return Err(invalid(
                     field,
@@ -219,7 +222,11 @@ impl Experiment {
         }
         for (i, v) in self.reference_mm.iter().enumerate() {
             if !v.is_finite() || *v <= 0.0 {
-                return Err(invalid(&format!("reference_mm[{i}]"), v, "must be positive"));
+                return Err(invalid(
+                    &format!("reference_mm[{i}]"),
+                    v,
+                    "must be positive",
+                ));
             }
         }
         self.validate_population()?;

@@ -48,10 +48,14 @@ impl Summary {
             penalised: r.ga.totals.penalised,
             seed: r.seed,
             generations: exp.ga.generations,
-            population_size: r.ga.history.first().map_or(0, |_| match exp.initial_chromosomes() {
-                Some(c) => c.len(),
-                None => exp.ga.population_size,
-            }),
+            population_size: r
+                .ga
+                .history
+                .first()
+                .map_or(0, |_| match exp.initial_chromosomes() {
+                    Some(c) => c.len(),
+                    None => exp.ga.population_size,
+                }),
             flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
             settings: exp.clone(),
             rig: r.rig.clone(),
@@ -119,7 +123,12 @@ pub struct Timing {
 }
 
 /// Write the four result files into `dir` (each atomically).
-pub fn write_all(dir: &Path, exp: &Experiment, r: &SynthResult, timing: &Timing) -> std::io::Result<()> {
+pub fn write_all(
+    dir: &Path,
+    exp: &Experiment,
+    r: &SynthResult,
+    timing: &Timing,
+) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let summary = serde_json::to_vec_pretty(&Summary::new(exp, r)).expect("summary serialises");
     atomic_write(&dir.join("history.csv"), &history_csv(r))?;

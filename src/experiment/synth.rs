@@ -8,7 +8,11 @@ use crate::rig::Rig;
 /// The identification problem of an experiment (rig loaded, target computed once).
 pub fn problem_for(exp: &LoadedExperiment) -> Result<(Rig, LengthIdentification), ExperimentError> {
     let rig = Rig::load(&exp.rig_path(), &exp.experiment.rig_set)?;
-    let problem = LengthIdentification::new(rig.clone(), exp.experiment.bounds(), exp.experiment.reference())?;
+    let problem = LengthIdentification::new(
+        rig.clone(),
+        exp.experiment.bounds(),
+        exp.experiment.reference(),
+    )?;
     Ok((rig, problem))
 }
 

@@ -8,7 +8,6 @@ pub struct RigidState {
     pub th1: f64,
     pub dth1: f64,
     pub ddth1: f64,
-    pub th2: f64,
     pub dth2: f64,
     pub ddth2: f64,
     pub x: f64,
@@ -18,6 +17,13 @@ pub struct RigidState {
     pub cos1: f64,
     pub sin2: f64,
     pub cos2: f64,
+}
+
+impl RigidState {
+    /// Rod angle theta2 in (-pi/2, pi/2).
+    pub fn th2(&self) -> f64 {
+        self.sin2.atan2(self.cos2)
+    }
 }
 
 /// Slider-crank with crank length `l1` and rod length `l2` (l1 < l2).
@@ -32,10 +38,15 @@ impl SliderCrank {
     #[inline]
     pub fn state(&self, th1: f64, dth1: f64, ddth1: f64) -> RigidState {
         let (sin1, cos1) = th1.sin_cos();
+        self.state_from(th1, sin1, cos1, dth1, ddth1)
+    }
+
+    /// As [`SliderCrank::state`], with sin and cos of the crank angle given.
+    #[inline]
+    pub fn state_from(&self, th1: f64, sin1: f64, cos1: f64, dth1: f64, ddth1: f64) -> RigidState {
         let r = self.l1 / self.l2;
         let sin2 = -r * sin1;
         let cos2 = (1.0 - sin2 * sin2).sqrt();
-        let th2 = sin2.atan2(cos2);
         // d/dt (l1 sin th1 + l2 sin th2) = 0
         let dth2 = -r * cos1 * dth1 / cos2;
         // d2/dt2: l1 (c1 dd1 - s1 d1^2) + l2 (c2 dd2 - s2 d2^2) = 0
@@ -48,7 +59,6 @@ impl SliderCrank {
             th1,
             dth1,
             ddth1,
-            th2,
             dth2,
             ddth2,
             x,
@@ -81,7 +91,7 @@ mod tests {
             let s = sc.driven(th0, w, t);
             let (p, m) = (sc.driven(th0, w, t + h), sc.driven(th0, w, t - h));
             let fd = |a: f64, b: f64| (a - b) / (2.0 * h);
-            assert!((fd(p.th2, m.th2) - s.dth2).abs() < 1e-5 * s.dth2.abs().max(1.0));
+            assert!((fd(p.th2(), m.th2()) - s.dth2).abs() < 1e-5 * s.dth2.abs().max(1.0));
             assert!((fd(p.dth2, m.dth2) - s.ddth2).abs() < 1e-4 * s.ddth2.abs().max(1.0));
             assert!((fd(p.x, m.x) - s.dx).abs() < 1e-6 * s.dx.abs().max(1.0));
             assert!((fd(p.dx, m.dx) - s.ddx).abs() < 1e-4 * s.ddx.abs().max(1.0));

@@ -26,7 +26,8 @@ pub struct Reduced<const N: usize, const S: usize> {
     me_inv: SMatrix<f64, N, N>,
     me: SMatrix<f64, N, N>,
     k: SMatrix<f64, N, N>,
-    damp: SMatrix<f64, N, N>,
+    /// Me^-1 D.
+    damp_scaled: SMatrix<f64, N, N>,
     b: SVector<f64, N>,
     sv: SVector<f64, N>,
     mid: SVector<f64, N>,
@@ -60,17 +61,18 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
                 mech.axial_load(),
             )
         });
+        let me_inv = me
+            .try_inverse()
+            .expect("lateral mass matrix is diagonal positive");
         Self {
             sc: mech.slider_crank(),
             omega: mech.omega,
             theta0: mech.theta0,
             gravity: mech.gravity,
-            me_inv: me
-                .try_inverse()
-                .expect("lateral mass matrix is diagonal positive"),
+            me_inv,
             me,
             k: fixed::<N>(&sh.stiffness),
-            damp: fixed::<N>(&mech.damping),
+            damp_scaled: me_inv * fixed::<N>(&mech.damping),
             b: fixed_vec::<N>(&sh.b),
             sv: fixed_vec::<N>(&sh.sv),
             mid: fixed_vec::<N>(&sh.mid_weights),
@@ -84,25 +86,52 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         self.sc.driven(self.theta0, self.omega, t)
     }
 
-    /// Elastic accelerations for the rigid state `kin` and elastic state (q, q').
+    /// Time-dependent coefficients of q'' = force - stiffness q - damping q' for the
+    /// rigid state `kin` (Me^-1 applied).
+    #[inline]
+    pub fn coefficients(&self, kin: &RigidState) -> Coefficients<N> {
+        // sin(th1 - th2) = s1 c2 - c1 s2
+        let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
+        let mut k = self.k - self.me * (kin.dth2 * kin.dth2);
+        if let Some((g, load)) = &self.geometric {
+            let [n0, n1, n2] = load.coefficients(kin);
+            k += g[0] * n0 + g[1] * n1 + g[2] * n2;
+        }
+        let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
+        Coefficients {
+            force: self.me_inv * (self.b * drive - self.sv * kin.ddth2),
+            stiffness: self.me_inv * k,
+        }
+    }
+
+    /// Elastic accelerations for coefficients `c` and elastic state (q, q').
     #[inline]
     pub fn acceleration(
         &self,
-        kin: &RigidState,
+        c: &Coefficients<N>,
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        // sin(th1 - th2) = s1 c2 - c1 s2
-        let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
-        let mut stiff = self.k * q + self.damp * qd;
-        if let Some((g, load)) = &self.geometric {
-            let [n0, n1, n2] = load.coefficients(kin);
-            stiff += (g[0] * n0 + g[1] * n1 + g[2] * n2) * q;
+        c.force - c.stiffness * q - self.damp_scaled * qd
+    }
+
+    /// Coefficients on the uniform grid t_k = k dt, k = 0..=count, with the crank angle's
+    /// sine and cosine advanced by exact rotation (angle addition) and re-synchronised
+    /// with `sin_cos` every 64 points (rounding drift below 1e-14).
+    pub fn table(&self, dt: f64, count: usize) -> Vec<Coefficients<N>> {
+        let (sd, cd) = (self.omega * dt).sin_cos();
+        let mut out = Vec::with_capacity(count + 1);
+        let (mut s1, mut c1) = (0.0, 1.0);
+        for k in 0..=count {
+            let th1 = self.theta0 + self.omega * (k as f64 * dt);
+            if k % 64 == 0 {
+                (s1, c1) = th1.sin_cos();
+            }
+            let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
+            out.push(self.coefficients(&kin));
+            (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
         }
-        let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
-        let rhs =
-            self.b * drive - self.sv * kin.ddth2 + self.me * q * (kin.dth2 * kin.dth2) - stiff;
-        self.me_inv * rhs
+        out
     }
 
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {
@@ -121,11 +150,58 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
 impl<const N: usize, const S: usize> OdeSystem<S> for Reduced<N, S> {
     #[inline]
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
-        let (q, qd) = Self::split(y);
-        let acc = self.acceleration(&self.rigid(t), &q, &qd);
-        let mut dy = SVector::<f64, S>::zeros();
-        dy.fixed_rows_mut::<N>(0).copy_from(&qd);
-        dy.fixed_rows_mut::<N>(N).copy_from(&acc);
-        dy
+        let c = self.coefficients(&self.rigid(t));
+        derivative(self, &c, y)
+    }
+}
+
+/// Time-dependent coefficients of the reduced equations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients<const N: usize> {
+    pub force: SVector<f64, N>,
+    pub stiffness: SMatrix<f64, N, N>,
+}
+
+#[inline]
+fn derivative<const N: usize, const S: usize>(
+    m: &Reduced<N, S>,
+    c: &Coefficients<N>,
+    y: &SVector<f64, S>,
+) -> SVector<f64, S> {
+    let (q, qd) = Reduced::<N, S>::split(y);
+    let acc = m.acceleration(c, &q, &qd);
+    let mut dy = SVector::<f64, S>::zeros();
+    dy.fixed_rows_mut::<N>(0).copy_from(&qd);
+    dy.fixed_rows_mut::<N>(N).copy_from(&acc);
+    dy
+}
+
+/// The reduced model with its coefficients tabulated on a uniform time grid, for
+/// fixed-step integrators whose stage times all lie on that grid (RK4 with the grid at
+/// half the step). Equal to [`Reduced`] up to the rounding of the angle recurrence.
+pub struct Tabulated<'a, const N: usize, const S: usize> {
+    model: &'a Reduced<N, S>,
+    dt: f64,
+    table: Vec<Coefficients<N>>,
+}
+
+impl<'a, const N: usize, const S: usize> Tabulated<'a, N, S> {
+    /// Grid t_k = k dt covering [0, t_end].
+    pub fn new(model: &'a Reduced<N, S>, dt: f64, t_end: f64) -> Self {
+        let count = (t_end / dt).round() as usize + 1;
+        Self {
+            model,
+            dt,
+            table: model.table(dt, count),
+        }
+    }
+}
+
+impl<const N: usize, const S: usize> OdeSystem<S> for Tabulated<'_, N, S> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
+        // t >= 0 lies within rounding of a grid point: truncating t/dt + 0.5 rounds it.
+        let k = ((t / self.dt + 0.5) as usize).min(self.table.len() - 1);
+        derivative(self.model, &self.table[k], y)
     }
 }

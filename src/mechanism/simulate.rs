@@ -5,7 +5,7 @@
 //! maps the rig's runtime mode count onto them.
 
 use super::augmented::Augmented;
-use super::reduced::Reduced;
+use super::reduced::{Reduced, Tabulated};
 use super::Mechanism;
 use crate::integrate::{dopri5, rk4, IntegrateError, OdeSystem, Stats};
 use crate::rig::{Formulation, InitialKind, IntegratorKind, Rig};
@@ -186,7 +186,7 @@ impl Simulator {
                 let mut p = SVector::<f64, D>::zeros();
                 let mut v = SVector::<f64, D>::zeros();
                 p[0] = k.th1;
-                p[1] = k.th2;
+                p[1] = k.th2();
                 p[2] = k.x;
                 v[0] = k.dth1;
                 v[1] = k.dth2;
@@ -217,19 +217,38 @@ fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Traj
     Ok(finish(&model, Formulation::Augmented, samples, stats))
 }
 
+/// Integrate the reduced model; RK4 runs on tabulated coefficients (its stage times lie
+/// on a uniform grid of half its step), DOPRI5 on the model itself.
+fn integrate_reduced<const N: usize, const S: usize>(
+    sim: &Simulator,
+    model: &Reduced<N, S>,
+    out: impl FnMut(usize, f64, &SVector<f64, S>),
+) -> Result<Stats, IntegrateError> {
+    let y0 = SVector::<f64, S>::zeros();
+    let s = &sim.rig.simulation;
+    match s.integrator {
+        IntegratorKind::Rk4 => {
+            let spacing = s.t_end / (s.samples - 1) as f64;
+            let table = Tabulated::new(model, 0.5 * spacing / s.rk4_substeps as f64, s.t_end);
+            rk4::integrate(&table, y0, &sim.times, s.rk4_substeps, out)
+        }
+        IntegratorKind::Dopri5 => sim.integrate(model, y0, out),
+    }
+}
+
 fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     sim: &Simulator,
 ) -> Result<Trajectory, SimError> {
     let model = Reduced::<N, S>::new(&sim.mech);
     let full = Augmented::<D, S2>::new(&sim.mech);
     let mut samples = Vec::with_capacity(sim.times.len());
-    let stats = sim.integrate(&model, SVector::<f64, S>::zeros(), |_, t, y| {
+    let stats = integrate_reduced(sim, &model, |_, t, y| {
         let (q, qd) = Reduced::<N, S>::split(y);
         let k = model.rigid(t);
         let mut p = SVector::<f64, D>::zeros();
         let mut v = SVector::<f64, D>::zeros();
         p.fixed_rows_mut::<3>(0)
-            .copy_from_slice(&[k.th1, k.th2, k.x]);
+            .copy_from_slice(&[k.th1, k.th2(), k.x]);
         v.fixed_rows_mut::<3>(0)
             .copy_from_slice(&[k.dth1, k.dth2, k.dx]);
         p.fixed_rows_mut::<N>(3).copy_from(&q);
@@ -242,7 +261,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
 fn response_reduced<const N: usize, const S: usize>(sim: &Simulator) -> Result<Response, SimError> {
     let model = Reduced::<N, S>::new(&sim.mech);
     let mut w_mid = Vec::with_capacity(sim.times.len());
-    let stats = sim.integrate(&model, SVector::<f64, S>::zeros(), |_, _, y| {
+    let stats = integrate_reduced(sim, &model, |_, _, y| {
         w_mid.push(model.w_mid(&y.fixed_rows::<N>(0).into_owned()));
     })?;
     Ok(Response { w_mid, stats })
