@@ -324,9 +324,9 @@ impl Rig {
         for assignment in overrides {
             apply_override(&mut value, assignment)?;
         }
-        let rig: Rig = Rig::deserialize(value).map_err(|e| RigError::File {
+        let rig: Rig = serde_path_to_error::deserialize(value).map_err(|e| RigError::File {
             path: "<rig>".into(),
-            reason: e.message().to_string(),
+            reason: describe(&e),
         })?;
         rig.validate()?;
         Ok(rig)
@@ -546,6 +546,17 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
     }
     node.insert(last.to_string(), value);
     Ok(())
+}
+
+/// "field: message" for a deserialisation error, naming the dotted path.
+pub fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
+    let path = e.path().to_string();
+    let msg = e.inner().message().to_string();
+    if path.is_empty() || path == "." {
+        msg
+    } else {
+        format!("{path}: {msg}")
+    }
 }
 
 fn parse_value(raw: &str) -> toml::Value {

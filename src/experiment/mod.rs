@@ -147,9 +147,9 @@ impl Experiment {
             }
         }
         let mut exp: Experiment =
-            Experiment::deserialize(table).map_err(|e| ExperimentError::File {
+            serde_path_to_error::deserialize(table).map_err(|e| ExperimentError::File {
                 path: "<experiment>".into(),
-                reason: e.message().to_string(),
+                reason: crate::rig::describe(&e),
             })?;
         exp.rig_set.extend(rig_set);
         exp.validate()?;

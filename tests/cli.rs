@@ -1,0 +1,145 @@
+//! Bad input to the command line: one-line error naming the field, exit code 2, nothing
+//! written (issues 2 and 3).
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn check_rejected(args: &[&str], out: &std::path::Path, expect: &str) {
+    let (code, err) = run(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    assert!(err.contains(expect), "{args:?}: {err:?} lacks {expect:?}");
+    assert!(!out.exists(), "{args:?}: output written");
+}
+
+#[test]
+fn simulate_rejects_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    let o = out.to_str().unwrap();
+    let rig = "experiments/rigs/paper-rig.toml";
+    for (set, expect) in [
+        ("rod.lenght=0.3", "rod.lenght: unknown field"),
+        (
+            "crank.length=-0.05",
+            "crank.length = -0.05: must be positive",
+        ),
+        ("rod.length=0", "rod.length = 0: must be positive"),
+        (
+            "crank.length=0.4",
+            "crank.length = 0.4: must be smaller than rod.length",
+        ),
+        (
+            "drive.omega=nan",
+            "drive.omega = NaN: must be a finite number",
+        ),
+        ("rod.lateral_modes=0", "rod.lateral_modes = 0"),
+        (
+            "simulation.t_end=0",
+            "simulation.t_end = 0: must be positive",
+        ),
+        (
+            "simulation.samples=1",
+            "simulation.samples = 1: must be at least 2",
+        ),
+        ("rod.axial=maybe", "rod.axial"),
+        ("nodot", "expected KEY=VALUE"),
+    ] {
+        check_rejected(&["simulate", rig, "--set", set, "--out", o], &out, expect);
+    }
+    check_rejected(
+        &["simulate", "no/such/rig.toml", "--out", o],
+        &out,
+        "no/such/rig.toml",
+    );
+}
+
+#[test]
+fn simulate_writes_the_contracted_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w.csv");
+    let (code, err) = run(&[
+        "simulate",
+        "experiments/rigs/paper-rig.toml",
+        "--set",
+        "simulation.samples=11",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.starts_with("t,theta1,theta2,x,w_mid,q1,q2,"),
+        "{header}"
+    );
+    assert!(header.contains("lambda1") && header.contains("drive_torque"));
+    assert_eq!(text.lines().count(), 12);
+    // without --out the CSV goes to stdout
+    let o = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args([
+            "simulate",
+            "experiments/rigs/paper-rig.toml",
+            "--set",
+            "simulation.samples=11",
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8(o.stdout).unwrap(), text);
+}
+
+#[test]
+fn synth_rejects_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    let o = out.to_str().unwrap();
+    let exp = "experiments/paper/reduced-10x50.toml";
+    for (set, expect) in [
+        (
+            "bounds_mm.l1=[55.0, 45.0]",
+            "bounds_mm.l1 = [55, 45]: the lower bound must not exceed the upper bound",
+        ),
+        (
+            "population.chromosomes_mm=[[50.0, 350.0]]",
+            "needs at least 2 chromosomes",
+        ),
+        (
+            "bounds_mm.l2=[346.0, 355.0]",
+            "C2) l2 = 345.6: lies outside bounds_mm.l2",
+        ),
+        (
+            "ga.crossover_probability=1.5",
+            "ga.crossover_probability = 1.5: must lie in [0, 1]",
+        ),
+        (
+            "ga.mutation_probability=-0.1",
+            "ga.mutation_probability = -0.1",
+        ),
+        ("ga.generations=0", "ga.generations = 0"),
+        ("ga.mutation_rate=0.3", "ga.mutation_rate: unknown field"),
+        ("seeed=3", "seeed"),
+        ("rig.rod.length=0", "rod.length = 0: must be positive"),
+    ] {
+        check_rejected(&["synth", exp, "--set", set, "--out-dir", o], &out, expect);
+    }
+}
