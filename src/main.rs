@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use flexcrank::experiment::{output, synth, LoadedExperiment};
+use flexcrank::experiment::{output, study, synth, LoadedExperiment};
 use flexcrank::ga::{GenerationRecord, Observer};
 use flexcrank::io::{atomic_write, trajectory_csv};
 use flexcrank::mechanism::simulate;
@@ -52,6 +52,24 @@ enum Command {
         #[arg(long)]
         out_dir: Option<PathBuf>,
     },
+    /// Run every paper scenario, the robustness study and the landscape; write results.
+    Reproduce {
+        /// Folder of the paper experiment files.
+        #[arg(long, default_value = "experiments/paper")]
+        experiments: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out_dir: PathBuf,
+        /// Robustness seeds 0..N.
+        #[arg(long, default_value_t = 100)]
+        seeds: u64,
+        /// Cap the generations of every experiment (reduced budget for tests).
+        #[arg(long)]
+        max_generations: Option<usize>,
+        /// Landscape grid points along l1 and l2.
+        #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
+        landscape: Vec<usize>,
+    },
 }
 
 /// An error caused by the user's input: reported on one line, exit code 2.
@@ -96,6 +114,13 @@ fn run(cli: Cli) -> Result<()> {
             set,
             out_dir,
         } => run_synth(experiment, seed, set, out_dir),
+        Command::Reproduce {
+            experiments,
+            out_dir,
+            seeds,
+            max_generations,
+            landscape,
+        } => run_reproduce(experiments, out_dir, seeds, max_generations, landscape),
     }
 }
 
@@ -154,6 +179,38 @@ fn run_synth(
         result.ga.totals.evaluations,
         timing.wall_s,
         dir.display()
+    );
+    Ok(())
+}
+
+fn run_reproduce(
+    experiments: PathBuf,
+    out_dir: PathBuf,
+    seeds: u64,
+    max_generations: Option<usize>,
+    landscape: Vec<usize>,
+) -> Result<()> {
+    if seeds == 0 || landscape.iter().any(|&n| n < 2) || max_generations == Some(0) {
+        return Err(input(format!(
+            "--seeds = {seeds}, --landscape = {landscape:?}, --max-generations = {max_generations:?}: seeds and generations must be at least 1, landscape at least 2 x 2"
+        )));
+    }
+    let budget = study::Budget {
+        seeds,
+        max_generations,
+        landscape: (landscape[0], landscape[1]),
+    };
+    let start = std::time::Instant::now();
+    let rep = study::reproduce(&experiments, &budget, &mut |name| {
+        eprintln!("[{:6.1} s] {name}", start.elapsed().as_secs_f64())
+    })
+    .map_err(input)?;
+    output::write_reproduction(&out_dir, &rep)
+        .with_context(|| format!("cannot write results into {}", out_dir.display()))?;
+    eprintln!(
+        "[{:6.1} s] results written to {}",
+        start.elapsed().as_secs_f64(),
+        out_dir.display()
     );
     Ok(())
 }

@@ -7,6 +7,7 @@
 //! file and the seed; wall-clock times go to `timing.json` only.
 
 pub mod output;
+pub mod study;
 pub mod synth;
 
 use crate::ga::{GaError, GaOptions};

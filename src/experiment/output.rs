@@ -137,3 +137,115 @@ pub fn write_all(
     let timing = serde_json::to_vec_pretty(timing).expect("timing serialises");
     atomic_write(&dir.join("timing.json"), &timing)
 }
+
+use super::study::{Reproduction, RobustnessSummary};
+
+/// `robustness/<scenario>.csv`: one row per seed.
+pub fn robustness_csv(runs: &[super::study::SeedOutcome]) -> Vec<u8> {
+    csv_bytes(
+        &[
+            "seed",
+            "best_l1_mm",
+            "best_l2_mm",
+            "best_error_m",
+            "convergence_generation",
+            "evaluations",
+            "within_1mm",
+        ],
+        runs.iter().map(|r| {
+            vec![
+                r.seed.to_string(),
+                r.best_l1_mm.to_string(),
+                r.best_l2_mm.to_string(),
+                r.best_error_m.to_string(),
+                r.convergence_generation.to_string(),
+                r.evaluations.to_string(),
+                r.within_1mm.to_string(),
+            ]
+        }),
+    )
+}
+
+/// `landscape.csv`: l1_mm, l2_mm, error_m on the grid.
+pub fn landscape_csv(rep: &Reproduction) -> Vec<u8> {
+    let l = &rep.landscape;
+    let n1 = l.l1_mm.len();
+    csv_bytes(
+        &["l1_mm", "l2_mm", "error_m"],
+        l.error_m.iter().enumerate().map(|(k, e)| {
+            vec![
+                l.l1_mm[k % n1].to_string(),
+                l.l2_mm[k / n1].to_string(),
+                e.to_string(),
+            ]
+        }),
+    )
+}
+
+/// Wall times of a reproduction (`timing.json`; never compared).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReproductionTiming {
+    pub total_s: f64,
+    pub landscape_s: f64,
+    pub threads: usize,
+    pub scenarios: Vec<ScenarioTiming>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioTiming {
+    pub name: String,
+    pub seeded_s: f64,
+    pub robustness_s: f64,
+}
+
+/// Write every deterministic data file of a reproduction under `dir` plus `timing.json`.
+pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
+    let mut scenario_timing = Vec::new();
+    for s in &rep.scenarios {
+        let name = &s.experiment.name;
+        let timing = Timing {
+            wall_s: s.wall_seeded_s,
+            threads: rayon::current_num_threads(),
+        };
+        write_all(
+            &dir.join("scenarios").join(name),
+            &s.experiment,
+            &s.seeded,
+            &timing,
+        )?;
+        atomic_write(
+            &dir.join("robustness").join(format!("{name}.csv")),
+            &robustness_csv(&s.robustness),
+        )?;
+        scenario_timing.push(ScenarioTiming {
+            name: name.clone(),
+            seeded_s: s.wall_seeded_s,
+            robustness_s: s.wall_robustness_s,
+        });
+    }
+    let summaries: Vec<(String, RobustnessSummary)> = rep
+        .scenarios
+        .iter()
+        .map(|s| {
+            (
+                s.experiment.name.clone(),
+                RobustnessSummary::new(&s.robustness),
+            )
+        })
+        .collect();
+    atomic_write(
+        &dir.join("robustness").join("summary.json"),
+        &serde_json::to_vec_pretty(&summaries).expect("serialises"),
+    )?;
+    atomic_write(&dir.join("landscape.csv"), &landscape_csv(rep))?;
+    let timing = ReproductionTiming {
+        total_s: rep.wall_total_s,
+        landscape_s: rep.landscape.wall_s,
+        threads: rayon::current_num_threads(),
+        scenarios: scenario_timing,
+    };
+    atomic_write(
+        &dir.join("timing.json"),
+        &serde_json::to_vec_pretty(&timing).expect("serialises"),
+    )
+}

@@ -1,0 +1,336 @@
+//! Studies over the paper scenarios (issue 4): each experiment's own seeded run, a
+//! robustness study over seeds 0..N, our error at the paper's reported designs, the
+//! initial-population diagnostics, and the error landscape over the enlarged interval.
+//!
+//! Everything here is deterministic for a given budget; wall-clock times are kept in
+//! separate fields that never reach snapshot or result files other than `timing.json`.
+
+use super::synth::{self, SynthResult};
+use super::{Experiment, ExperimentError, LoadedExperiment};
+use crate::ga::{GaResult, NoopObserver, Observer};
+use crate::problem::{Bound, LengthIdentification, Problem};
+use crate::rig::Rig;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How much work a reproduction does.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Budget {
+    /// Seeds 0..seeds for the robustness study (default: 100).
+    pub seeds: u64,
+    /// Cap on every experiment's generations; `None` runs them as written (default: none).
+    pub max_generations: Option<usize>,
+    /// Landscape grid points per axis (default: 121 x 101 over the enlarged interval).
+    pub landscape: (usize, usize),
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Self {
+            seeds: 100,
+            max_generations: None,
+            landscape: (121, 101),
+        }
+    }
+}
+
+/// Distance (mm) within which an identified design counts as the reference (issue 4).
+pub const SUCCESS_MM: f64 = 1.0;
+
+/// One robustness run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SeedOutcome {
+    pub seed: u64,
+    pub best_l1_mm: f64,
+    pub best_l2_mm: f64,
+    pub best_error_m: f64,
+    pub convergence_generation: usize,
+    pub evaluations: u64,
+    /// Both lengths within [`SUCCESS_MM`] of the reference.
+    pub within_1mm: bool,
+}
+
+/// Where the paper's reported design stands under our model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperDesignCheck {
+    /// Our eq. 7 error at the paper's reported (l1, l2), in m.
+    pub our_error_m: f64,
+    /// Index (0-based) of the initial chromosome nearest to the paper's design.
+    pub nearest_initial: usize,
+    /// Its distance from the paper's design (mm, Euclidean in (l1, l2)).
+    pub nearest_distance_mm: f64,
+    /// Our error of the best chromosome of the initial population (m).
+    pub best_initial_error_m: f64,
+    /// Index of that chromosome.
+    pub best_initial: usize,
+}
+
+/// Everything computed for one scenario.
+#[derive(Debug, Clone)]
+pub struct ScenarioOutcome {
+    pub path: PathBuf,
+    pub experiment: Experiment,
+    /// The run with the experiment file's own seed.
+    pub seeded: SynthResult,
+    pub robustness: Vec<SeedOutcome>,
+    pub paper_check: Option<PaperDesignCheck>,
+    /// Wall time of the seeded run and of the robustness study (s); reports only.
+    pub wall_seeded_s: f64,
+    pub wall_robustness_s: f64,
+}
+
+/// Error landscape on a regular grid (paper eq. 7 over eq. 8's box).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Landscape {
+    pub l1_mm: Vec<f64>,
+    pub l2_mm: Vec<f64>,
+    /// `error_m[i2 * l1_mm.len() + i1]`; NaN where the design cannot be simulated.
+    pub error_m: Vec<f64>,
+    pub wall_s: f64,
+}
+
+fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
+    if let Some(cap) = budget.max_generations {
+        exp.experiment.ga.generations = exp.experiment.ga.generations.min(cap);
+    }
+    exp
+}
+
+fn seed_outcome(seed: u64, reference: [f64; 2], ga: &GaResult) -> SeedOutcome {
+    let b = &ga.best_chromosome;
+    let (l1, l2) = (b[0] * 1e3, b[1] * 1e3);
+    SeedOutcome {
+        seed,
+        best_l1_mm: l1,
+        best_l2_mm: l2,
+        best_error_m: ga.best_cost,
+        convergence_generation: ga.convergence_generation,
+        evaluations: ga.totals.evaluations,
+        within_1mm: (l1 - reference[0] * 1e3).abs() <= SUCCESS_MM
+            && (l2 - reference[1] * 1e3).abs() <= SUCCESS_MM,
+    }
+}
+
+/// Our view of the paper's reported design for a scenario.
+pub fn paper_check(exp: &Experiment, problem: &LengthIdentification) -> Option<PaperDesignCheck> {
+    let paper = exp.paper.as_ref()?;
+    let initial = exp.initial_chromosomes()?;
+    let x = [paper.l1_mm * 1e-3, paper.l2_mm * 1e-3];
+    let dist = |c: &Vec<f64>| ((c[0] - x[0]).powi(2) + (c[1] - x[1]).powi(2)).sqrt() * 1e3;
+    let (nearest, nearest_distance_mm) =
+        initial
+            .iter()
+            .map(dist)
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |a, (i, d)| if d < a.1 { (i, d) } else { a },
+            );
+    let errors: Vec<f64> = initial
+        .par_iter()
+        .map(|c| problem.cost(c).unwrap_or(f64::INFINITY))
+        .collect();
+    let (best_initial, best_initial_error_m) =
+        errors
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |a, (i, e)| if e < a.1 { (i, e) } else { a },
+            );
+    Some(PaperDesignCheck {
+        our_error_m: problem.cost(&x).unwrap_or(f64::NAN),
+        nearest_initial: nearest,
+        nearest_distance_mm,
+        best_initial_error_m,
+        best_initial,
+    })
+}
+
+/// Run one scenario: its seeded run, then the robustness study (seeds in parallel).
+pub fn run_scenario(
+    path: &Path,
+    budget: &Budget,
+    observer: &mut dyn Observer,
+) -> Result<ScenarioOutcome, ExperimentError> {
+    let exp = capped(LoadedExperiment::load(path, &[])?, budget);
+    let (rig, problem) = synth::problem_for(&exp)?;
+    let start = Instant::now();
+    let seeded = synth::run_with(&exp, &rig, &problem, exp.experiment.seed, observer)?;
+    let wall_seeded_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let reference = exp.experiment.reference();
+    let robustness = (0..budget.seeds)
+        .into_par_iter()
+        .map(|seed| {
+            synth::run_with(&exp, &rig, &problem, seed, &mut NoopObserver)
+                .map(|r| seed_outcome(seed, reference, &r.ga))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let wall_robustness_s = start.elapsed().as_secs_f64();
+    Ok(ScenarioOutcome {
+        path: path.to_path_buf(),
+        paper_check: paper_check(&exp.experiment, &problem),
+        experiment: exp.experiment,
+        seeded,
+        robustness,
+        wall_seeded_s,
+        wall_robustness_s,
+    })
+}
+
+/// Error landscape of `rig` (target = `reference`) on an n1 x n2 grid over `bounds`.
+pub fn landscape(
+    rig: &Rig,
+    bounds: [Bound; 2],
+    reference: [f64; 2],
+    (n1, n2): (usize, usize),
+) -> Result<Landscape, ExperimentError> {
+    let start = Instant::now();
+    let problem = LengthIdentification::new(rig.clone(), bounds, reference)?;
+    let axis = |b: &Bound, n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| (b.lower + b.width() * i as f64 / (n.max(2) - 1) as f64) * 1e3)
+            .collect()
+    };
+    let (l1_mm, l2_mm) = (axis(&bounds[0], n1), axis(&bounds[1], n2));
+    let error_m = (0..n1 * n2)
+        .into_par_iter()
+        .map(|k| {
+            let x = [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3];
+            problem.cost(&x).unwrap_or(f64::NAN)
+        })
+        .collect();
+    Ok(Landscape {
+        l1_mm,
+        l2_mm,
+        error_m,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Median, quartiles of a sample (linear interpolation between order statistics).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// Robustness statistics of one scenario over its seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustnessSummary {
+    pub seeds: usize,
+    pub median_error_m: f64,
+    pub q1_error_m: f64,
+    pub q3_error_m: f64,
+    /// Fraction of runs ending within 1 mm of the reference in both lengths.
+    pub success_fraction: f64,
+    pub median_convergence_generation: f64,
+    pub median_evaluations: f64,
+}
+
+impl RobustnessSummary {
+    pub fn new(runs: &[SeedOutcome]) -> Self {
+        let sorted = |f: &dyn Fn(&SeedOutcome) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let err = sorted(&|r| r.best_error_m);
+        let conv = sorted(&|r| r.convergence_generation as f64);
+        let evals = sorted(&|r| r.evaluations as f64);
+        Self {
+            seeds: runs.len(),
+            median_error_m: quantile(&err, 0.5),
+            q1_error_m: quantile(&err, 0.25),
+            q3_error_m: quantile(&err, 0.75),
+            success_fraction: runs.iter().filter(|r| r.within_1mm).count() as f64
+                / runs.len().max(1) as f64,
+            median_convergence_generation: quantile(&conv, 0.5),
+            median_evaluations: quantile(&evals, 0.5),
+        }
+    }
+}
+
+/// The whole reproduction: every scenario, the landscape, the target.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    pub budget: Budget,
+    /// The paper scenarios in the order of `paper_scenarios`, then the variants.
+    pub scenarios: Vec<ScenarioOutcome>,
+    /// Landscape over the enlarged interval of the first enlarged scenario.
+    pub landscape: Landscape,
+    /// Sample times (s) and target response w_mid (m) of the reference design (Fig. 2).
+    pub times: Vec<f64>,
+    pub target: Vec<f64>,
+    pub wall_total_s: f64,
+}
+
+/// The eight paper scenarios (`experiments/paper/`), in the paper's order.
+pub const PAPER_SCENARIOS: [&str; 8] = [
+    "reduced-10x50",
+    "reduced-10x250",
+    "reduced-20x50",
+    "reduced-20x250",
+    "enlarged-10x50",
+    "enlarged-10x250",
+    "enlarged-20x50",
+    "enlarged-20x250",
+];
+
+/// The [30, 80] mm variants of the enlarged scenarios (`experiments/paper/variants/`).
+pub const VARIANT_SCENARIOS: [&str; 4] = [
+    "enlarged30-10x50",
+    "enlarged30-10x250",
+    "enlarged30-20x50",
+    "enlarged30-20x250",
+];
+
+/// Run every scenario under `experiments_dir` (= `experiments/paper`), then the landscape.
+/// `progress(name)` is called before each scenario.
+pub fn reproduce(
+    experiments_dir: &Path,
+    budget: &Budget,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Reproduction, ExperimentError> {
+    let start = Instant::now();
+    let files = PAPER_SCENARIOS
+        .iter()
+        .map(|n| experiments_dir.join(format!("{n}.toml")))
+        .chain(
+            VARIANT_SCENARIOS
+                .iter()
+                .map(|n| experiments_dir.join("variants").join(format!("{n}.toml"))),
+        );
+    let mut scenarios = Vec::new();
+    for f in files {
+        progress(&f.file_stem().unwrap_or_default().to_string_lossy());
+        scenarios.push(run_scenario(&f, budget, &mut NoopObserver)?);
+    }
+    progress("landscape");
+    let enlarged = &scenarios[4];
+    let landscape = landscape(
+        &enlarged.seeded.rig,
+        enlarged.experiment.bounds(),
+        enlarged.experiment.reference(),
+        budget.landscape,
+    )?;
+    let (times, target) = (
+        enlarged.seeded.times.clone(),
+        enlarged.seeded.target.clone(),
+    );
+    Ok(Reproduction {
+        budget: *budget,
+        scenarios,
+        landscape,
+        times,
+        target,
+        wall_total_s: start.elapsed().as_secs_f64(),
+    })
+}
