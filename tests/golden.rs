@@ -1,0 +1,125 @@
+//! Golden snapshots (issue 4) under `golden/snapshots/`, reviewed as diffs.
+//!
+//! If one of these fails after an intended change: run `make golden` to re-mint the
+//! snapshots, then review every changed `.snap` file with `git diff golden/` (or
+//! `cargo insta review` before blessing) and commit them with the change that moved them.
+//! Rounding: lengths to 6 significant digits (0.1 um), errors to 4.
+use flexcrank::experiment::study::{
+    self, Budget, RobustnessSummary, PAPER_SCENARIOS, VARIANT_SCENARIOS,
+};
+use flexcrank::experiment::{synth, LoadedExperiment};
+use flexcrank::ga::NoopObserver;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sig(v: f64, digits: usize) -> String {
+    format!("{v:.*e}", digits - 1)
+}
+
+fn scenario_files() -> Vec<PathBuf> {
+    let dir = root().join("experiments/paper");
+    PAPER_SCENARIOS
+        .iter()
+        .map(|n| dir.join(format!("{n}.toml")))
+        .chain(
+            VARIANT_SCENARIOS
+                .iter()
+                .map(|n| dir.join("variants").join(format!("{n}.toml"))),
+        )
+        .collect()
+}
+
+macro_rules! golden {
+    ($name:expr, $text:expr) => {
+        insta::with_settings!({
+            snapshot_path => "../golden/snapshots",
+            prepend_module_to_snapshot => false,
+            info => &"re-mint with `make golden`, review with `git diff golden/`",
+        }, {
+            insta::assert_snapshot!($name, $text);
+        })
+    };
+}
+
+#[test]
+fn scenario_summaries() {
+    for f in scenario_files() {
+        let exp = LoadedExperiment::load(&f, &[]).unwrap();
+        let r = synth::run(&exp, exp.experiment.seed, &mut NoopObserver).unwrap();
+        let e = &exp.experiment;
+        let text = format!(
+            "scenario: {}\nseed: {}\ngenerations: {}\nbest_l1_mm: {}\nbest_l2_mm: {}\nbest_error_m: {}\nconvergence_generation: {}\nevaluations: {}\ncache_hits: {}\npenalised: {}\n",
+            e.name,
+            r.seed,
+            e.ga.generations,
+            sig(r.ga.best_chromosome[0] * 1e3, 6),
+            sig(r.ga.best_chromosome[1] * 1e3, 6),
+            sig(r.ga.best_cost, 4),
+            r.ga.convergence_generation,
+            r.ga.totals.evaluations,
+            r.ga.totals.cache_hits,
+            r.ga.totals.penalised,
+        );
+        golden!(format!("scenario_{}", e.name), text);
+    }
+}
+
+#[test]
+fn robustness_table_100_seeds() {
+    let budget = Budget::default();
+    let mut text = String::from(
+        "scenario | seeds | median error (m) | IQR (m) | within 1 mm | median conv. gen. | median evals\n",
+    );
+    for f in scenario_files().iter().take(PAPER_SCENARIOS.len()) {
+        let s = study::run_scenario(Path::new(f), &budget, &mut NoopObserver).unwrap();
+        let r = RobustnessSummary::new(&s.robustness);
+        text.push_str(&format!(
+            "{} | {} | {} | [{}, {}] | {:.2} | {} | {}\n",
+            s.experiment.name,
+            r.seeds,
+            sig(r.median_error_m, 4),
+            sig(r.q1_error_m, 4),
+            sig(r.q3_error_m, 4),
+            r.success_fraction,
+            r.median_convergence_generation,
+            r.median_evaluations
+        ));
+    }
+    golden!("robustness_100_seeds", text);
+}
+
+#[test]
+fn target_response_digest() {
+    let exp =
+        LoadedExperiment::load(&root().join("experiments/paper/reduced-20x250.toml"), &[]).unwrap();
+    let (_, problem) = synth::problem_for(&exp).unwrap();
+    let w = problem.target();
+    let rms = (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt();
+    let (imax, wmax) =
+        w.iter().enumerate().fold(
+            (0, 0.0f64),
+            |a, (i, &v)| if v.abs() > a.1.abs() { (i, v) } else { a },
+        );
+    // FNV-1a over the values rounded to 9 significant digits
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in w {
+        for b in sig(*v, 9).bytes() {
+            hash = (hash ^ b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    let times = problem.times();
+    let text = format!(
+        "samples: {}\nrms_m: {}\nmax_abs_m: {} at t = {} s\nw(0.025 s): {}\nw(0.05 s): {}\nw(0.1 s): {}\nfnv1a_9sig: {hash:016x}\n",
+        w.len(),
+        sig(rms, 6),
+        sig(wmax, 6),
+        times[imax],
+        sig(w[250], 6),
+        sig(w[500], 6),
+        sig(w[1000], 6),
+    );
+    golden!("target_digest", text);
+}
