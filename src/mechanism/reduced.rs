@@ -23,15 +23,14 @@ pub struct Reduced<const N: usize, const S: usize> {
     omega: f64,
     theta0: f64,
     gravity: f64,
-    me_inv: SMatrix<f64, N, N>,
-    me: SMatrix<f64, N, N>,
+    /// Everything below is pre-multiplied by Me^-1 (the accelerations need nothing else).
     k: SMatrix<f64, N, N>,
-    /// Me^-1 D.
-    damp_scaled: SMatrix<f64, N, N>,
+    /// Me^-1 D, `None` without damping.
+    damp: Option<SMatrix<f64, N, N>>,
     b: SVector<f64, N>,
     sv: SVector<f64, N>,
-    mid: SVector<f64, N>,
     geometric: Option<([SMatrix<f64, N, N>; 3], AxialLoad)>,
+    mid: SVector<f64, N>,
 }
 
 fn fixed<const N: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, N, N> {
@@ -50,33 +49,27 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
             S == 2 * N && N == sh.dofs() && !sh.axial && mech.driven,
             "reduced model misuse"
         );
-        let me = fixed::<N>(&sh.mass);
+        let me_inv = fixed::<N>(&sh.mass)
+            .try_inverse()
+            .expect("lateral mass matrix is diagonal positive");
         let geometric = mech.geometric_stiffening.then(|| {
             (
-                [
-                    fixed::<N>(&sh.geometric[0]),
-                    fixed::<N>(&sh.geometric[1]),
-                    fixed::<N>(&sh.geometric[2]),
-                ],
+                [0, 1, 2].map(|j| me_inv * fixed::<N>(&sh.geometric[j])),
                 mech.axial_load(),
             )
         });
-        let me_inv = me
-            .try_inverse()
-            .expect("lateral mass matrix is diagonal positive");
+        let damp = me_inv * fixed::<N>(&mech.damping);
         Self {
             sc: mech.slider_crank(),
             omega: mech.omega,
             theta0: mech.theta0,
             gravity: mech.gravity,
-            me_inv,
-            me,
-            k: fixed::<N>(&sh.stiffness),
-            damp_scaled: me_inv * fixed::<N>(&mech.damping),
-            b: fixed_vec::<N>(&sh.b),
-            sv: fixed_vec::<N>(&sh.sv),
-            mid: fixed_vec::<N>(&sh.mid_weights),
+            k: me_inv * fixed::<N>(&sh.stiffness),
+            damp: (damp.amax() > 0.0).then_some(damp),
+            b: me_inv * fixed_vec::<N>(&sh.b),
+            sv: me_inv * fixed_vec::<N>(&sh.sv),
             geometric,
+            mid: fixed_vec::<N>(&sh.mid_weights),
         }
     }
 
@@ -92,15 +85,15 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     pub fn coefficients(&self, kin: &RigidState) -> Coefficients<N> {
         // sin(th1 - th2) = s1 c2 - c1 s2
         let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
-        let mut k = self.k - self.me * (kin.dth2 * kin.dth2);
+        let mut k = self.k - SMatrix::<f64, N, N>::from_diagonal_element(kin.dth2 * kin.dth2);
         if let Some((g, load)) = &self.geometric {
             let [n0, n1, n2] = load.coefficients(kin);
             k += g[0] * n0 + g[1] * n1 + g[2] * n2;
         }
         let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
         Coefficients {
-            force: self.me_inv * (self.b * drive - self.sv * kin.ddth2),
-            stiffness: self.me_inv * k,
+            force: self.b * drive - self.sv * kin.ddth2,
+            stiffness: k,
         }
     }
 
@@ -112,7 +105,10 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         q: &SVector<f64, N>,
         qd: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        c.force - c.stiffness * q - self.damp_scaled * qd
+        match &self.damp {
+            Some(d) => c.force - c.stiffness * q - d * qd,
+            None => c.force - c.stiffness * q,
+        }
     }
 
     /// Coefficients on the uniform grid t_k = k dt, k = 0..=count, with the crank angle's
