@@ -183,6 +183,63 @@ fn run_synth(
     Ok(())
 }
 
+/// Progress of `reproduce`: an indicatif bar on a terminal, one line per scenario otherwise.
+struct StudyBar {
+    bar: Option<indicatif::ProgressBar>,
+    start: std::time::Instant,
+}
+
+impl StudyBar {
+    fn new(total_runs: u64) -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(total_runs);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:40}] {pos}/{len} runs {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        Self {
+            bar,
+            start: std::time::Instant::now(),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl study::StudyProgress for StudyBar {
+    fn scenario(&self, name: &str, index: usize, total: usize, seeds: u64) {
+        match &self.bar {
+            Some(b) => b.set_message(format!("{name} ({}/{total})", index + 1)),
+            None => eprintln!(
+                "[{:6.1} s] scenario {}/{total}: {name} (seeded run + {seeds} seeds)",
+                self.start.elapsed().as_secs_f64(),
+                index + 1
+            ),
+        }
+    }
+    fn seed_done(&self) {
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        }
+    }
+    fn landscape(&self) {
+        match &self.bar {
+            Some(b) => b.set_message("landscape"),
+            None => eprintln!("[{:6.1} s] landscape", self.start.elapsed().as_secs_f64()),
+        }
+    }
+}
+
 fn run_reproduce(
     experiments: PathBuf,
     out_dir: PathBuf,
@@ -201,10 +258,11 @@ fn run_reproduce(
         landscape: (landscape[0], landscape[1]),
     };
     let start = std::time::Instant::now();
-    let rep = study::reproduce(&experiments, &budget, &mut |name| {
-        eprintln!("[{:6.1} s] {name}", start.elapsed().as_secs_f64())
-    })
-    .map_err(input)?;
+    let progress = StudyBar::new(
+        (study::PAPER_SCENARIOS.len() + study::VARIANT_SCENARIOS.len()) as u64 * seeds,
+    );
+    let rep = study::reproduce(&experiments, &budget, &progress).map_err(input)?;
+    progress.finish();
     output::write_reproduction(&out_dir, &rep)
         .with_context(|| format!("cannot write results into {}", out_dir.display()))?;
     eprintln!(

@@ -150,11 +150,35 @@ pub fn paper_check(exp: &Experiment, problem: &LengthIdentification) -> Option<P
     })
 }
 
+/// Progress of a reproduction (called from worker threads; never affects results).
+pub trait StudyProgress: Sync {
+    /// Scenario `index` of `total` starts, with `seeds` robustness runs.
+    fn scenario(&self, _name: &str, _index: usize, _total: usize, _seeds: u64) {}
+    /// One robustness run finished.
+    fn seed_done(&self) {}
+    /// The landscape starts.
+    fn landscape(&self) {}
+}
+
+/// No progress reporting.
+pub struct Silent;
+impl StudyProgress for Silent {}
+
 /// Run one scenario: its seeded run, then the robustness study (seeds in parallel).
 pub fn run_scenario(
     path: &Path,
     budget: &Budget,
     observer: &mut dyn Observer,
+) -> Result<ScenarioOutcome, ExperimentError> {
+    run_scenario_with(path, budget, observer, &Silent)
+}
+
+/// [`run_scenario`] reporting each finished seed to `progress`.
+pub fn run_scenario_with(
+    path: &Path,
+    budget: &Budget,
+    observer: &mut dyn Observer,
+    progress: &dyn StudyProgress,
 ) -> Result<ScenarioOutcome, ExperimentError> {
     let exp = capped(LoadedExperiment::load(path, &[])?, budget);
     let (rig, problem) = synth::problem_for(&exp)?;
@@ -166,8 +190,10 @@ pub fn run_scenario(
     let robustness = (0..budget.seeds)
         .into_par_iter()
         .map(|seed| {
-            synth::run_with(&exp, &rig, &problem, seed, &mut NoopObserver)
-                .map(|r| seed_outcome(seed, reference, &r.ga))
+            let outcome = synth::run_with(&exp, &rig, &problem, seed, &mut NoopObserver)
+                .map(|r| seed_outcome(seed, reference, &r.ga));
+            progress.seed_done();
+            outcome
         })
         .collect::<Result<Vec<_>, _>>()?;
     let wall_robustness_s = start.elapsed().as_secs_f64();
@@ -293,27 +319,28 @@ pub const VARIANT_SCENARIOS: [&str; 4] = [
 ];
 
 /// Run every scenario under `experiments_dir` (= `experiments/paper`), then the landscape.
-/// `progress(name)` is called before each scenario.
 pub fn reproduce(
     experiments_dir: &Path,
     budget: &Budget,
-    progress: &mut dyn FnMut(&str),
+    progress: &dyn StudyProgress,
 ) -> Result<Reproduction, ExperimentError> {
     let start = Instant::now();
-    let files = PAPER_SCENARIOS
+    let files: Vec<PathBuf> = PAPER_SCENARIOS
         .iter()
         .map(|n| experiments_dir.join(format!("{n}.toml")))
         .chain(
             VARIANT_SCENARIOS
                 .iter()
                 .map(|n| experiments_dir.join("variants").join(format!("{n}.toml"))),
-        );
+        )
+        .collect();
     let mut scenarios = Vec::new();
-    for f in files {
-        progress(&f.file_stem().unwrap_or_default().to_string_lossy());
-        scenarios.push(run_scenario(&f, budget, &mut NoopObserver)?);
+    for (i, f) in files.iter().enumerate() {
+        let name = f.file_stem().unwrap_or_default().to_string_lossy();
+        progress.scenario(&name, i, files.len(), budget.seeds);
+        scenarios.push(run_scenario_with(f, budget, &mut NoopObserver, progress)?);
     }
-    progress("landscape");
+    progress.landscape();
     let enlarged = &scenarios[4];
     let landscape = landscape(
         &enlarged.seeded.rig,
