@@ -10,6 +10,7 @@ pub mod experiment;
 pub mod ga;
 pub mod integrate;
 pub mod io;
+pub mod linalg;
 pub mod mechanism;
 pub mod problem;
 pub mod report;

@@ -24,6 +24,7 @@ use super::axial_force::AxialLoad;
 use super::kinematics::SliderCrank;
 use super::Mechanism;
 use crate::integrate::OdeSystem;
+use crate::linalg::cholesky_solve;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Augmented model with D generalised coordinates and state size S = 2 D.
@@ -65,6 +66,34 @@ pub struct Augmented<const D: usize, const S: usize> {
 pub struct Solved<const D: usize> {
     pub acc: SVector<f64, D>,
     pub lambda: Vector3<f64>,
+}
+
+/// Sines and cosines of the rigid angles, computed once per evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct Trig {
+    pub s1: f64,
+    pub c1: f64,
+    pub s2: f64,
+    pub c2: f64,
+    /// sin(th1 - th2), cos(th1 - th2).
+    pub s12: f64,
+    pub c12: f64,
+}
+
+impl Trig {
+    #[inline]
+    pub fn new<const D: usize>(p: &SVector<f64, D>) -> Self {
+        let (s1, c1) = p[0].sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        Self {
+            s1,
+            c1,
+            s2,
+            c2,
+            s12: s1 * c2 - c1 * s2,
+            c12: c1 * c2 + s1 * s2,
+        }
+    }
 }
 
 fn embed<const D: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, D, D> {
@@ -147,7 +176,9 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
             if phi.amax() < 1e-15 {
                 break;
             }
-            p += self.solve_with(&p, &SVector::zeros(), &(-phi)).acc;
+            p += self
+                .solve_with(&Trig::new(&p), &p, &SVector::zeros(), &(-phi))
+                .acc;
         }
         let v = self.project_velocity(&p, v);
         (p, v)
@@ -159,7 +190,11 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Mass matrix M(p).
     pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
-        let (s, c) = (p[0] - p[1]).sin_cos();
+        self.mass_matrix_with(&Trig::new(p), p)
+    }
+
+    fn mass_matrix_with(&self, tr: &Trig, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
+        let (s, c) = (tr.s12, tr.c12);
         let aq = self.a.dot(p);
         let bq = self.b.dot(p);
         let mut m = self.m_const;
@@ -190,8 +225,18 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// Generalised forces f(t, p, v): velocity-dependent inertia terms, elastic, damping,
     /// geometric stiffening and gravity (everything but the constraint forces).
     pub fn forces(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
-        let (s, c) = (p[0] - p[1]).sin_cos();
-        let (s2, c2) = p[1].sin_cos();
+        self.forces_with(&Trig::new(p), t, p, v)
+    }
+
+    fn forces_with(
+        &self,
+        tr: &Trig,
+        t: f64,
+        p: &SVector<f64, D>,
+        v: &SVector<f64, D>,
+    ) -> SVector<f64, D> {
+        let (s, c) = (tr.s12, tr.c12);
+        let (s2, c2) = (tr.s2, tr.c2);
         let (w1, w2) = (v[0], v[1]);
         let aq = self.a.dot(p);
         let bq = self.b.dot(p);
@@ -211,7 +256,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
             - (self.a * s2 + self.b * c2) * g;
         f[0] = self.l1 * w2 * w2 * (-s * big_p + c * bq)
             - 2.0 * self.l1 * w2 * (c * aqd + s * bqd)
-            - g * (0.5 * self.m1 + self.m2()) * self.l1 * p[0].cos();
+            - g * (0.5 * self.m1 + self.m2()) * self.l1 * tr.c1;
         f[1] = self.l1 * w1 * w1 * (s * big_p - c * bq)
             - 2.0 * w2 * (self.su.dot(v) + v.dot(&me_q))
             - g * (c2 * big_p - s2 * bq);
@@ -225,8 +270,11 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Constraint Jacobian G (3 x D; the third row is zero for a free crank).
     pub fn jacobian(&self, p: &SVector<f64, D>) -> SMatrix<f64, 3, D> {
-        let (s1, c1) = p[0].sin_cos();
-        let (s2, c2) = p[1].sin_cos();
+        self.jacobian_with(&Trig::new(p), p)
+    }
+
+    fn jacobian_with(&self, tr: &Trig, p: &SVector<f64, D>) -> SMatrix<f64, 3, D> {
+        let (s1, c1, s2, c2) = (tr.s1, tr.c1, tr.s2, tr.c2);
         let len = self.l2 + self.axial_end_value(p);
         let mut g = SMatrix::<f64, 3, D>::zeros();
         g[(0, 0)] = self.l1 * c1;
@@ -246,8 +294,11 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Right-hand side gamma of the acceleration-level constraints G p'' = gamma.
     pub fn gamma(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
-        let (s1, c1) = p[0].sin_cos();
-        let (s2, c2) = p[1].sin_cos();
+        self.gamma_with(&Trig::new(p), p, v)
+    }
+
+    fn gamma_with(&self, tr: &Trig, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
+        let (s1, c1, s2, c2) = (tr.s1, tr.c1, tr.s2, tr.c2);
         let len = self.l2 + self.axial_end_value(p);
         let ud = self.axial_end.map_or(0.0, |i| v[i]);
         let (w1, w2) = (v[0], v[1]);
@@ -288,28 +339,34 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// Returns NaNs if M is not positive definite (the integrator then reports it).
     fn solve_with(
         &self,
+        tr: &Trig,
         p: &SVector<f64, D>,
         f: &SVector<f64, D>,
         gamma: &Vector3<f64>,
     ) -> Solved<D> {
-        let Some(chol) = self.mass_matrix(p).cholesky() else {
+        let g = self.jacobian_with(tr, p);
+        // One factorisation and solve for [G^T | f]: columns 0..3 become M^-1 G^T, column 3
+        // M^-1 f.
+        let mut rhs = SMatrix::<f64, D, 4>::zeros();
+        rhs.fixed_columns_mut::<3>(0).copy_from(&g.transpose());
+        rhs.set_column(3, f);
+        if !cholesky_solve(self.mass_matrix_with(tr, p), &mut rhs) {
             return Solved {
                 acc: SVector::from_element(f64::NAN),
                 lambda: Vector3::from_element(f64::NAN),
             };
-        };
-        let g = self.jacobian(p);
-        let y = chol.solve(&g.transpose()); // M^-1 G^T
-        let z = chol.solve(f);
+        }
+        let y = rhs.fixed_columns::<3>(0);
+        let z = rhs.column(3);
         let mut schur: Matrix3<f64> = g * y;
-        let mut rhs = g * z - gamma;
+        let mut b = g * z - gamma;
         if !self.driven {
             schur[(2, 2)] = 1.0;
-            rhs[2] = 0.0;
+            b[2] = 0.0;
         }
         let lambda = schur
             .cholesky()
-            .map_or(Vector3::from_element(f64::NAN), |c| c.solve(&rhs));
+            .map_or(Vector3::from_element(f64::NAN), |c| c.solve(&b));
         Solved {
             acc: z - y * lambda,
             lambda,
@@ -318,14 +375,17 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Accelerations and multipliers at (t, p, v).
     pub fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
-        self.solve_with(p, &self.forces(t, p, v), &self.gamma(p, v))
+        let tr = Trig::new(p);
+        let f = self.forces_with(&tr, t, p, v);
+        let gamma = self.gamma_with(&tr, p, v);
+        self.solve_with(&tr, p, &f, &gamma)
     }
 
     /// Velocities corrected by an impulse in the mass metric so that G v = nu:
     /// dv = -M^-1 G^T (G M^-1 G^T)^-1 (G v - nu); positions are left as given.
     pub fn project_velocity(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
         let viol = self.velocity_constraints(p, v);
-        let sol = self.solve_with(p, &SVector::zeros(), &(-viol));
+        let sol = self.solve_with(&Trig::new(p), p, &SVector::zeros(), &(-viol));
         // solve_with returns acc = -M^-1 G^T (G M^-1 G^T)^-1 (viol): exactly dv.
         v + sol.acc
     }
