@@ -11,12 +11,11 @@ use flexcrank::experiment::{synth, LoadedExperiment};
 use flexcrank::ga::NoopObserver;
 use std::path::{Path, PathBuf};
 
+mod common;
+use common::{sig, summary_text};
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn sig(v: f64, digits: usize) -> String {
-    format!("{v:.*e}", digits - 1)
 }
 
 fn scenario_files() -> Vec<PathBuf> {
@@ -32,37 +31,13 @@ fn scenario_files() -> Vec<PathBuf> {
         .collect()
 }
 
-macro_rules! golden {
-    ($name:expr, $text:expr) => {
-        insta::with_settings!({
-            snapshot_path => "../golden/snapshots",
-            prepend_module_to_snapshot => false,
-            info => &"re-mint with `make golden`, review with `git diff golden/`",
-        }, {
-            insta::assert_snapshot!($name, $text);
-        })
-    };
-}
-
 #[test]
 fn scenario_summaries() {
     for f in scenario_files() {
         let exp = LoadedExperiment::load(&f, &[]).unwrap();
         let r = synth::run(&exp, exp.experiment.seed, &mut NoopObserver).unwrap();
         let e = &exp.experiment;
-        let text = format!(
-            "scenario: {}\nseed: {}\ngenerations: {}\nbest_l1_mm: {}\nbest_l2_mm: {}\nbest_error_m: {}\nconvergence_generation: {}\nevaluations: {}\ncache_hits: {}\npenalised: {}\n",
-            e.name,
-            r.seed,
-            e.ga.generations,
-            sig(r.ga.best_chromosome[0] * 1e3, 6),
-            sig(r.ga.best_chromosome[1] * 1e3, 6),
-            sig(r.ga.best_cost, 4),
-            r.ga.convergence_generation,
-            r.ga.totals.evaluations,
-            r.ga.totals.cache_hits,
-            r.ga.totals.penalised,
-        );
+        let text = summary_text(e, &r);
         golden!(format!("scenario_{}", e.name), text);
     }
 }

@@ -116,12 +116,7 @@ fn results_are_byte_identical_across_thread_counts() {
     );
 }
 
-/// Round to `digits` significant digits for snapshots.
-fn sig(v: f64, digits: usize) -> String {
-    format!("{v:.*e}", digits - 1)
-}
-
-/// Test 5: snapshot of a small run's summary (floats to 6 significant digits).
+/// Test 5: snapshot of a small run's summary (lengths to 6 significant digits, error to 4).
 #[test]
 fn small_run_summary_snapshot() {
     let exp = LoadedExperiment::load(
@@ -130,19 +125,6 @@ fn small_run_summary_snapshot() {
     )
     .unwrap();
     let r = synth::run(&exp, exp.experiment.seed, &mut NoopObserver).unwrap();
-    let text = format!(
-        "experiment: {}\nseed: {}\nbest_l1_mm: {}\nbest_l2_mm: {}\nbest_error_m: {}\nconvergence_generation: {}\nevaluations: {}\ncache_hits: {}\npenalised: {}\n",
-        exp.experiment.name,
-        r.seed,
-        sig(r.ga.best_chromosome[0] * 1e3, 6),
-        sig(r.ga.best_chromosome[1] * 1e3, 6),
-        sig(r.ga.best_cost, 6),
-        r.ga.convergence_generation,
-        r.ga.totals.evaluations,
-        r.ga.totals.cache_hits,
-        r.ga.totals.penalised,
-    );
-    insta::with_settings!({snapshot_path => "../golden/snapshots", prepend_module_to_snapshot => false}, {
-        insta::assert_snapshot!("synth_reduced_10x20_summary", text);
-    });
+    let text = common::summary_text(&exp.experiment, &r);
+    golden!("synth_reduced_10x20_summary", text);
 }

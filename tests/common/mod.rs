@@ -38,3 +38,42 @@ pub fn mescd(y: &[f64]) -> f64 {
         .map(|(r, v)| -((v - r).abs() / (1.0 + r.abs())).log10())
         .fold(f64::INFINITY, f64::min)
 }
+
+/// Round to `digits` significant digits (snapshot text).
+pub fn sig(v: f64, digits: usize) -> String {
+    format!("{v:.*e}", digits - 1)
+}
+
+/// Snapshot text of a synthesis run: lengths to 6 significant digits (0.1 um), error to 4.
+pub fn summary_text(
+    exp: &flexcrank::experiment::Experiment,
+    r: &flexcrank::experiment::synth::SynthResult,
+) -> String {
+    format!(
+        "scenario: {}\nseed: {}\ngenerations: {}\nbest_l1_mm: {}\nbest_l2_mm: {}\nbest_error_m: {}\nconvergence_generation: {}\nevaluations: {}\ncache_hits: {}\npenalised: {}\n",
+        exp.name,
+        r.seed,
+        exp.ga.generations,
+        sig(r.ga.best_chromosome[0] * 1e3, 6),
+        sig(r.ga.best_chromosome[1] * 1e3, 6),
+        sig(r.ga.best_cost, 4),
+        r.ga.convergence_generation,
+        r.ga.totals.evaluations,
+        r.ga.totals.cache_hits,
+        r.ga.totals.penalised,
+    )
+}
+
+/// Assert a snapshot stored under `golden/snapshots/`.
+#[macro_export]
+macro_rules! golden {
+    ($name:expr, $text:expr) => {
+        insta::with_settings!({
+            snapshot_path => "../golden/snapshots",
+            prepend_module_to_snapshot => false,
+            info => &"re-mint with `make golden`, review with `git diff golden/`",
+        }, {
+            insta::assert_snapshot!($name, $text);
+        })
+    };
+}
