@@ -1,9 +1,15 @@
-//! Report layer: figures (and, later, tables) built from experiment outputs.
+//! Report layer: figures and the results report built from experiment outputs.
 //!
 //! [`plot`] draws PNG figures from plain data structures (SI values in, axis
 //! labels state the units). It knows nothing about the GA or the simulator.
+//! [`figures`], [`claims`] and [`markdown`] turn a
+//! [`Reproduction`](crate::experiment::study::Reproduction) into `figures/*.png`,
+//! `claims.json` and `REPORT.md` ([`write_report`]).
 //! Every file is written atomically with [`write_atomic`].
 
+pub mod claims;
+pub mod figures;
+pub mod markdown;
 pub mod plot;
 mod style;
 mod ticks;
@@ -14,6 +20,8 @@ pub use plot::{
 };
 pub use style::{palette_color, viridis, PALETTE};
 
+use crate::experiment::study::Reproduction;
+pub use figures::FigureFile;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -91,4 +99,48 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
         return Err(io_err(source));
     }
     Ok(())
+}
+
+/// What [`write_report`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportFiles {
+    /// `REPORT.md`.
+    pub report: PathBuf,
+    /// `claims.json`: thresholds, verdicts, calibration and robustness statistics.
+    pub claims: PathBuf,
+    /// `figures/*.png` with their pixel sizes, in the report's order.
+    pub figures: Vec<FigureFile>,
+}
+
+/// Write the reproduction report under `dir` (normally `results/`): `figures/*.png`,
+/// `claims.json` and `REPORT.md`, each atomically. Deterministic: equal reproductions
+/// give equal figure and `claims.json` bytes, and equal `REPORT.md` bytes above its
+/// Timing section ([`markdown::TIMING_HEADING`]), the only place with wall times.
+pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, ReportError> {
+    let fig_dir = dir.join("figures");
+    fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
+        path: fig_dir.clone(),
+        source,
+    })?;
+    let start = std::time::Instant::now();
+    let figures = figures::write_figures(&fig_dir, rep)?;
+    let figures_wall_s = start.elapsed().as_secs_f64();
+    let runs = claims::runs_of(rep);
+    let verdicts = claims::evaluate(claims::Runs::new(&runs));
+    let calibration = claims::calibration(rep);
+    let claims_path = dir.join("claims.json");
+    let json = serde_json::to_vec_pretty(&claims::ClaimsFile::new(rep, &verdicts, &calibration))
+        .map_err(|e| ReportError::InvalidData {
+            path: claims_path.clone(),
+            reason: e.to_string(),
+        })?;
+    write_atomic(&claims_path, &json)?;
+    let report = dir.join("REPORT.md");
+    let text = markdown::render(rep, &figures, &verdicts, &calibration, figures_wall_s);
+    write_atomic(&report, text.as_bytes())?;
+    Ok(ReportFiles {
+        report,
+        claims: claims_path,
+        figures,
+    })
 }

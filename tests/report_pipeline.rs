@@ -1,0 +1,261 @@
+//! Report pipeline end to end on a reduced budget (issue 4): reproduce -> write_report;
+//! every figure decodes as a PNG of its listed size, REPORT.md has a row for every
+//! scenario and a verdict for every claim, and the output is deterministic.
+//!
+//! `FLEXCRANK_REPORT_OUT=dir cargo test --release --test report_pipeline -- --ignored`
+//! writes a full-budget report (100 seeds, or `FLEXCRANK_REPORT_SEEDS`) into `dir`.
+
+use flexcrank::experiment::study::{
+    reproduce, Budget, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
+};
+use flexcrank::report::markdown::TIMING_HEADING;
+use flexcrank::report::{write_report, ReportFiles};
+use std::fs;
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn small() -> &'static Reproduction {
+    static REP: OnceLock<Reproduction> = OnceLock::new();
+    REP.get_or_init(|| {
+        reproduce(
+            Path::new("experiments/paper"),
+            &Budget {
+                seeds: 2,
+                max_generations: Some(5),
+                landscape: (9, 7),
+            },
+            &mut |_| {},
+        )
+        .expect("reduced-budget reproduction runs")
+    })
+}
+
+fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = fs::File::open(path).expect("PNG file exists");
+    let mut reader = png::Decoder::new(file)
+        .read_info()
+        .expect("valid PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("valid PNG data");
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn above_timing(text: &str) -> &str {
+    let i = text
+        .find(TIMING_HEADING)
+        .expect("REPORT.md has a Timing section");
+    &text[..i]
+}
+
+fn no_tmp_files(dir: &Path) {
+    for d in [dir.to_path_buf(), dir.join("figures")] {
+        for e in fs::read_dir(&d).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!name.ends_with(".tmp"), "temporary file left: {name}");
+        }
+    }
+}
+
+fn check(files: &ReportFiles, dir: &Path) {
+    // The expected figures.
+    let names: Vec<&str> = files.figures.iter().map(|f| f.name.as_str()).collect();
+    for want in [
+        "fig02_target.png",
+        "fig05_reduced-10x50_error.png",
+        "fig06_reduced-10x50_response.png",
+        "fig07_reduced-10x250_error.png",
+        "fig08_reduced-10x250_response.png",
+        "fig09_reduced-20x50_error.png",
+        "fig10_reduced-20x250_error.png",
+        "fig11_enlarged-10x50_error.png",
+        "fig12_enlarged-10x250_error.png",
+        "fig13_enlarged-20x50_error.png",
+        "fig14_enlarged-20x250_error.png",
+        "fig15_enlarged-250_responses.png",
+        "fig16_landscape.png",
+        "fig16b_landscape_zoom.png",
+        "fig17_robustness.png",
+        "fig18_robustness_deviation.png",
+    ] {
+        assert!(names.contains(&want), "missing figure {want}: {names:?}");
+    }
+    for f in &files.figures {
+        assert!(
+            f.path.starts_with(dir.join("figures")),
+            "{}",
+            f.path.display()
+        );
+        let (w, h, px) = decode(&f.path);
+        assert_eq!((w, h), (f.width, f.height), "{}", f.name);
+        assert!(
+            px.chunks(3).any(|p| p != &px[..3]),
+            "{}: a blank image",
+            f.name
+        );
+    }
+    assert_eq!(files.report, dir.join("REPORT.md"));
+    let text = fs::read_to_string(&files.report).unwrap();
+
+    let bad = text
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .find(|w| ["NaN", "inf"].contains(w));
+    assert!(bad.is_none(), "unformatted number {bad:?} in REPORT.md");
+    // A table row for every one of the 12 scenarios in sections 2 and 3.
+    for name in PAPER_SCENARIOS.iter().chain(VARIANT_SCENARIOS.iter()) {
+        let rows = text
+            .lines()
+            .filter(|l| {
+                l.strip_prefix(&format!("| {name}"))
+                    .is_some_and(|rest| rest.starts_with(' '))
+            })
+            .count();
+        assert!(rows >= 2, "{name}: {rows} table rows");
+    }
+    // A verdict line for each claim.
+    for id in ["C1", "C2", "C3", "C4", "C5"] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("- **{id}:")))
+            .unwrap_or_else(|| panic!("no verdict line for {id}"));
+        assert!(line.contains("Verdict: **"), "{line}");
+    }
+    // Every figure embedded with a relative link.
+    for f in &files.figures {
+        assert!(
+            text.contains(&format!("](figures/{})", f.name)),
+            "{} not embedded",
+            f.name
+        );
+    }
+    // Sections in order, Timing last, no wall times above it.
+    let mut at = 0;
+    for h in [
+        "## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.",
+    ] {
+        let i = text[at..]
+            .find(&format!("\n{h}"))
+            .unwrap_or_else(|| panic!("section {h} missing or out of order"))
+            + at;
+        at = i + 1;
+    }
+    let after = &text[text.find(TIMING_HEADING).unwrap() + TIMING_HEADING.len()..];
+    assert!(!after.contains("\n## "), "Timing is not the last section");
+
+    // claims.json parses and carries every claim.
+    let json: serde_json::Value =
+        serde_json::from_slice(&fs::read(&files.claims).unwrap()).unwrap();
+    let claims = json["claims"].as_array().unwrap();
+    assert_eq!(
+        claims.len(),
+        8,
+        "C1, C2, and C3-C5 for both enlarged readings"
+    );
+    assert!(json["thresholds"]["c5_alpha"].as_f64().is_some());
+    no_tmp_files(dir);
+}
+
+#[test]
+fn report_from_a_reduced_budget_is_complete_and_deterministic() {
+    let start = std::time::Instant::now();
+    let rep = small();
+    assert_eq!(rep.scenarios.len(), 12);
+    let elapsed = start.elapsed().as_secs_f64();
+    assert!(
+        elapsed < 60.0,
+        "reduced-budget reproduction took {elapsed} s"
+    );
+
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    if let Ok(keep) = std::env::var("FLEXCRANK_REPORT_SMALL_OUT") {
+        write_report(Path::new(&keep), rep).unwrap();
+    }
+    let fa = write_report(&a, rep).unwrap();
+    check(&fa, &a);
+    let fb = write_report(&b, rep).unwrap();
+    check(&fb, &b);
+
+    let ta = fs::read_to_string(&fa.report).unwrap();
+    let tb = fs::read_to_string(&fb.report).unwrap();
+    assert_eq!(above_timing(&ta), above_timing(&tb));
+    assert_eq!(fs::read(&fa.claims).unwrap(), fs::read(&fb.claims).unwrap());
+    assert_eq!(fa.figures.len(), fb.figures.len());
+    for (x, y) in fa.figures.iter().zip(&fb.figures) {
+        assert_eq!(x.name, y.name);
+        assert_eq!(
+            fs::read(&x.path).unwrap(),
+            fs::read(&y.path).unwrap(),
+            "{} differs",
+            x.name
+        );
+    }
+
+    // Rewriting into the same folder overwrites cleanly.
+    let again = write_report(&a, rep).unwrap();
+    assert_eq!(again.figures, fa.figures);
+    check(&again, &a);
+}
+
+#[test]
+fn a_second_reproduction_gives_the_same_report() {
+    let first = small();
+    let second = reproduce(Path::new("experiments/paper"), &first.budget, &mut |_| {}).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let fa = write_report(&tmp.path().join("a"), first).unwrap();
+    let fb = write_report(&tmp.path().join("b"), &second).unwrap();
+    let ta = fs::read_to_string(&fa.report).unwrap();
+    let tb = fs::read_to_string(&fb.report).unwrap();
+    assert_eq!(above_timing(&ta), above_timing(&tb));
+    for (x, y) in fa.figures.iter().zip(&fb.figures) {
+        assert_eq!(
+            fs::read(&x.path).unwrap(),
+            fs::read(&y.path).unwrap(),
+            "{}",
+            x.name
+        );
+    }
+}
+
+#[test]
+fn a_missing_output_folder_is_created_and_a_file_in_the_way_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let deep = tmp.path().join("x").join("results");
+    write_report(&deep, small()).unwrap();
+    assert!(deep.join("REPORT.md").is_file());
+    let blocked = tmp.path().join("blocked");
+    fs::write(&blocked, b"not a folder").unwrap();
+    let err = write_report(&blocked, small()).unwrap_err();
+    assert!(
+        err.path().starts_with(&blocked),
+        "error names the path: {err}"
+    );
+}
+
+#[test]
+#[ignore = "full budget; set FLEXCRANK_REPORT_OUT"]
+fn full_report() {
+    let Ok(out) = std::env::var("FLEXCRANK_REPORT_OUT") else {
+        return;
+    };
+    let seeds = std::env::var("FLEXCRANK_REPORT_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
+    let rep = reproduce(
+        Path::new("experiments/paper"),
+        &Budget {
+            seeds,
+            ..Budget::default()
+        },
+        &mut |n| eprintln!("{n}"),
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let files = write_report(Path::new(&out), &rep).unwrap();
+    eprintln!(
+        "report: {} figures in {:.2} s",
+        files.figures.len(),
+        start.elapsed().as_secs_f64()
+    );
+}
