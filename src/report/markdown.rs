@@ -48,6 +48,11 @@ fn num(x: f64) -> String {
     format!("{x}")
 }
 
+/// A grid coordinate, rounded to 1e-6 ("55", not "55.00000000000001").
+fn short(x: f64) -> String {
+    num((x * 1e6).round() / 1e6)
+}
+
 /// A paper error as written ("1.40904e-3").
 fn paper_num(x: f64) -> String {
     format!("{x:e}")
@@ -395,7 +400,10 @@ fn section_scenarios(out: &mut String, rep: &Reproduction, cal: &Calibration) {
     let _ = writeln!(out, "### Our error at the paper's designs (calibration)\n");
     let _ = writeln!(
         out,
-        "The paper's designs evaluated on our rig. The rig's crank speed (300 rad/s) is our assumption, chosen so that these errors come out near the paper's; the table re-checks that choice. The [30, 80] mm variants repeat the same designs and are left out.\n"
+        "The paper's designs evaluated on our rig. The rig's crank speed ({} rad/s) is our assumption, chosen so that these errors come out near the paper's; the table re-checks that choice. The [30, 80] mm variants repeat the same designs and are left out.\n",
+        rep.scenarios
+            .first()
+            .map_or("?".into(), |s| num(s.seeded.rig.drive.omega))
     );
     let rows: Vec<Vec<String>> = cal
         .rows
@@ -624,6 +632,9 @@ fn section_diagnostic(out: &mut String, rep: &Reproduction) {
     for f in &facts {
         let _ = writeln!(out, "{f}");
     }
+    if let Some(words) = enlarged_start_words(rep) {
+        let _ = writeln!(out, "{words}");
+    }
     if !worse.is_empty() {
         let _ = writeln!(
             out,
@@ -634,6 +645,69 @@ fn section_diagnostic(out: &mut String, rep: &Reproduction) {
         );
     }
     out.push('\n');
+}
+
+/// Error (m) on the landscape grid point nearest to (l1, l2) mm.
+fn landscape_at(rep: &Reproduction, l1: f64, l2: f64) -> Option<(f64, f64, f64)> {
+    let l = &rep.landscape;
+    let nearest = |g: &[f64], v: f64| {
+        g.iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - v).abs().total_cmp(&(b.1 - v).abs()))
+            .map(|(i, _)| i)
+    };
+    let (i1, i2) = (nearest(&l.l1_mm, l1)?, nearest(&l.l2_mm, l2)?);
+    let e = *l.error_m.get(i2 * l.l1_mm.len() + i1)?;
+    Some((l.l1_mm[i1], l.l2_mm[i2], e))
+}
+
+/// Why the enlarged interval is easy under our model: where its best initial chromosome
+/// lies, and how much more the error depends on l2 than on l1.
+fn enlarged_start_words(rep: &Reproduction) -> Option<String> {
+    let s = rep
+        .scenarios
+        .iter()
+        .filter(|s| s.experiment.name.starts_with("enlarged-"))
+        .max_by_key(|s| chromosomes(&s.experiment))?;
+    let pc = s.paper_check.as_ref()?;
+    let Population::Explicit { chromosomes_mm, .. } = &s.experiment.population else {
+        return None;
+    };
+    let c = chromosomes_mm.get(pc.best_initial)?;
+    let r = s.experiment.reference_mm;
+    let step = 5.0;
+    let sensitivity = match (
+        landscape_at(rep, r[0] + step, r[1]),
+        landscape_at(rep, r[0], r[1] + step),
+    ) {
+        (Some((a1, a2, ea)), Some((b1, b2, eb)))
+            if (a1 - r[0]).abs() >= step / 2.0
+                && (b2 - r[1]).abs() >= step / 2.0
+                && ea.is_finite()
+                && eb.is_finite() =>
+        {
+            format!(
+                " The error depends {} on l2 than on l1: on the landscape grid it is {} m at ({}, {}) mm and {} m at ({}, {}) mm.",
+                if eb > ea { "more" } else { "less" },
+                sci(ea),
+                short(a1),
+                short(a2),
+                sci(eb),
+                short(b1),
+                short(b2)
+            )
+        }
+        _ => String::new(),
+    };
+    Some(format!(
+        "- On the enlarged interval the best initial chromosome under our model is C{} ({}, {}) mm: its l2 is {} mm from the reference, its l1 {} mm.{sensitivity} Crossover passes C{}'s l2 to the children, after which the GA mostly moves along l1 (paths in Figs. 16 and 16b).",
+        pc.best_initial + 1,
+        num(c[0]),
+        num(c[1]),
+        mm2((c[1] - r[1]).abs()),
+        mm2((c[0] - r[0]).abs()),
+        pc.best_initial + 1
+    ))
 }
 
 fn section_claims(out: &mut String, rep: &Reproduction, claims: &[ClaimResult]) {
