@@ -265,6 +265,8 @@ fn run_reproduce(
     progress.finish();
     output::write_reproduction(&out_dir, &rep)
         .with_context(|| format!("cannot write results into {}", out_dir.display()))?;
+    flexcrank::report::write_report(&out_dir, &rep)
+        .with_context(|| format!("cannot write the report into {}", out_dir.display()))?;
     eprintln!(
         "[{:6.1} s] results written to {}",
         start.elapsed().as_secs_f64(),
