@@ -24,7 +24,7 @@ fn small() -> &'static Reproduction {
                 max_generations: Some(5),
                 landscape: (9, 7),
             },
-            &mut |_| {},
+            &flexcrank::experiment::study::Silent,
         )
         .expect("reduced-budget reproduction runs")
     })
@@ -200,7 +200,12 @@ fn report_from_a_reduced_budget_is_complete_and_deterministic() {
 #[test]
 fn a_second_reproduction_gives_the_same_report() {
     let first = small();
-    let second = reproduce(Path::new("experiments/paper"), &first.budget, &mut |_| {}).unwrap();
+    let second = reproduce(
+        Path::new("experiments/paper"),
+        &first.budget,
+        &flexcrank::experiment::study::Silent,
+    )
+    .unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let fa = write_report(&tmp.path().join("a"), first).unwrap();
     let fb = write_report(&tmp.path().join("b"), &second).unwrap();
@@ -248,7 +253,7 @@ fn full_report() {
             seeds,
             ..Budget::default()
         },
-        &mut |n| eprintln!("{n}"),
+        &flexcrank::experiment::study::Silent,
     )
     .unwrap();
     let start = std::time::Instant::now();
