@@ -240,6 +240,10 @@ pub enum IntegratorKind {
     Dopri5,
     /// Classical fixed-step Runge-Kutta 4.
     Rk4,
+    /// Numerov's fixed-step 4th-order method: one coefficient evaluation per step. It
+    /// applies to the reduced, undamped equations; elsewhere (augmented formulation,
+    /// damping) the same fixed steps are taken with RK4.
+    Numerov,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -261,9 +265,9 @@ pub struct Simulation {
     /// Absolute tolerance of the adaptive integrator (default: 1e-10).
     #[serde(default = "default_atol")]
     pub atol: f64,
-    /// RK4 steps per sample interval (default: 4).
-    #[serde(default = "default_rk4_substeps")]
-    pub rk4_substeps: usize,
+    /// Steps per sample interval of the fixed-step integrators rk4 and numerov (default: 4).
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
     /// Augmented formulation: after a step whose drift of the position constraints from
     /// their initial residual, or whose velocity constraint residual, exceeds this, project
     /// the state back (m, rad, m/s, rad/s); a negative value disables projection
@@ -284,7 +288,7 @@ fn default_rtol() -> f64 {
 fn default_atol() -> f64 {
     1e-10
 }
-fn default_rk4_substeps() -> usize {
+fn default_substeps() -> usize {
     4
 }
 fn default_projection_tolerance() -> f64 {
@@ -442,8 +446,8 @@ impl Rig {
                 "must be at least 2",
             ));
         }
-        if self.simulation.rk4_substeps == 0 {
-            return Err(invalid("simulation.rk4_substeps", 0, "must be at least 1"));
+        if self.simulation.substeps == 0 {
+            return Err(invalid("simulation.substeps", 0, "must be at least 1"));
         }
         if self.rod.geometric_stiffening && self.drive.mode != DriveMode::Driven {
             return Err(invalid(

@@ -182,7 +182,7 @@ fn rk4_has_order_four_on_paper_rig() {
             "paper-rig.toml",
             &[
                 "simulation.integrator=\"rk4\"",
-                &format!("simulation.rk4_substeps={sub}"),
+                &format!("simulation.substeps={sub}"),
             ],
         ))
         .response()
@@ -234,5 +234,39 @@ fn augmented_and_reduced_agree() {
             .map(|(x, y)| (x.lambda[1] - y.lambda[1]).abs())
             .fold(0.0, f64::max);
         assert!(l < 1e-3, "lambda2 difference {l}");
+    }
+}
+
+/// The paper-rig preset (Numerov, h = 5e-5 s, the GA's configuration) is within 1e-8 m of
+/// a converged run, and so is RK4 at the same step. The elastic rates (Numerov: 4th-order
+/// differences of its grid) are within 2e-4 m/s, below 1e-4 of their ~3 m/s amplitude; the
+/// largest rate errors sit in mode 2, which w_mid does not see (sin(2 pi / 2) = 0).
+#[test]
+fn paper_rig_preset_is_within_1e_8_of_converged() {
+    let converged = simulate(&rig(
+        "paper-rig.toml",
+        &[
+            "simulation.integrator=\"dopri5\"",
+            "simulation.rtol=1e-13",
+            "simulation.atol=1e-16",
+        ],
+    ))
+    .unwrap();
+    for integrator in ["numerov", "rk4"] {
+        let set = format!("simulation.integrator=\"{integrator}\"");
+        let r = rig("paper-rig.toml", &[&set]);
+        let fast = Simulator::new(&r).response().unwrap().w_mid;
+        let err = max_abs_diff(&fast, &converged.w_mid());
+        let traj = simulate(&r).unwrap();
+        let rate_err = traj
+            .samples
+            .iter()
+            .zip(&converged.samples)
+            .map(|(a, b)| (a.v[3] - b.v[3]).abs().max((a.v[4] - b.v[4]).abs()))
+            .fold(0.0, f64::max);
+        eprintln!("{integrator}: max |w - w_converged| = {err:.2e} m, max |dq - dq_converged| = {rate_err:.2e} m/s");
+        assert!(err <= 1e-8, "{integrator}: {err:e}");
+        assert!(rate_err <= 2e-4, "{integrator}: {rate_err:e}");
+        assert_eq!(traj.w_mid(), fast, "{integrator}: run and response differ");
     }
 }

@@ -3,10 +3,13 @@
 //! This module knows nothing about slider cranks: a model implements [`OdeSystem`]
 //! and the integrators sample the solution at given output times.
 //! - [`rk4`]: classical fixed-step Runge-Kutta of order 4.
+//! - [`numerov`]: Numerov's 4th-order two-step method for undamped linear second-order
+//!   systems with tabulated coefficients (the GA's fast path).
 //! - [`dopri5`]: Dormand-Prince 5(4) embedded pair with PI step-size control and the
 //!   4th-order dense output of Hairer, Norsett & Wanner, *Solving ODEs I*, sec. II.5-II.6.
 
 pub mod dopri5;
+pub mod numerov;
 pub mod rk4;
 
 use nalgebra::SVector;
@@ -24,6 +27,21 @@ pub trait OdeSystem<const S: usize> {
     /// Returns whether `y` changed. Default: no projection.
     fn project(&self, _t: f64, _y: &mut SVector<f64, S>) -> bool {
         false
+    }
+}
+
+/// Coefficients of a linear second-order system q'' = force - stiffness q at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearCoefficients<const N: usize> {
+    pub force: SVector<f64, N>,
+    pub stiffness: nalgebra::SMatrix<f64, N, N>,
+}
+
+impl<const N: usize> LinearCoefficients<N> {
+    /// Acceleration force - stiffness q.
+    #[inline]
+    pub fn accel(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        self.force - self.stiffness * q
     }
 }
 

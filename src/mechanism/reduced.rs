@@ -13,7 +13,7 @@
 use super::axial_force::AxialLoad;
 use super::kinematics::{RigidState, SliderCrank};
 use super::Mechanism;
-use crate::integrate::OdeSystem;
+use crate::integrate::{LinearCoefficients, OdeSystem};
 use nalgebra::{SMatrix, SVector};
 
 /// Reduced model with N lateral modes and state size S = 2 N.
@@ -106,8 +106,8 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         qd: &SVector<f64, N>,
     ) -> SVector<f64, N> {
         match &self.damp {
-            Some(d) => c.force - c.stiffness * q - d * qd,
-            None => c.force - c.stiffness * q,
+            Some(d) => c.accel(q) - d * qd,
+            None => c.accel(q),
         }
     }
 
@@ -116,18 +116,23 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     /// with `sin_cos` every 64 points (rounding drift below 1e-14).
     pub fn table(&self, dt: f64, count: usize) -> Vec<Coefficients<N>> {
         let (sd, cd) = (self.omega * dt).sin_cos();
-        let mut out = Vec::with_capacity(count + 1);
         let (mut s1, mut c1) = (0.0, 1.0);
-        for k in 0..=count {
-            let th1 = self.theta0 + self.omega * (k as f64 * dt);
-            if k % 64 == 0 {
-                (s1, c1) = th1.sin_cos();
-            }
-            let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
-            out.push(self.coefficients(&kin));
-            (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
-        }
-        out
+        (0..=count)
+            .map(|k| {
+                let th1 = self.theta0 + self.omega * (k as f64 * dt);
+                if k % 64 == 0 {
+                    (s1, c1) = th1.sin_cos();
+                }
+                let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
+                (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
+                self.coefficients(&kin)
+            })
+            .collect()
+    }
+
+    /// Whether the model has damping (Numerov needs none).
+    pub fn damped(&self) -> bool {
+        self.damp.is_some()
     }
 
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {
@@ -151,12 +156,8 @@ impl<const N: usize, const S: usize> OdeSystem<S> for Reduced<N, S> {
     }
 }
 
-/// Time-dependent coefficients of the reduced equations.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Coefficients<const N: usize> {
-    pub force: SVector<f64, N>,
-    pub stiffness: SMatrix<f64, N, N>,
-}
+/// Time-dependent coefficients of the reduced equations (without damping).
+pub type Coefficients<const N: usize> = LinearCoefficients<N>;
 
 #[inline]
 fn derivative<const N: usize, const S: usize>(

@@ -7,7 +7,7 @@
 use super::augmented::Augmented;
 use super::reduced::{Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{dopri5, rk4, IntegrateError, OdeSystem, Stats};
+use crate::integrate::{dopri5, numerov, rk4, IntegrateError, OdeSystem, Stats};
 use crate::rig::{Formulation, InitialKind, IntegratorKind, Rig};
 use nalgebra::SVector;
 use thiserror::Error;
@@ -166,7 +166,10 @@ impl Simulator {
                 };
                 dopri5::integrate(sys, y0, &self.times, &opts, out)
             }
-            IntegratorKind::Rk4 => rk4::integrate(sys, y0, &self.times, sim.rk4_substeps, out),
+            // Numerov needs the reduced undamped equations: elsewhere the same steps, by RK4.
+            IntegratorKind::Rk4 | IntegratorKind::Numerov => {
+                rk4::integrate(sys, y0, &self.times, sim.substeps, out)
+            }
         }
     }
 
@@ -222,17 +225,77 @@ fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Traj
 fn integrate_reduced<const N: usize, const S: usize>(
     sim: &Simulator,
     model: &Reduced<N, S>,
+    rates: bool,
     out: impl FnMut(usize, f64, &SVector<f64, S>),
 ) -> Result<Stats, IntegrateError> {
     let y0 = SVector::<f64, S>::zeros();
     let s = &sim.rig.simulation;
     match s.integrator {
-        IntegratorKind::Rk4 => {
+        IntegratorKind::Numerov if !model.damped() => integrate_numerov(sim, model, rates, out),
+        IntegratorKind::Rk4 | IntegratorKind::Numerov => {
             let spacing = s.t_end / (s.samples - 1) as f64;
-            let table = Tabulated::new(model, 0.5 * spacing / s.rk4_substeps as f64, s.t_end);
-            rk4::integrate(&table, y0, &sim.times, s.rk4_substeps, out)
+            let table = Tabulated::new(model, 0.5 * spacing / s.substeps as f64, s.t_end);
+            rk4::integrate(&table, y0, &sim.times, s.substeps, out)
         }
         IntegratorKind::Dopri5 => sim.integrate(model, y0, out),
+    }
+}
+
+/// Numerov on the grid of `substeps` steps per sample; with `rates`, the rates at the
+/// samples from 4th-order finite differences of the grid values (one-sided at the ends),
+/// else zeros.
+fn integrate_numerov<const N: usize, const S: usize>(
+    sim: &Simulator,
+    model: &Reduced<N, S>,
+    rates: bool,
+    mut out: impl FnMut(usize, f64, &SVector<f64, S>),
+) -> Result<Stats, IntegrateError> {
+    let s = &sim.rig.simulation;
+    let sub = s.substeps;
+    let h = s.t_end / ((s.samples - 1) * sub) as f64;
+    let count = (s.samples - 1) * sub;
+    let table = model.table(h, count);
+    let mut q = Vec::with_capacity(count + 1);
+    let zero = SVector::<f64, N>::zeros();
+    let coeff = |t: f64| model.coefficients(&model.rigid(t));
+    let solvable = numerov::integrate(&table, h, zero, zero, coeff, 1, |_, qk| q.push(*qk));
+    if !solvable || q.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
+        return Err(IntegrateError::NonFinite { t: s.t_end });
+    }
+    for (i, &t) in sim.times.iter().enumerate() {
+        let k = i * sub;
+        let rate = if k == 0 || !rates {
+            zero
+        } else {
+            finite_difference_rate(&q, k, h)
+        };
+        let mut y = SVector::<f64, S>::zeros();
+        y.fixed_rows_mut::<N>(0).copy_from(&q[k]);
+        y.fixed_rows_mut::<N>(N).copy_from(&rate);
+        out(i, t, &y);
+    }
+    Ok(Stats {
+        accepted: count,
+        rejected: 0,
+        rhs_evaluations: count + 5,
+        projections: 0,
+    })
+}
+
+/// dq/dt at grid point k by 4th-order central differences, one-sided near the ends.
+fn finite_difference_rate<const N: usize>(
+    q: &[SVector<f64, N>],
+    k: usize,
+    h: f64,
+) -> SVector<f64, N> {
+    let last = q.len() - 1;
+    let w = 1.0 / (12.0 * h);
+    if k >= 2 && k + 2 <= last {
+        (q[k - 2] - q[k - 1] * 8.0 + q[k + 1] * 8.0 - q[k + 2]) * w
+    } else if k + 4 <= last {
+        (q[k] * -25.0 + q[k + 1] * 48.0 - q[k + 2] * 36.0 + q[k + 3] * 16.0 - q[k + 4] * 3.0) * w
+    } else {
+        (q[k] * 25.0 - q[k - 1] * 48.0 + q[k - 2] * 36.0 - q[k - 3] * 16.0 + q[k - 4] * 3.0) * w
     }
 }
 
@@ -242,7 +305,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     let model = Reduced::<N, S>::new(&sim.mech);
     let full = Augmented::<D, S2>::new(&sim.mech);
     let mut samples = Vec::with_capacity(sim.times.len());
-    let stats = integrate_reduced(sim, &model, |_, t, y| {
+    let stats = integrate_reduced(sim, &model, true, |_, t, y| {
         let (q, qd) = Reduced::<N, S>::split(y);
         let k = model.rigid(t);
         let mut p = SVector::<f64, D>::zeros();
@@ -261,7 +324,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
 fn response_reduced<const N: usize, const S: usize>(sim: &Simulator) -> Result<Response, SimError> {
     let model = Reduced::<N, S>::new(&sim.mech);
     let mut w_mid = Vec::with_capacity(sim.times.len());
-    let stats = integrate_reduced(sim, &model, |_, _, y| {
+    let stats = integrate_reduced(sim, &model, false, |_, _, y| {
         w_mid.push(model.w_mid(&y.fixed_rows::<N>(0).into_owned()));
     })?;
     Ok(Response { w_mid, stats })

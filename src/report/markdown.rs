@@ -250,7 +250,7 @@ fn header(out: &mut String, rep: &Reproduction) {
                     ser(&rig.simulation.formulation),
                     ser(&rig.simulation.integrator),
                     if ser(&rig.simulation.integrator) == "rk4" {
-                        format!(" ({} steps per sample)", rig.simulation.rk4_substeps)
+                        format!(" ({} steps per sample)", rig.simulation.substeps)
                     } else {
                         format!(
                             " (rtol {:e}, atol {:e})",
