@@ -31,6 +31,17 @@ bench:
 bench-ci:
 	$(CARGO) bench --locked -- --warm-up-time 0.5 --measurement-time 1 --sample-size 10
 
+## make bench-gate: instruction counts (gungraun, callgrind) against golden/perf/instructions.toml;
+## fails when a kernel needs > 2 % more instructions. Needs valgrind and gungraun-runner
+## (scripts/perf/ci.sh installs them; CI runs that).
+.PHONY: bench-gate bench-baseline
+bench-gate:
+	scripts/perf/gate.sh
+
+## make bench-baseline: re-mint golden/perf/instructions.toml after an intended change (review the diff).
+bench-baseline:
+	scripts/perf/gate.sh --mint
+
 ## make golden: re-bless insta snapshots under golden/ after reviewing the diff.
 golden:
 	INSTA_UPDATE=always $(CARGO) test --release --locked

@@ -1,38 +1,57 @@
 //! Wall-clock benchmarks of the dynamics engine (issue 2 "Speed", issue 5).
-//! Fixtures are the committed presets, the same the tests use.
-use criterion::{criterion_group, criterion_main, Criterion};
-use flexcrank::mechanism::Simulator;
-use flexcrank::rig::Rig;
-use std::hint::black_box;
-use std::path::PathBuf;
+//! Fixtures are the committed presets, the same the tests use (`common`); the
+//! instruction-count twins of these benches are in `instructions.rs`.
+//!
+//! - `rhs/*`: 1000 right-hand-side evaluations at states of the model's own trajectory
+//!   (criterion reports the time per evaluation as throughput);
+//! - `paper_rig_response`: `Simulator::response()` of the paper rig (the GA's fast path);
+//! - `paper_rig_build_and_response`: the same plus `Simulator::new` (what one GA cost
+//!   evaluation does besides the rig clone and validation);
+//! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1.
+mod common;
 
-fn preset(name: &str) -> Rig {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("experiments/rigs")
-        .join(name);
-    Rig::load(&path, &[]).expect("preset loads")
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use flexcrank::mechanism::Simulator;
+use std::hint::black_box;
+
+fn rhs(c: &mut Criterion) {
+    let mut g = c.benchmark_group("rhs");
+    g.throughput(Throughput::Elements(common::RHS_BATCH as u64));
+    let aug_paper = common::rhs_augmented_paper();
+    g.bench_function("augmented_paper_rig_5", |b| {
+        b.iter(|| black_box(aug_paper.run()))
+    });
+    let aug_simeon = common::rhs_augmented_simeon();
+    g.bench_function("augmented_simeon_7", |b| {
+        b.iter(|| black_box(aug_simeon.run()))
+    });
+    let reduced = common::rhs_reduced_paper();
+    g.bench_function("reduced_paper_rig_2", |b| {
+        b.iter(|| black_box(reduced.run()))
+    });
+    let tab = common::rhs_tabulated_paper();
+    g.bench_function("tabulated_paper_rig_2", |b| b.iter(|| black_box(tab.run())));
+    g.finish();
 }
 
 fn paper_rig(c: &mut Criterion) {
-    let sim = Simulator::new(&preset("paper-rig.toml"));
+    let fixture = common::paper_rig();
     c.bench_function("paper_rig_response", |b| {
-        b.iter(|| black_box(sim.response().unwrap()))
+        b.iter(|| black_box(fixture.response()))
     });
-    let rig = preset("paper-rig.toml");
+    let rig = fixture.sim.rig.clone();
     c.bench_function("paper_rig_build_and_response", |b| {
         b.iter(|| black_box(Simulator::new(black_box(&rig)).response().unwrap()))
     });
 }
 
 fn simeon(c: &mut Criterion) {
-    let sim = Simulator::new(&preset("simeon.toml"));
+    let fixture = common::simeon();
     let mut g = c.benchmark_group("simeon");
     g.sample_size(10);
-    g.bench_function("simeon_to_0.1", |b| {
-        b.iter(|| black_box(sim.run().unwrap()))
-    });
+    g.bench_function("simeon_to_0.1", |b| b.iter(|| black_box(fixture.run())));
     g.finish();
 }
 
-criterion_group!(benches, paper_rig, simeon);
+criterion_group!(benches, rhs, paper_rig, simeon);
 criterion_main!(benches);
