@@ -1,0 +1,86 @@
+//! Parallel speed-up of a 100-seed study (issue 5): `synth::run` of reduced-10x50 for
+//! seeds 0..100 in rayon pools of 1 and 2 threads, in two layouts:
+//!
+//! - `seeds`: the seeds in parallel (`into_par_iter` over seeds; each GA's own parallel
+//!   evaluation nests inside), the way a study is best run;
+//! - `generations`: seeds one after another, parallelism only inside each GA generation
+//!   (10 chromosomes at a time), the way `flexcrank synth --seed N` runs one seed.
+//!
+//! Each configuration runs `--repeat` times (default 3); the minimum and the median wall
+//! time are printed, with the speed-up and parallel efficiency (speed-up / 2) of 2
+//! threads over 1 from the minima. The study's results are checked to be identical for
+//! both thread counts. Not a criterion bench (one study takes seconds):
+//!
+//!     cargo bench --bench study [-- --repeat 5 --seeds 100]
+mod common;
+
+use flexcrank::experiment::synth;
+use flexcrank::ga::NoopObserver;
+use rayon::prelude::*;
+use std::time::Instant;
+
+fn study(exp: &flexcrank::experiment::LoadedExperiment, seeds: u64, by_seed: bool) -> Vec<f64> {
+    let one = |seed: u64| {
+        synth::run(exp, seed, &mut NoopObserver)
+            .expect("scenario runs")
+            .ga
+            .best_cost
+    };
+    if by_seed {
+        (0..seeds).into_par_iter().map(one).collect()
+    } else {
+        (0..seeds).map(one).collect()
+    }
+}
+
+fn arg(name: &str, default: u64) -> u64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn main() {
+    let repeat = arg("--repeat", 3) as usize;
+    let seeds = arg("--seeds", 100);
+    let exp = common::experiment("reduced-10x50.toml", &[]);
+    println!(
+        "100-seed study: synth::run of reduced-10x50 for seeds 0..{seeds}, {repeat} repeats, {} cores",
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    );
+    for (layout, by_seed) in [("seeds", true), ("generations", false)] {
+        let mut results = Vec::new();
+        let mut minima = Vec::new();
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut times = Vec::new();
+            for _ in 0..repeat {
+                let start = Instant::now();
+                let r = pool.install(|| study(&exp, seeds, by_seed));
+                times.push(start.elapsed().as_secs_f64());
+                results.push(r);
+            }
+            times.sort_by(f64::total_cmp);
+            println!(
+                "  {layout:<11} {threads} thread(s): min {:.3} s, median {:.3} s",
+                times[0],
+                times[times.len() / 2]
+            );
+            minima.push(times[0]);
+        }
+        assert!(
+            results.windows(2).all(|w| w[0] == w[1]),
+            "results differ between thread counts"
+        );
+        let speedup = minima[0] / minima[1];
+        println!(
+            "  {layout:<11} speed-up {speedup:.3}, efficiency {:.1} % (results identical for 1 and 2 threads)",
+            50.0 * speedup
+        );
+    }
+}
