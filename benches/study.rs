@@ -8,7 +8,8 @@
 //!
 //! Each configuration runs `--repeat` times (default 3); the minimum and the median wall
 //! time are printed, with the speed-up and parallel efficiency (speed-up / 2) of 2
-//! threads over 1 from the minima. The study's results are checked to be identical for
+//! threads over 1 from the minima, and for `generations` the efficiency bound that the
+//! GA's evaluations per generation allow (k new evaluations need ceil(k / 2) rounds). The study's results are checked to be identical for
 //! both thread counts. Not a criterion bench (one study takes seconds):
 //!
 //!     cargo bench --bench study [-- --repeat 5 --seeds 100]
@@ -33,6 +34,26 @@ fn study(exp: &flexcrank::experiment::LoadedExperiment, seeds: u64, by_seed: boo
     }
 }
 
+/// Upper bound of the 2-thread efficiency of the `generations` layout from the GA's own
+/// counts: per generation the k new evaluations take ceil(k / 2) response times on 2
+/// threads, and the target and best responses are serial (breeding is neglected).
+fn balance_bound(exp: &flexcrank::experiment::LoadedExperiment, seeds: u64) -> f64 {
+    let (mut work, mut span) = (0u64, 0u64);
+    for seed in 0..seeds {
+        let r = synth::run(exp, seed, &mut NoopObserver).expect("scenario runs");
+        let mut before = 0;
+        for g in &r.ga.history {
+            let k = g.evaluations - before;
+            before = g.evaluations;
+            work += k;
+            span += k.div_ceil(2);
+        }
+        work += 2;
+        span += 2;
+    }
+    work as f64 / (2 * span) as f64
+}
+
 fn arg(name: &str, default: u64) -> u64 {
     let args: Vec<String> = std::env::args().collect();
     args.iter()
@@ -46,6 +67,11 @@ fn main() {
     let repeat = arg("--repeat", 3) as usize;
     let seeds = arg("--seeds", 100);
     let exp = common::experiment("reduced-10x50.toml", &[]);
+    let bound = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool")
+        .install(|| balance_bound(&exp, seeds));
     println!(
         "100-seed study: synth::run of reduced-10x50 for seeds 0..{seeds}, {repeat} repeats, {} cores",
         std::thread::available_parallelism().map_or(0, |n| n.get())
@@ -82,5 +108,11 @@ fn main() {
             "  {layout:<11} speed-up {speedup:.3}, efficiency {:.1} % (results identical for 1 and 2 threads)",
             50.0 * speedup
         );
+        if !by_seed {
+            println!(
+                "  {layout:<11} work-balance bound of the efficiency: {:.1} % (evaluations per generation, ceil(k/2) on 2 threads)",
+                100.0 * bound
+            );
+        }
     }
 }

@@ -24,8 +24,10 @@ Initial state: rod straight and at rest in the rotating frame (q = q' = 0, `rigi
 The study (1) computes a converged DOP853 run (rtol 1e-13), (2) finds the tolerance
 whose max |w_mid| error vs that run matches flexcrank's preset (RK4 h = 5e-5 s: 4.4e-9
 m), (3) times solve_ivp at that tolerance (median of --repeat runs), (4) compares w_mid
-with `flexcrank simulate experiments/rigs/paper-rig.toml` (its CSV), and (5) times the
-flexcrank CLI's response via the criterion median given with --flexcrank-us.
+with `flexcrank simulate experiments/rigs/paper-rig.toml` (its CSV) and with a converged
+flexcrank run (DOPRI5 rtol 1e-12), and (5) times flexcrank's response back to back
+(examples/response.rs, 2000 responses per process, median of --repeat processes) for
+the ratio; --flexcrank-us adds the ratio to a criterion median.
 """
 
 from __future__ import annotations
@@ -233,11 +235,33 @@ def main() -> int:
         fct, source = flexcrank_w_mid(None, tight)
         print(f"  max |`{source}` - scipy converged| = {np.max(np.abs(fct - ref)):.2e} m")
 
-    # (5) ratio
+    # (5) ratio, against flexcrank timed back to back (examples/response.rs: N responses of
+    # the paper rig in one process) and, if given, against the criterion median
+    fc_us = time_flexcrank(args.repeat)
+    if fc_us is not None:
+        print(f"\nflexcrank examples/response: median {fc_us:.1f} us per response "
+              f"({args.repeat} runs of 2000 responses)")
+        print(f"speed ratio scipy / flexcrank = {med * 1e6 / fc_us:.0f} "
+              f"({med * 1e3:.1f} ms / {fc_us:.1f} us)")
     if args.flexcrank_us:
-        print(f"\nspeed ratio scipy / flexcrank response = {med * 1e6 / args.flexcrank_us:.0f} "
-              f"({med * 1e3:.1f} ms / {args.flexcrank_us:.1f} us)")
+        print(f"speed ratio scipy / flexcrank (criterion median given) = "
+              f"{med * 1e6 / args.flexcrank_us:.0f} ({med * 1e3:.1f} ms / {args.flexcrank_us:.1f} us)")
     return 0
+
+
+def time_flexcrank(repeat: int, count: int = 2000) -> float | None:
+    """Median wall time of one paper-rig response (us) from examples/response.rs."""
+    build = subprocess.run(["cargo", "build", "--release", "--locked", "--quiet", "--example", "response"],
+                           cwd=ROOT, check=False)
+    if build.returncode != 0:
+        return None
+    exe = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "examples" / "response"
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run([str(exe), str(count)], cwd=ROOT, check=True, capture_output=True)
+        runs.append((time.perf_counter() - t0) / count * 1e6)
+    return statistics.median(runs)
 
 
 if __name__ == "__main__":
