@@ -237,20 +237,22 @@ def main() -> int:
 
     # (5) ratio, against flexcrank timed back to back (examples/response.rs: N responses of
     # the paper rig in one process) and, if given, against the criterion median
-    fc_us = time_flexcrank(args.repeat)
-    if fc_us is not None:
-        print(f"\nflexcrank examples/response: median {fc_us:.1f} us per response "
+    fc = time_flexcrank(args.repeat)
+    if fc is not None:
+        fc_us, fc_min = fc
+        print(f"\nflexcrank examples/response: median {fc_us:.1f} us per response, min {fc_min:.1f} us "
               f"({args.repeat} runs of 2000 responses)")
-        print(f"speed ratio scipy / flexcrank = {med * 1e6 / fc_us:.0f} "
-              f"({med * 1e3:.1f} ms / {fc_us:.1f} us)")
+        print(f"speed ratio scipy / flexcrank = {med * 1e6 / fc_us:.0f} from the medians "
+              f"({med * 1e3:.1f} ms / {fc_us:.1f} us), {min(runs) * 1e6 / fc_min:.0f} from the minima "
+              f"({min(runs) * 1e3:.1f} ms / {fc_min:.1f} us)")
     if args.flexcrank_us:
         print(f"speed ratio scipy / flexcrank (criterion median given) = "
               f"{med * 1e6 / args.flexcrank_us:.0f} ({med * 1e3:.1f} ms / {args.flexcrank_us:.1f} us)")
     return 0
 
 
-def time_flexcrank(repeat: int, count: int = 2000) -> float | None:
-    """Median wall time of one paper-rig response (us) from examples/response.rs."""
+def time_flexcrank(repeat: int, count: int = 2000) -> tuple[float, float] | None:
+    """Median and minimum wall time of one paper-rig response (us), examples/response.rs."""
     build = subprocess.run(["cargo", "build", "--release", "--locked", "--quiet", "--example", "response"],
                            cwd=ROOT, check=False)
     if build.returncode != 0:
@@ -261,7 +263,7 @@ def time_flexcrank(repeat: int, count: int = 2000) -> float | None:
         t0 = time.perf_counter()
         subprocess.run([str(exe), str(count)], cwd=ROOT, check=True, capture_output=True)
         runs.append((time.perf_counter() - t0) / count * 1e6)
-    return statistics.median(runs)
+    return statistics.median(runs), min(runs)
 
 
 if __name__ == "__main__":
