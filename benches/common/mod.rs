@@ -170,7 +170,8 @@ pub fn rhs_reduced_paper() -> RhsFixture<Reduced<2, 4>, 4> {
     }
 }
 
-/// The right-hand side the RK4 fast path actually calls (table look-up + 2 x 2 algebra),
+/// The right-hand side RK4 calls on the reduced model (`integrator = "rk4"`; table look-up
+/// + 2 x 2 algebra),
 /// on the paper rig's coefficient table (built in the fixture; the model is leaked so that
 /// the table can borrow it for the whole bench).
 pub struct TabulatedFixture {
@@ -182,7 +183,7 @@ pub struct TabulatedFixture {
 pub fn rhs_tabulated_paper() -> TabulatedFixture {
     let rig = preset("paper-rig.toml", &[]);
     let s = &rig.simulation;
-    let dt = 0.5 * s.t_end / (s.samples - 1) as f64 / s.rk4_substeps as f64;
+    let dt = 0.5 * s.t_end / (s.samples - 1) as f64 / s.substeps as f64;
     let model: &'static Reduced<2, 4> =
         Box::leak(Box::new(Reduced::<2, 4>::new(&Mechanism::from_rig(&rig))));
     TabulatedFixture {

@@ -22,8 +22,8 @@ Initial state: rod straight and at rest in the rotating frame (q = q' = 0, `rigi
     python3 scripts/peer/scipy_reduced.py --csv results/rigs/paper-rig.csv
 
 The study (1) computes a converged DOP853 run (rtol 1e-13), (2) finds the tolerance
-whose max |w_mid| error vs that run matches flexcrank's preset (RK4 h = 5e-5 s: 4.4e-9
-m), (3) times solve_ivp at that tolerance (median of --repeat runs), (4) compares w_mid
+whose max |w_mid| error vs that run matches flexcrank's preset (Numerov h = 5e-5 s:
+1.1e-9 m), (3) times solve_ivp at that tolerance (median of --repeat runs), (4) compares w_mid
 with `flexcrank simulate experiments/rigs/paper-rig.toml` (its CSV) and with a converged
 flexcrank run (DOPRI5 rtol 1e-12), and (5) times flexcrank's response back to back
 (examples/response.rs, 2000 responses per process, median of --repeat processes) for
@@ -172,7 +172,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--csv", type=Path, help="flexcrank simulate CSV (default: run the CLI)")
     ap.add_argument("--repeat", type=int, default=7, help="timed runs (median reported)")
-    ap.add_argument("--target-error", type=float, default=4.4e-9,
+    ap.add_argument("--target-error", type=float, default=1.1e-9,
                     help="flexcrank preset's max |w_mid| error vs converged (m)")
     ap.add_argument("--flexcrank-us", type=float,
                     help="criterion median of paper_rig_response (us), for the ratio")
