@@ -6,7 +6,8 @@
 //! - `generations`: seeds one after another, parallelism only inside each GA generation
 //!   (10 chromosomes at a time), the way `flexcrank synth --seed N` runs one seed.
 //!
-//! Each configuration runs `--repeat` times (default 3); the minimum and the median wall
+//! Each configuration runs `--repeat` times (default 3; 1- and 2-thread runs interleaved
+//! so that both meet the same load from other processes); the minimum and the median wall
 //! time are printed, with the speed-up and parallel efficiency (speed-up / 2) of 2
 //! threads over 1 from the minima, and for `generations` the efficiency bound that the
 //! GA's evaluations per generation allow (k new evaluations need ceil(k / 2) rounds). The study's results are checked to be identical for
@@ -76,33 +77,42 @@ fn main() {
         "100-seed study: synth::run of reduced-10x50 for seeds 0..{seeds}, {repeat} repeats, {} cores",
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    for (layout, by_seed) in [("seeds", true), ("generations", false)] {
-        let mut results = Vec::new();
-        let mut minima = Vec::new();
-        for threads in [1usize, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
+    let pools: Vec<rayon::ThreadPool> = [1usize, 2]
+        .iter()
+        .map(|&n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
                 .build()
-                .expect("pool");
-            let mut times = Vec::new();
-            for _ in 0..repeat {
+                .expect("pool")
+        })
+        .collect();
+    for (layout, by_seed) in [("seeds", true), ("generations", false)] {
+        // interleaved: 1 thread, 2 threads, 1 thread, ... so that both see the same load
+        let mut times = [Vec::new(), Vec::new()];
+        let mut results = Vec::new();
+        for _ in 0..repeat {
+            for (i, pool) in pools.iter().enumerate() {
                 let start = Instant::now();
                 let r = pool.install(|| study(&exp, seeds, by_seed));
-                times.push(start.elapsed().as_secs_f64());
+                times[i].push(start.elapsed().as_secs_f64());
                 results.push(r);
             }
-            times.sort_by(f64::total_cmp);
-            println!(
-                "  {layout:<11} {threads} thread(s): min {:.3} s, median {:.3} s",
-                times[0],
-                times[times.len() / 2]
-            );
-            minima.push(times[0]);
         }
         assert!(
             results.windows(2).all(|w| w[0] == w[1]),
             "results differ between thread counts"
         );
+        let mut minima = [0.0; 2];
+        for (i, t) in times.iter_mut().enumerate() {
+            t.sort_by(f64::total_cmp);
+            minima[i] = t[0];
+            println!(
+                "  {layout:<11} {} thread(s): min {:.3} s, median {:.3} s",
+                i + 1,
+                t[0],
+                t[t.len() / 2]
+            );
+        }
         let speedup = minima[0] / minima[1];
         println!(
             "  {layout:<11} speed-up {speedup:.3}, efficiency {:.1} % (results identical for 1 and 2 threads)",
