@@ -170,10 +170,9 @@ pub fn rhs_reduced_paper() -> RhsFixture<Reduced<2, 4>, 4> {
     }
 }
 
-/// The right-hand side RK4 calls on the reduced model (`integrator = "rk4"`; table look-up
-/// + 2 x 2 algebra),
-/// on the paper rig's coefficient table (built in the fixture; the model is leaked so that
-/// the table can borrow it for the whole bench).
+/// The right-hand side RK4 calls on the reduced model (`integrator = "rk4"`: a table
+/// look-up and 2 x 2 algebra), on the paper rig's coefficient table (built in the
+/// fixture; the model is leaked so that the table can borrow it for the whole bench).
 pub struct TabulatedFixture {
     pub table: Tabulated<'static, 2, 4>,
     pub states: Vec<(f64, SVector<f64, 4>)>,
