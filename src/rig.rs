@@ -80,6 +80,13 @@ pub struct Rod {
     /// Geometric (axial-force) stiffening from quasi-static axial equilibrium (default: false).
     #[serde(default)]
     pub geometric_stiffening: bool,
+    /// Model of the geometric stiffening, used only when `geometric_stiffening = true`:
+    /// `rigid`: geometric stiffness from the axial force of the rigidly moving rod;
+    /// `nonlinear`: inextensible rod with the foreshortening u = -1/2 int v'^2 in the
+    /// kinematics and in the loop closure and the nonlinear curvature, consistent to
+    /// second order in the deflection (needs `rod.axial = false`) (default: rigid).
+    #[serde(default)]
+    pub stiffening: Stiffening,
     /// Modal damping ratio of every elastic mode, in [0, 1) (default: 0).
     #[serde(default)]
     pub damping_ratio: f64,
@@ -95,6 +102,18 @@ pub struct Rod {
     /// (default: std::f64::consts::PI; the Simeon test set uses 3.1415927).
     #[serde(default = "default_pi")]
     pub pi: f64,
+}
+
+/// Geometric-stiffening model (`rod.stiffening`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stiffening {
+    /// K_g from the quasi-static axial force of the rigidly moving rod.
+    #[default]
+    Rigid,
+    /// Second-order inextensible rod: foreshortening in the kinematics and in the loop
+    /// closure, nonlinear curvature (`mechanism::nonlinear`).
+    Nonlinear,
 }
 
 fn default_density() -> f64 {
@@ -450,6 +469,16 @@ impl Rig {
                 "rod.geometric_stiffening",
                 true,
                 "needs drive.mode = \"driven\" (the axial force follows the driven rigid motion)",
+            ));
+        }
+        if self.rod.geometric_stiffening
+            && self.rod.stiffening == Stiffening::Nonlinear
+            && self.rod.axial
+        {
+            return Err(invalid(
+                "rod.stiffening",
+                "nonlinear",
+                "needs rod.axial = false (the nonlinear model has its own axial kinematics)",
             ));
         }
         if self.simulation.formulation == Formulation::Reduced && !self.reduced_allowed() {

@@ -201,13 +201,33 @@ fn rk4_has_order_four_on_paper_rig() {
     }
 }
 
-/// Test 7: augmented and reduced formulations agree on the paper rig.
+/// Test 7: augmented and reduced formulations agree on the paper rig. For the linear and
+/// the rigid-stiffening models both integrate the same equations (1e-10 m). For
+/// `rod.stiffening = "nonlinear"` the augmented formulation takes the inextensible
+/// kinematics exactly and the reduced one to second order (`mechanism::nonlinear`): at
+/// 300 rad/s they differ by 1.3e-7 m at most (2.7e-5 of the largest deflection, 2.2e-5
+/// relative RMS), at 150 rad/s by 1.7e-10 m (the gap falls with the fourth power of the
+/// amplitude); the slider-pin force differs by 6.7e-4 N at 300 rad/s.
 #[test]
 fn augmented_and_reduced_agree() {
-    for stiffening in [false, true] {
+    for (model, omega, bound, lambda_bound) in [
+        ("linear", 300.0, 1e-10, 1e-3),
+        ("rigid", 300.0, 1e-10, 1e-3),
+        ("nonlinear", 300.0, 4e-7, 2e-3),
+        ("nonlinear", 150.0, 1e-9, 1e-3),
+    ] {
         let set = |f: &str| {
             vec![
-                format!("rod.geometric_stiffening={stiffening}"),
+                format!("drive.omega={omega}"),
+                format!("rod.geometric_stiffening={}", model != "linear"),
+                format!(
+                    "rod.stiffening=\"{}\"",
+                    if model == "nonlinear" {
+                        "nonlinear"
+                    } else {
+                        "rigid"
+                    }
+                ),
                 format!("simulation.formulation=\"{f}\""),
                 "simulation.integrator=\"dopri5\"".to_string(),
                 "simulation.rtol=1e-12".to_string(),
@@ -221,11 +241,12 @@ fn augmented_and_reduced_agree() {
         };
         let (a, r) = (run("augmented"), run("reduced"));
         let d = max_abs_diff(&a.w_mid(), &r.w_mid());
-        eprintln!(
-            "stiffening={stiffening}: max |w_aug - w_red| = {d:.2e} m (rms w {:.2e})",
-            rms(&r.w_mid())
-        );
-        assert!(d <= 1e-10, "difference {d:e}");
+        let diff: Vec<f64> = a
+            .w_mid()
+            .iter()
+            .zip(r.w_mid())
+            .map(|(x, y)| x - y)
+            .collect();
         // the multipliers agree too (reduced reconstructs them from the augmented solve)
         let l = a
             .samples
@@ -233,6 +254,50 @@ fn augmented_and_reduced_agree() {
             .zip(&r.samples)
             .map(|(x, y)| (x.lambda[1] - y.lambda[1]).abs())
             .fold(0.0, f64::max);
-        assert!(l < 1e-3, "lambda2 difference {l}");
+        eprintln!(
+            "{model} at {omega} rad/s: max |w_aug - w_red| = {d:.2e} m, relative RMS {:.2e} \
+             (rms w {:.2e}), max |lambda2 diff| {l:.2e} N, residuals {:.1e} {:.1e}",
+            rms(&diff) / rms(&r.w_mid()),
+            rms(&r.w_mid()),
+            r.max_position_residual,
+            r.max_velocity_residual
+        );
+        assert!(d <= bound, "{model}: difference {d:e}");
+        assert!(l < lambda_bound, "{model}: lambda2 difference {l}");
+        // the reduced model's reconstructed rigid coordinates close the loop
+        assert!(r.max_position_residual < 1e-12 && r.max_velocity_residual < 1e-9);
     }
+}
+
+/// `rod.stiffening` parses, defaults to "rigid" and refuses the axial field.
+#[test]
+fn stiffening_field_is_validated() {
+    use flexcrank::rig::{Rig, Stiffening};
+    assert_eq!(rig("paper-rig.toml", &[]).rod.stiffening, Stiffening::Rigid);
+    assert_eq!(
+        rig("paper-rig.toml", &["rod.stiffening=\"nonlinear\""])
+            .rod
+            .stiffening,
+        Stiffening::Nonlinear
+    );
+    let load = |set: &[&str]| {
+        let o: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Rig::load(&common::rig_path("paper-rig.toml"), &o)
+    };
+    let err = load(&["rod.stiffening=\"bent\""]).unwrap_err().to_string();
+    assert!(err.contains("rod.stiffening"), "{err}");
+    let err = load(&["rod.stiffening=\"nonlinear\"", "rod.axial=true"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("rod.stiffening") && err.contains("rod.axial"),
+        "{err}"
+    );
+    // without geometric stiffening the field has no effect, so it is accepted
+    assert!(load(&[
+        "rod.stiffening=\"nonlinear\"",
+        "rod.axial=true",
+        "rod.geometric_stiffening=false"
+    ])
+    .is_ok());
 }

@@ -17,11 +17,18 @@
 //! fq = l1 th1'^2 (c a + s b) + th2'^2 (su + Me q) + 2 th2' B q' - (K + K_g) q - D q',
 //! plus gravity. These reproduce the Simeon test set's equations term by term.
 //!
+//! With `rod.stiffening = "nonlinear"` the rod's kinematics carry the foreshortening
+//! u(s) = -1/2 q^T G(s) q of the inextensible rod and the loop constraints the chord
+//! l2 - c(q); mass matrix, velocity and gravity forces then come from the exact
+//! kinematics by quadrature (`nonlinear::ExactKinematics`), and no K_g is added: the
+//! stiffening follows from the kinematics.
+//!
 //! The system is solved by a Cholesky factorisation of M and the 3x3 Schur complement
 //! G M^-1 G^T, on fixed-size nalgebra types: no heap allocation per right-hand side.
 
 use super::axial_force::AxialLoad;
 use super::kinematics::SliderCrank;
+use super::nonlinear::ExactKinematics;
 use super::Mechanism;
 use crate::integrate::OdeSystem;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -46,6 +53,8 @@ pub struct Augmented<const D: usize, const S: usize> {
     damp: SMatrix<f64, D, D>,
     coupling: SMatrix<f64, D, D>,
     geometric: Option<([SMatrix<f64, D, D>; 3], AxialLoad, SliderCrank)>,
+    /// Exact inextensible-rod kinematics of the nonlinear stiffening model.
+    exact: Option<ExactKinematics<D>>,
     a: SVector<f64, D>,
     b: SVector<f64, D>,
     su: SVector<f64, D>,
@@ -87,7 +96,8 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
         let mut m_const = me;
         m_const[(0, 0)] = mech.j1 + mech.m2 * mech.l1 * mech.l1;
         m_const[(2, 2)] = mech.m3;
-        let geometric = mech.geometric_stiffening.then(|| {
+        let exact = mech.nonlinear().then(|| ExactKinematics::new(mech));
+        let geometric = (mech.geometric_stiffening && exact.is_none()).then(|| {
             (
                 [
                     embed::<D>(&sh.geometric[0]),
@@ -114,6 +124,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
             damp: embed::<D>(&mech.damping),
             coupling: embed::<D>(&sh.coupling),
             geometric,
+            exact,
             a: embed_vec::<D>(&sh.a),
             b: embed_vec::<D>(&sh.b),
             su: embed_vec::<D>(&sh.su),
@@ -153,12 +164,29 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
         (p, v)
     }
 
-    fn axial_end_value(&self, p: &SVector<f64, D>) -> f64 {
-        self.axial_end.map_or(0.0, |i| p[i])
+    /// Distance crank pin -> slider pin: l2 plus the axial far-end displacement, or the
+    /// chord l2 - c(q) of the inextensible rod.
+    fn length(&self, p: &SVector<f64, D>) -> f64 {
+        match &self.exact {
+            Some(e) => e.chord(p),
+            None => self.l2 + self.axial_end.map_or(0.0, |i| p[i]),
+        }
+    }
+
+    /// Rate of `length` and the part of its second derivative that is not
+    /// grad(length) . p''.
+    fn length_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
+        match &self.exact {
+            Some(e) => e.chord_rates(p, v),
+            None => (self.axial_end.map_or(0.0, |i| v[i]), 0.0),
+        }
     }
 
     /// Mass matrix M(p).
     pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
+        if let Some(e) = &self.exact {
+            return e.mass_matrix(p);
+        }
         let (s, c) = (p[0] - p[1]).sin_cos();
         let aq = self.a.dot(p);
         let bq = self.b.dot(p);
@@ -190,6 +218,11 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// Generalised forces f(t, p, v): velocity-dependent inertia terms, elastic, damping,
     /// geometric stiffening and gravity (everything but the constraint forces).
     pub fn forces(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+        if let Some(e) = &self.exact {
+            let mut f = e.inertia_forces(p, v) + e.curvature_force(p);
+            f -= self.k * p + self.damp * v;
+            return f;
+        }
         let (s, c) = (p[0] - p[1]).sin_cos();
         let (s2, c2) = p[1].sin_cos();
         let (w1, w2) = (v[0], v[1]);
@@ -227,8 +260,13 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     pub fn jacobian(&self, p: &SVector<f64, D>) -> SMatrix<f64, 3, D> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
-        let len = self.l2 + self.axial_end_value(p);
+        let len = self.length(p);
         let mut g = SMatrix::<f64, 3, D>::zeros();
+        if let Some(e) = &self.exact {
+            let grad = e.chord_gradient(p);
+            g.row_mut(0).copy_from(&(grad * s2).transpose());
+            g.row_mut(1).copy_from(&(grad * (-c2)).transpose());
+        }
         g[(0, 0)] = self.l1 * c1;
         g[(0, 1)] = len * c2;
         g[(1, 0)] = self.l1 * s1;
@@ -248,12 +286,12 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     pub fn gamma(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
-        let len = self.l2 + self.axial_end_value(p);
-        let ud = self.axial_end.map_or(0.0, |i| v[i]);
+        let len = self.length(p);
+        let (ud, udd) = self.length_rates(p, v);
         let (w1, w2) = (v[0], v[1]);
         Vector3::new(
-            self.l1 * s1 * w1 * w1 + len * s2 * w2 * w2 - 2.0 * w2 * c2 * ud,
-            -self.l1 * c1 * w1 * w1 - len * c2 * w2 * w2 - 2.0 * w2 * s2 * ud,
+            self.l1 * s1 * w1 * w1 + len * s2 * w2 * w2 - 2.0 * w2 * c2 * ud - s2 * udd,
+            -self.l1 * c1 * w1 * w1 - len * c2 * w2 * w2 - 2.0 * w2 * s2 * ud + c2 * udd,
             0.0,
         )
     }
@@ -262,7 +300,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     pub fn constraints(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
-        let len = self.l2 + self.axial_end_value(p);
+        let len = self.length(p);
         let drive = if self.driven {
             p[0] - self.theta0 - self.omega * t
         } else {
@@ -333,6 +371,9 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// Kinetic energy 1/2 v^T M v and potential energy (strain + gravity).
     pub fn energy(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
         let kin = 0.5 * v.dot(&(self.mass_matrix(p) * v));
+        if let Some(e) = &self.exact {
+            return (kin, 0.5 * p.dot(&(self.k * p)) + e.potential(p));
+        }
         let (s2, c2) = p[1].sin_cos();
         let grav = self.gravity
             * ((0.5 * self.m1 + self.m2()) * self.l1 * p[0].sin()

@@ -16,13 +16,14 @@
 pub mod augmented;
 pub mod axial_force;
 pub mod kinematics;
+pub mod nonlinear;
 pub mod reduced;
 pub mod shape;
 pub mod simulate;
 
 pub use simulate::{simulate, Response, Sample, SimError, Simulator, Trajectory};
 
-use crate::rig::{DriveMode, Rig};
+use crate::rig::{DriveMode, Rig, Stiffening};
 use axial_force::AxialLoad;
 use kinematics::SliderCrank;
 use nalgebra::DMatrix;
@@ -46,7 +47,13 @@ pub struct Mechanism {
     pub omega: f64,
     pub theta0: f64,
     pub geometric_stiffening: bool,
+    /// Stiffening model when `geometric_stiffening` (`rod.stiffening`).
+    pub stiffening: Stiffening,
     pub rho_a: f64,
+    /// Bending stiffness E I (N m^2).
+    pub ei: f64,
+    /// Value of pi in the elastic integrals (`rod.pi`).
+    pub pi: f64,
     pub shape: RodShape,
     /// Elastic damping matrix (modal damping ratio `rod.damping_ratio` on every mode).
     pub damping: DMatrix<f64>,
@@ -87,10 +94,18 @@ impl Mechanism {
             omega: rig.drive.omega,
             theta0: rig.drive.theta0,
             geometric_stiffening: rig.rod.geometric_stiffening,
+            stiffening: rig.rod.stiffening,
             rho_a: sec.density * sec.area(),
+            ei: sec.youngs_modulus * sec.second_moment(),
+            pi: rig.rod.pi,
             shape,
             damping,
         }
+    }
+
+    /// The second-order inextensible-rod model (`mechanism::nonlinear`) is active.
+    pub fn nonlinear(&self) -> bool {
+        self.geometric_stiffening && self.stiffening == Stiffening::Nonlinear
     }
 
     /// Number of generalised coordinates, 3 + elastic.

@@ -9,9 +9,15 @@
 //!          - g cos(th2) b
 //!
 //! which is exactly the q-block of `augmented` with the rigid accelerations substituted.
+//!
+//! With `rod.stiffening = "nonlinear"` the second-order terms of `nonlinear` are added:
+//! (Me + dM(t, q)) q'' = Me [right-hand side above] + f(t, q, q')
+//! (`SecondOrder::acceleration`); their time-dependent scalars are tabulated with the
+//! coefficients (`nonlinear::Frame`).
 
 use super::axial_force::AxialLoad;
 use super::kinematics::{RigidState, SliderCrank};
+use super::nonlinear::{Frame, SecondOrder};
 use super::Mechanism;
 use crate::integrate::OdeSystem;
 use nalgebra::{SMatrix, SVector};
@@ -30,6 +36,8 @@ pub struct Reduced<const N: usize, const S: usize> {
     b: SVector<f64, N>,
     sv: SVector<f64, N>,
     geometric: Option<([SMatrix<f64, N, N>; 3], AxialLoad)>,
+    /// Second-order terms of the nonlinear stiffening model.
+    nonlinear: Option<SecondOrder<N>>,
     mid: SVector<f64, N>,
 }
 
@@ -58,6 +66,7 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
                 mech.axial_load(),
             )
         });
+        let nonlinear = mech.nonlinear().then(|| SecondOrder::new(mech));
         let damp = me_inv * fixed::<N>(&mech.damping);
         Self {
             sc: mech.slider_crank(),
@@ -69,8 +78,48 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
             b: me_inv * fixed_vec::<N>(&sh.b),
             sv: me_inv * fixed_vec::<N>(&sh.sv),
             geometric,
+            nonlinear,
             mid: fixed_vec::<N>(&sh.mid_weights),
         }
+    }
+
+    /// The second-order terms, if the nonlinear stiffening model is active.
+    pub fn nonlinear(&self) -> Option<&SecondOrder<N>> {
+        self.nonlinear.as_ref()
+    }
+
+    /// Time-dependent scalars of the second-order terms for the rigid state `kin`
+    /// (zeros without the nonlinear model).
+    #[inline]
+    pub fn frame(&self, kin: &RigidState) -> Frame {
+        self.nonlinear
+            .as_ref()
+            .map_or_else(Frame::default, |nl| nl.frame(kin, self.sc.l1, self.gravity))
+    }
+
+    /// Rigid coordinates (theta1, theta2, x) and their rates for the elastic state
+    /// (q, q'): the closed-form kinematics, with the chord shortened by
+    /// c(q) = 1/2 q^T G0 q under the nonlinear stiffening model (exact loop closure).
+    pub fn rigid_coordinates(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> ([f64; 3], [f64; 3]) {
+        let k = self.rigid(t);
+        let Some(nl) = &self.nonlinear else {
+            return ([k.th1, k.th2(), k.x], [k.dth1, k.dth2, k.dx]);
+        };
+        let (c, cd) = nl.chord_shortening(q, qd);
+        let (len, dlen) = (self.sc.l2 - c, -cd);
+        let (s1, c1) = (k.sin1, k.cos1);
+        let s2 = -self.sc.l1 * s1 / len;
+        let c2 = (1.0 - s2 * s2).sqrt();
+        // d/dt: l1 c1 th1' + len' s2 + len c2 th2' = 0
+        let dth2 = -(self.sc.l1 * c1 * k.dth1 + dlen * s2) / (len * c2);
+        let x = self.sc.l1 * c1 + len * c2;
+        let dx = -self.sc.l1 * s1 * k.dth1 + dlen * c2 - len * s2 * dth2;
+        ([k.th1, s2.atan2(c2), x], [k.dth1, dth2, dx])
     }
 
     /// Closed-form rigid motion at time t.
@@ -81,7 +130,7 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
 
     /// Time-dependent coefficients of q'' = force - stiffness q - damping q' for the
     /// rigid state `kin` (Me^-1 applied).
-    #[inline]
+    #[inline(always)]
     pub fn coefficients(&self, kin: &RigidState) -> Coefficients<N> {
         // sin(th1 - th2) = s1 c2 - c1 s2
         let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
@@ -114,9 +163,24 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     /// Coefficients on the uniform grid t_k = k dt, k = 0..=count, with the crank angle's
     /// sine and cosine advanced by exact rotation (angle addition) and re-synchronised
     /// with `sin_cos` every 64 points (rounding drift below 1e-14).
-    pub fn table(&self, dt: f64, count: usize) -> Vec<Coefficients<N>> {
+    /// The frames of the second-order terms are tabulated alongside when the nonlinear
+    /// stiffening model is active (empty otherwise).
+    pub fn table(&self, dt: f64, count: usize) -> (Vec<Coefficients<N>>, Vec<Frame>) {
+        if self.nonlinear.is_some() {
+            self.fill_table::<true>(dt, count)
+        } else {
+            self.fill_table::<false>(dt, count)
+        }
+    }
+
+    fn fill_table<const FRAMES: bool>(
+        &self,
+        dt: f64,
+        count: usize,
+    ) -> (Vec<Coefficients<N>>, Vec<Frame>) {
         let (sd, cd) = (self.omega * dt).sin_cos();
         let mut out = Vec::with_capacity(count + 1);
+        let mut frames = Vec::with_capacity(if FRAMES { count + 1 } else { 0 });
         let (mut s1, mut c1) = (0.0, 1.0);
         for k in 0..=count {
             let th1 = self.theta0 + self.omega * (k as f64 * dt);
@@ -125,9 +189,12 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
             }
             let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
             out.push(self.coefficients(&kin));
+            if FRAMES {
+                frames.push(self.frame(&kin));
+            }
             (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
         }
-        out
+        (out, frames)
     }
 
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {
@@ -146,8 +213,10 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
 impl<const N: usize, const S: usize> OdeSystem<S> for Reduced<N, S> {
     #[inline]
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
-        let c = self.coefficients(&self.rigid(t));
-        derivative(self, &c, y)
+        let kin = self.rigid(t);
+        let c = self.coefficients(&kin);
+        let frame = self.nonlinear.is_some().then(|| self.frame(&kin));
+        derivative(self, &c, frame.as_ref(), y)
     }
 }
 
@@ -158,18 +227,35 @@ pub struct Coefficients<const N: usize> {
     pub stiffness: SMatrix<f64, N, N>,
 }
 
-#[inline]
+#[inline(always)]
 fn derivative<const N: usize, const S: usize>(
     m: &Reduced<N, S>,
     c: &Coefficients<N>,
+    frame: Option<&Frame>,
     y: &SVector<f64, S>,
 ) -> SVector<f64, S> {
     let (q, qd) = Reduced::<N, S>::split(y);
-    let acc = m.acceleration(c, &q, &qd);
+    let mut acc = m.acceleration(c, &q, &qd);
+    if let (Some(nl), Some(f)) = (&m.nonlinear, frame) {
+        acc = nonlinear_acceleration(nl, f, &q, &qd, &acc);
+    }
     let mut dy = SVector::<f64, S>::zeros();
     dy.fixed_rows_mut::<N>(0).copy_from(&qd);
     dy.fixed_rows_mut::<N>(N).copy_from(&acc);
     dy
+}
+
+/// Out of line, so that the linear path of [`derivative`] stays inlined in the
+/// integrator.
+#[inline(never)]
+fn nonlinear_acceleration<const N: usize>(
+    nl: &SecondOrder<N>,
+    f: &Frame,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    acc: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    nl.acceleration(f, q, qd, acc)
 }
 
 /// The reduced model with its coefficients tabulated on a uniform time grid, for
@@ -179,16 +265,19 @@ pub struct Tabulated<'a, const N: usize, const S: usize> {
     model: &'a Reduced<N, S>,
     dt: f64,
     table: Vec<Coefficients<N>>,
+    frames: Vec<Frame>,
 }
 
 impl<'a, const N: usize, const S: usize> Tabulated<'a, N, S> {
     /// Grid t_k = k dt covering [0, t_end].
     pub fn new(model: &'a Reduced<N, S>, dt: f64, t_end: f64) -> Self {
         let count = (t_end / dt).round() as usize + 1;
+        let (table, frames) = model.table(dt, count);
         Self {
             model,
             dt,
-            table: model.table(dt, count),
+            table,
+            frames,
         }
     }
 }
@@ -198,6 +287,6 @@ impl<const N: usize, const S: usize> OdeSystem<S> for Tabulated<'_, N, S> {
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
         // t >= 0 lies within rounding of a grid point: truncating t/dt + 0.5 rounds it.
         let k = ((t / self.dt + 0.5) as usize).min(self.table.len() - 1);
-        derivative(self.model, &self.table[k], y)
+        derivative(self.model, &self.table[k], self.frames.get(k), y)
     }
 }

@@ -244,13 +244,11 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     let mut samples = Vec::with_capacity(sim.times.len());
     let stats = integrate_reduced(sim, &model, |_, t, y| {
         let (q, qd) = Reduced::<N, S>::split(y);
-        let k = model.rigid(t);
+        let (rigid_p, rigid_v) = model.rigid_coordinates(t, &q, &qd);
         let mut p = SVector::<f64, D>::zeros();
         let mut v = SVector::<f64, D>::zeros();
-        p.fixed_rows_mut::<3>(0)
-            .copy_from_slice(&[k.th1, k.th2(), k.x]);
-        v.fixed_rows_mut::<3>(0)
-            .copy_from_slice(&[k.dth1, k.dth2, k.dx]);
+        p.fixed_rows_mut::<3>(0).copy_from_slice(&rigid_p);
+        v.fixed_rows_mut::<3>(0).copy_from_slice(&rigid_v);
         p.fixed_rows_mut::<N>(3).copy_from(&q);
         v.fixed_rows_mut::<N>(3).copy_from(&qd);
         samples.push(sample(&full, t, &p, &v));

@@ -1,0 +1,862 @@
+//! Geometric stiffening of the inextensible rod, consistent to second order in the
+//! deflection (`rod.stiffening = "nonlinear"`).
+//!
+//! # Model
+//!
+//! In the floating frame (origin at the crank pin A, x-axis along the chord A -> B) the
+//! material point at arclength s sits at (s + u(s), v(s)), v = sum_i q_i phi_i,
+//! phi_i = sin(i pi s / l2). The rod is inextensible, (1 + u')^2 + v'^2 = 1, so to second
+//! order the axial displacement is the foreshortening
+//!
+//!   u(s) = -1/2 int_0^s v'^2 = -1/2 q^T G(s) q,   G_ij(s) = int_0^s phi_i' phi_j',
+//!
+//! and the chord is l2 - c(q), c = 1/2 q^T G0 q, G0 = G(l2) = diag(k_i^2 l2 / 2),
+//! k_i = i pi / l2. The chord enters the loop closure,
+//! l1 sin th1 + (l2 - c) sin th2 = 0, x = l1 cos th1 + (l2 - c) cos th2,
+//! and the bending energy uses the curvature of the inextensible rod,
+//! kappa = v'' / sqrt(1 - v'^2), to fourth order: U = 1/2 EI int v''^2 (1 + v'^2).
+//! This is the "consistent" route to geometric stiffening in which the stiffening is not
+//! added as a separate K_g but follows from the second-order kinematics (Kane, Ryan &
+//! Banerjee, J. Guid. Control Dyn. 10, 1987; Simo & Vu-Quoc, J. Sound Vib. 119, 1987;
+//! Sharf, Multibody Syst. Dyn. 3, 1999); the curvature expansion is that of inextensional
+//! beams (Crespo da Silva & Glynn, J. Struct. Mech. 6, 1978).
+//!
+//! # Augmented formulation ([`ExactKinematics`])
+//!
+//! Lagrange's equations with the kinematics above taken exactly (no further expansion):
+//! with the local position rho = (s + u, v) and r = r_A(th1) + R(th2) rho, the mass matrix
+//! is M = int rho A J^T J ds (J = dr/dp) plus the crank and slider, and the velocity terms
+//! are -int rho A J^T (J' p'), both by Gauss quadrature; the constraints carry l2 - c(q).
+//!
+//! # Reduced formulation ([`SecondOrder`])
+//!
+//! The elastic rows, after the multipliers are eliminated with the slider's horizontal
+//! balance and the rod's moment balance about A, read (virtual work, exact in the ansatz)
+//!
+//!   int rho A a_2 phi_i ds + int N v' phi_i' ds + dU/dq_i = 0,
+//!
+//! a_1, a_2: acceleration of the material point along and across the chord;
+//! N(s) = N(l2) - int_s^l2 rho A a_1: axial force; N(l2) cos th2 - V sin th2 = -m3 x'';
+//! (l2 - c) V = int rho A ((s + u) a_2 - v a_1): pin shear. Expanded about the closed-form
+//! rigid motion (`kinematics`, with th2 the rigid angle):
+//!
+//! - the foreshortening moves the rigid coordinates: th2 -> th2 + d_th, x -> x + d_x with
+//!   d_th = tan(th2) c / l2 and d_x = -c / cos(th2) (first order in c);
+//! - a_2 = A_2 - d_th A_1 + (th2'' + d_th'') s + th2'' u + 2 th2' u' - th2'^2 v + v''
+//!   (A = crank-pin acceleration plus gravity, A_1, A_2 its components along and across
+//!   the rigid chord), exact to second order;
+//! - N = N_0 + N_1 + N_2: N_0 the rigid-body force of `axial_force`; N_1 (first order)
+//!   the elastic inertia, rho A int_s^l2 (th2'' v + 2 th2' v') along the rod and
+//!   tan(th2) (sv.q'' - A_1 b.q) / l2 at the slider, from the pin shear; N_2 the inertia
+//!   of the foreshortening motion, -rho A int_s^l2 u'' along the rod and
+//!   -m3 d_x'' / cos(th2) + tan(th2) J2 d_th'' / l2 at the slider. Of the second-order
+//!   changes of N only these are kept: they carry the elastic accelerations, i.e. the
+//!   bending frequency squared, about 10 x the crank speed squared at 300 rad/s; the
+//!   others are O((q / l2)^2) ~ 2e-4 relative and dropped;
+//! - the terms linear in q'' (sv.q'' in V_1, (G0 q).q'' in d_th'' and d_x'', (G q).q''
+//!   in u'') stay implicit: they form a symmetric mass correction dM(t, q), the
+//!   fourth-order kinetic energy of the foreshortening, and q'' is solved for at every
+//!   evaluation. (Substituting the accelerations of the stiffened linear model is
+//!   consistent too, but at 300 rad/s it leaves 0.02 % RMS between the two formulations,
+//!   against 0.002 % implicit.)
+//!
+//! Collecting, (Me + dM) q'' = Me [linear model with K_g(N_0)] + f with
+//!
+//!   f_i = d_th A_1 b_i - d_th''* sv_i - N_end* g_i
+//!         - th2'' q^T A^i q - th2' q^T B^i q' - sum_j q_j (q^T E^ij q + q'^T Q^ij q'),
+//!   dM  = tan(th2) / l2 (sv g^T + g sv^T) + (J2 tan(th2)^2 / l2^2 + m3 / cos(th2)^2) g g^T
+//!         + rho A int (G q) (G q)^T ds,
+//!
+//! g = G0 q, N_end = tan(th2) (sv.q'' - A_1 b.q + J2 d_th'') / l2 - m3 d_x'' / cos(th2)
+//! (the end value of N_1 + N_2), a star marking the value
+//! without its q'' part, and the tensors A^i_jk = rho A (H_ijk + H_ikj - H_jki) / 2,
+//! B^i_jk = 2 rho A (H_ijk - H_jki) (elastic axial inertia and foreshortening in the
+//! transverse inertia; H_ijk = int phi_i' phi_j' Phi_k, Phi_k(s) = int_s^l2 phi_k),
+//! E^ij_kl = EI int (phi_i'' phi_j'' phi_k' phi_l' + phi_k'' phi_l'' phi_i' phi_j')
+//! (curvature) and Q^ij_kl = rho A int G_ij G_kl (axial inertia of the foreshortening).
+//! The tensors are integrated once, by Gauss quadrature, when the model is built.
+//!
+//! Everything that depends only on time is tabulated ([`Frame`]); the state-dependent
+//! part costs O(N^4) per evaluation (about 200 floating-point operations for N = 2).
+
+use super::kinematics::RigidState;
+use super::Mechanism;
+use nalgebra::{SMatrix, SVector};
+
+/// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence).
+pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let legendre = |z: f64| {
+        let (mut p1, mut p2) = (1.0, 0.0);
+        for j in 0..n {
+            let p3 = p2;
+            p2 = p1;
+            p1 = ((2 * j + 1) as f64 * z * p2 - j as f64 * p3) / (j + 1) as f64;
+        }
+        (p1, n as f64 * (z * p1 - p2) / (z * z - 1.0))
+    };
+    (0..n)
+        .map(|i| {
+            let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            for _ in 0..100 {
+                let (p, dp) = legendre(z);
+                let dz = p / dp;
+                z -= dz;
+                if dz.abs() < 1e-16 {
+                    break;
+                }
+            }
+            let (_, dp) = legendre(z);
+            (z, 2.0 / ((1.0 - z * z) * dp * dp))
+        })
+        .collect()
+}
+
+/// Composite Gauss-Legendre rule on [0, l]: (node, weight) pairs.
+pub fn composite_rule(l: f64, panels: usize, order: usize) -> Vec<(f64, f64)> {
+    let base = gauss_legendre(order);
+    let h = l / panels as f64;
+    (0..panels)
+        .flat_map(|p| {
+            let m = (p as f64 + 0.5) * h;
+            base.iter()
+                .map(move |&(x, w)| (m + 0.5 * h * x, 0.5 * h * w))
+        })
+        .collect()
+}
+
+/// Wavenumbers k_i = i pi / l2 of the lateral modes.
+fn wavenumbers(mech: &Mechanism) -> Vec<f64> {
+    (1..=mech.shape.lateral)
+        .map(|i| i as f64 * mech.pi / mech.l2)
+        .collect()
+}
+
+/// G_ij(s) = int_0^s phi_i' phi_j' for the sine modes with wavenumbers `k`.
+pub fn foreshortening_matrix(k: &[f64], s: f64) -> Vec<f64> {
+    let n = k.len();
+    let mut g = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b) = (k[i], k[j]);
+            g[i * n + j] = if i == j {
+                a * a * (0.5 * s + (2.0 * a * s).sin() / (4.0 * a))
+            } else {
+                0.5 * a * b * (((a - b) * s).sin() / (a - b) + ((a + b) * s).sin() / (a + b))
+            };
+        }
+    }
+    g
+}
+
+/// Diagonal of G0 = G(l2): k_i^2 l2 / 2, so that the chord shortening is
+/// c = 1/2 sum_i G0_ii q_i^2.
+fn chord_diagonal(mech: &Mechanism) -> Vec<f64> {
+    wavenumbers(mech)
+        .iter()
+        .map(|k| k * k * mech.l2 / 2.0)
+        .collect()
+}
+
+/// Uniform grid s_p = p l2 / P, P = 2 N + 1, with trapezoidal weights: exact for the
+/// curvature integrands, which are cosine polynomials of degree <= 4 N in pi s / l2.
+fn curvature_grid(mech: &Mechanism) -> Vec<(f64, f64)> {
+    let p = 2 * mech.shape.lateral + 1;
+    let h = mech.l2 / p as f64;
+    (0..=p)
+        .map(|i| (i as f64 * h, if i == 0 || i == p { 0.5 * h } else { h }))
+        .collect()
+}
+
+/// Time-dependent scalars of the second-order terms, from the rigid state: with the
+/// chord shortening c and its rates,
+/// d_th'' = th_c c + th_cd c' + t c'', A_1 d_th = b_c c and
+/// N_end = n_c c + n_cd c' + gg c'' + n_bq b.q (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Frame {
+    pub dth2: f64,
+    pub ddth2: f64,
+    pub th_c: f64,
+    pub th_cd: f64,
+    /// tan(th2) / l2.
+    pub t: f64,
+    pub b_c: f64,
+    pub n_c: f64,
+    pub n_cd: f64,
+    /// J2 t^2 + m3 / cos(th2)^2.
+    pub gg: f64,
+    pub n_bq: f64,
+}
+
+/// Second-order terms of the reduced formulation (module docs).
+///
+/// The polynomial parts are stored as coefficient columns over the output row i, for
+/// the monomials with non-decreasing indices only (q_j q_m with j <= m, q_j q_m q_n
+/// with j <= m <= n, q_j q'_m q'_n with m <= n), in plain nested arrays: for the small
+/// mode counts in use the loops unroll and the column updates vectorise.
+#[derive(Debug, Clone)]
+pub struct SecondOrder<const N: usize> {
+    l2: f64,
+    j2: f64,
+    m3: f64,
+    /// Diagonal of the (diagonal) lateral mass matrix Me.
+    me: [f64; N],
+    g0: [f64; N],
+    b: [f64; N],
+    sv: [f64; N],
+    /// [j][m][i]: A^i_jm (j <= m, the pair counted once) and B^i_jm.
+    a: [[[f64; N]; N]; N],
+    bt: [[[f64; N]; N]; N],
+    /// [j][m][n][i]: E^ij_mn summed over the distinct orderings of (j, m, n), j <= m <= n.
+    e: [[[[f64; N]; N]; N]; N],
+    /// [j][m][n][i]: Q^ij_mn for m <= n (the pair counted once).
+    q4: [[[[f64; N]; N]; N]; N],
+    /// [j][m][i][n]: coefficient of q_j q_m (j <= m) in dM_in = sum_jm Q^ij_mn q_j q_m.
+    r4: [[[[f64; N]; N]; N]; N],
+}
+
+// The index loops follow the tensor notation of the module docs.
+#[allow(clippy::needless_range_loop)]
+impl<const N: usize> SecondOrder<N> {
+    pub fn new(mech: &Mechanism) -> Self {
+        assert_eq!(mech.shape.lateral, N, "mode count");
+        assert!(!mech.shape.axial, "the nonlinear model has no axial field");
+        let k = wavenumbers(mech);
+        let l = mech.l2;
+        // H_ijm = int phi_i' phi_j' Phi_m, C_ijmn = int phi_i'' phi_j'' phi_m' phi_n',
+        // G4_ijmn = int G_ij G_mn
+        let mut h = [[[0.0; N]; N]; N];
+        let mut c4 = [[[[0.0; N]; N]; N]; N];
+        let mut g4 = [[[[0.0; N]; N]; N]; N];
+        for (s, w) in composite_rule(l, 2 * (N + 1), 8) {
+            let d1: [f64; N] = std::array::from_fn(|i| k[i] * (k[i] * s).cos());
+            let d2: [f64; N] = std::array::from_fn(|i| -k[i] * k[i] * (k[i] * s).sin());
+            let big: [f64; N] =
+                std::array::from_fn(|i| ((k[i] * s).cos() - (k[i] * l).cos()) / k[i]);
+            let g = foreshortening_matrix(&k, s);
+            for i in 0..N {
+                for j in 0..N {
+                    for m in 0..N {
+                        h[i][j][m] += w * d1[i] * d1[j] * big[m];
+                        for n in 0..N {
+                            c4[i][j][m][n] += w * d2[i] * d2[j] * d1[m] * d1[n];
+                            g4[i][j][m][n] += w * g[i * N + j] * g[m * N + n];
+                        }
+                    }
+                }
+            }
+        }
+        let ra = mech.rho_a;
+        // full tensors: f_i -= th2'' A^i_jm q_j q_m + th2' B^i_jm q_j q'_m
+        //   + E^ij_mn q_j q_m q_n + Q^ij_mn q_j q'_m q'_n
+        let a_full =
+            |i: usize, j: usize, m: usize| 0.5 * ra * (h[i][j][m] + h[i][m][j] - h[j][m][i]);
+        let e_full =
+            |i: usize, j: usize, m: usize, n: usize| mech.ei * (c4[i][j][m][n] + c4[m][n][i][j]);
+        let mut a = [[[0.0; N]; N]; N];
+        let mut bt = [[[0.0; N]; N]; N];
+        let mut e = [[[[0.0; N]; N]; N]; N];
+        let mut q4 = [[[[0.0; N]; N]; N]; N];
+        let mut r4 = [[[[0.0; N]; N]; N]; N];
+        for j in 0..N {
+            for m in 0..N {
+                for i in 0..N {
+                    bt[j][m][i] = 2.0 * ra * (h[i][j][m] - h[j][m][i]);
+                    if m >= j {
+                        a[j][m][i] = a_full(i, j, m) + if m > j { a_full(i, m, j) } else { 0.0 };
+                    }
+                }
+                for n in m..N {
+                    let pair = if n > m { 2.0 } else { 1.0 };
+                    for i in 0..N {
+                        q4[j][m][n][i] = pair * ra * g4[i][j][m][n];
+                    }
+                    if m >= j {
+                        let mut perms = [
+                            (j, m, n),
+                            (j, n, m),
+                            (m, j, n),
+                            (m, n, j),
+                            (n, j, m),
+                            (n, m, j),
+                        ];
+                        perms.sort_unstable();
+                        let mut last = None;
+                        for &(x, y, z) in &perms {
+                            if last != Some((x, y, z)) {
+                                for i in 0..N {
+                                    e[j][m][n][i] += e_full(i, x, y, z);
+                                }
+                                last = Some((x, y, z));
+                            }
+                        }
+                    }
+                }
+                if m >= j {
+                    for i in 0..N {
+                        for n in 0..N {
+                            r4[j][m][i][n] =
+                                ra * (g4[i][j][m][n] + if m > j { g4[i][m][j][n] } else { 0.0 });
+                        }
+                    }
+                }
+            }
+        }
+        let g0 = chord_diagonal(mech);
+        Self {
+            l2: l,
+            j2: mech.j2,
+            m3: mech.m3,
+            me: std::array::from_fn(|i| mech.shape.mass[(i, i)]),
+            g0: std::array::from_fn(|i| g0[i]),
+            b: std::array::from_fn(|i| mech.shape.b[i]),
+            sv: std::array::from_fn(|i| mech.shape.sv[i]),
+            a,
+            bt,
+            e,
+            q4,
+            r4,
+        }
+    }
+
+    /// Time-dependent scalars at the rigid state `k` (crank length `l1`, gravity `g`).
+    #[inline]
+    pub fn frame(&self, k: &RigidState, l1: f64, g: f64) -> Frame {
+        let w2 = k.dth1 * k.dth1;
+        let ax = -l1 * (w2 * k.cos1 + k.ddth1 * k.sin1);
+        let ay = -l1 * (w2 * k.sin1 - k.ddth1 * k.cos1);
+        // A_1: crank-pin acceleration plus gravity along the chord
+        let a1 = ax * k.cos2 + (ay + g) * k.sin2;
+        // tan th2, sec th2 and their time derivatives
+        let tan = k.sin2 / k.cos2;
+        let sec = 1.0 / k.cos2;
+        let sec2 = sec * sec;
+        let dtan = k.dth2 * sec2;
+        let ddtan = (k.ddth2 + 2.0 * k.dth2 * k.dth2 * tan) * sec2;
+        let dsec = sec * tan * k.dth2;
+        let ddsec = dsec * tan * k.dth2 + sec * (dtan * k.dth2 + tan * k.ddth2);
+        let inv_l = 1.0 / self.l2;
+        let t = tan * inv_l;
+        // d_th = t c; d_x = -sec c
+        let (th_c, th_cd) = (ddtan * inv_l, 2.0 * dtan * inv_l);
+        // N_end = t (J2 d_th'' - A_1 b.q) - m3 sec d_x''
+        let j = self.j2 * t;
+        Frame {
+            dth2: k.dth2,
+            ddth2: k.ddth2,
+            th_c,
+            th_cd,
+            t,
+            b_c: a1 * t,
+            n_c: j * th_c + self.m3 * sec * ddsec,
+            n_cd: j * th_cd + 2.0 * self.m3 * sec * dsec,
+            gg: j * t + self.m3 * sec2,
+            n_bq: -a1 * t,
+        }
+    }
+
+    /// The second-order terms at the rigid frame `f` and elastic state (q, q'):
+    /// the force f_2 without its part in q'', and the mass correction dM with
+    /// f_2 = f - dM q'' (module docs).
+    #[inline]
+    pub fn terms(&self, f: &Frame, q: &[f64; N], qd: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
+        let gq: [f64; N] = std::array::from_fn(|i| self.g0[i] * q[i]);
+        let (mut c, mut cd, mut cdd, mut bq) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..N {
+            c += 0.5 * gq[i] * q[i];
+            cd += gq[i] * qd[i];
+            // c'' = q'^T G0 q' + (G0 q) . q''; the q'' part goes into dM
+            cdd += self.g0[i] * qd[i] * qd[i];
+            bq += self.b[i] * q[i];
+        }
+        let d_thdd = f.th_c * c + f.th_cd * cd + f.t * cdd;
+        let n_end = f.n_c * c + f.n_cd * cd + f.gg * cdd + f.n_bq * bq;
+        let sb = f.b_c * c;
+        let mut force: [f64; N] =
+            std::array::from_fn(|i| self.b[i] * sb - self.sv[i] * d_thdd - gq[i] * n_end);
+        // sv.q'' in the shear and (G0 q).q'' in d_th'', d_x'': symmetric rank-2 terms,
+        // upper triangle (n >= i) only, mirrored below
+        let mut dm = [[0.0; N]; N];
+        for i in 0..N {
+            for n in i..N {
+                dm[i][n] = f.t * (self.sv[i] * gq[n] + gq[i] * self.sv[n]) + f.gg * gq[i] * gq[n];
+            }
+        }
+        let mut vv = [[0.0; N]; N];
+        for m in 0..N {
+            for n in m..N {
+                vv[m][n] = qd[m] * qd[n];
+            }
+        }
+        for j in 0..N {
+            // f_i += q_j col_i, col summing the columns over the remaining indices
+            let mut col = [0.0; N];
+            for m in 0..N {
+                let w = -f.dth2 * qd[m];
+                for i in 0..N {
+                    col[i] += w * self.bt[j][m][i];
+                }
+                for n in m..N {
+                    let w = -vv[m][n];
+                    for i in 0..N {
+                        col[i] += w * self.q4[j][m][n][i];
+                    }
+                }
+            }
+            for m in j..N {
+                let mut inner = [0.0; N];
+                for i in 0..N {
+                    inner[i] = -f.ddth2 * self.a[j][m][i];
+                }
+                for n in m..N {
+                    for i in 0..N {
+                        inner[i] -= q[n] * self.e[j][m][n][i];
+                    }
+                }
+                for i in 0..N {
+                    col[i] += q[m] * inner[i];
+                }
+                let qq = q[j] * q[m];
+                for i in 0..N {
+                    for n in i..N {
+                        dm[i][n] += qq * self.r4[j][m][i][n];
+                    }
+                }
+            }
+            for i in 0..N {
+                force[i] += q[j] * col[i];
+            }
+        }
+        for i in 0..N {
+            for n in 0..i {
+                dm[i][n] = dm[n][i];
+            }
+        }
+        (force, dm)
+    }
+
+    /// Elastic accelerations of the nonlinear model from those of the stiffened linear
+    /// model, `acc_lin` = Me^-1 (linear right-hand side):
+    /// q'' = (Me + dM)^-1 (Me acc_lin + f), by an LDL^T factorisation (Me + dM is the
+    /// positive definite elastic mass matrix of the second-order kinetic energy).
+    #[inline]
+    pub fn acceleration(
+        &self,
+        f: &Frame,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        acc_lin: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let (force, mut m) = self.terms(f, &(*q).into(), &(*qd).into());
+        let mut x: [f64; N] = std::array::from_fn(|i| self.me[i] * acc_lin[i] + force[i]);
+        for i in 0..N {
+            m[i][i] += self.me[i];
+        }
+        // LDL^T in place: m[i][j] (j < i) holds L, m[i][i] holds D.
+        for j in 0..N {
+            for k in 0..j {
+                let ljk = m[j][k];
+                m[j][j] -= ljk * ljk * m[k][k];
+            }
+            for i in j + 1..N {
+                let mut v = m[i][j];
+                for k in 0..j {
+                    v -= m[i][k] * m[j][k] * m[k][k];
+                }
+                m[i][j] = v / m[j][j];
+            }
+        }
+        for i in 0..N {
+            for k in 0..i {
+                x[i] -= m[i][k] * x[k];
+            }
+        }
+        for i in (0..N).rev() {
+            x[i] /= m[i][i];
+            for k in i + 1..N {
+                x[i] -= m[k][i] * x[k];
+            }
+        }
+        SVector::from(x)
+    }
+
+    /// Chord shortening c = 1/2 q^T G0 q and its rate.
+    pub fn chord_shortening(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> (f64, f64) {
+        let (mut c, mut cd) = (0.0, 0.0);
+        for i in 0..N {
+            c += 0.5 * self.g0[i] * q[i] * q[i];
+            cd += self.g0[i] * q[i] * qd[i];
+        }
+        (c, cd)
+    }
+}
+
+/// One Gauss point of the exact kinematics, elastic quantities embedded in the
+/// generalised coordinates (zero on theta1, theta2, x).
+#[derive(Debug, Clone)]
+struct ExactPoint<const D: usize> {
+    s: f64,
+    /// Quadrature weight times rho A.
+    w: f64,
+    phi: SVector<f64, D>,
+    g: SMatrix<f64, D, D>,
+}
+
+/// Exact inextensible-rod kinematics for the augmented formulation (module docs):
+/// mass matrix, velocity and gravity forces by Gauss quadrature, nonlinear curvature on
+/// the uniform grid, and the chord l2 - c(q) of the loop constraints.
+#[derive(Debug, Clone)]
+pub struct ExactKinematics<const D: usize> {
+    l1: f64,
+    l2: f64,
+    ei: f64,
+    points: Vec<ExactPoint<D>>,
+    /// (weight, phi', phi'') on the uniform curvature grid.
+    grid: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
+    /// Diagonal of G0, embedded.
+    g0: SVector<f64, D>,
+    /// Constant part of M: crank inertia about the pivot, the difference between the
+    /// rig's J2 and the continuum value, slider mass.
+    m_rigid: SMatrix<f64, D, D>,
+    /// Gravity factor of the crank, g m1 l1 / 2.
+    crank_weight: f64,
+    gravity: f64,
+}
+
+impl<const D: usize> ExactKinematics<D> {
+    pub fn new(mech: &Mechanism) -> Self {
+        let n = mech.shape.lateral;
+        assert!(
+            D == 3 + n && !mech.shape.axial,
+            "exact kinematics: lateral modes only"
+        );
+        let k = wavenumbers(mech);
+        let embed = |f: &dyn Fn(f64) -> f64| {
+            let mut out = SVector::<f64, D>::zeros();
+            for (i, ki) in k.iter().enumerate() {
+                out[3 + i] = f(*ki);
+            }
+            out
+        };
+        let points = composite_rule(mech.l2, 2 * (n + 1), 8)
+            .into_iter()
+            .map(|(s, w)| {
+                let g = foreshortening_matrix(&k, s);
+                let mut gm = SMatrix::<f64, D, D>::zeros();
+                for i in 0..n {
+                    for j in 0..n {
+                        gm[(3 + i, 3 + j)] = g[i * n + j];
+                    }
+                }
+                ExactPoint {
+                    s,
+                    w: w * mech.rho_a,
+                    phi: embed(&|k| (k * s).sin()),
+                    g: gm,
+                }
+            })
+            .collect();
+        let grid = curvature_grid(mech)
+            .into_iter()
+            .map(|(s, w)| {
+                (
+                    w,
+                    embed(&|k| k * (k * s).cos()),
+                    embed(&|k| -k * k * (k * s).sin()),
+                )
+            })
+            .collect();
+        let mut g0 = SVector::<f64, D>::zeros();
+        for (i, v) in chord_diagonal(mech).into_iter().enumerate() {
+            g0[3 + i] = v;
+        }
+        let mut m_rigid = SMatrix::<f64, D, D>::zeros();
+        m_rigid[(0, 0)] = mech.j1;
+        m_rigid[(1, 1)] = mech.j2 - mech.m2 * mech.l2 * mech.l2 / 3.0;
+        m_rigid[(2, 2)] = mech.m3;
+        Self {
+            l1: mech.l1,
+            l2: mech.l2,
+            ei: mech.ei,
+            points,
+            grid,
+            g0,
+            m_rigid,
+            crank_weight: 0.5 * mech.gravity * mech.m1 * mech.l1,
+            gravity: mech.gravity,
+        }
+    }
+
+    /// Chord l2 - c(q).
+    pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
+        self.l2 - 0.5 * self.g0.component_mul(p).dot(p)
+    }
+
+    /// Gradient of the chord with respect to p.
+    pub fn chord_gradient(&self, p: &SVector<f64, D>) -> SVector<f64, D> {
+        -self.g0.component_mul(p)
+    }
+
+    /// Chord rate and the part of its second derivative not in the gradient times p'':
+    /// (d/dt chord, -q'^T G0 q').
+    pub fn chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
+        let gv = self.g0.component_mul(v);
+        (-gv.dot(p), -gv.dot(v))
+    }
+
+    /// Local rows of the Jacobian dr/dp at one point (along, across the chord), the
+    /// local position (s + u, v) and the elastic G(s) q.
+    #[inline]
+    fn jacobian_rows(
+        &self,
+        pt: &ExactPoint<D>,
+        p: &SVector<f64, D>,
+        sc: (f64, f64),
+    ) -> (SVector<f64, D>, SVector<f64, D>, f64, f64, SVector<f64, D>) {
+        let gq = pt.g * p;
+        let u = -0.5 * gq.dot(p);
+        let v = pt.phi.dot(p);
+        let (s, c) = sc;
+        let mut r1 = -gq;
+        let mut r2 = pt.phi;
+        r1[0] = -self.l1 * s;
+        r2[0] = self.l1 * c;
+        r1[1] = -v;
+        r2[1] = pt.s + u;
+        (r1, r2, pt.s + u, v, gq)
+    }
+
+    /// Mass matrix M(p).
+    pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
+        let sc = (p[0] - p[1]).sin_cos();
+        let mut m = self.m_rigid;
+        for pt in &self.points {
+            let (r1, r2, ..) = self.jacobian_rows(pt, p, sc);
+            m += (r1 * r1.transpose() + r2 * r2.transpose()) * pt.w;
+        }
+        m
+    }
+
+    /// Velocity-dependent inertia forces and gravity, -int rho A J^T (J' p' + g e_y),
+    /// plus the crank's weight; no elastic forces.
+    pub fn inertia_forces(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+        let sc = (p[0] - p[1]).sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let (w1, w2) = (v[0], v[1]);
+        let base = self.l1 * w1 * w1;
+        let (gx, gy) = (self.gravity * s2, self.gravity * c2);
+        let mut f = SVector::<f64, D>::zeros();
+        for pt in &self.points {
+            let (r1, r2, x, y, _) = self.jacobian_rows(pt, p, sc);
+            let gqd = pt.g * v;
+            let ud = -gqd.dot(p);
+            let vd = pt.phi.dot(v);
+            let b1 = -base * sc.1 - w2 * w2 * x - 2.0 * w2 * vd - gqd.dot(v) + gx;
+            let b2 = -base * sc.0 - w2 * w2 * y + 2.0 * w2 * ud + gy;
+            f -= (r1 * b1 + r2 * b2) * pt.w;
+        }
+        f[0] -= self.crank_weight * p[0].cos();
+        f
+    }
+
+    /// Generalised force of the curvature nonlinearity, -dU4/dq with
+    /// U4 = 1/2 EI int v''^2 v'^2.
+    pub fn curvature_force(&self, p: &SVector<f64, D>) -> SVector<f64, D> {
+        let mut f = SVector::<f64, D>::zeros();
+        for (w, d1, d2) in &self.grid {
+            let (v1, v2) = (d1.dot(p), d2.dot(p));
+            f -= (d2 * (v2 * v1 * v1) + d1 * (v2 * v2 * v1)) * (w * self.ei);
+        }
+        f
+    }
+
+    /// Gravity potential of crank and rod plus the curvature energy U4 (the linear
+    /// strain energy is added by the caller).
+    pub fn potential(&self, p: &SVector<f64, D>) -> f64 {
+        let (s1, _) = p[0].sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let mut grav = self.crank_weight * s1;
+        for pt in &self.points {
+            let u = -0.5 * (pt.g * p).dot(p);
+            let v = pt.phi.dot(p);
+            grav += self.gravity * pt.w * (self.l1 * s1 + (pt.s + u) * s2 + v * c2);
+        }
+        let mut u4 = 0.0;
+        for (w, d1, d2) in &self.grid {
+            let (v1, v2) = (d1.dot(p), d2.dot(p));
+            u4 += 0.5 * self.ei * w * v2 * v2 * v1 * v1;
+        }
+        grav + u4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanism::augmented::Augmented;
+    use crate::mechanism::reduced::Reduced;
+    use crate::rig::{Rig, Stiffening};
+
+    /// Composite Simpson rule with 4000 intervals (independent of the Gauss rules).
+    fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+        let n = 4000;
+        let h = (b - a) / n as f64;
+        let inner: f64 = (1..n)
+            .map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
+            .sum();
+        (f(a) + inner + f(b)) * h / 3.0
+    }
+
+    fn paper(overrides: &[&str]) -> Mechanism {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("experiments/rigs/paper-rig.toml");
+        let mut set: Vec<String> = vec![
+            "rod.geometric_stiffening=true".into(),
+            "rod.stiffening=\"nonlinear\"".into(),
+        ];
+        set.extend(overrides.iter().map(|s| s.to_string()));
+        let mech = Mechanism::from_rig(&Rig::load(&path, &set).expect("preset"));
+        assert_eq!(mech.stiffening, Stiffening::Nonlinear);
+        mech
+    }
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        for n in [3, 8] {
+            let rule = gauss_legendre(n);
+            for k in 0..2 * n {
+                let q: f64 = rule.iter().map(|(x, w)| w * x.powi(k as i32)).sum();
+                let exact = if k % 2 == 0 {
+                    2.0 / (k as f64 + 1.0)
+                } else {
+                    0.0
+                };
+                assert!((q - exact).abs() < 1e-14, "n {n} k {k}: {q} vs {exact}");
+            }
+        }
+    }
+
+    /// G(s) against its definition, and G(l2) = diag(k_i^2 l2 / 2).
+    #[test]
+    fn foreshortening_matrix_matches_definition() {
+        let (l, pi) = (0.35, std::f64::consts::PI);
+        let k: Vec<f64> = (1..=3).map(|i| i as f64 * pi / l).collect();
+        for &s in &[0.1, 0.2345, l] {
+            let g = foreshortening_matrix(&k, s);
+            for i in 0..3 {
+                for j in 0..3 {
+                    let d = quad(
+                        |x| k[i] * (k[i] * x).cos() * k[j] * (k[j] * x).cos(),
+                        0.0,
+                        s,
+                    );
+                    assert!((g[i * 3 + j] - d).abs() < 1e-10 * (1.0 + d.abs()));
+                }
+            }
+        }
+        let g = foreshortening_matrix(&k, l);
+        for i in 0..3 {
+            assert!((g[i * 4] - k[i] * k[i] * l / 2.0).abs() < 1e-12 * g[i * 4]);
+        }
+    }
+
+    /// At q = 0 the exact kinematics give the closed-form mass matrix and forces of the
+    /// linear floating-frame model; their difference is first order in the deflection
+    /// (the foreshortening's axial displacement, dr/dq ~ -(G q) e1, meets the rigid-body
+    /// accelerations: this is where the geometric stiffening comes from).
+    #[test]
+    fn exact_kinematics_reduce_to_the_linear_model() {
+        let nl = paper(&["gravity=9.81", "rod.inertia=0.0072"]);
+        let mut lin = nl.clone();
+        lin.geometric_stiffening = false;
+        let (e, c) = (Augmented::<5, 10>::new(&nl), Augmented::<5, 10>::new(&lin));
+        let diff = |eps: f64| {
+            let p = SVector::<f64, 5>::from([0.7, -0.1, 0.38, 3e-3 * eps, -1e-3 * eps]);
+            let v = SVector::<f64, 5>::from([300.0, -40.0, -12.0, 2.0 * eps, 0.5 * eps]);
+            let dm = (e.mass_matrix(&p) - c.mass_matrix(&p)).amax() / c.mass_matrix(&p).amax();
+            let df = (e.forces(0.0, &p, &v) - c.forces(0.0, &p, &v)).amax()
+                / c.forces(0.0, &p, &v).amax();
+            (dm, df)
+        };
+        let (m0, f0) = diff(0.0);
+        assert!(m0 < 1e-14 && f0 < 1e-13, "at q = 0: {m0:e} {f0:e}");
+        let ((m1, f1), (m2, f2)) = (diff(1e-2), diff(5e-3));
+        assert!((m1 / m2 - 2.0).abs() < 0.01, "mass ratio {}", m1 / m2);
+        assert!((f1 / f2 - 2.0).abs() < 0.01, "force ratio {}", f1 / f2);
+    }
+
+    /// The reduced second-order equations against the exact-kinematics augmented system
+    /// at the same state: the elastic accelerations differ at third order in the
+    /// deflection or higher, and by far less than the nonlinear terms themselves.
+    #[test]
+    fn reduced_terms_match_exact_kinematics_to_third_order() {
+        let mech = paper(&["gravity=9.81"]);
+        let red = Reduced::<2, 4>::new(&mech);
+        let aug = Augmented::<5, 10>::new(&mech);
+        let t = 0.0123;
+        let kin = red.rigid(t);
+        let frame = red.frame(&kin);
+        let c = red.coefficients(&kin);
+        let gap = |eps: f64| {
+            let q = SVector::<f64, 2>::from([4e-3, -1.5e-3]) * eps;
+            let qd = SVector::<f64, 2>::from([3.0, 2.0]) * eps;
+            let lin = red.acceleration(&c, &q, &qd);
+            let acc = red.nonlinear().unwrap().acceleration(&frame, &q, &qd, &lin);
+            let (rp, rv) = red.rigid_coordinates(t, &q, &qd);
+            let p = SVector::<f64, 5>::from([rp[0], rp[1], rp[2], q[0], q[1]]);
+            let v = SVector::<f64, 5>::from([rv[0], rv[1], rv[2], qd[0], qd[1]]);
+            // the state satisfies the exact constraints
+            assert!(aug.constraints(t, &p).amax() < 1e-15);
+            assert!(aug.velocity_constraints(&p, &v).amax() < 1e-12);
+            let exact = aug.solve(t, &p, &v).acc.fixed_rows::<2>(3).into_owned();
+            ((exact - acc).amax(), (acc - lin).amax())
+        };
+        let (e1, s1) = gap(1.0);
+        let (e2, s2) = gap(0.5);
+        eprintln!("gap {e1:.3e} -> {e2:.3e}, nonlinear terms {s1:.3e} -> {s2:.3e} (m/s^2)");
+        // at the amplitude of the 300 rad/s response the gap is 5e-4 of the second-order
+        // terms and falls faster than the cube of the deflection
+        assert!(e1 < 1e-3 * s1, "{e1:e} vs {s1:e}");
+        assert!(e1 / e2 > 7.0, "gap ratio {}", e1 / e2);
+        // second-order terms plus the cubic curvature force
+        assert!((4.0..8.0).contains(&(s1 / s2)), "ratio {}", s1 / s2);
+    }
+
+    /// Free crank, no damping: the exact-kinematics equations conserve the total energy
+    /// (kinetic energy of the foreshortened rod, nonlinear curvature, gravity).
+    #[test]
+    fn exact_kinematics_conserve_energy() {
+        use crate::integrate::dopri5;
+        let mut mech = paper(&["gravity=9.81"]);
+        mech.driven = false;
+        let model = Augmented::<5, 10>::new(&mech);
+        let p0 = SVector::<f64, 5>::from([0.0, 0.0, 0.4, 4e-3, -1e-3]);
+        let v0 = SVector::<f64, 5>::from([300.0, -300.0 * 0.05 / 0.35, 0.0, 0.0, 0.0]);
+        let (p0, v0) = model.project_state(0.0, &p0, &v0);
+        let energy = |y: &SVector<f64, 10>| {
+            let (p, v) = Augmented::<5, 10>::split(y);
+            let (k, u) = model.energy(&p, &v);
+            k + u
+        };
+        let y0 = Augmented::<5, 10>::join(&p0, &v0);
+        let e0 = energy(&y0);
+        let times: Vec<f64> = (0..=50).map(|i| i as f64 * 4e-4).collect();
+        let opts = dopri5::Options {
+            rtol: 1e-12,
+            atol: 1e-15,
+            ..Default::default()
+        };
+        let mut drift: f64 = 0.0;
+        let mut last = y0;
+        dopri5::integrate(&model, y0, &times, &opts, |_, _, y| {
+            drift = drift.max((energy(y) - e0).abs() / e0);
+            last = *y;
+        })
+        .unwrap();
+        eprintln!(
+            "E0 {e0:.6} J, max relative drift {drift:.2e}, q at end {:?}",
+            &last.as_slice()[3..5]
+        );
+        assert!(drift < 1e-9, "energy drift {drift:e}");
+        assert!(last[3].abs() > 1e-5, "the rod vibrates");
+    }
+}
