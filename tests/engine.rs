@@ -273,7 +273,8 @@ fn augmented_and_reduced_agree() {
 #[test]
 fn stiffening_field_is_validated() {
     use flexcrank::rig::{Rig, Stiffening};
-    assert_eq!(rig("paper-rig.toml", &[]).rod.stiffening, Stiffening::Rigid);
+    // simeon.toml does not set the field
+    assert_eq!(rig("simeon.toml", &[]).rod.stiffening, Stiffening::Rigid);
     assert_eq!(
         rig("paper-rig.toml", &["rod.stiffening=\"nonlinear\""])
             .rod
