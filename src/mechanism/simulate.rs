@@ -231,7 +231,9 @@ fn integrate_reduced<const N: usize, const S: usize>(
     let y0 = SVector::<f64, S>::zeros();
     let s = &sim.rig.simulation;
     match s.integrator {
-        IntegratorKind::Numerov if !model.damped() => integrate_numerov(sim, model, rates, out),
+        IntegratorKind::Numerov if model.linear_undamped() => {
+            integrate_numerov(sim, model, rates, out)
+        }
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
             let spacing = s.t_end / (s.samples - 1) as f64;
             let table = Tabulated::new(model, 0.5 * spacing / s.substeps as f64, s.t_end);
@@ -254,7 +256,7 @@ fn integrate_numerov<const N: usize, const S: usize>(
     let sub = s.substeps;
     let h = s.t_end / ((s.samples - 1) * sub) as f64;
     let count = (s.samples - 1) * sub;
-    let table = model.table(h, count);
+    let (table, _) = model.table(h, count);
     let mut q = Vec::with_capacity(count + 1);
     let zero = SVector::<f64, N>::zeros();
     let coeff = |t: f64| model.coefficients(&model.rigid(t));
@@ -307,13 +309,11 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     let mut samples = Vec::with_capacity(sim.times.len());
     let stats = integrate_reduced(sim, &model, true, |_, t, y| {
         let (q, qd) = Reduced::<N, S>::split(y);
-        let k = model.rigid(t);
+        let (rigid_p, rigid_v) = model.rigid_coordinates(t, &q, &qd);
         let mut p = SVector::<f64, D>::zeros();
         let mut v = SVector::<f64, D>::zeros();
-        p.fixed_rows_mut::<3>(0)
-            .copy_from_slice(&[k.th1, k.th2(), k.x]);
-        v.fixed_rows_mut::<3>(0)
-            .copy_from_slice(&[k.dth1, k.dth2, k.dx]);
+        p.fixed_rows_mut::<3>(0).copy_from_slice(&rigid_p);
+        v.fixed_rows_mut::<3>(0).copy_from_slice(&rigid_v);
         p.fixed_rows_mut::<N>(3).copy_from(&q);
         v.fixed_rows_mut::<N>(3).copy_from(&qd);
         samples.push(sample(&full, t, &p, &v));
