@@ -50,6 +50,10 @@ fn simeon(c: &mut Criterion) {
     let mut g = c.benchmark_group("simeon");
     g.sample_size(10);
     g.bench_function("simeon_to_0.1", |b| b.iter(|| black_box(fixture.run())));
+    let loose = common::simeon_mescd10();
+    g.bench_function("simeon_to_0.1_mescd10", |b| {
+        b.iter(|| black_box(loose.run()))
+    });
     g.finish();
 }
 

@@ -227,6 +227,16 @@ pub fn simeon() -> SimFixture {
     sim_fixture(preset("simeon.toml", &[]))
 }
 
+/// The Simeon run at the loosest DOPRI5 tolerance that keeps mescd >= 10 (rtol 1e-8,
+/// atol 1e-10: mescd 10.96, measured with `flexcrank simulate` and tests/common's mescd).
+#[allow(dead_code)] // used by the criterion benches only
+pub fn simeon_mescd10() -> SimFixture {
+    sim_fixture(preset(
+        "simeon.toml",
+        &["simulation.rtol=1e-8", "simulation.atol=1e-10"],
+    ))
+}
+
 impl SimFixture {
     /// `Simulator::response()`: only w_mid (the GA's fast path).
     #[inline(never)]
