@@ -29,7 +29,7 @@ bench:
 
 ## make bench-ci: a short criterion smoke run.
 bench-ci:
-	$(CARGO) bench --locked -- --warm-up-time 0.5 --measurement-time 1 --sample-size 10
+	$(CARGO) bench --locked --bench integrator --bench ga -- --warm-up-time 0.5 --measurement-time 1 --sample-size 10
 
 ## make bench-gate: instruction counts (gungraun, callgrind) against golden/perf/instructions.toml;
 ## fails when a kernel needs > 2 % more instructions. Needs valgrind and gungraun-runner

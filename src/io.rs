@@ -4,30 +4,50 @@ use crate::mechanism::Trajectory;
 use crate::rig::Rig;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Write `bytes` to `path` atomically: a temporary file in the same directory, then a
-/// rename, so that an interrupted run never leaves a truncated file.
+/// Write `bytes` to `path` atomically, creating the parent folders first. See
+/// [`write_replacing`].
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    let tmp = tmp_path(path);
+    write_replacing(path, bytes)
+}
+
+/// Write `bytes` to `path` atomically in an existing folder: a uniquely named temporary
+/// file beside it (`<name>.<pid>-<n>.tmp`, created new), flushed to disk, then renamed
+/// onto `path`. An interrupted run leaves the old file or the complete new one, never a
+/// truncated file; on error the temporary file is removed.
+pub fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
+    })?;
+    let seq = SEQ.fetch_add(1, Ordering::Relaxed);
+    let tmp_name = format!(
+        "{}.{}-{seq}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    );
+    let tmp = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp_name),
+        _ => PathBuf::from(tmp_name),
+    };
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
+        let mut file = std::fs::File::options()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
-}
-
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(format!(".{}.tmp", std::process::id()));
-    path.with_file_name(name)
 }
 
 /// Column names of the trajectory CSV for a rig.

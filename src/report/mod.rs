@@ -23,9 +23,7 @@ pub use style::{palette_color, viridis, PALETTE};
 use crate::experiment::study::Reproduction;
 pub use figures::FigureFile;
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Why a report file could not be produced. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
@@ -62,43 +60,10 @@ impl ReportError {
 /// the complete new one, never a truncated file; on error the temporary file
 /// is removed. The parent directory must exist.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    static SEQ: AtomicU64 = AtomicU64::new(0);
-    let io_err = |source| ReportError::Io {
+    crate::io::write_replacing(path, bytes).map_err(|source| ReportError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let name = path.file_name().ok_or_else(|| {
-        io_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "path has no file name",
-        ))
-    })?;
-    let seq = SEQ.fetch_add(1, Ordering::Relaxed);
-    let tmp_name = format!(
-        "{}.{}-{}.tmp",
-        name.to_string_lossy(),
-        std::process::id(),
-        seq
-    );
-    let tmp = match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp_name),
-        _ => PathBuf::from(tmp_name),
-    };
-    let result = (|| {
-        let mut file = fs::File::options()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)
-    })();
-    if let Err(source) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(io_err(source));
-    }
-    Ok(())
+    })
 }
 
 /// What [`write_report`] wrote.
