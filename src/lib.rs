@@ -6,6 +6,7 @@
 //! `ga` knows only the `problem::Problem` trait ; `experiment` uses `problem` and `ga` ;
 //! `report` reads experiment outputs.
 
+pub mod app;
 pub mod experiment;
 pub mod ga;
 pub mod integrate;

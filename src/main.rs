@@ -1,14 +1,15 @@
-//! `flexcrank`: command-line front of the library (a thin clap layer).
+//! `flexcrank`: command-line front of the library (a thin clap layer over
+//! [`flexcrank::app`]).
 //!
-//! Exit codes: 0 success, 2 bad input (rig or experiment file, `--set`), 1 other failures.
+//! Exit codes: 0 success; 2 bad input (rig or experiment file, `--set`, an argument, an
+//! unusable output path, a rig that fails its stability, resource or numerical health
+//! checks); 1 an I/O failure while writing results; 130 interrupted (Ctrl-C, SIGTERM:
+//! temporary files are removed, previous results stay).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use flexcrank::experiment::{output, study, synth, LoadedExperiment};
-use flexcrank::ga::{GenerationRecord, Observer};
-use flexcrank::io::{atomic_write, trajectory_csv};
-use flexcrank::mechanism::simulate;
-use flexcrank::rig::Rig;
+use flexcrank::app::{self, CommandError};
+use flexcrank::experiment::study;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -72,40 +73,16 @@ enum Command {
     },
 }
 
-/// An error caused by the user's input: reported on one line, exit code 2.
-#[derive(Debug)]
-struct InputError(String);
-
-impl std::fmt::Display for InputError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-impl std::error::Error for InputError {}
-
-fn input<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow::Error::new(InputError(e.to_string()))
-}
-
-fn run(cli: Cli) -> Result<()> {
+fn run(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Simulate { rig, set, out } => {
-            let rig = Rig::load(&rig, &set).map_err(input)?;
-            let traj = simulate(&rig).context("simulation failed")?;
-            let bytes = trajectory_csv(&rig, &traj);
-            match out {
-                Some(path) => atomic_write(&path, &bytes)
-                    .with_context(|| format!("cannot write {}", path.display()))?,
-                None => std::io::stdout().write_all(&bytes)?,
+            let o = app::simulate(&rig, &set, out.as_deref())?;
+            if out.is_none() {
+                std::io::stdout().write_all(&o.csv).map_err(|e| {
+                    CommandError::Io(format!("cannot write to standard output: {e}"))
+                })?;
             }
-            eprintln!(
-                "{} samples, {:?} formulation, {} rhs evaluations, max |phi| = {:.1e}, max |G v - nu| = {:.1e}",
-                traj.samples.len(),
-                traj.formulation,
-                traj.stats.rhs_evaluations,
-                traj.max_position_residual,
-                traj.max_velocity_residual
-            );
+            eprintln!("{}", o.summary);
             Ok(())
         }
         Command::Synth {
@@ -113,74 +90,49 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             set,
             out_dir,
-        } => run_synth(experiment, seed, set, out_dir),
+        } => {
+            let o = app::synth(&experiment, seed, &set, out_dir.as_deref(), true)?;
+            let r = &o.result.ga;
+            eprintln!(
+                "{}: best l1 = {:.3} mm, l2 = {:.3} mm, error {:.4e} m, {} evaluations, {:.2} s -> {}",
+                o.name,
+                r.best_chromosome[0] * 1e3,
+                r.best_chromosome[1] * 1e3,
+                r.best_cost,
+                r.totals.evaluations,
+                o.wall_s,
+                o.dir.display()
+            );
+            Ok(())
+        }
         Command::Reproduce {
             experiments,
             out_dir,
             seeds,
             max_generations,
             landscape,
-        } => run_reproduce(experiments, out_dir, seeds, max_generations, landscape),
-    }
-}
-
-/// One line per 10 % of the generations on stderr.
-struct Progress {
-    name: String,
-    generations: usize,
-}
-
-impl Observer for Progress {
-    fn on_generation(&mut self, g: &GenerationRecord) {
-        let step = (self.generations / 10).max(1);
-        if g.generation % step == 0 || g.generation == self.generations {
-            eprintln!(
-                "{}: generation {}/{} best error {:.4e} m at l1 = {:.3} mm, l2 = {:.3} mm",
-                self.name,
-                g.generation,
-                self.generations,
-                g.best,
-                g.best_chromosome[0] * 1e3,
-                g.best_chromosome[1] * 1e3
+        } => {
+            let budget = study::Budget {
+                seeds,
+                max_generations,
+                landscape: (landscape[0], landscape[1]),
+            };
+            let start = std::time::Instant::now();
+            let progress = StudyBar::new(
+                (study::PAPER_SCENARIOS.len() + study::VARIANT_SCENARIOS.len()) as u64
+                    * seeds.min(app::MAX_SEEDS),
             );
+            let result = app::reproduce(&experiments, &out_dir, &budget, &progress);
+            progress.finish();
+            result?;
+            eprintln!(
+                "[{:6.1} s] results written to {}",
+                start.elapsed().as_secs_f64(),
+                out_dir.display()
+            );
+            Ok(())
         }
     }
-}
-
-fn run_synth(
-    experiment: PathBuf,
-    seed: Option<u64>,
-    set: Vec<String>,
-    out_dir: Option<PathBuf>,
-) -> Result<()> {
-    let exp = LoadedExperiment::load(&experiment, &set).map_err(input)?;
-    let e = &exp.experiment;
-    let seed = seed.unwrap_or(e.seed);
-    let start = std::time::Instant::now();
-    let (rig, problem) = synth::problem_for(&exp).map_err(input)?;
-    let mut progress = Progress {
-        name: e.name.clone(),
-        generations: e.ga.generations,
-    };
-    let result = synth::run_with(&exp, &rig, &problem, seed, &mut progress).map_err(input)?;
-    let timing = output::Timing {
-        wall_s: start.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
-    };
-    let dir = out_dir.unwrap_or_else(|| PathBuf::from("results/synth").join(&e.name));
-    output::write_all(&dir, e, &result, &timing)
-        .with_context(|| format!("cannot write results into {}", dir.display()))?;
-    eprintln!(
-        "{}: best l1 = {:.3} mm, l2 = {:.3} mm, error {:.4e} m, {} evaluations, {:.2} s -> {}",
-        e.name,
-        result.ga.best_chromosome[0] * 1e3,
-        result.ga.best_chromosome[1] * 1e3,
-        result.ga.best_cost,
-        result.ga.totals.evaluations,
-        timing.wall_s,
-        dir.display()
-    );
-    Ok(())
 }
 
 /// Progress of `reproduce`: an indicatif bar on a terminal, one line per scenario otherwise.
@@ -240,53 +192,14 @@ impl study::StudyProgress for StudyBar {
     }
 }
 
-fn run_reproduce(
-    experiments: PathBuf,
-    out_dir: PathBuf,
-    seeds: u64,
-    max_generations: Option<usize>,
-    landscape: Vec<usize>,
-) -> Result<()> {
-    if seeds == 0 || landscape.iter().any(|&n| n < 2) || max_generations == Some(0) {
-        return Err(input(format!(
-            "--seeds = {seeds}, --landscape = {landscape:?}, --max-generations = {max_generations:?}: seeds and generations must be at least 1, landscape at least 2 x 2"
-        )));
-    }
-    let budget = study::Budget {
-        seeds,
-        max_generations,
-        landscape: (landscape[0], landscape[1]),
-    };
-    let start = std::time::Instant::now();
-    let progress = StudyBar::new(
-        (study::PAPER_SCENARIOS.len() + study::VARIANT_SCENARIOS.len()) as u64 * seeds,
-    );
-    let rep = study::reproduce(&experiments, &budget, &progress).map_err(input)?;
-    progress.finish();
-    output::write_reproduction(&out_dir, &rep)
-        .with_context(|| format!("cannot write results into {}", out_dir.display()))?;
-    flexcrank::report::write_report(&out_dir, &rep)
-        .with_context(|| format!("cannot write the report into {}", out_dir.display()))?;
-    eprintln!(
-        "[{:6.1} s] results written to {}",
-        start.elapsed().as_secs_f64(),
-        out_dir.display()
-    );
-    Ok(())
-}
-
 fn main() -> ExitCode {
+    flexcrank::io::install_interrupt_handler();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let code = if e.downcast_ref::<InputError>().is_some() {
-                2
-            } else {
-                1
-            };
-            eprintln!("error: {e:#}");
-            ExitCode::from(code)
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
         }
     }
 }

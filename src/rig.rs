@@ -27,6 +27,29 @@ pub enum RigError {
     Override { assignment: String, reason: String },
 }
 
+impl RigError {
+    /// The same error with rig fields named as an experiment addresses them
+    /// (`rig.rod.height`, `--set rig.rod={...}`).
+    pub fn in_experiment(&self) -> RigError {
+        match self.clone() {
+            RigError::Invalid { field, value, rule } if !field.starts_with("rig.") => {
+                RigError::Invalid {
+                    field: format!("rig.{field}"),
+                    value,
+                    rule,
+                }
+            }
+            RigError::Override { assignment, reason } if !assignment.starts_with("rig.") => {
+                RigError::Override {
+                    assignment: format!("rig.{assignment}"),
+                    reason,
+                }
+            }
+            other => other,
+        }
+    }
+}
+
 fn invalid(field: &str, value: impl std::fmt::Display, rule: &str) -> RigError {
     RigError::Invalid {
         field: field.to_string(),
@@ -342,7 +365,7 @@ impl Rig {
     pub fn from_toml_str(text: &str, overrides: &[String]) -> Result<Self, RigError> {
         let mut value: toml::Table = text.parse().map_err(|e: toml::de::Error| RigError::File {
             path: "<rig>".into(),
-            reason: e.message().to_string(),
+            reason: syntax_error(text, &e),
         })?;
         for assignment in overrides {
             apply_override(&mut value, assignment)?;
@@ -390,83 +413,194 @@ impl Rig {
             && self.initial.kind == InitialKind::Rigid
     }
 
-    /// Check every field; the error names the field, its value and the rule.
+    /// Check every field against its admissible range (README "Rig files" lists each
+    /// range with its reason); the error names the field, its value and the rule.
+    /// Ranges that depend on the model (stability of the fixed-step integrators, memory
+    /// and time of a run) are checked by [`crate::mechanism::simulate::check_resources`].
     pub fn validate(&self) -> Result<(), RigError> {
-        let positive = [
-            ("crank.length", self.crank.length),
-            ("rod.length", self.rod.length),
-            ("rod.density", self.rod.density),
-            ("rod.youngs_modulus", self.rod.youngs_modulus),
-            ("rod.width", self.rod.width),
-            ("rod.height", self.rod.height),
-            ("rod.axial_mass_scale", self.rod.axial_mass_scale),
-            ("rod.pi", self.rod.pi),
-            ("simulation.t_end", self.simulation.t_end),
-            ("simulation.rtol", self.simulation.rtol),
-            ("simulation.atol", self.simulation.atol),
-        ];
-        for (field, v) in positive {
-            check_positive(field, v)?;
+        self.validate_geometry()?;
+        self.validate_drive()?;
+        self.validate_simulation()?;
+        self.validate_models()?;
+        self.validate_initial()
+    }
+
+    fn validate_geometry(&self) -> Result<(), RigError> {
+        let (c, r) = (&self.crank, &self.rod);
+        for (field, v) in [("crank.length", c.length), ("rod.length", r.length)] {
+            check_range(field, v, LENGTH, "m", LENGTH_WHY)?;
         }
-        let non_negative = [
-            ("crank.mass_per_length", self.crank.mass_per_length),
-            ("slider.mass_ratio", self.slider.mass_ratio),
-            ("rod.damping_ratio", self.rod.damping_ratio),
-        ];
-        for (field, v) in non_negative {
-            check_non_negative(field, v)?;
-        }
-        for (field, v) in [
-            ("crank.inertia", self.crank.inertia),
-            ("rod.inertia", self.rod.inertia),
-        ] {
-            if let Some(v) = v {
-                check_positive(field, v)?;
-            }
-        }
-        if let Some(m) = self.slider.mass {
-            check_non_negative("slider.mass", m)?;
-        }
-        check_finite("drive.omega", self.drive.omega)?;
-        check_finite("drive.theta0", self.drive.theta0)?;
-        check_finite("gravity", self.gravity)?;
-        check_finite(
-            "simulation.projection_tolerance",
-            self.simulation.projection_tolerance,
-        )?;
-        if self.crank.length >= self.rod.length {
+        if c.length >= r.length {
             return Err(invalid(
                 "crank.length",
-                self.crank.length,
+                fmt_num(c.length),
                 &format!(
                     "must be smaller than rod.length = {} so that the crank can turn",
-                    self.rod.length
+                    fmt_num(r.length)
                 ),
             ));
         }
+        check_range(
+            "crank.mass_per_length",
+            c.mass_per_length,
+            (0.0, 1e5),
+            "kg/m",
+            "from massless to 100 t/m: keeps the crank's inertia within f64 range",
+        )?;
+        check_range(
+            "rod.density",
+            r.density,
+            (1.0, 1e5),
+            "kg/m^3",
+            "from foams (~10) to beyond osmium (22590): keeps the rod mass within f64 range",
+        )?;
+        check_range("rod.youngs_modulus", r.youngs_modulus, (1e5, 1e13), "Pa",
+            "from soft rubber (~1e6) to beyond diamond (1.2e12); outside it the modal frequencies leave the range the integrators can follow")?;
+        for (field, v) in [("rod.width", r.width), ("rod.height", r.height)] {
+            check_range(field, v, (1e-5, 1.0), "m",
+                "a section between 10 um and 1 m: keeps the rod mass, E I and the modal frequencies within f64 range")?;
+        }
+        for (field, v) in [("crank.inertia", c.inertia), ("rod.inertia", r.inertia)] {
+            if let Some(v) = v {
+                check_range(field, v, (1e-12, 1e6), "kg m^2",
+                    "a positive inertia (the mass matrix must be positive definite) within f64 range")?;
+            }
+        }
+        check_range("rod.axial_mass_scale", r.axial_mass_scale, (1e-3, 1e3), "",
+            "quirk factor (Simeon: 15); outside it the axial mass block makes the mass matrix singular in f64")?;
+        check_range(
+            "rod.pi",
+            r.pi,
+            (3.1, 3.2),
+            "",
+            "quirk: a rounding of pi (Simeon: 3.1415927), nothing else",
+        )?;
+        self.validate_slider()
+    }
+
+    /// The slider coordinate x carries only the slider's mass (the rod's far end moves
+    /// with it through the constraints): with m3 = 0 the mass matrix is singular and the
+    /// multipliers, hence the force columns, are undefined. So m3 / m2 >= 1e-6.
+    fn validate_slider(&self) -> Result<(), RigError> {
+        const WHY: &str = "the slider coordinate x carries only the slider's mass: a massless slider makes the mass matrix singular and the pin forces undefined";
+        match self.slider.mass {
+            None => check_range(
+                "slider.mass_ratio",
+                self.slider.mass_ratio,
+                SLIDER_RATIO,
+                "",
+                WHY,
+            ),
+            Some(m) => {
+                check_range("slider.mass", m, (1e-12, 1e6), "kg", WHY)?;
+                let m2 = self.rod.density * self.rod.width * self.rod.height * self.rod.length;
+                if m / m2 < SLIDER_RATIO.0 || m / m2 > SLIDER_RATIO.1 {
+                    return Err(invalid(
+                        "slider.mass",
+                        fmt_num(m),
+                        &format!(
+                            "must lie in [1e-6, 1e3] x the rod mass {} kg: {WHY}",
+                            fmt_num(m2)
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn validate_drive(&self) -> Result<(), RigError> {
+        check_range("drive.omega", self.drive.omega, (-1e4, 1e4), "rad/s",
+            "|omega| <= 1e4 rad/s (95,000 rpm): beyond it the rigid-crank, small-deflection model is meaningless")?;
+        check_range("drive.theta0", self.drive.theta0, (-1e4, 1e4), "rad",
+            "|theta0| <= 1e4 rad: larger angles lose the precision of sin and cos (a 1e308 angle has no digits left)")?;
+        check_range(
+            "gravity",
+            self.gravity,
+            (-1e4, 1e4),
+            "m/s^2",
+            "|g| <= 1e4 m/s^2 (1000 g)",
+        )?;
+        check_range(
+            "rod.damping_ratio",
+            self.rod.damping_ratio,
+            (0.0, 1.0),
+            "",
+            "a modal damping ratio below critical",
+        )?;
         if self.rod.damping_ratio >= 1.0 {
             return Err(invalid(
                 "rod.damping_ratio",
-                self.rod.damping_ratio,
+                fmt_num(self.rod.damping_ratio),
                 "must lie in [0, 1)",
             ));
         }
+        Ok(())
+    }
+
+    fn validate_simulation(&self) -> Result<(), RigError> {
+        let s = &self.simulation;
+        check_range(
+            "simulation.t_end",
+            s.t_end,
+            (1e-6, 1e4),
+            "s",
+            "from 1 us to about 3 h of simulated time",
+        )?;
+        let turn = self.drive.theta0.abs() + self.drive.omega.abs() * s.t_end;
+        if turn > 1e6 {
+            return Err(invalid(
+                "simulation.t_end",
+                fmt_num(s.t_end),
+                &format!(
+                    "the crank angle would reach {} rad; it must stay below 1e6 rad (|theta0| + |omega| t_end) so that sin and cos keep 10 digits",
+                    fmt_num(turn)
+                ),
+            ));
+        }
+        if s.samples < 2 {
+            return Err(invalid(
+                "simulation.samples",
+                s.samples,
+                "must be at least 2",
+            ));
+        }
+        if s.substeps == 0 {
+            return Err(invalid("simulation.substeps", 0, "must be at least 1"));
+        }
+        check_range(
+            "simulation.rtol",
+            s.rtol,
+            (1e-13, 0.1),
+            "",
+            "DOPRI5 cannot resolve a relative error below ~100 machine epsilons",
+        )?;
+        check_range(
+            "simulation.atol",
+            s.atol,
+            (1e-20, 1.0),
+            "SI",
+            "an absolute error floor above f64 underflow (the elastic coordinates start at 0)",
+        )?;
+        let tol = s.projection_tolerance;
+        check_finite("simulation.projection_tolerance", tol)?;
+        if tol > PROJECTION_MAX {
+            return Err(invalid(
+                "simulation.projection_tolerance",
+                fmt_num(tol),
+                "must be at most 1e-6 (a negative value disables projection): a larger drift would exceed the residual tolerance 1e-6 x rod.length",
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_models(&self) -> Result<(), RigError> {
         if !(1..=MAX_LATERAL_MODES).contains(&self.rod.lateral_modes) {
             return Err(invalid(
                 "rod.lateral_modes",
                 self.rod.lateral_modes,
                 &format!("must be an integer in 1..={MAX_LATERAL_MODES}"),
             ));
-        }
-        if self.simulation.samples < 2 {
-            return Err(invalid(
-                "simulation.samples",
-                self.simulation.samples,
-                "must be at least 2",
-            ));
-        }
-        if self.simulation.substeps == 0 {
-            return Err(invalid("simulation.substeps", 0, "must be at least 1"));
         }
         if self.rod.geometric_stiffening && self.drive.mode != DriveMode::Driven {
             return Err(invalid(
@@ -492,7 +626,7 @@ impl Rig {
                 "needs drive.mode = \"driven\", rod.axial = false and initial.kind = \"rigid\"",
             ));
         }
-        self.validate_initial()
+        Ok(())
     }
 
     fn validate_initial(&self) -> Result<(), RigError> {
@@ -513,11 +647,34 @@ impl Rig {
                     ),
                 ));
             }
-            if let Some(bad) = vec.iter().find(|v| !v.is_finite()) {
-                return Err(invalid(field, bad, "every value must be finite"));
+            if let Some(bad) = vec.iter().find(|v| !v.is_finite() || v.abs() > 1e6) {
+                return Err(invalid(
+                    field,
+                    fmt_num(*bad),
+                    "every value must be finite with |value| <= 1e6 (SI)",
+                ));
             }
         }
         Ok(())
+    }
+}
+
+/// Admissible lengths l1, l2 (m).
+pub const LENGTH: (f64, f64) = (1e-4, 100.0);
+const LENGTH_WHY: &str =
+    "a mechanism between 0.1 mm and 100 m: keeps masses (~l), inertias (~l^3) and modal frequencies (~1/l^2) within f64 range";
+/// Admissible slider-to-rod mass ratio m3 / m2.
+pub const SLIDER_RATIO: (f64, f64) = (1e-6, 1e3);
+/// Largest projection tolerance; the residual tolerance of a run is 1e-6 x l2.
+pub const PROJECTION_MAX: f64 = 1e-6;
+
+/// A number in short form: plain decimals for 1e-4 <= |v| < 1e6, scientific otherwise
+/// (`1e-299`, not 300 digits).
+pub fn fmt_num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -529,22 +686,31 @@ fn check_finite(field: &str, v: f64) -> Result<(), RigError> {
     }
 }
 
-fn check_positive(field: &str, v: f64) -> Result<(), RigError> {
+/// `v` must be finite and lie in the closed interval `range` (unit `unit`, reason `why`).
+fn check_range(
+    field: &str,
+    v: f64,
+    range: (f64, f64),
+    unit: &str,
+    why: &str,
+) -> Result<(), RigError> {
     check_finite(field, v)?;
-    if v > 0.0 {
-        Ok(())
+    let unit = if unit.is_empty() {
+        String::new()
     } else {
-        Err(invalid(field, v, "must be positive"))
-    }
-}
-
-fn check_non_negative(field: &str, v: f64) -> Result<(), RigError> {
-    check_finite(field, v)?;
-    if v >= 0.0 {
-        Ok(())
+        format!(" {unit}")
+    };
+    let admissible = format!("[{}, {}]{unit}", fmt_num(range.0), fmt_num(range.1));
+    let rule = if range.0 > 0.0 && v <= 0.0 {
+        format!("must be positive (admissible: {admissible}; {why})")
+    } else if range.0 == 0.0 && v < 0.0 {
+        format!("must be zero or positive (admissible: {admissible}; {why})")
+    } else if v < range.0 || v > range.1 {
+        format!("must lie in {admissible}: {why}")
     } else {
-        Err(invalid(field, v, "must be zero or positive"))
-    }
+        return Ok(());
+    };
+    Err(invalid(field, fmt_num(v), &rule))
 }
 
 /// Apply one `dotted.key=value` assignment to a parsed TOML table. The value is read as
@@ -567,7 +733,7 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
     }
     let value = parse_value(raw);
     let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().expect("split yields at least one part");
+    let last = parts.pop().unwrap_or_default();
     let mut node = table;
     for part in parts {
         let entry = node
@@ -577,8 +743,65 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
             .as_table_mut()
             .ok_or_else(|| fail(&format!("`{part}` is not a section")))?;
     }
-    node.insert(last.to_string(), value);
+    match (node.get_mut(last), value) {
+        // `--set rod={length=0.3}` changes rod.length and keeps the other rod fields.
+        (Some(toml::Value::Table(existing)), toml::Value::Table(new)) => merge(existing, new),
+        (Some(toml::Value::Table(_)), _) => {
+            return Err(fail(&format!(
+                "`{key}` is a section: set one of its fields ({key}.FIELD=VALUE) or give a table {{FIELD = VALUE, ...}}"
+            )))
+        }
+        (_, value) => {
+            node.insert(last.to_string(), value);
+        }
+    }
     Ok(())
+}
+
+/// Merge `new` into `existing`, section by section (values of `new` win).
+fn merge(existing: &mut toml::Table, new: toml::Table) {
+    for (k, v) in new {
+        match (existing.get_mut(&k), v) {
+            (Some(toml::Value::Table(e)), toml::Value::Table(n)) => merge(e, n),
+            (_, v) => {
+                existing.insert(k, v);
+            }
+        }
+    }
+}
+
+/// One line for a TOML syntax error: line, column, the key at that place (with its
+/// section) and the parser's message.
+pub fn syntax_error(text: &str, e: &toml::de::Error) -> String {
+    let Some(span) = e.span() else {
+        return e.message().to_string();
+    };
+    let at = span.start.min(text.len());
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    let line_text = text[line_start..].lines().next().unwrap_or("");
+    let section = before
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let key = line_text
+        .split_once('=')
+        .map(|(k, _)| k.trim().trim_matches('"').to_string())
+        .filter(|k| !k.is_empty() && !k.starts_with('['));
+    let place = match (section, key) {
+        (Some(s), Some(k)) if !line_text.trim_start().starts_with('[') => {
+            format!(", key `{s}.{k}`")
+        }
+        (None, Some(k)) => format!(", key `{k}`"),
+        (Some(s), _) => format!(", section `{s}`"),
+        _ => String::new(),
+    };
+    let message = e.message().lines().next().unwrap_or("").trim().to_string();
+    format!("line {line}, column {column}{place}: TOML syntax error: {message}")
 }
 
 /// "field: message" for a deserialisation error, naming the dotted path.

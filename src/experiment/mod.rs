@@ -12,7 +12,7 @@ pub mod synth;
 
 use crate::ga::{GaError, GaOptions};
 use crate::problem::Bound;
-use crate::rig::{apply_override, RigError};
+use crate::rig::{apply_override, fmt_num, RigError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -27,10 +27,18 @@ pub enum ExperimentError {
     },
     #[error("{path}: {reason}")]
     File { path: String, reason: String },
-    #[error("rig: {0}")]
-    Rig(#[from] RigError),
+    /// A rig field; the field is named as the experiment addresses it (`rig.rod.height`).
+    #[error("{}", .0.in_experiment())]
+    Rig(RigError),
     #[error(transparent)]
     Ga(#[from] GaError),
+}
+
+// No `#[from]`: that would make the rig error a `source` and print its text twice.
+impl From<RigError> for ExperimentError {
+    fn from(e: RigError) -> Self {
+        ExperimentError::Rig(e)
+    }
 }
 
 fn invalid(field: &str, value: impl std::fmt::Display, rule: &str) -> ExperimentError {
@@ -138,7 +146,7 @@ impl Experiment {
             text.parse()
                 .map_err(|e: toml::de::Error| ExperimentError::File {
                     path: "<experiment>".into(),
-                    reason: e.message().to_string(),
+                    reason: crate::rig::syntax_error(text, &e),
                 })?;
         let mut rig_set = Vec::new();
         for o in overrides {
@@ -200,36 +208,50 @@ impl Experiment {
         )
     }
 
-    /// Check bounds, population and GA options; errors name the field.
+    /// Check name, bounds, reference, population and GA options; errors name the field.
+    /// Ranges (README "Experiment files"): lengths in [0.1, 1e5] mm (the rig's length
+    /// range), reference l1 < l2, a name that is a plain file name (it becomes the
+    /// default output folder), `ga.penalty_cost` above every attainable error.
     pub fn validate(&self) -> Result<(), ExperimentError> {
+        validate_name(&self.name)?;
+        let mm = (crate::rig::LENGTH.0 * 1e3, crate::rig::LENGTH.1 * 1e3);
+        let pair = |b: [f64; 2]| format!("[{}, {}]", fmt_num(b[0]), fmt_num(b[1]));
         for (field, b) in [
             ("bounds_mm.l1", self.bounds_mm.l1),
             ("bounds_mm.l2", self.bounds_mm.l2),
         ] {
-            if !(b[0].is_finite() && b[1].is_finite()) || b[0] <= 0.0 {
+            if !b.iter().all(|v| v.is_finite() && *v >= mm.0 && *v <= mm.1) {
                 return Err(invalid(
                     field,
-                    format!("[{}, {}]", b[0], b[1]),
-                    "bounds must be finite and positive",
+                    pair(b),
+                    "bounds must be finite and lie in [0.1, 1e5] mm (the rig's length range)",
                 ));
             }
             if b[0] > b[1] {
                 return Err(invalid(
                     field,
-                    format!("[{}, {}]", b[0], b[1]),
+                    pair(b),
                     "the lower bound must not exceed the upper bound",
                 ));
             }
         }
         for (i, v) in self.reference_mm.iter().enumerate() {
-            if !v.is_finite() || *v <= 0.0 {
+            if !(v.is_finite() && *v >= mm.0 && *v <= mm.1) {
                 return Err(invalid(
                     &format!("reference_mm[{i}]"),
-                    v,
-                    "must be positive",
+                    fmt_num(*v),
+                    "must lie in [0.1, 1e5] mm (the rig's length range)",
                 ));
             }
         }
+        if self.reference_mm[0] >= self.reference_mm[1] {
+            return Err(invalid(
+                "reference_mm",
+                pair(self.reference_mm),
+                "the reference crank length l1 (first) must be smaller than the rod length l2 (second) so that the crank can turn",
+            ));
+        }
+        self.validate_penalty()?;
         self.validate_population()?;
         let size = match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
@@ -238,6 +260,26 @@ impl Experiment {
         self.ga.validate(2)?;
         self.ga
             .check_population_size(size, "population (number of chromosomes)")?;
+        Ok(())
+    }
+
+    /// Every simulation whose |w_mid| exceeds its rod length is an error (numerical
+    /// health), so an attainable eq. 7 error is below max l2 + reference l2 (RMS of a
+    /// difference of two series bounded by those). `ga.penalty_cost` must exceed that
+    /// bound, or a design that cannot be simulated would beat a real one.
+    fn validate_penalty(&self) -> Result<(), ExperimentError> {
+        let bound = (self.bounds_mm.l2[1] + self.reference_mm[1]) * 1e-3;
+        let p = self.ga.penalty_cost;
+        if !(p.is_finite() && p > bound) {
+            return Err(invalid(
+                "ga.penalty_cost",
+                fmt_num(p),
+                &format!(
+                    "must be finite and exceed every attainable error, bounds_mm.l2 upper + reference_mm[1] = {} m (|w_mid| <= l2 for every simulated design)",
+                    fmt_num(bound)
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -277,6 +319,27 @@ impl Experiment {
             }
         }
         Ok(())
+    }
+}
+
+/// An experiment name becomes the default output folder (`results/synth/<name>`) and a
+/// scenario folder: it must be a plain file name, 1-64 characters from `A-Z a-z 0-9 . _ -`,
+/// not starting with `.` (so never `..` or a hidden or absolute path).
+fn validate_name(name: &str) -> Result<(), ExperimentError> {
+    let ok = (1..=64).contains(&name.len())
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        let shown: String = name.chars().take(80).collect();
+        Err(invalid(
+            "name",
+            format!("{shown:?}"),
+            "must be 1-64 characters from A-Z a-z 0-9 . _ - and not start with '.' (it names the output folder)",
+        ))
     }
 }
 

@@ -15,6 +15,7 @@
 
 pub mod augmented;
 pub mod axial_force;
+pub mod health;
 pub mod kinematics;
 pub mod nonlinear;
 pub mod reduced;

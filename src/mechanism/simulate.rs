@@ -8,14 +8,41 @@ use super::augmented::Augmented;
 use super::reduced::{Reduced, Tabulated};
 use super::Mechanism;
 use crate::integrate::{dopri5, numerov, rk4, IntegrateError, OdeSystem, Stats};
-use crate::rig::{Formulation, InitialKind, IntegratorKind, Rig};
+use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError};
 use nalgebra::SVector;
 use thiserror::Error;
 
+/// Why a simulation produced no result. Every message names its cause once (no
+/// repeated source text) and, where one exists, the rig field to change.
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum SimError {
+    /// The integrator failed (non-finite state, step underflow, too many steps).
     #[error("integration failed: {0}")]
-    Integrate(#[from] IntegrateError),
+    Integrate(IntegrateError),
+    /// The rig cannot be simulated as set (stability limit, memory or time estimate).
+    #[error("{0}")]
+    Rejected(RigError),
+    /// An output (coordinate, rate, multiplier, w_mid) is not finite.
+    #[error("the simulation blew up: {what} is not finite at t = {}", fmt_num(*t))]
+    NonFinite { what: String, t: f64 },
+    /// The midpoint deflection exceeds the rod length: the small-deflection model no
+    /// longer describes the motion (the rod buckles, or the settings are unstable).
+    #[error("the simulation blew up: |w_mid| = {} m exceeds rod.length = {} m at t = {} (the small-deflection model is invalid: the rod buckles or the step is unstable)", fmt_num(*w), fmt_num(*l2), fmt_num(*t))]
+    Deflection { w: f64, l2: f64, t: f64 },
+    /// A constraint residual exceeds its tolerance.
+    #[error("{what} = {} exceeds its tolerance {} ({hint})", fmt_num(*value), fmt_num(*tolerance))]
+    Residual {
+        what: &'static str,
+        value: f64,
+        tolerance: f64,
+        hint: &'static str,
+    },
+}
+
+impl From<IntegrateError> for SimError {
+    fn from(e: IntegrateError) -> Self {
+        SimError::Integrate(e)
+    }
 }
 
 /// One output sample.
@@ -79,6 +106,7 @@ pub struct Simulator {
 
 /// Simulate a validated rig with all outputs.
 pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
+    super::health::check_run(rig, super::health::Output::Trajectory).map_err(SimError::Rejected)?;
     Simulator::new(rig).run()
 }
 
@@ -123,8 +151,14 @@ impl Simulator {
     /// Only w_mid at the sample times.
     pub fn response(&self) -> Result<Response, SimError> {
         match self.formulation() {
-            Formulation::Reduced => by_size!(self.mech.shape.dofs(), response_reduced(self);
-                1 => 2; 2 => 4; 3 => 6; 4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16),
+            Formulation::Reduced => {
+                let r = by_size!(self.mech.shape.dofs(), response_reduced(self);
+                1 => 2; 2 => 4; 3 => 6; 4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16)?;
+                for (&t, &w) in self.times.iter().zip(&r.w_mid) {
+                    check_deflection(w, self.mech.l2, t)?;
+                }
+                Ok(r)
+            }
             _ => {
                 let traj = self.run()?;
                 Ok(Response {
@@ -217,7 +251,7 @@ fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Traj
         let (p, v) = Augmented::<D, S>::split(y);
         samples.push(sample(&model, t, &p, &v));
     })?;
-    Ok(finish(&model, Formulation::Augmented, samples, stats))
+    finish(sim, &model, Formulation::Augmented, samples, stats)
 }
 
 /// Integrate the reduced model; RK4 runs on tabulated coefficients (its stage times lie
@@ -318,7 +352,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
         v.fixed_rows_mut::<N>(3).copy_from(&qd);
         samples.push(sample(&full, t, &p, &v));
     })?;
-    Ok(finish(&full, Formulation::Reduced, samples, stats))
+    finish(sim, &full, Formulation::Reduced, samples, stats)
 }
 
 fn response_reduced<const N: usize, const S: usize>(sim: &Simulator) -> Result<Response, SimError> {
@@ -346,24 +380,91 @@ fn sample<const D: usize, const S: usize>(
     }
 }
 
+/// |w_mid| must be finite and at most the rod length.
+fn check_deflection(w: f64, l2: f64, t: f64) -> Result<(), SimError> {
+    if !w.is_finite() {
+        return Err(SimError::NonFinite {
+            what: "w_mid".into(),
+            t,
+        });
+    }
+    if w.abs() > l2 {
+        return Err(SimError::Deflection { w, l2, t });
+    }
+    Ok(())
+}
+
+/// Every output of a sample must be finite (the first non-finite column is named).
+fn check_sample(s: &Sample, l2: f64) -> Result<(), SimError> {
+    let name = |what: &str, i: usize| format!("{what}[{i}]");
+    let bad =
+        s.p.iter()
+            .position(|v| !v.is_finite())
+            .map(|i| name("p", i))
+            .or_else(|| {
+                s.v.iter()
+                    .position(|v| !v.is_finite())
+                    .map(|i| name("v", i))
+            })
+            .or_else(|| {
+                s.lambda
+                    .iter()
+                    .position(|v| !v.is_finite())
+                    .map(|i| format!("lambda{} (a pin force)", i + 1))
+            });
+    if let Some(what) = bad {
+        return Err(SimError::NonFinite { what, t: s.t });
+    }
+    check_deflection(s.w_mid, l2, s.t)
+}
+
+/// Check every sample, compute the residuals and check them against their tolerances
+/// (position 1e-6 l2, velocity 1e-6 l2 (1/s + |omega|); see README "Numerical health").
 fn finish<const D: usize, const S: usize>(
+    sim: &Simulator,
     model: &Augmented<D, S>,
     formulation: Formulation,
     samples: Vec<Sample>,
     stats: Stats,
-) -> Trajectory {
+) -> Result<Trajectory, SimError> {
     let (mut pos, mut vel) = (0.0f64, 0.0f64);
     for s in &samples {
+        check_sample(s, sim.mech.l2)?;
         let p = SVector::<f64, D>::from_column_slice(&s.p);
         let v = SVector::<f64, D>::from_column_slice(&s.v);
         pos = pos.max(model.constraints(s.t, &p).amax());
         vel = vel.max(model.velocity_constraints(&p, &v).amax());
     }
-    Trajectory {
+    let (tol_p, tol_v) = residual_tolerances(&sim.rig);
+    if pos.is_nan() || pos > tol_p {
+        return Err(SimError::Residual {
+            what: "max |phi| (position constraint residual)",
+            value: pos,
+            tolerance: tol_p,
+            hint: "explicit initial positions off the constraints need initial.position_projection = true; otherwise tighten simulation.rtol or simulation.projection_tolerance",
+        });
+    }
+    if vel.is_nan() || vel > tol_v {
+        return Err(SimError::Residual {
+            what: "max |G v - nu| (velocity constraint residual)",
+            value: vel,
+            tolerance: tol_v,
+            hint: "tighten simulation.rtol or simulation.projection_tolerance",
+        });
+    }
+    Ok(Trajectory {
         formulation,
         samples,
         stats,
         max_position_residual: pos,
         max_velocity_residual: vel,
-    }
+    })
+}
+
+/// Tolerances of the position residual (m, rad) and velocity residual (m/s, rad/s):
+/// 1e-6 l2 and 1e-6 l2 (1/s + |omega|). Both presets stay below 2e-10 and 1e-12; a
+/// larger residual means the output no longer describes the closed mechanism.
+pub fn residual_tolerances(rig: &Rig) -> (f64, f64) {
+    let l2 = rig.rod.length;
+    (1e-6 * l2, 1e-6 * l2 * (1.0 + rig.drive.omega.abs()))
 }

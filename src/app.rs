@@ -1,0 +1,235 @@
+//! The command layer of `flexcrank simulate | synth | reproduce`, without the argument
+//! parser: `main.rs` parses the arguments and calls these, and the fuzz and regression
+//! tests call them in-process (same code path as the binary).
+//!
+//! Exit codes ([`CommandError::exit_code`]): 0 success; 2 bad input, which includes a
+//! rig whose simulation fails its numerical health checks and an output path that is
+//! unusable before the work starts; 1 an I/O failure while writing results. A failed
+//! command writes nothing: outputs are checked before the work, written to temporary
+//! names (files) or a staging folder (result folders), and swapped in at the end.
+
+use crate::experiment::{output, study, synth, LoadedExperiment};
+use crate::ga::{GenerationRecord, NoopObserver, Observer};
+use crate::io::{self, Staging};
+use crate::mechanism::health::{self, fmt_seconds, Output};
+use crate::mechanism::Simulator;
+use crate::rig::Rig;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a command failed: one line, and the exit code.
+#[derive(Debug, Error)]
+pub enum CommandError {
+    /// Bad input or input that cannot be simulated (exit 2).
+    #[error("{0}")]
+    Input(String),
+    /// Results could not be written (exit 1).
+    #[error("{0}")]
+    Io(String),
+}
+
+impl CommandError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CommandError::Input(_) => 2,
+            CommandError::Io(_) => 1,
+        }
+    }
+}
+
+fn input(e: impl std::fmt::Display) -> CommandError {
+    CommandError::Input(one_line(&e.to_string()))
+}
+
+fn io_fail(what: &str, e: impl std::fmt::Display) -> CommandError {
+    CommandError::Io(one_line(&format!("{what}: {e}")))
+}
+
+/// Messages are one line: inner line breaks become "; ".
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// What `simulate` produced.
+#[derive(Debug, Clone)]
+pub struct SimulateOutcome {
+    /// The trajectory CSV (also written to `out` when given).
+    pub csv: Vec<u8>,
+    /// The summary line for stderr.
+    pub summary: String,
+}
+
+/// `flexcrank simulate RIG [--set ...] [--out FILE]`.
+pub fn simulate(
+    rig: &Path,
+    set: &[String],
+    out: Option<&Path>,
+) -> Result<SimulateOutcome, CommandError> {
+    if let Some(path) = out {
+        io::check_output_file(path).map_err(input)?;
+    }
+    let rig = Rig::load(rig, set).map_err(input)?;
+    health::check_run(&rig, Output::Trajectory).map_err(input)?;
+    let traj = Simulator::new(&rig).run().map_err(input)?;
+    let csv = io::trajectory_csv(&rig, &traj);
+    if let Some(path) = out {
+        io::atomic_write(path, &csv)
+            .map_err(|e| io_fail(&format!("cannot write {}", path.display()), e))?;
+    }
+    let summary = format!(
+        "{} samples, {:?} formulation, {} rhs evaluations, max |phi| = {:.1e}, max |G v - nu| = {:.1e}",
+        traj.samples.len(),
+        traj.formulation,
+        traj.stats.rhs_evaluations,
+        traj.max_position_residual,
+        traj.max_velocity_residual
+    );
+    Ok(SimulateOutcome { csv, summary })
+}
+
+/// What `synth` produced.
+#[derive(Debug, Clone)]
+pub struct SynthOutcome {
+    pub result: synth::SynthResult,
+    pub dir: PathBuf,
+    pub wall_s: f64,
+    pub name: String,
+}
+
+/// Estimated single-core time above which `synth` says how long it will take.
+pub const ANNOUNCE_S: f64 = 60.0;
+
+/// `flexcrank synth EXPERIMENT [--seed N] [--set ...] [--out-dir DIR]`. The default
+/// folder is `results/synth/<name>` (the name is checked to be a plain file name).
+pub fn synth(
+    experiment: &Path,
+    seed: Option<u64>,
+    set: &[String],
+    out_dir: Option<&Path>,
+    progress: bool,
+) -> Result<SynthOutcome, CommandError> {
+    if let Some(dir) = out_dir {
+        io::check_output_dir(dir).map_err(input)?;
+    }
+    let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
+    let e = &exp.experiment;
+    let dir = out_dir.map_or_else(
+        || PathBuf::from("results/synth").join(&e.name),
+        Path::to_path_buf,
+    );
+    io::check_output_dir(&dir).map_err(input)?;
+    let seed = seed.unwrap_or(e.seed);
+    let start = std::time::Instant::now();
+    let (rig, problem) = synth::problem_for(&exp).map_err(input)?;
+    announce(&exp);
+    let mut lines = Progress {
+        name: e.name.clone(),
+        generations: e.ga.generations,
+    };
+    let mut quiet = NoopObserver;
+    let observer: &mut dyn Observer = if progress { &mut lines } else { &mut quiet };
+    let result = synth::run_with(&exp, &rig, &problem, seed, observer).map_err(input)?;
+    let timing = output::Timing {
+        wall_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    let fail =
+        |e: std::io::Error| io_fail(&format!("cannot write results into {}", dir.display()), e);
+    let staging = Staging::begin(&dir).map_err(fail)?;
+    output::write_all(staging.path(), e, &result, &timing).map_err(fail)?;
+    staging.commit().map_err(fail)?;
+    Ok(SynthOutcome {
+        wall_s: timing.wall_s,
+        name: e.name.clone(),
+        result,
+        dir,
+    })
+}
+
+/// One line per 10 % of the generations on stderr.
+pub struct Progress {
+    pub name: String,
+    pub generations: usize,
+}
+
+impl Observer for Progress {
+    fn on_generation(&mut self, g: &GenerationRecord) {
+        let step = (self.generations / 10).max(1);
+        if g.generation % step == 0 || g.generation == self.generations {
+            eprintln!(
+                "{}: generation {}/{} best error {:.4e} m at l1 = {:.3} mm, l2 = {:.3} mm",
+                self.name,
+                g.generation,
+                self.generations,
+                g.best,
+                g.best_chromosome[0] * 1e3,
+                g.best_chromosome[1] * 1e3
+            );
+        }
+    }
+}
+
+/// Say on stderr how long a long GA run will take (estimate, single core).
+fn announce(exp: &LoadedExperiment) {
+    let Ok(rig) = Rig::load(&exp.rig_path(), &exp.experiment.rig_set) else {
+        return;
+    };
+    let per_eval = health::estimate(&rig, Output::Response);
+    if let Ok(est) = synth::check_budget(&exp.experiment, &per_eval) {
+        if est.seconds > ANNOUNCE_S {
+            eprintln!(
+                "{}: estimated {} on one core (at most {} evaluations)",
+                exp.experiment.name,
+                fmt_seconds(est.seconds),
+                (exp.experiment.ga.generations + 1)
+                    * match &exp.experiment.population {
+                        crate::experiment::Population::Explicit { chromosomes_mm, .. } =>
+                            chromosomes_mm.len(),
+                        crate::experiment::Population::Random => exp.experiment.ga.population_size,
+                    }
+            );
+        }
+    }
+}
+
+/// Largest robustness study and landscape grid `reproduce` accepts (memory and time).
+pub const MAX_SEEDS: u64 = 10_000;
+pub const MAX_LANDSCAPE: usize = 2_000;
+
+/// `flexcrank reproduce`: every scenario, the robustness study, the landscape, the
+/// report; the whole folder is replaced at once.
+pub fn reproduce(
+    experiments: &Path,
+    out_dir: &Path,
+    budget: &study::Budget,
+    progress: &dyn study::StudyProgress,
+) -> Result<study::Reproduction, CommandError> {
+    let (n1, n2) = budget.landscape;
+    if !(1..=MAX_SEEDS).contains(&budget.seeds)
+        || !(2..=MAX_LANDSCAPE).contains(&n1)
+        || !(2..=MAX_LANDSCAPE).contains(&n2)
+        || budget.max_generations == Some(0)
+    {
+        return Err(CommandError::Input(format!(
+            "--seeds = {}, --landscape = {n1} {n2}, --max-generations = {:?}: seeds must lie in 1..={MAX_SEEDS}, generations be at least 1, landscape points in 2..={MAX_LANDSCAPE} per axis",
+            budget.seeds, budget.max_generations
+        )));
+    }
+    io::check_output_dir(out_dir).map_err(input)?;
+    let rep = study::reproduce(experiments, budget, progress).map_err(input)?;
+    let fail = |e: String| {
+        CommandError::Io(one_line(&format!(
+            "cannot write results into {}: {e}",
+            out_dir.display()
+        )))
+    };
+    let staging = Staging::begin(out_dir).map_err(|e| fail(e.to_string()))?;
+    output::write_reproduction(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
+    crate::report::write_report(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
+    staging.commit().map_err(|e| fail(e.to_string()))?;
+    Ok(rep)
+}
