@@ -454,8 +454,8 @@ impl Rig {
             "kg/m^3",
             "from foams (~10) to beyond osmium (22590): keeps the rod mass within f64 range",
         )?;
-        check_range("rod.youngs_modulus", r.youngs_modulus, (1e5, 1e13), "Pa",
-            "from soft rubber (~1e6) to beyond diamond (1.2e12); outside it the modal frequencies leave the range the integrators can follow")?;
+        check_range("rod.youngs_modulus", r.youngs_modulus, (1e5, 1e18), "Pa",
+            "from soft rubber (~1e6) to 1e6 x steel (the rigid-limit check); outside it the modal frequencies leave the range the integrators can follow")?;
         for (field, v) in [("rod.width", r.width), ("rod.height", r.height)] {
             check_range(field, v, (1e-5, 1.0), "m",
                 "a section between 10 um and 1 m: keeps the rod mass, E I and the modal frequencies within f64 range")?;

@@ -82,6 +82,9 @@ fn simulate_writes_the_contracted_columns() {
         "experiments/rigs/paper-rig.toml",
         "--set",
         "simulation.samples=11",
+        "--set",
+        // h = 5e-4 s: h x omega_max = 1.9, inside Numerov's stability limit (issue 9)
+        "simulation.substeps=20",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -101,6 +104,9 @@ fn simulate_writes_the_contracted_columns() {
             "experiments/rigs/paper-rig.toml",
             "--set",
             "simulation.samples=11",
+            "--set",
+            // h = 5e-4 s: h x omega_max = 1.9, inside Numerov's stability limit (issue 9)
+            "simulation.substeps=10",
         ])
         .current_dir(root())
         .output()

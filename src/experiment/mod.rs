@@ -252,6 +252,7 @@ impl Experiment {
             ));
         }
         self.validate_penalty()?;
+        self.validate_paper()?;
         self.validate_population()?;
         let size = match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
@@ -279,6 +280,33 @@ impl Experiment {
                     fmt_num(bound)
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    /// The paper's reported numbers: lengths in the length range, error and CPU time
+    /// finite and not negative (they reach the report and `summary.json`).
+    fn validate_paper(&self) -> Result<(), ExperimentError> {
+        let Some(p) = &self.paper else {
+            return Ok(());
+        };
+        for (field, v) in [("paper.l1_mm", p.l1_mm), ("paper.l2_mm", p.l2_mm)] {
+            if !(v.is_finite() && (1e-1..=1e5).contains(&v)) {
+                return Err(invalid(
+                    field,
+                    fmt_num(v),
+                    "must lie in [0.1, 1e5] mm (the rig's length range)",
+                ));
+            }
+        }
+        for (field, v) in [("paper.error", p.error), ("paper.cpu_s", p.cpu_s)] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(invalid(
+                    field,
+                    fmt_num(v),
+                    "must be finite and not negative",
+                ));
+            }
         }
         Ok(())
     }

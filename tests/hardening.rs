@@ -1,0 +1,397 @@
+//! Issue 9: every reproducer of the hardening issue as a named regression test, run on
+//! the real binary where the exit code matters. Bad input: exit 2, one line naming the
+//! field (as the user wrote it), the value in short form and the rule, nothing written.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const RIG: &str = "experiments/rigs/paper-rig.toml";
+const SIMEON: &str = "experiments/rigs/simeon.toml";
+const EXP: &str = "experiments/paper/enlarged-10x50.toml";
+
+/// Exit 2, one line containing every `expect`, nothing in `dir`.
+fn rejected(args: &[&str], dir: &Path, expect: &[&str]) {
+    let (code, err) = run(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    for e in expect {
+        assert!(err.contains(e), "{args:?}: {err:?} lacks {e:?}");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert!(left.is_empty(), "{args:?}: left {left:?}");
+}
+
+fn simulate_rejected(set: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    rejected(
+        &[
+            "simulate",
+            RIG,
+            "--set",
+            set,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+        expect,
+    );
+}
+
+fn synth_rejected(exp: &str, set: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    rejected(
+        &[
+            "synth",
+            exp,
+            "--set",
+            set,
+            "--out-dir",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+        expect,
+    );
+}
+
+// 1. panics
+#[test]
+fn tiny_section_is_rejected_not_a_panic() {
+    for f in ["rod.height", "rod.width", "rod.density"] {
+        simulate_rejected(
+            &format!("{f}=1e-300"),
+            &[&format!("{f} = 1e-300: must lie in")],
+        );
+    }
+    synth_rejected(
+        EXP,
+        "rig.rod.height=1e-300",
+        &["rig.rod.height = 1e-300: must lie in"],
+    );
+}
+
+#[test]
+fn capacity_overflow_values_are_rejected() {
+    simulate_rejected(
+        "simulation.substeps=9223372036854775807",
+        &["the run would need about", "the limits are 4 GiB and 6 h"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    for samples in ["9223372036854775807", "4294967295"] {
+        rejected(
+            &[
+                "simulate",
+                SIMEON,
+                "--set",
+                &format!("simulation.samples={samples}"),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+            &["simulation.samples", "would need about"],
+        );
+    }
+}
+
+// 2. aborts and unannounced long runs
+#[test]
+fn huge_generations_and_substeps_are_rejected_before_allocating() {
+    synth_rejected(
+        EXP,
+        "ga.generations=1000000000",
+        &["ga.generations = 1000000000", "would need about"],
+    );
+    synth_rejected(
+        EXP,
+        "ga.generations=10000000",
+        &["ga.generations = 10000000", "GiB"],
+    );
+    simulate_rejected("simulation.substeps=1000000000", &["would need about"]);
+}
+
+// 3. exit 0 with blown-up or NaN output
+#[test]
+fn unstable_fixed_step_names_the_substeps_that_work() {
+    simulate_rejected(
+        "simulation.samples=51",
+        &[
+            "simulation.substeps = 2",
+            "Numerov stability limit",
+            "simulation.substeps >= 4 would work",
+        ],
+    );
+}
+
+#[test]
+fn massless_slider_is_rejected_with_a_reason() {
+    simulate_rejected(
+        "slider.mass_ratio=0",
+        &["slider.mass_ratio = 0", "mass matrix singular"],
+    );
+}
+
+#[test]
+fn soft_rod_and_huge_angle_are_rejected() {
+    simulate_rejected(
+        "rod.youngs_modulus=1e3",
+        &["rod.youngs_modulus = 1000: must lie in"],
+    );
+    simulate_rejected("drive.theta0=1e308", &["drive.theta0 = 1e308: must lie in"]);
+}
+
+// 6. extreme but finite values: named field, no repeated text
+#[test]
+fn extreme_values_name_their_field_once() {
+    for (set, field) in [
+        ("rod.length=1e308", "rod.length = 1e308"),
+        ("rod.youngs_modulus=1e20", "rod.youngs_modulus = 1e20"),
+        ("drive.omega=1e6", "drive.omega = 1e6"),
+        ("gravity=1e308", "gravity = 1e308"),
+        ("simulation.t_end=1e6", "simulation.t_end = 1e6"),
+        ("simulation.rtol=1e-300", "simulation.rtol = 1e-300"),
+    ] {
+        simulate_rejected(set, &[field]);
+    }
+}
+
+#[test]
+fn integration_failure_is_exit_2_without_repetition() {
+    // DOPRI5 over 10 s of the Simeon rig exceeds its step budget during the run
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let (code, err) = run(&[
+        "simulate",
+        SIMEON,
+        "--set",
+        "simulation.t_end=10",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("steps"), "{err}");
+    let body = err.trim_start_matches("error: ");
+    let halves = body.split(": ").collect::<Vec<_>>();
+    let mut seen = std::collections::HashSet::new();
+    assert!(
+        halves.iter().all(|h| seen.insert(*h)),
+        "repeated text: {err}"
+    );
+    assert!(!out.exists());
+}
+
+// 7. accepted although meaningless
+#[test]
+fn negative_penalty_is_rejected() {
+    synth_rejected(
+        EXP,
+        "ga.penalty_cost=-1",
+        &["ga.penalty_cost = -1", "exceed every attainable error"],
+    );
+}
+
+#[test]
+fn set_table_merges_instead_of_resetting() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    let (c1, e1) = run(&[
+        "simulate",
+        RIG,
+        "--set",
+        "rod={length=0.3}",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    let (c2, e2) = run(&[
+        "simulate",
+        RIG,
+        "--set",
+        "rod.length=0.3",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert_eq!((c1, c2), (0, 0), "{e1} {e2}");
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    simulate_rejected("rod=3", &["`rod` is a section"]);
+}
+
+// 8. messages
+#[test]
+fn toml_syntax_errors_give_line_column_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join(RIG)).unwrap();
+    let bad = text.replacen("length = 0.350", "length = 0.350\nlength = 0.3", 1);
+    let line = bad.lines().position(|l| l == "length = 0.3").unwrap() + 1;
+    let rig = dir.path().join("dup.toml");
+    std::fs::write(&rig, bad).unwrap();
+    let (code, err) = run(&["simulate", rig.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("line {line}, column 1, key `rod.length`")),
+        "{err}"
+    );
+    assert!(err.contains("duplicate key"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn swapped_reference_blames_reference_not_the_rig() {
+    synth_rejected(
+        EXP,
+        "reference_mm=[350.0, 50.0]",
+        &["reference_mm = [350, 50]"],
+    );
+    let (_, err) = run(&[
+        "synth",
+        EXP,
+        "--set",
+        "reference_mm=[350.0, 50.0]",
+        "--out-dir",
+        "/nonexistent/x",
+    ]);
+    assert!(!err.contains("crank.length"), "{err}");
+}
+
+#[test]
+fn tiny_values_print_in_short_form() {
+    simulate_rejected("rod.length=1e-299", &["rod.length = 1e-299: must lie in"]);
+}
+
+#[test]
+fn unusable_outputs_are_found_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "keep").unwrap();
+    let t = std::time::Instant::now();
+    let (code, err) = run(&["synth", EXP, "--out-dir", file.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is a file, not a folder"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    let (code, err) = run(&["simulate", RIG, "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is a folder"), "{err}");
+    let (code, err) = run(&[
+        "simulate",
+        RIG,
+        "--out",
+        file.join("x.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+}
+
+// 5. paths from data
+#[test]
+fn experiment_name_cannot_leave_the_output_folder() {
+    for name in ["../../x", "/tmp/x", ".hidden", "a/b", ""] {
+        synth_rejected(
+            EXP,
+            &format!("name={name:?}"),
+            &["name = ", "names the output folder"],
+        );
+    }
+}
+
+// 4. interrupted runs
+#[test]
+fn stale_temp_files_are_swept_and_results_replaced_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let res = dir.path().join("res");
+    let o = res.to_str().unwrap();
+    let (code, err) = run(&["synth", EXP, "--set", "ga.generations=3", "--out-dir", o]);
+    assert_eq!(code, 0, "{err}");
+    let manifest = std::fs::read_to_string(res.join("manifest.txt")).unwrap();
+    for f in ["history.csv", "response.csv", "summary.json", "timing.json"] {
+        assert!(manifest.lines().any(|l| l == f), "{manifest}");
+    }
+    // leftovers of a killed run (pid 999999999 cannot exist), a foreign file
+    std::fs::write(res.join("history.csv.999999999-0.tmp"), "partial").unwrap();
+    std::fs::create_dir(dir.path().join(".res.staging-999999999")).unwrap();
+    std::fs::write(res.join("mine.txt"), "user").unwrap();
+    let (code, err) = run(&["synth", EXP, "--set", "ga.generations=4", "--out-dir", o]);
+    assert_eq!(code, 0, "{err}");
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["res"]);
+    assert_eq!(
+        std::fs::read_to_string(res.join("mine.txt")).unwrap(),
+        "user"
+    );
+    assert!(!res.join("history.csv.999999999-0.tmp").exists());
+    let history = std::fs::read_to_string(res.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 6, "4 generations + 0 + header");
+}
+
+#[test]
+fn interrupted_simulate_leaves_the_old_file_and_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.csv");
+    std::fs::write(&out, "old").unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args([
+            "simulate",
+            RIG,
+            "--set",
+            "simulation.samples=400001",
+            "--set",
+            "rod.lateral_modes=4",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .current_dir(root())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let status = child.wait_with_output().unwrap().status;
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into())
+        .collect();
+    assert_eq!(names, ["big.csv"], "leftovers after {status:?}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text == "old" || text.lines().count() == 400002,
+        "a mix: {} bytes",
+        text.len()
+    );
+}
+
+#[test]
+fn argument_syntax_errors_exit_2() {
+    let (code, _) = run(&["simulate"]);
+    assert_eq!(code, 2);
+    let (code, _) = run(&["synth", EXP, "--seed", "minus-one"]);
+    assert_eq!(code, 2);
+}
