@@ -106,7 +106,7 @@ fn simulate_writes_the_contracted_columns() {
             "simulation.samples=11",
             "--set",
             // h = 5e-4 s: h x omega_max = 1.9, inside Numerov's stability limit (issue 9)
-            "simulation.substeps=10",
+            "simulation.substeps=20",
         ])
         .current_dir(root())
         .output()

@@ -245,7 +245,11 @@ fn toml_syntax_errors_give_line_column_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(root().join(RIG)).unwrap();
     let bad = text.replacen("length = 0.350", "length = 0.350\nlength = 0.3", 1);
-    let line = bad.lines().position(|l| l == "length = 0.3").unwrap() + 1;
+    let line = bad
+        .lines()
+        .position(|l| l.starts_with("length = 0.3 "))
+        .unwrap()
+        + 1;
     let rig = dir.path().join("dup.toml");
     std::fs::write(&rig, bad).unwrap();
     let (code, err) = run(&["simulate", rig.to_str().unwrap()]);
