@@ -6,7 +6,14 @@
 //! converted to metres on load. Every result file is a pure function of the experiment
 //! file and the seed; wall-clock times go to `timing.json` only.
 
+pub mod claims;
+pub mod figures;
+pub mod format;
+pub mod meta;
+pub mod model;
+pub mod model_diag;
 pub mod output;
+pub mod stats;
 pub mod study;
 pub mod synth;
 
@@ -121,6 +128,10 @@ pub struct Experiment {
     /// Choices where the paper is silent or contradicts itself (shown in the report).
     #[serde(default)]
     pub notes: Vec<String>,
+    /// What the report needs to know about the scenario (issue 8; [`meta::Meta`]). Needed
+    /// by `reproduce`, optional elsewhere; not written to `summary.json`.
+    #[serde(default, skip_serializing)]
+    pub meta: Option<meta::Meta>,
 }
 
 /// An experiment with its file location (to resolve the rig path).

@@ -187,6 +187,9 @@ pub fn landscape_csv(rep: &Reproduction) -> Vec<u8> {
 pub struct ReproductionTiming {
     pub total_s: f64,
     pub landscape_s: f64,
+    /// Drawing the report's figures (s); None until the report is written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub figures_s: Option<f64>,
     pub threads: usize,
     pub scenarios: Vec<ScenarioTiming>,
 }
@@ -200,7 +203,6 @@ pub struct ScenarioTiming {
 
 /// Write every deterministic data file of a reproduction under `dir` plus `timing.json`.
 pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
-    let mut scenario_timing = Vec::new();
     for s in &rep.scenarios {
         let name = &s.experiment.name;
         let timing = Timing {
@@ -217,11 +219,6 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
             &dir.join("robustness").join(format!("{name}.csv")),
             &robustness_csv(&s.robustness),
         )?;
-        scenario_timing.push(ScenarioTiming {
-            name: name.clone(),
-            seeded_s: s.wall_seeded_s,
-            robustness_s: s.wall_robustness_s,
-        });
     }
     let summaries: Vec<(String, RobustnessSummary)> = rep
         .scenarios
@@ -238,11 +235,26 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         &serde_json::to_vec_pretty(&summaries).expect("serialises"),
     )?;
     atomic_write(&dir.join("landscape.csv"), &landscape_csv(rep))?;
+    write_timing(dir, rep, None)
+}
+
+/// `timing.json` of a reproduction (wall times only; never compared), with the figures'
+/// drawing time once the report is written.
+pub fn write_timing(dir: &Path, rep: &Reproduction, figures_s: Option<f64>) -> std::io::Result<()> {
     let timing = ReproductionTiming {
         total_s: rep.wall_total_s,
         landscape_s: rep.landscape.wall_s,
+        figures_s,
         threads: rayon::current_num_threads(),
-        scenarios: scenario_timing,
+        scenarios: rep
+            .scenarios
+            .iter()
+            .map(|s| ScenarioTiming {
+                name: s.experiment.name.clone(),
+                seeded_s: s.wall_seeded_s,
+                robustness_s: s.wall_robustness_s,
+            })
+            .collect(),
     };
     atomic_write(
         &dir.join("timing.json"),

@@ -39,6 +39,18 @@ impl Default for Budget {
 /// Distance (mm) within which an identified design counts as the reference (issue 4).
 pub const SUCCESS_MM: f64 = 1.0;
 
+/// The success test (issue 4), the only one: both lengths (mm) within [`SUCCESS_MM`] of
+/// the reference (mm).
+pub fn is_success(l_mm: [f64; 2], reference_mm: [f64; 2]) -> bool {
+    (l_mm[0] - reference_mm[0]).abs() <= SUCCESS_MM
+        && (l_mm[1] - reference_mm[1]).abs() <= SUCCESS_MM
+}
+
+/// Fraction of runs that succeed ([`is_success`]); 0 for no runs.
+pub fn success_fraction(runs: &[SeedOutcome]) -> f64 {
+    runs.iter().filter(|r| r.within_1mm).count() as f64 / runs.len().max(1) as f64
+}
+
 /// One robustness run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SeedOutcome {
@@ -76,6 +88,9 @@ pub struct ScenarioOutcome {
     pub seeded: SynthResult,
     pub robustness: Vec<SeedOutcome>,
     pub paper_check: Option<PaperDesignCheck>,
+    /// Our response w_mid(t) (m) at the paper's reported design, at the seeded run's
+    /// sample times (None without a paper design or if it cannot be simulated).
+    pub paper_response: Option<Vec<f64>>,
     /// Wall time of the seeded run and of the robustness study (s); reports only.
     pub wall_seeded_s: f64,
     pub wall_robustness_s: f64,
@@ -108,8 +123,7 @@ fn seed_outcome(seed: u64, reference: [f64; 2], ga: &GaResult) -> SeedOutcome {
         best_error_m: ga.best_cost,
         convergence_generation: ga.convergence_generation,
         evaluations: ga.totals.evaluations,
-        within_1mm: (l1 - reference[0] * 1e3).abs() <= SUCCESS_MM
-            && (l2 - reference[1] * 1e3).abs() <= SUCCESS_MM,
+        within_1mm: is_success([l1, l2], [reference[0] * 1e3, reference[1] * 1e3]),
     }
 }
 
@@ -197,9 +211,15 @@ pub fn run_scenario_with(
         })
         .collect::<Result<Vec<_>, _>>()?;
     let wall_robustness_s = start.elapsed().as_secs_f64();
+    let paper_response = exp
+        .experiment
+        .paper
+        .as_ref()
+        .and_then(|p| problem.response(&[p.l1_mm * 1e-3, p.l2_mm * 1e-3]).ok());
     Ok(ScenarioOutcome {
         path: path.to_path_buf(),
         paper_check: paper_check(&exp.experiment, &problem),
+        paper_response,
         experiment: exp.experiment,
         seeded,
         robustness,
@@ -238,15 +258,7 @@ pub fn landscape(
     })
 }
 
-/// Median, quartiles of a sample (linear interpolation between order statistics).
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
+pub use super::stats::quantile;
 
 /// Robustness statistics of one scenario over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -276,8 +288,7 @@ impl RobustnessSummary {
             median_error_m: quantile(&err, 0.5),
             q1_error_m: quantile(&err, 0.25),
             q3_error_m: quantile(&err, 0.75),
-            success_fraction: runs.iter().filter(|r| r.within_1mm).count() as f64
-                / runs.len().max(1) as f64,
+            success_fraction: success_fraction(runs),
             median_convergence_generation: quantile(&conv, 0.5),
             median_evaluations: quantile(&evals, 0.5),
         }
@@ -298,7 +309,8 @@ pub struct Reproduction {
     pub wall_total_s: f64,
 }
 
-/// The eight paper scenarios (`experiments/paper/`), in the paper's order.
+/// The eight paper scenarios (`experiments/paper/`), in the paper's order. Only the
+/// golden tests use this list; `reproduce` finds its scenarios with [`scenario_files`].
 pub const PAPER_SCENARIOS: [&str; 8] = [
     "reduced-10x50",
     "reduced-10x250",
@@ -318,22 +330,57 @@ pub const VARIANT_SCENARIOS: [&str; 4] = [
     "enlarged30-20x250",
 ];
 
-/// Run every scenario under `experiments_dir` (= `experiments/paper`), then the landscape.
+fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| ExperimentError::File {
+        path: dir.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// Every experiment file of `experiments_dir` and its `variants/` folder (if present), in
+/// report order ([`Meta::order_key`](super::meta::Meta::order_key), then name). Every
+/// file needs a valid `[meta]` table; names must be unique.
+pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let mut files = toml_files(experiments_dir)?;
+    let variants = experiments_dir.join("variants");
+    if variants.is_dir() {
+        files.extend(toml_files(&variants)?);
+    }
+    let mut keyed = Vec::new();
+    for f in files {
+        let exp = LoadedExperiment::load(&f, &[])?.experiment;
+        let meta = super::meta::required(&exp).map_err(|e| ExperimentError::File {
+            path: f.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        keyed.push((meta.order_key(), exp.name.clone(), f));
+    }
+    keyed.sort();
+    if let Some(w) = keyed.windows(2).find(|w| w[0].1 == w[1].1) {
+        return Err(super::invalid(
+            "name",
+            &w[0].1,
+            "two experiment files use the same scenario name",
+        ));
+    }
+    Ok(keyed.into_iter().map(|(_, _, f)| f).collect())
+}
+
+/// Run every scenario under `experiments_dir` (= `experiments/paper`), then the landscape
+/// over the interval of the first enlarged paper scenario.
 pub fn reproduce(
     experiments_dir: &Path,
     budget: &Budget,
     progress: &dyn StudyProgress,
 ) -> Result<Reproduction, ExperimentError> {
     let start = Instant::now();
-    let files: Vec<PathBuf> = PAPER_SCENARIOS
-        .iter()
-        .map(|n| experiments_dir.join(format!("{n}.toml")))
-        .chain(
-            VARIANT_SCENARIOS
-                .iter()
-                .map(|n| experiments_dir.join("variants").join(format!("{n}.toml"))),
-        )
-        .collect();
+    let files = scenario_files(experiments_dir)?;
     let mut scenarios = Vec::new();
     for (i, f) in files.iter().enumerate() {
         let name = f.file_stem().unwrap_or_default().to_string_lossy();
@@ -341,7 +388,20 @@ pub fn reproduce(
         scenarios.push(run_scenario_with(f, budget, &mut NoopObserver, progress)?);
     }
     progress.landscape();
-    let enlarged = &scenarios[4];
+    let enlarged = scenarios
+        .iter()
+        .find(|s| {
+            s.experiment.meta.as_ref().is_some_and(|m| {
+                m.kind == super::meta::Kind::Paper && m.family == super::meta::Family::Enlarged
+            })
+        })
+        .ok_or_else(|| {
+            super::invalid(
+                "meta.family",
+                "(none enlarged)",
+                "the landscape needs a paper scenario of family enlarged",
+            )
+        })?;
     let landscape = landscape(
         &enlarged.seeded.rig,
         enlarged.experiment.bounds(),

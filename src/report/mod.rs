@@ -1,13 +1,11 @@
-//! Report layer: figures and the results report built from experiment outputs.
+//! Report layer: renders a [`ReportModel`] (built by the experiment layer, issue 8) into
+//! `figures/*.png`, `claims.json` and `REPORT.md` ([`write_report`]). It computes nothing
+//! about the mechanism and imports neither `mechanism` nor `problem` nor `ga`.
 //!
-//! [`plot`] draws PNG figures from plain data structures (SI values in, axis
-//! labels state the units). It knows nothing about the GA or the simulator.
-//! [`figures`], [`claims`] and [`markdown`] turn a
-//! [`Reproduction`](crate::experiment::study::Reproduction) into `figures/*.png`,
-//! `claims.json` and `REPORT.md` ([`write_report`]).
+//! [`plot`] draws PNG figures from the figure specs (SI values in, axis labels state the
+//! units); [`figures`] writes them; [`markdown`] renders the template.
 //! Every file is written atomically with [`write_atomic`].
 
-pub mod claims;
 pub mod figures;
 pub mod markdown;
 pub mod plot;
@@ -20,6 +18,7 @@ pub use plot::{
 };
 pub use style::{palette_color, viridis, PALETTE};
 
+use crate::experiment::model::ReportModel;
 use crate::experiment::study::Reproduction;
 pub use figures::FigureFile;
 use std::fs;
@@ -78,31 +77,48 @@ pub struct ReportFiles {
 }
 
 /// Write the reproduction report under `dir` (normally `results/`): `figures/*.png`,
-/// `claims.json` and `REPORT.md`, each atomically. Deterministic: equal reproductions
-/// give equal figure and `claims.json` bytes, and equal `REPORT.md` bytes above its
-/// Timing section ([`markdown::TIMING_HEADING`]), the only place with wall times.
+/// `claims.json` and `REPORT.md`, each atomically, and add the figures' drawing time to
+/// `timing.json`. Deterministic: equal reproductions give equal bytes in every file but
+/// `timing.json`.
 pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, ReportError> {
+    write_model(dir, &ReportModel::new(rep), Some(rep))
+}
+
+/// [`write_report`] from a model; `rep` (if given) is only used for `timing.json`.
+pub fn write_model(
+    dir: &Path,
+    model: &ReportModel,
+    rep: Option<&Reproduction>,
+) -> Result<ReportFiles, ReportError> {
     let fig_dir = dir.join("figures");
     fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
         path: fig_dir.clone(),
         source,
     })?;
     let start = std::time::Instant::now();
-    let figures = figures::write_figures(&fig_dir, rep)?;
+    let figures = figures::write_figures(&fig_dir, &model.figures)?;
     let figures_wall_s = start.elapsed().as_secs_f64();
-    let runs = claims::runs_of(rep);
-    let verdicts = claims::evaluate(claims::Runs::new(&runs));
-    let calibration = claims::calibration(rep);
     let claims_path = dir.join("claims.json");
-    let json = serde_json::to_vec_pretty(&claims::ClaimsFile::new(rep, &verdicts, &calibration))
-        .map_err(|e| ReportError::InvalidData {
-            path: claims_path.clone(),
-            reason: e.to_string(),
-        })?;
+    let json = serde_json::to_vec_pretty(&model.claims).map_err(|e| ReportError::InvalidData {
+        path: claims_path.clone(),
+        reason: e.to_string(),
+    })?;
     write_atomic(&claims_path, &json)?;
     let report = dir.join("REPORT.md");
-    let text = markdown::render(rep, &figures, &verdicts, &calibration, figures_wall_s);
+    let text = markdown::render(model, &figures).map_err(|e| ReportError::Render {
+        path: report.clone(),
+        reason: format!("{e:#}"),
+    })?;
     write_atomic(&report, text.as_bytes())?;
+    if let Some(rep) = rep {
+        let timing = dir.join("timing.json");
+        crate::experiment::output::write_timing(dir, rep, Some(figures_wall_s)).map_err(
+            |source| ReportError::Io {
+                path: timing,
+                source,
+            },
+        )?;
+    }
     Ok(ReportFiles {
         report,
         claims: claims_path,

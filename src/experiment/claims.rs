@@ -1,0 +1,855 @@
+//! The paper's claims C1-C5 (issue 4) as data (issue 8): [`CLAIMS`] declares each claim
+//! (statement, paper section, scenarios, statistic, threshold, rule text) and one function
+//! per kind of statistic evaluates it ([`Stat`]). The rule text shown in the report is
+//! filled in from the same declaration, so text and test cannot drift. Scenarios are
+//! chosen by their `[meta]` (family, population size, generations), never by name.
+//!
+//! Also here: the calibration check (our errors at the paper's designs against the
+//! paper's errors) and `claims.json` ([`ClaimsFile`]).
+
+use super::format::{error_m, factor, fraction, p_value};
+use super::meta::{Family, Kind, Meta};
+use super::stats::{geometric_mean, mann_whitney, median, spearman};
+use super::study::{success_fraction, Budget, Reproduction, RobustnessSummary, SeedOutcome};
+use super::study::{ScenarioOutcome, SUCCESS_MM};
+use serde::Serialize;
+
+/// C1 holds if the success fraction of both reduced 50-generation runs is at least this.
+pub const C1_SUCCESS_MIN: f64 = 0.9;
+/// C3 holds if the success fraction of both enlarged 10-chromosome runs is below this.
+pub const C3_SUCCESS_MAX: f64 = 0.5;
+/// C4 holds if the success fraction of the enlarged 20 x 250 run is at least this.
+pub const C4_SUCCESS_MIN: f64 = 0.9;
+/// C5 holds if the two-sided Mann-Whitney p value is at least this.
+pub const C5_ALPHA: f64 = 0.05;
+/// Calibration check: our errors at the paper's designs should lie within this factor.
+pub const CALIBRATION_FACTOR: f64 = 2.0;
+/// A design at least this many times farther from the reference than another should
+/// not have the lower error (the error-against-distance check of the paper's numbers).
+pub const DISCORDANCE_DISTANCE_FACTOR: f64 = 4.0;
+
+/// How a claim is tested: one evaluation function per kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stat {
+    /// Every scenario's success fraction is >= the threshold.
+    SuccessAtLeast,
+    /// Every scenario's success fraction is < the threshold (partially: only the first).
+    SuccessBelow,
+    /// For each consecutive pair (fewer, more generations): median final error ratio
+    /// more / fewer below the threshold (partially: some pairs).
+    MedianRatio,
+    /// Two-sided Mann-Whitney U test of the first against the second scenario's final
+    /// errors gives p >= the threshold.
+    RankTest,
+}
+
+/// One claim of the paper, declared.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClaimSpec {
+    pub id: &'static str,
+    pub statement: &'static str,
+    /// Where the paper makes the claim.
+    pub section: &'static str,
+    /// The claim is evaluated once per family (later families only when present), or
+    /// once over all of them together when `joint_label` is set.
+    pub families: &'static [Family],
+    pub joint_label: Option<&'static str>,
+    /// The scenarios, as (population size, generations), per family.
+    pub sizes: &'static [(usize, usize)],
+    pub stat: Stat,
+    pub threshold: f64,
+    /// The rule; `{names}` (joined by "and"), `{first}`, `{threshold}`, `{success_mm}`,
+    /// `{short}`/`{long}` (generations) and `{pairs}` are filled in.
+    pub rule: &'static str,
+}
+
+/// The claims C1-C5 (issue 4), in the report's order.
+pub const CLAIMS: [ClaimSpec; 5] = [
+    ClaimSpec {
+        id: "C1",
+        statement: "reduced interval converges even at 50 generations",
+        section: "sec. IV.A",
+        families: &[Family::Reduced],
+        joint_label: None,
+        sizes: &[(10, 50), (20, 50)],
+        stat: Stat::SuccessAtLeast,
+        threshold: C1_SUCCESS_MIN,
+        rule: "holds if the success fraction (both lengths within {success_mm} mm of (50, 350) mm) of {names} is >= {threshold}",
+    },
+    ClaimSpec {
+        id: "C2",
+        statement: "more generations lower the error",
+        section: "sec. IV.A, V.A",
+        families: &[Family::Reduced, Family::Enlarged],
+        joint_label: Some("reduced and enlarged [20, 80] mm"),
+        sizes: &[(10, 50), (10, 250), (20, 50), (20, 250)],
+        stat: Stat::MedianRatio,
+        threshold: 1.0,
+        rule: "holds if the median final error at {long} generations is below that at {short} generations for all {pairs} (interval, population size) pairs",
+    },
+    ClaimSpec {
+        id: "C3",
+        statement: "enlarged interval with 10 chromosomes fails",
+        section: "sec. V.A",
+        families: &[Family::Enlarged, Family::Enlarged30],
+        joint_label: None,
+        sizes: &[(10, 50), (10, 250)],
+        stat: Stat::SuccessBelow,
+        threshold: C3_SUCCESS_MAX,
+        rule: "holds if the success fraction of {names} is < {threshold}; partially if only that of {first} is",
+    },
+    ClaimSpec {
+        id: "C4",
+        statement: "enlarged interval with 20 chromosomes and 250 generations succeeds",
+        section: "sec. V.B",
+        families: &[Family::Enlarged, Family::Enlarged30],
+        joint_label: None,
+        sizes: &[(20, 250)],
+        stat: Stat::SuccessAtLeast,
+        threshold: C4_SUCCESS_MIN,
+        rule: "holds if the success fraction of {names} is >= {threshold}",
+    },
+    ClaimSpec {
+        id: "C5",
+        statement: "at 50 generations the population size does not matter on the enlarged interval",
+        section: "sec. V.B",
+        families: &[Family::Enlarged, Family::Enlarged30],
+        joint_label: None,
+        sizes: &[(10, 50), (20, 50)],
+        stat: Stat::RankTest,
+        threshold: C5_ALPHA,
+        rule: "holds if a two-sided Mann-Whitney U test (normal approximation, tie and continuity corrections) of the final errors of {names_against} gives p >= {threshold}",
+    },
+];
+
+/// Outcome of a claim under our model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Holds,
+    Partially,
+    DoesNotHold,
+    /// A scenario the claim needs is missing (or has no runs).
+    NotTested,
+}
+
+impl Verdict {
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Partially => "holds partially",
+            Verdict::DoesNotHold => "does not hold",
+            Verdict::NotTested => "not tested",
+        }
+    }
+}
+
+/// One named number behind a verdict (machine-readable, `claims.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Statistic {
+    pub name: String,
+    pub value: f64,
+}
+
+fn stat(name: impl Into<String>, value: f64) -> Statistic {
+    Statistic {
+        name: name.into(),
+        value,
+    }
+}
+
+/// A claim evaluated on one family of scenarios.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClaimResult {
+    /// "C1" ... "C5".
+    pub id: String,
+    /// The paper's claim in words.
+    pub claim: String,
+    /// Which scenarios: e.g. "enlarged [20, 80] x [300, 400] mm".
+    pub family: String,
+    /// When the claim holds (thresholds spelled out).
+    pub rule: String,
+    pub verdict: Verdict,
+    /// The statistic in words, e.g. "Success fraction 0.95 of 100 seeds (reduced-10x50)".
+    pub summary: String,
+    pub statistics: Vec<Statistic>,
+    /// Where the paper makes the claim.
+    pub section: String,
+}
+
+/// One scenario's robustness runs with what the claims need to know about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioRuns {
+    pub name: String,
+    pub meta: Meta,
+    pub bounds_mm: [[f64; 2]; 2],
+    pub runs: Vec<SeedOutcome>,
+}
+
+impl ScenarioRuns {
+    /// The scenarios of a reproduction that have `[meta]`.
+    pub fn of(rep: &Reproduction) -> Vec<ScenarioRuns> {
+        rep.scenarios
+            .iter()
+            .filter_map(Self::from_outcome)
+            .collect()
+    }
+
+    fn from_outcome(s: &ScenarioOutcome) -> Option<ScenarioRuns> {
+        let b = &s.experiment.bounds_mm;
+        Some(ScenarioRuns {
+            name: s.experiment.name.clone(),
+            meta: s.experiment.meta.clone()?,
+            bounds_mm: [b.l1, b.l2],
+            runs: s.robustness.clone(),
+        })
+    }
+}
+
+fn find(
+    all: &[ScenarioRuns],
+    fam: Family,
+    size: (usize, usize),
+) -> Option<&ScenarioRuns> {
+    all.iter().find(|s| {
+        s.meta.family == fam
+            && (s.meta.population_size, s.meta.generations) == size
+            && !s.runs.is_empty()
+    })
+}
+
+/// "enlarged [20, 80] x [300, 400] mm" (plus " variants" for a variant family).
+pub fn family_label(all: &[ScenarioRuns], fam: Family) -> String {
+    let Some(s) = all.iter().find(|s| s.meta.family == fam) else {
+        return fam.name().to_string();
+    };
+    let [l1, l2] = s.bounds_mm;
+    format!(
+        "{} [{}, {}] x [{}, {}] mm{}",
+        fam.name(),
+        l1[0],
+        l1[1],
+        l2[0],
+        l2[1],
+        if s.meta.kind == Kind::Variant {
+            " variants"
+        } else {
+            ""
+        }
+    )
+}
+
+/// The scenarios one evaluation of a claim looks at.
+struct Target<'a> {
+    family: String,
+    /// Names (found or not) in declaration order, with the runs where found.
+    picked: Vec<(String, Option<&'a ScenarioRuns>)>,
+}
+
+fn rule_text(spec: &ClaimSpec, names: &[String]) -> String {
+    let gens: Vec<usize> = spec.sizes.iter().map(|s| s.1).collect();
+    let (short, long) = (
+        gens.iter().min().copied().unwrap_or(0),
+        gens.iter().max().copied().unwrap_or(0),
+    );
+    let pairs = ["no", "one", "two", "three", "four", "five", "six"]
+        .get(names.len() / 2)
+        .map_or((names.len() / 2).to_string(), |w| w.to_string());
+    spec.rule
+        .replace("{names_against}", &names.join(" against "))
+        .replace("{names}", &names.join(" and "))
+        .replace("{first}", names.first().map_or("", String::as_str))
+        .replace("{threshold}", &spec.threshold.to_string())
+        .replace("{success_mm}", &SUCCESS_MM.to_string())
+        .replace("{short}", &short.to_string())
+        .replace("{long}", &long.to_string())
+        .replace("{pairs}", &pairs)
+}
+
+fn result(
+    spec: &ClaimSpec,
+    t: &Target,
+    verdict: Verdict,
+    summary: String,
+    statistics: Vec<Statistic>,
+) -> ClaimResult {
+    let names: Vec<String> = t.picked.iter().map(|p| p.0.clone()).collect();
+    ClaimResult {
+        id: spec.id.into(),
+        claim: spec.statement.into(),
+        family: t.family.clone(),
+        rule: rule_text(spec, &names),
+        verdict,
+        summary,
+        statistics,
+        section: spec.section.into(),
+    }
+}
+
+/// Success fractions of the target's scenarios as statistics and words.
+fn success_stats(t: &Target, runs: &[&ScenarioRuns]) -> (Vec<f64>, Vec<Statistic>, String) {
+    let fr: Vec<f64> = runs.iter().map(|s| success_fraction(&s.runs)).collect();
+    let stats = runs
+        .iter()
+        .zip(&fr)
+        .map(|(s, f)| stat(format!("success_fraction {}", s.name), *f))
+        .collect();
+    let words = runs
+        .iter()
+        .zip(&fr)
+        .map(|(s, f)| format!("{} of {} seeds ({})", fraction(*f), s.runs.len(), s.name))
+        .collect::<Vec<_>>()
+        .join(", ");
+    debug_assert_eq!(runs.len(), t.picked.len());
+    (fr, stats, format!("Success fraction {words}"))
+}
+
+fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
+    let (fr, statistics, summary) = success_stats(t, runs);
+    let below: Vec<bool> = fr.iter().map(|f| *f < spec.threshold).collect();
+    let verdict = match spec.stat {
+        Stat::SuccessAtLeast if below.iter().all(|b| !b) => Verdict::Holds,
+        Stat::SuccessBelow if below.iter().all(|b| *b) => Verdict::Holds,
+        Stat::SuccessBelow if below[0] => Verdict::Partially,
+        _ => Verdict::DoesNotHold,
+    };
+    result(spec, t, verdict, summary, statistics)
+}
+
+fn final_errors(s: &ScenarioRuns) -> Vec<f64> {
+    s.runs.iter().map(|r| r.best_error_m).collect()
+}
+
+fn eval_median_ratio(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
+    let mut statistics = Vec::new();
+    let mut words = Vec::new();
+    let mut drops = 0;
+    for pair in runs.chunks(2) {
+        let [short, long] = pair else { continue };
+        let (m_short, m_long) = (median(&final_errors(short)), median(&final_errors(long)));
+        let f = m_long / m_short;
+        if f < spec.threshold {
+            drops += 1;
+        }
+        let label = format!(
+            "{}-{}",
+            short.meta.family.name(),
+            short.meta.population_size
+        );
+        statistics.push(stat(format!("median_error_m {}", short.name), m_short));
+        statistics.push(stat(format!("median_error_m {}", long.name), m_long));
+        statistics.push(stat(format!("factor_250_over_50 {label}"), f));
+        words.push(format!(
+            "{label}: {} -> {} m (x {})",
+            error_m(m_short),
+            error_m(m_long),
+            factor(f)
+        ));
+    }
+    let n = runs.len() / 2;
+    statistics.push(stat("pairs_with_lower_median", drops as f64));
+    let verdict = match drops {
+        d if d == n => Verdict::Holds,
+        0 => Verdict::DoesNotHold,
+        _ => Verdict::Partially,
+    };
+    let summary = format!(
+        "Median final error 50 -> 250 generations: {}; lower in {drops} of {n} pairs",
+        words.join("; ")
+    );
+    result(spec, t, verdict, summary, statistics)
+}
+
+fn eval_rank_test(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
+    let (a, b) = (runs[0], runs[1]);
+    let (ea, eb) = (final_errors(a), final_errors(b));
+    let test = mann_whitney(&ea, &eb);
+    let (ma, mb) = (median(&ea), median(&eb));
+    let ratio = mb / ma;
+    let verdict = if test.p >= spec.threshold {
+        Verdict::Holds
+    } else {
+        Verdict::DoesNotHold
+    };
+    let summary = format!(
+        "Median final error {} m ({}) vs {} m ({}), ratio 20/10 = {}; Mann-Whitney U = {}, z = {}, p = {} (n = {}, {}); success fractions {} and {}",
+        error_m(ma),
+        a.name,
+        error_m(mb),
+        b.name,
+        factor(ratio),
+        test.u,
+        fraction(test.z),
+        p_value(test.p),
+        ea.len(),
+        eb.len(),
+        fraction(success_fraction(&a.runs)),
+        fraction(success_fraction(&b.runs))
+    );
+    let statistics = vec![
+        stat(format!("median_error_m {}", a.name), ma),
+        stat(format!("median_error_m {}", b.name), mb),
+        stat("median_ratio_20_over_10", ratio),
+        stat("mann_whitney_u", test.u),
+        stat("mann_whitney_z", test.z),
+        stat("mann_whitney_p", test.p),
+    ];
+    result(spec, t, verdict, summary, statistics)
+}
+
+/// Evaluate one claim on one target (NotTested when a scenario is missing).
+fn evaluate_one(spec: &ClaimSpec, t: &Target) -> ClaimResult {
+    let absent: Vec<&str> = t
+        .picked
+        .iter()
+        .filter(|p| p.1.is_none())
+        .map(|p| p.0.as_str())
+        .collect();
+    if !absent.is_empty() {
+        let summary = format!("no runs for {}", absent.join(", "));
+        return result(spec, t, Verdict::NotTested, summary, Vec::new());
+    }
+    let runs: Vec<&ScenarioRuns> = t.picked.iter().filter_map(|p| p.1).collect();
+    match spec.stat {
+        Stat::SuccessAtLeast | Stat::SuccessBelow => eval_success(spec, t, &runs),
+        Stat::MedianRatio => eval_median_ratio(spec, t, &runs),
+        Stat::RankTest => eval_rank_test(spec, t, &runs),
+    }
+}
+
+fn target<'a>(
+    spec: &ClaimSpec,
+    all: &'a [ScenarioRuns],
+    families: &[Family],
+    label: String,
+) -> Target<'a> {
+    let picked = families
+        .iter()
+        .flat_map(|&fam| {
+            spec.sizes.iter().map(move |&size| {
+                let name = find(all, fam, size).map_or_else(
+                    || format!("{}-{}x{}", fam.name(), size.0, size.1),
+                    |s| s.name.clone(),
+                );
+                (name, find(all, fam, size))
+            })
+        })
+        .collect();
+    Target {
+        family: label,
+        picked,
+    }
+}
+
+/// Every claim of [`CLAIMS`] on `all`: once per family (the first always, the others
+/// when the reproduction has scenarios of that family), or once jointly.
+pub fn evaluate(all: &[ScenarioRuns]) -> Vec<ClaimResult> {
+    let mut out = Vec::new();
+    for spec in &CLAIMS {
+        if let Some(label) = spec.joint_label {
+            out.push(evaluate_one(
+                spec,
+                &target(spec, all, spec.families, label.into()),
+            ));
+            continue;
+        }
+        for (i, &fam) in spec.families.iter().enumerate() {
+            if i > 0 && !all.iter().any(|s| s.meta.family == fam) {
+                continue;
+            }
+            let t = target(spec, all, &[fam], family_label(all, fam));
+            out.push(evaluate_one(spec, &t));
+        }
+    }
+    // Report order: C1, C2, then C3-C5 each for every family in turn.
+    out
+}
+
+/// The thresholds behind the verdicts (printed in the report, stored in `claims.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Thresholds {
+    pub success_mm: f64,
+    pub c1_success_min: f64,
+    pub c3_success_max: f64,
+    pub c4_success_min: f64,
+    pub c5_alpha: f64,
+    pub calibration_factor: f64,
+    pub discordance_distance_factor: f64,
+}
+
+/// The thresholds in force.
+pub const THRESHOLDS: Thresholds = Thresholds {
+    success_mm: SUCCESS_MM,
+    c1_success_min: C1_SUCCESS_MIN,
+    c3_success_max: C3_SUCCESS_MAX,
+    c4_success_min: C4_SUCCESS_MIN,
+    c5_alpha: C5_ALPHA,
+    calibration_factor: CALIBRATION_FACTOR,
+    discordance_distance_factor: DISCORDANCE_DISTANCE_FACTOR,
+};
+
+/// One paper scenario in the calibration check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CalibrationRow {
+    pub scenario: String,
+    pub paper_l1_mm: f64,
+    pub paper_l2_mm: f64,
+    /// Distance of the paper's design from the reference (mm).
+    pub distance_from_reference_mm: f64,
+    /// The paper's reported error (None where the paper gives none).
+    pub paper_error: Option<f64>,
+    /// Our eq. 7 error at the paper's design (m).
+    pub our_error_m: f64,
+    /// our_error_m / paper_error.
+    pub ratio: Option<f64>,
+}
+
+/// Our errors at the paper's reported designs against the paper's errors (the check of
+/// the rig's assumed speed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Calibration {
+    pub rows: Vec<CalibrationRow>,
+    /// Scenarios with both a paper error and a finite error of ours.
+    pub n: usize,
+    pub geometric_mean_ratio: f64,
+    pub min_ratio: f64,
+    pub max_ratio: f64,
+    /// How many ratios lie within [1 / CALIBRATION_FACTOR, CALIBRATION_FACTOR].
+    pub within_factor: usize,
+    /// Spearman correlation of the paper's errors and ours at the paper's designs.
+    pub spearman_paper_vs_ours: f64,
+    /// Spearman correlation of the paper's errors and the designs' distance from the
+    /// reference (a consistent error measure should give a strongly positive value).
+    pub spearman_paper_vs_distance: f64,
+    /// The same for our errors at the paper's designs.
+    pub spearman_ours_vs_distance: f64,
+    /// Pairs (a, b) where a's design is at least [`DISCORDANCE_DISTANCE_FACTOR`] times
+    /// farther from the reference than b's, yet the paper reports a lower error for a.
+    pub paper_discordant_pairs: Vec<[String; 2]>,
+    /// The same pairs under our model (our errors at the paper's designs).
+    pub our_discordant_pairs: Vec<[String; 2]>,
+    /// Median of the ratios.
+    pub median_ratio: f64,
+    /// The scenario whose ratio lies farthest (in log) from the geometric mean.
+    pub outlier: Option<String>,
+}
+
+/// Pairs (a, b) with `dist[a] >= DISCORDANCE_DISTANCE_FACTOR * dist[b]` but
+/// `err[a] < err[b]`.
+fn discordant(names: &[&str], dist: &[f64], err: &[f64]) -> Vec<[String; 2]> {
+    let mut out = Vec::new();
+    for a in 0..names.len() {
+        for b in 0..names.len() {
+            if dist[a] >= DISCORDANCE_DISTANCE_FACTOR * dist[b] && err[a] < err[b] {
+                out.push([names[a].to_string(), names[b].to_string()]);
+            }
+        }
+    }
+    out
+}
+
+fn calibration_row(s: &ScenarioOutcome) -> Option<CalibrationRow> {
+    let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
+    let r = s.experiment.reference_mm;
+    Some(CalibrationRow {
+        scenario: s.experiment.name.clone(),
+        paper_l1_mm: p.l1_mm,
+        paper_l2_mm: p.l2_mm,
+        distance_from_reference_mm: (p.l1_mm - r[0]).hypot(p.l2_mm - r[1]),
+        paper_error: p.error,
+        our_error_m: pc.our_error_m,
+        ratio: p
+            .error
+            .filter(|e| *e > 0.0)
+            .map(|e| pc.our_error_m / e)
+            .filter(|r| r.is_finite()),
+    })
+}
+
+/// The calibration check over the paper scenarios (`[meta] kind = "paper"`) that have a
+/// paper result; the [30, 80] mm variants repeat the same designs and are left out.
+pub fn calibration(rep: &Reproduction) -> Calibration {
+    let rows: Vec<CalibrationRow> = rep
+        .scenarios
+        .iter()
+        .filter(|s| {
+            s.experiment
+                .meta
+                .as_ref()
+                .is_some_and(|m| m.kind == Kind::Paper)
+        })
+        .filter_map(calibration_row)
+        .collect();
+    let used: Vec<&CalibrationRow> = rows.iter().filter(|r| r.ratio.is_some()).collect();
+    let ratios: Vec<f64> = used.iter().filter_map(|r| r.ratio).collect();
+    let paper: Vec<f64> = used.iter().filter_map(|r| r.paper_error).collect();
+    let ours: Vec<f64> = used.iter().map(|r| r.our_error_m).collect();
+    let dist: Vec<f64> = used.iter().map(|r| r.distance_from_reference_mm).collect();
+    let names: Vec<&str> = used.iter().map(|r| r.scenario.as_str()).collect();
+    let gm = geometric_mean(&ratios);
+    let outlier = used
+        .iter()
+        .filter_map(|r| Some((r.scenario.clone(), (r.ratio? / gm).ln().abs())))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(n, _)| n);
+    let within_factor = ratios
+        .iter()
+        .filter(|r| **r <= CALIBRATION_FACTOR && **r >= 1.0 / CALIBRATION_FACTOR)
+        .count();
+    Calibration {
+        n: used.len(),
+        geometric_mean_ratio: gm,
+        median_ratio: median(&ratios),
+        outlier,
+        paper_discordant_pairs: discordant(&names, &dist, &paper),
+        our_discordant_pairs: discordant(&names, &dist, &ours),
+        min_ratio: ratios.iter().copied().fold(f64::NAN, f64::min),
+        max_ratio: ratios.iter().copied().fold(f64::NAN, f64::max),
+        within_factor,
+        spearman_paper_vs_ours: spearman(&paper, &ours),
+        spearman_paper_vs_distance: spearman(&paper, &dist),
+        spearman_ours_vs_distance: spearman(&ours, &dist),
+        rows,
+    }
+}
+
+/// One scenario's robustness statistics in `claims.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustnessRow {
+    pub scenario: String,
+    #[serde(flatten)]
+    pub summary: RobustnessSummary,
+}
+
+/// `claims.json`: everything behind the verdicts, no wall times.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClaimsFile {
+    pub flexcrank_version: String,
+    pub budget: Budget,
+    pub thresholds: Thresholds,
+    pub claims: Vec<ClaimResult>,
+    pub calibration: Calibration,
+    pub robustness: Vec<RobustnessRow>,
+}
+
+impl ClaimsFile {
+    /// Evaluate every claim and the calibration of `rep`.
+    pub fn new(rep: &Reproduction) -> Self {
+        Self {
+            flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
+            budget: rep.budget,
+            thresholds: THRESHOLDS,
+            claims: evaluate(&ScenarioRuns::of(rep)),
+            calibration: calibration(rep),
+            robustness: rep
+                .scenarios
+                .iter()
+                .map(|s| RobustnessRow {
+                    scenario: s.experiment.name.clone(),
+                    summary: RobustnessSummary::new(&s.robustness),
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::stats::erfc;
+
+    fn outcome(seed: u64, error: f64, within: bool) -> SeedOutcome {
+        SeedOutcome {
+            seed,
+            best_l1_mm: if within { 50.0 } else { 45.0 },
+            best_l2_mm: if within { 350.0 } else { 367.7 },
+            best_error_m: error,
+            convergence_generation: 10,
+            evaluations: 100,
+            within_1mm: within,
+        }
+    }
+
+    /// `n` runs, the first `ok` of them successful, errors `base * (1 + i / n)`.
+    fn runs(n: usize, ok: usize, base: f64) -> Vec<SeedOutcome> {
+        (0..n)
+            .map(|i| outcome(i as u64, base * (1.0 + i as f64 / n as f64), i < ok))
+            .collect()
+    }
+
+    fn entry(family: Family, size: (usize, usize), r: Vec<SeedOutcome>) -> ScenarioRuns {
+        let (kind, l1) = match family {
+            Family::Reduced => (Kind::Paper, [45.0, 55.0]),
+            Family::Enlarged => (Kind::Paper, [20.0, 80.0]),
+            Family::Enlarged30 => (Kind::Variant, [30.0, 80.0]),
+        };
+        let l2 = if family == Family::Reduced {
+            [345.0, 355.0]
+        } else {
+            [300.0, 400.0]
+        };
+        ScenarioRuns {
+            name: format!("{}-{}x{}", family.name(), size.0, size.1),
+            meta: Meta {
+                kind,
+                family,
+                table: "Table I".into(),
+                population_size: size.0,
+                generations: size.1,
+                figures: Vec::new(),
+                paper_calls_inaccurate: false,
+            },
+            bounds_mm: [l1, l2],
+            runs: r,
+        }
+    }
+
+    /// A data set where every claim holds.
+    fn all_hold() -> Vec<ScenarioRuns> {
+        use Family::*;
+        vec![
+            entry(Reduced, (10, 50), runs(10, 10, 1e-4)),
+            entry(Reduced, (10, 250), runs(10, 10, 1e-5)),
+            entry(Reduced, (20, 50), runs(10, 9, 1e-4)),
+            entry(Reduced, (20, 250), runs(10, 10, 1e-5)),
+            entry(Enlarged, (10, 50), runs(10, 2, 1e-3)),
+            entry(Enlarged, (10, 250), runs(10, 4, 5e-4)),
+            entry(Enlarged, (20, 50), runs(10, 3, 1e-3)),
+            entry(Enlarged, (20, 250), runs(10, 10, 1e-5)),
+        ]
+    }
+
+    fn replace(mut d: Vec<ScenarioRuns>, name: &str, r: Vec<SeedOutcome>) -> Vec<ScenarioRuns> {
+        d.iter_mut().find(|s| s.name == name).unwrap().runs = r;
+        d
+    }
+
+    fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
+        let label = family.name();
+        evaluate(d)
+            .into_iter()
+            .find(|c| c.id == id && (id == "C2" || c.family.starts_with(&format!("{label} "))))
+            .unwrap()
+    }
+
+    #[test]
+    fn all_claims_hold_on_the_synthetic_set_and_rules_read_as_declared() {
+        let v = evaluate(&all_hold());
+        assert_eq!(v.len(), 5, "no variants -> one verdict per claim");
+        for c in &v {
+            assert_eq!(c.verdict, Verdict::Holds, "{}: {}", c.id, c.summary);
+        }
+        assert_eq!(
+            v[0].rule,
+            "holds if the success fraction (both lengths within 1 mm of (50, 350) mm) of reduced-10x50 and reduced-20x50 is >= 0.9"
+        );
+        assert_eq!(
+            v[1].rule,
+            "holds if the median final error at 250 generations is below that at 50 generations for all four (interval, population size) pairs"
+        );
+        assert_eq!(v[2].family, "enlarged [20, 80] x [300, 400] mm");
+        assert_eq!(
+            v[4].rule,
+            "holds if a two-sided Mann-Whitney U test (normal approximation, tie and continuity corrections) of the final errors of enlarged-10x50 against enlarged-20x50 gives p >= 0.05"
+        );
+    }
+
+    #[test]
+    fn c1_flips_below_the_threshold() {
+        let d = replace(all_hold(), "reduced-20x50", runs(10, 8, 1e-4));
+        assert_eq!(
+            verdict(&d, "C1", Family::Reduced).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn c2_needs_all_four_medians_to_drop() {
+        let d = replace(all_hold(), "enlarged-20x250", runs(10, 10, 2e-3));
+        let c = verdict(&d, "C2", Family::Reduced);
+        assert_eq!(c.verdict, Verdict::Partially, "{}", c.summary);
+        let factor = c
+            .statistics
+            .iter()
+            .find(|s| s.name == "factor_250_over_50 enlarged-20")
+            .unwrap()
+            .value;
+        assert!((factor - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn c3_holds_partially_or_not() {
+        let d = replace(all_hold(), "enlarged-10x250", runs(10, 5, 5e-4));
+        assert_eq!(
+            verdict(&d, "C3", Family::Enlarged).verdict,
+            Verdict::Partially
+        );
+        let d = replace(d, "enlarged-10x50", runs(10, 7, 1e-3));
+        assert_eq!(
+            verdict(&d, "C3", Family::Enlarged).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn c4_flips_below_the_threshold() {
+        let d = replace(all_hold(), "enlarged-20x250", runs(10, 8, 1e-5));
+        assert_eq!(
+            verdict(&d, "C4", Family::Enlarged).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn c5_flips_when_the_samples_separate() {
+        // Complete separation: U = 100, z = (50 - 0.5) / sqrt(175), p = 1.8e-4.
+        let d = replace(all_hold(), "enlarged-20x50", runs(10, 3, 1e-5));
+        let c = verdict(&d, "C5", Family::Enlarged);
+        assert_eq!(c.verdict, Verdict::DoesNotHold, "{}", c.summary);
+        let p = c
+            .statistics
+            .iter()
+            .find(|s| s.name == "mann_whitney_p")
+            .unwrap()
+            .value;
+        assert!((p - erfc(49.5 / 175f64.sqrt() / std::f64::consts::SQRT_2)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn missing_scenarios_are_not_tested_and_variants_get_their_row() {
+        let d: Vec<_> = all_hold()
+            .into_iter()
+            .filter(|s| s.name != "reduced-20x50")
+            .collect();
+        let c = verdict(&d, "C1", Family::Reduced);
+        assert_eq!(c.verdict, Verdict::NotTested);
+        assert_eq!(c.summary, "no runs for reduced-20x50");
+        let mut d = all_hold();
+        d.push(entry(Family::Enlarged30, (10, 50), runs(10, 10, 1e-4)));
+        let v = evaluate(&d);
+        assert_eq!(v.len(), 8);
+        let c3: Vec<_> = v.iter().filter(|c| c.id == "C3").collect();
+        assert_eq!(
+            c3[1].verdict,
+            Verdict::NotTested,
+            "enlarged30-10x250 missing"
+        );
+        assert_eq!(c3[1].family, "enlarged30 [30, 80] x [300, 400] mm variants");
+    }
+
+    #[test]
+    fn discordant_pairs_need_four_times_the_distance() {
+        let names = ["near", "mid", "far"];
+        let dist = [1.0, 1.5, 8.0];
+        let d = discordant(&names, &dist, &[3.0, 2.0, 1.0]);
+        assert_eq!(
+            d,
+            vec![
+                ["far".to_string(), "near".to_string()],
+                ["far".to_string(), "mid".to_string()]
+            ]
+        );
+        assert!(discordant(&names, &dist, &[1.0, 2.0, 3.0]).is_empty());
+    }
+}

@@ -1,0 +1,938 @@
+//! The reproduction's figures as specs (issue 8): the paper's Figs. 2, 5-15 from our
+//! runs, the error landscape over the enlarged interval with the GA paths on it, and the
+//! robustness of the final error over the seeds. Each [`FigureSpec`] holds the data,
+//! styles, labels and caption of one figure; `report::plot` only draws it. Which
+//! scenario goes into which figure comes from its `[meta]` (paper figures, family,
+//! population size, generations), never from its name.
+//!
+//! Units in figures: lengths in mm, errors (paper eq. 7) in m, deflections in mm, time in
+//! s. Every spec is a pure function of the [`Reproduction`].
+
+use super::format::{error_m, short};
+use super::meta::{Family, Kind, Meta, Shows};
+use super::study::{Reproduction, ScenarioOutcome, SUCCESS_MM};
+use serde::Serialize;
+
+// ---------------------------------------------------------------------------
+// Figure data model (drawn by report::plot)
+// ---------------------------------------------------------------------------
+
+/// How a series' points are joined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum LineStyle {
+    #[default]
+    Solid,
+    Dashed,
+    /// No line: markers only.
+    None,
+}
+
+/// Marker drawn at every point of a series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum MarkerShape {
+    #[default]
+    None,
+    Circle,
+    Square,
+    Triangle,
+    Cross,
+}
+
+/// Appearance of one series: a colour index into the colour-blind-safe
+/// palette (`report::PALETTE`) (wrapping), a line style and a marker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SeriesStyle {
+    pub color: usize,
+    pub line: LineStyle,
+    pub marker: MarkerShape,
+}
+
+impl SeriesStyle {
+    /// Solid line, no markers.
+    pub const fn solid(color: usize) -> Self {
+        Self {
+            color,
+            line: LineStyle::Solid,
+            marker: MarkerShape::None,
+        }
+    }
+    /// Dashed line, no markers.
+    pub const fn dashed(color: usize) -> Self {
+        Self {
+            color,
+            line: LineStyle::Dashed,
+            marker: MarkerShape::None,
+        }
+    }
+    /// Markers only, no line.
+    pub const fn markers(color: usize, marker: MarkerShape) -> Self {
+        Self {
+            color,
+            line: LineStyle::None,
+            marker,
+        }
+    }
+    /// The same style with markers added.
+    pub const fn with_marker(self, marker: MarkerShape) -> Self {
+        Self { marker, ..self }
+    }
+}
+
+impl Default for SeriesStyle {
+    fn default() -> Self {
+        Self::solid(0)
+    }
+}
+
+/// One named data series. An empty `name` keeps it out of the legend.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub style: SeriesStyle,
+}
+
+impl Series {
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>, style: SeriesStyle) -> Self {
+        Self {
+            name: name.into(),
+            points,
+            style,
+        }
+    }
+}
+
+/// An x–y line chart. Axis labels should state units, e.g. `"Time (s)"`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LineChart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Logarithmic y axis; non-positive y values are skipped (lines break there).
+    pub y_log: bool,
+    pub series: Vec<Series>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for LineChart {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            y_log: false,
+            series: Vec::new(),
+            width: 1000,
+            height: 600,
+        }
+    }
+}
+
+/// A labelled point drawn over a heatmap.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Marker {
+    pub x: f64,
+    pub y: f64,
+    pub label: String,
+}
+
+/// A colour map of `values` on a rectilinear grid, with optional polylines
+/// (`paths`) and labelled points (`markers`) drawn on top.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Heatmap {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Grid-cell centres along x, strictly ascending, at least 2.
+    pub x: Vec<f64>,
+    /// Grid-cell centres along y, strictly ascending, at least 2.
+    pub y: Vec<f64>,
+    /// Row-major: `values[iy * x.len() + ix]`.
+    pub values: Vec<f64>,
+    /// Colour by `log10(value)`; non-positive values get the lowest colour.
+    pub log_color: bool,
+    /// Label of the colour bar, with units.
+    pub color_label: String,
+    pub paths: Vec<Series>,
+    pub markers: Vec<Marker>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for Heatmap {
+    fn default() -> Self {
+        Self {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            x: Vec::new(),
+            y: Vec::new(),
+            values: Vec::new(),
+            log_color: false,
+            color_label: String::new(),
+            paths: Vec::new(),
+            markers: Vec::new(),
+            width: 1000,
+            height: 750,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The figures of a reproduction
+// ---------------------------------------------------------------------------
+
+/// Line-chart size (px).
+pub const CHART_SIZE: (u32, u32) = (1000, 600);
+/// Size of the robustness charts (taller: their legends have eight rows).
+pub const TALL_CHART_SIZE: (u32, u32) = (1000, 720);
+/// Window of the zoomed landscape (mm): l1 range, l2 range.
+pub const ZOOM_MM: ([f64; 2], [f64; 2]) = ([40.0, 70.0], [340.0, 360.0]);
+/// Heat-map size (px).
+pub const MAP_SIZE: (u32, u32) = (1100, 820);
+/// Landscape errors below this (m) get the lowest colour: the grid contains the
+/// reference design, where the error is 0, and a log scale would otherwise span ~15
+/// decades.
+pub const LANDSCAPE_FLOOR_M: f64 = 1e-5;
+/// Paper designs (and the reference) closer than this (mm) share one label on the map.
+pub const LABEL_MERGE_MM: f64 = 3.0;
+
+/// What a figure draws.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Drawing {
+    Line(LineChart),
+    Map(Heatmap),
+}
+
+/// One figure of the report: file name, drawing and caption.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FigureSpec {
+    /// File name, e.g. `fig05_reduced-10x50_error.png`.
+    pub name: String,
+    /// What the figure shows (one paragraph, for REPORT.md).
+    pub caption: String,
+    pub drawing: Drawing,
+}
+
+impl FigureSpec {
+    /// Pixel size of the PNG.
+    pub fn size(&self) -> (u32, u32) {
+        match &self.drawing {
+            Drawing::Line(c) => (c.width, c.height),
+            Drawing::Map(m) => (m.width, m.height),
+        }
+    }
+}
+
+fn meta(s: &ScenarioOutcome) -> Option<&Meta> {
+    s.experiment.meta.as_ref()
+}
+
+/// The paper scenarios of family `fam`, in report order.
+fn paper_family(rep: &Reproduction, fam: Option<Family>) -> Vec<&ScenarioOutcome> {
+    rep.scenarios
+        .iter()
+        .filter(|s| {
+            meta(s).is_some_and(|m| m.kind == Kind::Paper && fam.is_none_or(|f| m.family == f))
+        })
+        .collect()
+}
+
+/// Scenario `name` of the reproduction.
+pub fn scenario<'a>(rep: &'a Reproduction, name: &str) -> Option<&'a ScenarioOutcome> {
+    rep.scenarios.iter().find(|s| s.experiment.name == name)
+}
+
+/// "10 chromosomes x 50 generations" of a scenario.
+fn size_words(s: &ScenarioOutcome) -> String {
+    meta(s).map_or_else(String::new, |m| {
+        format!(
+            "{} chromosomes x {} generations",
+            m.population_size, m.generations
+        )
+    })
+}
+
+fn interval_words(s: &ScenarioOutcome) -> String {
+    let b = &s.experiment.bounds_mm;
+    format!(
+        "l1 in [{}, {}] mm, l2 in [{}, {}] mm",
+        b.l1[0], b.l1[1], b.l2[0], b.l2[1]
+    )
+}
+
+fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
+    times
+        .iter()
+        .zip(w)
+        .filter(|(t, v)| t.is_finite() && v.is_finite())
+        .map(|(t, v)| (*t, v * 1e3))
+        .collect()
+}
+
+fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) -> LineChart {
+    LineChart {
+        title,
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        y_log,
+        series: Vec::new(),
+        width: CHART_SIZE.0,
+        height: CHART_SIZE.1,
+    }
+}
+
+const TIME_LABEL: &str = "Time t (s)";
+const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
+const ERROR_LABEL: &str = "Error, eq. 7 (m)";
+
+fn fig02(rep: &Reproduction) -> Option<FigureSpec> {
+    let pts = mm_series(&rep.times, &rep.target);
+    if pts.is_empty() {
+        return None;
+    }
+    let reference = rep
+        .scenarios
+        .first()
+        .map(|s| s.experiment.reference_mm)
+        .unwrap_or([50.0, 350.0]);
+    let mut c = chart(
+        format!(
+            "Fig. 2: target response, reference design ({}, {}) mm",
+            reference[0], reference[1]
+        ),
+        TIME_LABEL,
+        DEFLECTION_LABEL,
+        false,
+    );
+    let (lo, hi) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    c.series
+        .push(Series::new("", pts.clone(), SeriesStyle::solid(6)));
+    Some(FigureSpec {
+        name: "fig02_target.png".into(),
+        drawing: Drawing::Line(c),
+        caption: format!(
+            "Target response (paper Fig. 2): transversal deflection of the connecting-rod centre w_mid(t) of the reference design ({}, {}) mm on our assumed rig, {} samples over {} s; range {:.3} to {:.3} mm.",
+            reference[0],
+            reference[1],
+            rep.times.len(),
+            rep.times.last().copied().unwrap_or(0.0),
+            lo,
+            hi
+        ),
+    })
+}
+
+fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
+    let h = &s.seeded.ga.history;
+    if h.is_empty() {
+        return None;
+    }
+    let name = &s.experiment.name;
+    let mut c = chart(
+        format!(
+            "Fig. {fig}: error evolution, {name} (seed {})",
+            s.seeded.seed
+        ),
+        "Generation",
+        ERROR_LABEL,
+        true,
+    );
+    let g = |f: &dyn Fn(&crate::ga::GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+        h.iter()
+            .map(|r| (r.generation as f64, f(r)))
+            .filter(|p| p.1.is_finite())
+            .collect()
+    };
+    let last = h.last().map_or(0.0, |r| r.generation as f64);
+    let mean = g(&|r| r.mean);
+    if !mean.is_empty() {
+        c.series.push(Series::new(
+            "mean of generation",
+            mean,
+            SeriesStyle::solid(5),
+        ));
+    }
+    let best = g(&|r| r.best);
+    if !best.is_empty() {
+        c.series.push(Series::new(
+            "best of generation",
+            best,
+            SeriesStyle::solid(0),
+        ));
+    }
+    let mut caption = format!(
+        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({:.2}, {:.2}) mm, first reached within 1 % at generation {}.",
+        size_words(s),
+        interval_words(s),
+        s.seeded.seed,
+        error_m(s.seeded.ga.best_cost),
+        s.seeded.ga.best_chromosome[0] * 1e3,
+        s.seeded.ga.best_chromosome[1] * 1e3,
+        s.seeded.ga.convergence_generation
+    );
+    if let Some(e) = s.experiment.paper.as_ref().and_then(|p| p.error) {
+        if e > 0.0 {
+            c.series.push(Series::new(
+                "paper: reported final error",
+                vec![(0.0, e), (last, e)],
+                SeriesStyle::dashed(1),
+            ));
+            caption.push_str(&format!(
+                " Dashed vermillion: the paper's reported error {} (unitless in the paper, read as m).",
+                error_m(e)
+            ));
+        }
+    }
+    if let Some(pc) = &s.paper_check {
+        if pc.our_error_m.is_finite() && pc.our_error_m > 0.0 {
+            c.series.push(Series::new(
+                "ours at the paper's design",
+                vec![(0.0, pc.our_error_m), (last, pc.our_error_m)],
+                SeriesStyle::dashed(2),
+            ));
+            caption.push_str(&format!(
+                " Dashed green: our error at the paper's reported design, {} m.",
+                error_m(pc.our_error_m)
+            ));
+        }
+    }
+    if c.series.is_empty() {
+        return None;
+    }
+    Some(FigureSpec {
+        name: format!("fig{fig:02}_{name}_error.png"),
+        drawing: Drawing::Line(c),
+        caption,
+    })
+}
+
+fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
+    let name = &s.experiment.name;
+    let times = &s.seeded.times;
+    let mut c = chart(
+        format!(
+            "Fig. {fig}: response after {} generations, {name}",
+            s.experiment.ga.generations
+        ),
+        TIME_LABEL,
+        DEFLECTION_LABEL,
+        false,
+    );
+    let best = &s.seeded.ga.best_chromosome;
+    let mut caption = format!(
+        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({:.2}, {:.2}) mm (dashed blue, RMS error {} m) over the target (black).",
+        s.seeded.seed,
+        best[0] * 1e3,
+        best[1] * 1e3,
+        error_m(s.seeded.ga.best_cost)
+    );
+    if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
+        c.series.push(Series::new(
+            format!("paper's design ({}, {}) mm", p.l1_mm, p.l2_mm),
+            mm_series(times, &w),
+            SeriesStyle::solid(1),
+        ));
+        caption.push_str(&format!(
+            " Vermillion: our model's response at the paper's reported design ({}, {}) mm (RMS error {} m).",
+            p.l1_mm,
+            p.l2_mm,
+            s.paper_check
+                .as_ref()
+                .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+        ));
+    }
+    c.series.push(Series::new(
+        format!(
+            "target ({}, {}) mm",
+            s.experiment.reference_mm[0], s.experiment.reference_mm[1]
+        ),
+        mm_series(times, &s.seeded.target),
+        SeriesStyle::solid(6),
+    ));
+    c.series.push(Series::new(
+        format!("ours ({:.2}, {:.2}) mm", best[0] * 1e3, best[1] * 1e3),
+        mm_series(times, &s.seeded.best_response),
+        SeriesStyle::dashed(0),
+    ));
+    c.series.retain(|s| !s.points.is_empty());
+    if c.series.is_empty() {
+        return None;
+    }
+    Some(FigureSpec {
+        name: format!("fig{fig:02}_{name}_response.png"),
+        drawing: Drawing::Line(c),
+        caption,
+    })
+}
+
+/// The figures that show several scenarios' responses (Fig. 15), one per figure number.
+fn fig_responses(rep: &Reproduction) -> Vec<FigureSpec> {
+    let all = paper_figures(rep, Shows::Responses);
+    let mut numbers: Vec<u32> = all.iter().map(|(n, _)| *n).collect();
+    numbers.sort();
+    numbers.dedup();
+    numbers
+        .into_iter()
+        .filter_map(|n| {
+            let runs: Vec<&ScenarioOutcome> = all
+                .iter()
+                .filter(|(k, _)| *k == n)
+                .map(|(_, s)| *s)
+                .collect();
+            fig_responses_one(n, &runs)
+        })
+        .collect()
+}
+
+fn fig_responses_one(fig: u32, runs: &[&ScenarioOutcome]) -> Option<FigureSpec> {
+    let first = runs.first()?;
+    let m = meta(first)?;
+    let family = m.family.name();
+    let times = &first.seeded.times;
+    let mut c = chart(
+        format!("Fig. {fig}: responses after the GA, {family} interval"),
+        TIME_LABEL,
+        DEFLECTION_LABEL,
+        false,
+    );
+    let mut parts = Vec::new();
+    for (k, s) in runs.iter().enumerate() {
+        if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
+            let label = meta(s).map_or(0, |m| m.population_size);
+            c.series.push(Series::new(
+                format!("paper, {label} chr. ({}, {}) mm", p.l1_mm, p.l2_mm),
+                mm_series(times, &w),
+                SeriesStyle::solid([1, 3][k % 2]),
+            ));
+            parts.push(format!(
+                "the paper's {} result ({}, {}) mm under our model (solid, RMS error {} m)",
+                s.experiment.name,
+                p.l1_mm,
+                p.l2_mm,
+                s.paper_check
+                    .as_ref()
+                    .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+            ));
+        }
+    }
+    c.series.push(Series::new(
+        "target",
+        mm_series(times, &first.seeded.target),
+        SeriesStyle::solid(6),
+    ));
+    for (k, s) in runs.iter().enumerate() {
+        let b = &s.seeded.ga.best_chromosome;
+        let chromosomes = meta(s).map_or(0, |m| m.population_size);
+        c.series.push(Series::new(
+            format!(
+                "ours, {chromosomes} chr. ({:.2}, {:.2}) mm",
+                b[0] * 1e3,
+                b[1] * 1e3
+            ),
+            mm_series(times, &s.seeded.best_response),
+            SeriesStyle::dashed([0, 2][k % 2]),
+        ));
+        parts.push(format!(
+            "our {} best design ({:.2}, {:.2}) mm after {} generations (dashed, RMS error {} m)",
+            s.experiment.name,
+            b[0] * 1e3,
+            b[1] * 1e3,
+            s.experiment.ga.generations,
+            error_m(s.seeded.ga.best_cost)
+        ));
+    }
+    c.series.retain(|s| !s.points.is_empty());
+    Some(FigureSpec {
+        name: format!("fig{fig:02}_{family}-{}_responses.png", m.generations),
+        drawing: Drawing::Line(c),
+        caption: format!(
+            "Mechanism response for different initial population sizes on the {family} interval (paper Fig. {fig}): target (black), {}.",
+            parts.join("; ")
+        ),
+    })
+}
+
+/// Consecutive duplicates removed.
+fn dedup(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+    for p in points {
+        if out.last() != Some(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Labelled points: the reference and the paper's reported designs of the enlarged
+/// scenarios, merged when closer than [`LABEL_MERGE_MM`].
+fn map_markers(rep: &Reproduction, enlarged: &[&ScenarioOutcome]) -> Vec<Marker> {
+    let mut points: Vec<(f64, f64, Vec<String>)> = Vec::new();
+    let mut add = |x: f64, y: f64, label: String| {
+        if let Some(p) = points
+            .iter_mut()
+            .find(|p| (p.0 - x).hypot(p.1 - y) < LABEL_MERGE_MM)
+        {
+            if !p.2.contains(&label) {
+                p.2.push(label);
+            }
+        } else {
+            points.push((x, y, vec![label]));
+        }
+    };
+    if let Some(s) = rep.scenarios.first() {
+        let r = s.experiment.reference_mm;
+        add(r[0], r[1], "reference".into());
+    }
+    for s in enlarged {
+        if let Some(p) = &s.experiment.paper {
+            let size = meta(s).map_or_else(String::new, Meta::size);
+            add(p.l1_mm, p.l2_mm, format!("paper {size}"));
+        }
+    }
+    points
+        .into_iter()
+        .map(|(x, y, labels)| {
+            let mut parts: Vec<String> = Vec::new();
+            let papers: Vec<&str> = labels
+                .iter()
+                .filter_map(|l| l.strip_prefix("paper "))
+                .collect();
+            if labels.iter().any(|l| l == "reference") {
+                parts.push("reference".into());
+            }
+            if !papers.is_empty() {
+                parts.push(format!("paper {}", papers.join(", ")));
+            }
+            Marker {
+                x,
+                y,
+                label: parts.join("; "),
+            }
+        })
+        .collect()
+}
+
+/// Index range of the grid `g` covering `[lo, hi]` (the nearest points at or outside
+/// the window), at least two points.
+fn window(g: &[f64], lo: f64, hi: f64) -> (usize, usize) {
+    let n = g.len();
+    let a = g.iter().rposition(|v| *v <= lo).unwrap_or(0);
+    let b = g.iter().position(|v| *v >= hi).unwrap_or(n - 1);
+    if b > a {
+        (a, b)
+    } else {
+        (a.min(n - 2), a.min(n - 2) + 1)
+    }
+}
+
+fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
+    let l = &rep.landscape;
+    let (n1, n2) = (l.l1_mm.len(), l.l2_mm.len());
+    if n1 < 2 || n2 < 2 || l.error_m.len() != n1 * n2 {
+        return None;
+    }
+    let ((a1, b1), (a2, b2)) = match zoom {
+        Some((w1, w2)) => (
+            window(&l.l1_mm, w1[0], w1[1]),
+            window(&l.l2_mm, w2[0], w2[1]),
+        ),
+        None => ((0, n1 - 1), (0, n2 - 1)),
+    };
+    let finite_max = l
+        .error_m
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::max);
+    let fill = if finite_max.is_finite() {
+        finite_max
+    } else {
+        1.0
+    };
+    let mut values = Vec::with_capacity((b1 - a1 + 1) * (b2 - a2 + 1));
+    let mut failed = 0;
+    for i2 in a2..=b2 {
+        for i1 in a1..=b1 {
+            let v = l.error_m[i2 * n1 + i1];
+            if !v.is_finite() {
+                failed += 1;
+            }
+            values.push(if v.is_finite() { v } else { fill }.max(LANDSCAPE_FLOOR_M));
+        }
+    }
+    let x = l.l1_mm[a1..=b1].to_vec();
+    let y = l.l2_mm[a2..=b2].to_vec();
+    let enlarged = paper_family(rep, Some(Family::Enlarged));
+    let mut paths = Vec::new();
+    if let Some(s) = enlarged
+        .iter()
+        .max_by_key(|s| s.experiment.initial_chromosomes().map_or(0, |c| c.len()))
+    {
+        if let Some(init) = s.experiment.initial_chromosomes() {
+            let pts: Vec<(f64, f64)> = init.iter().map(|c| (c[0] * 1e3, c[1] * 1e3)).collect();
+            let (x0, x1, y0, y1) = (x[0], x[x.len() - 1], y[0], y[y.len() - 1]);
+            let inside = pts
+                .iter()
+                .any(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1);
+            if inside {
+                paths.push(Series::new(
+                    format!("initial chromosomes C1-C{}", pts.len()),
+                    pts,
+                    SeriesStyle::markers(6, MarkerShape::Cross),
+                ));
+            }
+        }
+    }
+    const COLORS: [usize; 4] = [1, 5, 4, 3];
+    let mut path_words = Vec::new();
+    for (k, s) in enlarged.iter().enumerate() {
+        let pts = dedup(
+            s.seeded
+                .ga
+                .history
+                .iter()
+                .map(|r| (r.best_chromosome[0] * 1e3, r.best_chromosome[1] * 1e3))
+                .collect(),
+        );
+        let (Some(start), Some(end)) = (pts.first().copied(), pts.last().copied()) else {
+            continue;
+        };
+        path_words.push(format!(
+            "{} ({} moves from ({}, {}) to ({:.2}, {:.2}) mm)",
+            s.experiment.name,
+            pts.len() - 1,
+            short(start.0),
+            short(start.1),
+            end.0,
+            end.1
+        ));
+        paths.push(Series::new(
+            format!("{} (seed {})", s.experiment.name, s.seeded.seed),
+            pts,
+            SeriesStyle::solid(COLORS[k % COLORS.len()]).with_marker(MarkerShape::Circle),
+        ));
+    }
+    let markers = map_markers(rep, &enlarged);
+    let marker_words: Vec<String> = enlarged
+        .iter()
+        .filter_map(|s| {
+            s.experiment.paper.as_ref().map(|p| {
+                format!(
+                    "{} ({}, {}) mm",
+                    meta(s).map_or_else(String::new, Meta::size),
+                    p.l1_mm,
+                    p.l2_mm
+                )
+            })
+        })
+        .collect();
+    let (nx, ny) = (x.len(), y.len());
+    let (x0, x1, y0, y1) = (x[0], x[nx - 1], y[0], y[ny - 1]);
+    let map = Heatmap {
+        title: match zoom {
+            None => "Error landscape over the enlarged interval, with the GA paths".into(),
+            Some(_) => "Error landscape near the reference (zoom), with the GA paths".into(),
+        },
+        x_label: "Crank length l1 (mm)".into(),
+        y_label: "Rod length l2 (mm)".into(),
+        x,
+        y,
+        values,
+        log_color: true,
+        color_label: "Error, eq. 7 (m)".into(),
+        paths,
+        markers,
+        width: MAP_SIZE.0,
+        height: MAP_SIZE.1,
+    };
+    let failed_words = if failed > 0 {
+        format!("; {failed} designs that cannot be simulated are drawn with the highest error")
+    } else {
+        String::new()
+    };
+    let caption = match zoom {
+        None => format!(
+            "New (not in the paper): our error (eq. 7, m, log colour) on a {n1} x {n2} grid over l1 in [{}, {}] mm, l2 in [{}, {}] mm; errors below {LANDSCAPE_FLOOR_M:e} m share the lowest colour{failed_words}. Lines with dots: the best chromosome of each generation of the seeded runs, {}. Crosses: the initial chromosomes (Table II). Target symbols: the reference (50, 350) mm and the paper's reported designs, {} (labels merged within {LABEL_MERGE_MM} mm).",
+            short(x0),
+            short(x1),
+            short(y0),
+            short(y1),
+            path_words.join(", "),
+            marker_words.join(", ")
+        ),
+        Some(_) => format!(
+            "New: the landscape of the previous figure cut to l1 in [{}, {}] mm, l2 in [{}, {}] mm ({nx} x {ny} of its grid points, cells drawn as computed, no interpolation){failed_words}, with the same paths and marks.",
+            short(x0),
+            short(x1),
+            short(y0),
+            short(y1)
+        ),
+    };
+    Some(FigureSpec {
+        name: match zoom {
+            None => "fig16_landscape.png".into(),
+            Some(_) => "fig16b_landscape_zoom.png".into(),
+        },
+        drawing: Drawing::Map(map),
+        caption,
+    })
+}
+
+/// Colour (by population x generations, in report order) and line (solid for the
+/// reduced interval, dashed otherwise) of each paper scenario.
+fn scenario_styles(paper: &[&ScenarioOutcome]) -> Vec<SeriesStyle> {
+    let mut sizes: Vec<(usize, usize)> = Vec::new();
+    for m in paper.iter().filter_map(|s| meta(s)) {
+        if !sizes.contains(&(m.population_size, m.generations)) {
+            sizes.push((m.population_size, m.generations));
+        }
+    }
+    sizes.sort();
+    paper
+        .iter()
+        .map(|s| {
+            let Some(m) = meta(s) else {
+                return SeriesStyle::solid(0);
+            };
+            let color = sizes
+                .iter()
+                .position(|z| *z == (m.population_size, m.generations))
+                .unwrap_or(0);
+            if m.family == Family::Reduced {
+                SeriesStyle::solid(color)
+            } else {
+                SeriesStyle::dashed(color)
+            }
+        })
+        .collect()
+}
+
+/// Sorted-curve points (x in %, y sorted ascending) of positive finite values.
+fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
+    v.retain(|x| x.is_finite() && *x > 0.0);
+    v.sort_by(f64::total_cmp);
+    let n = v.len() as f64;
+    v.iter()
+        .enumerate()
+        .map(|(i, y)| (100.0 * (i as f64 + 0.5) / n, *y))
+        .collect()
+}
+
+fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
+    let mut c = chart(
+        "Robustness: distance of the final design from the reference".into(),
+        "Seeds, sorted by deviation (%)",
+        "Largest length deviation (mm)",
+        true,
+    );
+    c.width = TALL_CHART_SIZE.0;
+    c.height = TALL_CHART_SIZE.1;
+    let mut words = Vec::new();
+    let paper = paper_family(rep, None);
+    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
+        let name = &s.experiment.name;
+        let r = s.experiment.reference_mm;
+        let dev: Vec<f64> = s
+            .robustness
+            .iter()
+            .map(|o| (o.best_l1_mm - r[0]).abs().max((o.best_l2_mm - r[1]).abs()))
+            .collect();
+        let worst = dev.iter().copied().fold(f64::NAN, f64::max);
+        let pts = sorted_curve(dev);
+        if pts.is_empty() {
+            continue;
+        }
+        words.push(format!("{name} {:.2} mm", worst));
+        c.series.push(Series::new(name, pts, style));
+    }
+    if c.series.is_empty() {
+        return None;
+    }
+    c.series.push(Series::new(
+        format!("success limit ({SUCCESS_MM} mm)"),
+        vec![(0.0, SUCCESS_MM), (100.0, SUCCESS_MM)],
+        SeriesStyle::solid(6),
+    ));
+    Some(FigureSpec {
+        name: "fig18_robustness_deviation.png".into(),
+        drawing: Drawing::Line(c),
+        caption: format!(
+            "New: largest deviation max(|l1 - 50|, |l2 - 350|) (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {SUCCESS_MM} mm are successes; the success fraction of the robustness table is where a curve crosses it. Worst runs: {}.",
+            words.join(", ")
+        ),
+    })
+}
+
+fn fig17(rep: &Reproduction) -> Option<FigureSpec> {
+    let mut c = chart(
+        "Robustness: final error over the seeds".into(),
+        "Seeds, sorted by final error (%)",
+        "Final error, eq. 7 (m)",
+        true,
+    );
+    c.width = TALL_CHART_SIZE.0;
+    c.height = TALL_CHART_SIZE.1;
+    let mut n_seeds = 0;
+    let paper = paper_family(rep, None);
+    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
+        let name = &s.experiment.name;
+        let pts = sorted_curve(s.robustness.iter().map(|r| r.best_error_m).collect());
+        if pts.is_empty() {
+            continue;
+        }
+        n_seeds = n_seeds.max(s.robustness.len());
+        c.series.push(Series::new(name.as_str(), pts, style));
+    }
+    if c.series.is_empty() {
+        return None;
+    }
+    Some(FigureSpec {
+        name: "fig17_robustness.png".into(),
+        drawing: Drawing::Line(c),
+        caption: format!(
+            "New: final best error (m, log scale) of every robustness run (seeds 0..{}), sorted, per paper scenario (solid: reduced interval, dashed: enlarged [20, 80] mm interval; colour: population size x generations). A curve's height at 50 % is the median of the robustness table.",
+            n_seeds.saturating_sub(1)
+        ),
+    })
+}
+
+/// The scenarios reproducing paper figures of kind `shows`, as (figure, scenario).
+fn paper_figures(rep: &Reproduction, shows: Shows) -> Vec<(u32, &ScenarioOutcome)> {
+    let mut out = Vec::new();
+    for s in &rep.scenarios {
+        for f in meta(s).map_or(&[][..], |m| &m.figures) {
+            if f.shows == shows {
+                out.push((f.number, s));
+            }
+        }
+    }
+    out
+}
+
+/// Every figure of `rep`, in document order.
+pub fn figures(rep: &Reproduction) -> Vec<FigureSpec> {
+    let mut out = Vec::new();
+    out.extend(fig02(rep));
+    let mut numbered: Vec<(u32, FigureSpec)> = Vec::new();
+    for (fig, s) in paper_figures(rep, Shows::Error) {
+        numbered.extend(fig_error(s, fig).map(|p| (fig, p)));
+    }
+    for (fig, s) in paper_figures(rep, Shows::Response) {
+        numbered.extend(fig_response(s, fig).map(|p| (fig, p)));
+    }
+    numbered.sort_by_key(|(f, _)| *f);
+    out.extend(numbered.into_iter().map(|(_, p)| p));
+    out.extend(fig_responses(rep));
+    out.extend(landscape_map(rep, None));
+    out.extend(landscape_map(rep, Some(ZOOM_MM)));
+    out.extend(fig17(rep));
+    out.extend(fig18(rep));
+    out
+}

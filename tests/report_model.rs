@@ -1,0 +1,83 @@
+//! Snapshots of the report's content (issue 8): the [`ReportModel`] at a small budget
+//! (2 seeds, 5 generations, a 9 x 7 landscape: seconds) as JSON, and the REPORT.md
+//! rendered from it, both under `golden/snapshots/`. The JSON rounds every number to 6
+//! significant digits and replaces the figures' data arrays by their lengths (the
+//! figures are pinned by their captions and by `report_pipeline`). They pin, among
+//! others, the rig table's integrator line (Numerov: steps per sample and step, no
+//! tolerances).
+//!
+//! After an intended change: `make golden`, then review `git diff golden/`.
+
+use flexcrank::experiment::model::ReportModel;
+use flexcrank::experiment::study::{reproduce, Budget, Silent};
+use flexcrank::report::{markdown, write_model};
+use serde_json::Value;
+use std::path::Path;
+use std::sync::OnceLock;
+
+mod common;
+
+fn model() -> &'static ReportModel {
+    static MODEL: OnceLock<ReportModel> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let budget = Budget {
+            seeds: 2,
+            max_generations: Some(5),
+            landscape: (9, 7),
+        };
+        let rep = reproduce(Path::new("experiments/paper"), &budget, &Silent).unwrap();
+        ReportModel::new(&rep)
+    })
+}
+
+/// Numbers to 6 significant digits; long numeric arrays (figure data) to their length.
+fn tidy(v: Value) -> Value {
+    match v {
+        Value::Number(n) if !n.is_i64() && !n.is_u64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            Value::String(format!("{x:.5e}"))
+        }
+        Value::Array(a) if a.len() > 16 && a.iter().all(|x| x.is_number() || x.is_array()) => {
+            Value::String(format!("[{} values]", a.len()))
+        }
+        Value::Array(a) => Value::Array(a.into_iter().map(tidy).collect()),
+        Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, tidy(v))).collect()),
+        other => other,
+    }
+}
+
+#[test]
+fn report_model_snapshot() {
+    let json = tidy(serde_json::to_value(model()).unwrap());
+    golden!(
+        "report_model_small",
+        serde_json::to_string_pretty(&json).unwrap()
+    );
+}
+
+#[test]
+fn report_markdown_snapshot_and_integrator_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let files = write_model(tmp.path(), model(), None).unwrap();
+    let text = std::fs::read_to_string(&files.report).unwrap();
+    let sim = text
+        .lines()
+        .find(|l| l.starts_with("| Simulation |"))
+        .expect("rig table has a Simulation row");
+    assert!(
+        sim.contains("integrator numerov (") && sim.contains("steps per sample"),
+        "{sim}"
+    );
+    assert!(!sim.contains("rtol"), "Numerov ignores tolerances: {sim}");
+    // The claims part of the model is claims.json.
+    let claims: Value = serde_json::from_slice(&std::fs::read(&files.claims).unwrap()).unwrap();
+    assert_eq!(claims, serde_json::to_value(&model().claims).unwrap());
+    golden!("report_markdown_small", text);
+}
+
+#[test]
+fn the_template_renders_the_same_bytes_twice() {
+    let a = markdown::render(model(), &[]).unwrap();
+    let b = markdown::render(model(), &[]).unwrap();
+    assert_eq!(a, b);
+}
