@@ -258,9 +258,8 @@ fn run_reproduce(
         landscape: (landscape[0], landscape[1]),
     };
     let start = std::time::Instant::now();
-    let progress = StudyBar::new(
-        (study::PAPER_SCENARIOS.len() + study::VARIANT_SCENARIOS.len()) as u64 * seeds,
-    );
+    let progress =
+        StudyBar::new(study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64 * seeds);
     let rep = study::reproduce(&experiments, &budget, &progress).map_err(input)?;
     progress.finish();
     output::write_reproduction(&out_dir, &rep)

@@ -70,8 +70,10 @@ fn report_markdown_snapshot_and_integrator_line() {
     );
     assert!(!sim.contains("rtol"), "Numerov ignores tolerances: {sim}");
     // The claims part of the model is claims.json.
-    let claims: Value = serde_json::from_slice(&std::fs::read(&files.claims).unwrap()).unwrap();
-    assert_eq!(claims, serde_json::to_value(&model().claims).unwrap());
+    assert_eq!(
+        std::fs::read(&files.claims).unwrap(),
+        serde_json::to_vec_pretty(&model().claims).unwrap()
+    );
     golden!("report_markdown_small", text);
 }
 

@@ -178,7 +178,11 @@ fn report_from_a_reduced_budget_is_complete_and_deterministic() {
 
     let ta = fs::read_to_string(&fa.report).unwrap();
     let tb = fs::read_to_string(&fb.report).unwrap();
-    assert_eq!(above_timing(&ta), above_timing(&tb));
+    assert_eq!(
+        ta, tb,
+        "REPORT.md is byte-stable (issue 9): no wall times in it"
+    );
+    assert!(above_timing(&ta).len() < ta.len());
     assert_eq!(fs::read(&fa.claims).unwrap(), fs::read(&fb.claims).unwrap());
     assert_eq!(fa.figures.len(), fb.figures.len());
     for (x, y) in fa.figures.iter().zip(&fb.figures) {
@@ -211,7 +215,7 @@ fn a_second_reproduction_gives_the_same_report() {
     let fb = write_report(&tmp.path().join("b"), &second).unwrap();
     let ta = fs::read_to_string(&fa.report).unwrap();
     let tb = fs::read_to_string(&fb.report).unwrap();
-    assert_eq!(above_timing(&ta), above_timing(&tb));
+    assert_eq!(ta, tb, "two reproductions give the same REPORT.md bytes");
     for (x, y) in fa.figures.iter().zip(&fb.figures) {
         assert_eq!(
             fs::read(&x.path).unwrap(),

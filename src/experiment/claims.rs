@@ -207,11 +207,7 @@ impl ScenarioRuns {
     }
 }
 
-fn find(
-    all: &[ScenarioRuns],
-    fam: Family,
-    size: (usize, usize),
-) -> Option<&ScenarioRuns> {
+fn find(all: &[ScenarioRuns], fam: Family, size: (usize, usize)) -> Option<&ScenarioRuns> {
     all.iter().find(|s| {
         s.meta.family == fam
             && (s.meta.population_size, s.meta.generations) == size

@@ -632,7 +632,16 @@ fn window(g: &[f64], lo: f64, hi: f64) -> (usize, usize) {
     }
 }
 
-fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
+/// The landscape cells of a window of the grid (the whole grid without `zoom`).
+struct Cells {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    values: Vec<f64>,
+    /// Designs that cannot be simulated (drawn with the highest error).
+    failed: usize,
+}
+
+fn landscape_cells(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Cells> {
     let l = &rep.landscape;
     let (n1, n2) = (l.l1_mm.len(), l.l2_mm.len());
     if n1 < 2 || n2 < 2 || l.error_m.len() != n1 * n2 {
@@ -667,31 +676,39 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
             values.push(if v.is_finite() { v } else { fill }.max(LANDSCAPE_FLOOR_M));
         }
     }
-    let x = l.l1_mm[a1..=b1].to_vec();
-    let y = l.l2_mm[a2..=b2].to_vec();
-    let enlarged = paper_family(rep, Some(Family::Enlarged));
-    let mut paths = Vec::new();
-    if let Some(s) = enlarged
+    Some(Cells {
+        x: l.l1_mm[a1..=b1].to_vec(),
+        y: l.l2_mm[a2..=b2].to_vec(),
+        values,
+        failed,
+    })
+}
+
+/// The initial chromosomes of the largest enlarged population, if any lies in the window.
+fn initial_marks(enlarged: &[&ScenarioOutcome], c: &Cells) -> Option<Series> {
+    let s = enlarged
         .iter()
-        .max_by_key(|s| s.experiment.initial_chromosomes().map_or(0, |c| c.len()))
-    {
-        if let Some(init) = s.experiment.initial_chromosomes() {
-            let pts: Vec<(f64, f64)> = init.iter().map(|c| (c[0] * 1e3, c[1] * 1e3)).collect();
-            let (x0, x1, y0, y1) = (x[0], x[x.len() - 1], y[0], y[y.len() - 1]);
-            let inside = pts
-                .iter()
-                .any(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1);
-            if inside {
-                paths.push(Series::new(
-                    format!("initial chromosomes C1-C{}", pts.len()),
-                    pts,
-                    SeriesStyle::markers(6, MarkerShape::Cross),
-                ));
-            }
-        }
-    }
+        .max_by_key(|s| s.experiment.initial_chromosomes().map_or(0, |c| c.len()))?;
+    let init = s.experiment.initial_chromosomes()?;
+    let pts: Vec<(f64, f64)> = init.iter().map(|c| (c[0] * 1e3, c[1] * 1e3)).collect();
+    let (x0, x1, y0, y1) = (c.x[0], c.x[c.x.len() - 1], c.y[0], c.y[c.y.len() - 1]);
+    let inside = pts
+        .iter()
+        .any(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1);
+    inside.then(|| {
+        Series::new(
+            format!("initial chromosomes C1-C{}", pts.len()),
+            pts,
+            SeriesStyle::markers(6, MarkerShape::Cross),
+        )
+    })
+}
+
+/// The GA paths (best chromosome of each generation) of the seeded enlarged runs, with
+/// their caption words.
+fn ga_paths(enlarged: &[&ScenarioOutcome]) -> (Vec<Series>, Vec<String>) {
     const COLORS: [usize; 4] = [1, 5, 4, 3];
-    let mut path_words = Vec::new();
+    let (mut paths, mut words) = (Vec::new(), Vec::new());
     for (k, s) in enlarged.iter().enumerate() {
         let pts = dedup(
             s.seeded
@@ -704,7 +721,7 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
         let (Some(start), Some(end)) = (pts.first().copied(), pts.last().copied()) else {
             continue;
         };
-        path_words.push(format!(
+        words.push(format!(
             "{} ({} moves from ({}, {}) to ({:.2}, {:.2}) mm)",
             s.experiment.name,
             pts.len() - 1,
@@ -719,22 +736,62 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
             SeriesStyle::solid(COLORS[k % COLORS.len()]).with_marker(MarkerShape::Circle),
         ));
     }
-    let markers = map_markers(rep, &enlarged);
+    (paths, words)
+}
+
+fn landscape_caption(
+    rep: &Reproduction,
+    c: &Cells,
+    zoomed: bool,
+    path_words: &[String],
+    marker_words: &[String],
+) -> String {
+    let (nx, ny) = (c.x.len(), c.y.len());
+    let (x0, x1, y0, y1) = (c.x[0], c.x[nx - 1], c.y[0], c.y[ny - 1]);
+    let failed_words = if c.failed > 0 {
+        format!(
+            "; {} designs that cannot be simulated are drawn with the highest error",
+            c.failed
+        )
+    } else {
+        String::new()
+    };
+    if zoomed {
+        return format!(
+            "New: the landscape of the previous figure cut to l1 in [{}, {}] mm, l2 in [{}, {}] mm ({nx} x {ny} of its grid points, cells drawn as computed, no interpolation){failed_words}, with the same paths and marks.",
+            short(x0),
+            short(x1),
+            short(y0),
+            short(y1)
+        );
+    }
+    let (n1, n2) = (rep.landscape.l1_mm.len(), rep.landscape.l2_mm.len());
+    format!(
+        "New (not in the paper): our error (eq. 7, m, log colour) on a {n1} x {n2} grid over l1 in [{}, {}] mm, l2 in [{}, {}] mm; errors below {LANDSCAPE_FLOOR_M:e} m share the lowest colour{failed_words}. Lines with dots: the best chromosome of each generation of the seeded runs, {}. Crosses: the initial chromosomes (Table II). Target symbols: the reference (50, 350) mm and the paper's reported designs, {} (labels merged within {LABEL_MERGE_MM} mm).",
+        short(x0),
+        short(x1),
+        short(y0),
+        short(y1),
+        path_words.join(", "),
+        marker_words.join(", ")
+    )
+}
+
+fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
+    let cells = landscape_cells(rep, zoom)?;
+    let enlarged = paper_family(rep, Some(Family::Enlarged));
+    let mut paths: Vec<Series> = initial_marks(&enlarged, &cells).into_iter().collect();
+    let (ga, path_words) = ga_paths(&enlarged);
+    paths.extend(ga);
     let marker_words: Vec<String> = enlarged
         .iter()
         .filter_map(|s| {
-            s.experiment.paper.as_ref().map(|p| {
-                format!(
-                    "{} ({}, {}) mm",
-                    meta(s).map_or_else(String::new, Meta::size),
-                    p.l1_mm,
-                    p.l2_mm
-                )
-            })
+            let p = s.experiment.paper.as_ref()?;
+            let size = meta(s).map_or_else(String::new, Meta::size);
+            Some(format!("{size} ({}, {}) mm", p.l1_mm, p.l2_mm))
         })
         .collect();
-    let (nx, ny) = (x.len(), y.len());
-    let (x0, x1, y0, y1) = (x[0], x[nx - 1], y[0], y[ny - 1]);
+    let caption = landscape_caption(rep, &cells, zoom.is_some(), &path_words, &marker_words);
     let map = Heatmap {
         title: match zoom {
             None => "Error landscape over the enlarged interval, with the GA paths".into(),
@@ -742,38 +799,15 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
         },
         x_label: "Crank length l1 (mm)".into(),
         y_label: "Rod length l2 (mm)".into(),
-        x,
-        y,
-        values,
+        x: cells.x,
+        y: cells.y,
+        values: cells.values,
         log_color: true,
         color_label: "Error, eq. 7 (m)".into(),
         paths,
-        markers,
+        markers: map_markers(rep, &enlarged),
         width: MAP_SIZE.0,
         height: MAP_SIZE.1,
-    };
-    let failed_words = if failed > 0 {
-        format!("; {failed} designs that cannot be simulated are drawn with the highest error")
-    } else {
-        String::new()
-    };
-    let caption = match zoom {
-        None => format!(
-            "New (not in the paper): our error (eq. 7, m, log colour) on a {n1} x {n2} grid over l1 in [{}, {}] mm, l2 in [{}, {}] mm; errors below {LANDSCAPE_FLOOR_M:e} m share the lowest colour{failed_words}. Lines with dots: the best chromosome of each generation of the seeded runs, {}. Crosses: the initial chromosomes (Table II). Target symbols: the reference (50, 350) mm and the paper's reported designs, {} (labels merged within {LABEL_MERGE_MM} mm).",
-            short(x0),
-            short(x1),
-            short(y0),
-            short(y1),
-            path_words.join(", "),
-            marker_words.join(", ")
-        ),
-        Some(_) => format!(
-            "New: the landscape of the previous figure cut to l1 in [{}, {}] mm, l2 in [{}, {}] mm ({nx} x {ny} of its grid points, cells drawn as computed, no interpolation){failed_words}, with the same paths and marks.",
-            short(x0),
-            short(x1),
-            short(y0),
-            short(y1)
-        ),
     };
     Some(FigureSpec {
         name: match zoom {

@@ -1146,7 +1146,8 @@ fn edges(c: &[f64]) -> Vec<f64> {
     e
 }
 
-fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
+/// Reject heatmap data that cannot be drawn.
+fn check_heatmap(m: &Heatmap) -> Result<(), Fail> {
     check_size("heatmap", m.width, m.height)?;
     check_grid("x", &m.x)?;
     check_grid("y", &m.y)?;
@@ -1179,7 +1180,12 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
             mk.label, mk.x, mk.y
         ));
     }
-    let cvals: Vec<f64> = if m.log_color {
+    Ok(())
+}
+
+/// The values the colours stand for (log10 of the values on a log colour scale).
+fn color_values(m: &Heatmap) -> Result<Vec<f64>, Fail> {
+    Ok(if m.log_color {
         let Some(floor) = m
             .values
             .iter()
@@ -1192,7 +1198,150 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         m.values.iter().map(|v| v.max(floor).log10()).collect()
     } else {
         m.values.clone()
-    };
+    })
+}
+
+/// Where the colour bar goes and what it shows.
+struct ColorBar<'t> {
+    top: i32,
+    bottom_area: i32,
+    bar_gap: i32,
+    right_area: i32,
+    c0: f64,
+    c1: f64,
+    ct: &'t Ticks,
+}
+
+/// The colour bar beside a heatmap: 256 steps of viridis, its axis and label.
+fn draw_color_bar(root: &Area, cb_area: &Area, m: &Heatmap, bar: &ColorBar) -> Result<(), Fail> {
+    let ColorBar {
+        top,
+        bottom_area,
+        bar_gap,
+        right_area: cb_right_area,
+        c0,
+        c1,
+        ct,
+    } = *bar;
+    let tick = font(TICK_LABEL_PX, false);
+    let desc = font(AXIS_LABEL_PX, false);
+    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    let mut cb = ChartBuilder::on(cb_area)
+        .margin_top(top)
+        .margin_left(bar_gap)
+        .margin_right(rpi(10.0))
+        .margin_bottom(rpi(4.0))
+        .x_label_area_size(bottom_area)
+        .set_label_area_size(LabelAreaPosition::Right, cb_right_area)
+        .build_cartesian_2d(
+            TickAxis {
+                lo: 0.0,
+                hi: 1.0,
+                major: vec![],
+                minor: vec![],
+            },
+            TickAxis::new(c0, c1, ct),
+        )?;
+    let cfr = Frame::of(&cb);
+    let steps = 256;
+    for i in 0..steps {
+        let va = c0 + (c1 - c0) * i as f64 / steps as f64;
+        let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
+        let t = (i as f64 + 0.5) / steps as f64;
+        let a = cfr.map((0.0, va));
+        let b = cfr.map((1.0, vb));
+        root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
+    }
+    let cf = |v: &f64| ct.label_for(*v);
+    {
+        let mut mesh = cb.configure_mesh();
+        mesh.label_style(tick.clone())
+            .axis_desc_style(desc.clone())
+            .axis_style(stroke(INK, AXIS_W))
+            .set_all_tick_mark_size(rpi(TICK_LEN))
+            .y_label_offset(center_fix(&tick))
+            .y_label_formatter(&cf)
+            .disable_mesh()
+            .disable_x_axis();
+        mesh.draw()?;
+    }
+    let (l, t, r, b) = cfr.rect;
+    if !m.color_label.is_empty() {
+        // Reads bottom to top, like the y-axis label.
+        let (aw, _) = cb_area.dim_in_pixel();
+        let (ax, _) = cb_area.get_base_pixel();
+        draw_text(
+            root,
+            &m.color_label,
+            &desc.transform(FontTransform::Rotate270),
+            (ax + aw as i32 - rpi(10.0), (t + b) / 2),
+            (HPos::Center, VPos::Bottom),
+        )?;
+    }
+    root.draw(&PathElement::new(
+        vec![
+            (l - 1, t),
+            (r + 1, t),
+            (r + 1, b + 1),
+            (l - 1, b + 1),
+            (l - 1, t),
+        ],
+        stroke(INK, AXIS_W),
+    ))?;
+    if let Some(off) = &ct.offset {
+        draw_text(
+            root,
+            off,
+            &tick,
+            (l, t - rpi(6.0)),
+            (HPos::Left, VPos::Bottom),
+        )?;
+    }
+    Ok(())
+}
+
+/// The heatmap's cells, coloured by `cvals` over the colour range `(c0, c1)`.
+fn draw_cells(
+    root: &Area,
+    fr: &Frame,
+    cvals: &[f64],
+    (ex, ey): (&[f64], &[f64]),
+    (c0, c1): (f64, f64),
+) -> Result<(), Fail> {
+    let (nx, ny) = (ex.len() - 1, ey.len() - 1);
+    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let t = (cvals[iy * nx + ix] - c0) / (c1 - c0);
+            let a = fr.map((ex[ix], ey[iy]));
+            let b = fr.map((ex[ix + 1], ey[iy + 1]));
+            root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Paths, labelled points and the legend over a heatmap.
+fn draw_overlays(root: &Area, fr: &Frame, m: &Heatmap) -> Result<(), Fail> {
+    let mut samples = Vec::new();
+    for p in &m.paths {
+        draw_series(root, fr, &p.points, &p.style, true)?;
+        series_samples(fr, &p.points, &p.style, &mut samples);
+    }
+    for mk in &m.markers {
+        draw_point_marker(root, fr, mk, &mut samples)?;
+    }
+    let named: Vec<&Series> = m.paths.iter().filter(|s| !s.name.is_empty()).collect();
+    if let Some(lb) = place_legend(root, fr, &named, &samples)? {
+        draw_legend(root, &lb, &named)?;
+    }
+    Ok(())
+}
+
+fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
+    check_heatmap(m)?;
+    let (nx, ny) = (m.x.len(), m.y.len());
+    let cvals = color_values(m)?;
     let (cmin, cmax) = min_max(cvals.iter().copied()).unwrap_or((0.0, 1.0));
     let (c0, c1) = padded(cmin, cmax, 0.0, m.log_color);
     let ex = edges(&m.x);
@@ -1248,105 +1397,26 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         // Cells (drawn first; the axes go over their edges).
         let mut chart = build_axes(&main_area, &x, &y, &layout, right)?;
         let fr = Frame::of(&chart);
-        let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let t = (cvals[iy * nx + ix] - c0) / (c1 - c0);
-                let a = fr.map((ex[ix], ey[iy]));
-                let b = fr.map((ex[ix + 1], ey[iy + 1]));
-                root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
-            }
-        }
+        draw_cells(root, &fr, &cvals, (&ex, &ey), (c0, c1))?;
         draw_mesh(&mut chart, &x, &y, false)?;
         finish_axes(root, &fr, &x, &y)?;
 
-        // Paths and markers.
-        let mut samples = Vec::new();
-        for p in &m.paths {
-            draw_series(root, &fr, &p.points, &p.style, true)?;
-            series_samples(&fr, &p.points, &p.style, &mut samples);
-        }
-        for mk in &m.markers {
-            draw_point_marker(root, &fr, mk, &mut samples)?;
-        }
-        let named: Vec<&Series> = m.paths.iter().filter(|s| !s.name.is_empty()).collect();
-        if let Some(lb) = place_legend(root, &fr, &named, &samples)? {
-            draw_legend(root, &lb, &named)?;
-        }
+        draw_overlays(root, &fr, m)?;
 
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&cb_area)
-            .margin_top(layout.top)
-            .margin_left(bar_gap)
-            .margin_right(rpi(10.0))
-            .margin_bottom(rpi(4.0))
-            .x_label_area_size(layout.bottom_area)
-            .set_label_area_size(LabelAreaPosition::Right, cb_right_area)
-            .build_cartesian_2d(
-                TickAxis {
-                    lo: 0.0,
-                    hi: 1.0,
-                    major: vec![],
-                    minor: vec![],
-                },
-                TickAxis::new(c0, c1, &ct),
-            )?;
-        let cfr = Frame::of(&cb);
-        let steps = 256;
-        for i in 0..steps {
-            let va = c0 + (c1 - c0) * i as f64 / steps as f64;
-            let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
-            let t = (i as f64 + 0.5) / steps as f64;
-            let a = cfr.map((0.0, va));
-            let b = cfr.map((1.0, vb));
-            root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
-        }
-        let cf = |v: &f64| ct.label_for(*v);
-        {
-            let mut mesh = cb.configure_mesh();
-            mesh.label_style(tick.clone())
-                .axis_desc_style(desc.clone())
-                .axis_style(stroke(INK, AXIS_W))
-                .set_all_tick_mark_size(rpi(TICK_LEN))
-                .y_label_offset(center_fix(&tick))
-                .y_label_formatter(&cf)
-                .disable_mesh()
-                .disable_x_axis();
-            mesh.draw()?;
-        }
-        let (l, t, r, b) = cfr.rect;
-        if !m.color_label.is_empty() {
-            // Reads bottom to top, like the y-axis label.
-            let (aw, _) = cb_area.dim_in_pixel();
-            let (ax, _) = cb_area.get_base_pixel();
-            draw_text(
-                root,
-                &m.color_label,
-                &desc.transform(FontTransform::Rotate270),
-                (ax + aw as i32 - rpi(10.0), (t + b) / 2),
-                (HPos::Center, VPos::Bottom),
-            )?;
-        }
-        root.draw(&PathElement::new(
-            vec![
-                (l - 1, t),
-                (r + 1, t),
-                (r + 1, b + 1),
-                (l - 1, b + 1),
-                (l - 1, t),
-            ],
-            stroke(INK, AXIS_W),
-        ))?;
-        if let Some(off) = &ct.offset {
-            draw_text(
-                root,
-                off,
-                &tick,
-                (l, t - rpi(6.0)),
-                (HPos::Left, VPos::Bottom),
-            )?;
-        }
-        Ok(())
+        draw_color_bar(
+            root,
+            &cb_area,
+            m,
+            &ColorBar {
+                top: layout.top,
+                bottom_area: layout.bottom_area,
+                bar_gap,
+                right_area: cb_right_area,
+                c0,
+                c1,
+                ct: &ct,
+            },
+        )
     })
 }
 
