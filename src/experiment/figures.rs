@@ -8,7 +8,7 @@
 //! Units in figures: lengths in mm, errors (paper eq. 7) in m, deflections in mm, time in
 //! s. Every spec is a pure function of the [`Reproduction`].
 
-use super::format::{error_m, short};
+use super::format::{error_m, mm, short};
 use super::meta::{Family, Kind, Meta, Shows};
 use super::study::{Reproduction, ScenarioOutcome, SUCCESS_MM};
 use serde::Serialize;
@@ -368,13 +368,13 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
         ));
     }
     let mut caption = format!(
-        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({:.2}, {:.2}) mm, first reached within 1 % at generation {}.",
+        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({}, {}) mm, first reached within 1 % at generation {}.",
         size_words(s),
         interval_words(s),
         s.seeded.seed,
         error_m(s.seeded.ga.best_cost),
-        s.seeded.ga.best_chromosome[0] * 1e3,
-        s.seeded.ga.best_chromosome[1] * 1e3,
+        mm(s.seeded.ga.best_chromosome[0] * 1e3),
+        mm(s.seeded.ga.best_chromosome[1] * 1e3),
         s.seeded.ga.convergence_generation
     );
     if let Some(e) = s.experiment.paper.as_ref().and_then(|p| p.error) {
@@ -427,10 +427,10 @@ fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
     );
     let best = &s.seeded.ga.best_chromosome;
     let mut caption = format!(
-        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({:.2}, {:.2}) mm (dashed blue, RMS error {} m) over the target (black).",
+        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({}, {}) mm (dashed blue, RMS error {} m) over the target (black).",
         s.seeded.seed,
-        best[0] * 1e3,
-        best[1] * 1e3,
+        mm(best[0] * 1e3),
+        mm(best[1] * 1e3),
         error_m(s.seeded.ga.best_cost)
     );
     if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
@@ -457,7 +457,7 @@ fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
         SeriesStyle::solid(6),
     ));
     c.series.push(Series::new(
-        format!("ours ({:.2}, {:.2}) mm", best[0] * 1e3, best[1] * 1e3),
+        format!("ours ({}, {}) mm", mm(best[0] * 1e3), mm(best[1] * 1e3)),
         mm_series(times, &s.seeded.best_response),
         SeriesStyle::dashed(0),
     ));
@@ -532,18 +532,18 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioOutcome]) -> Option<FigureSpec> 
         let chromosomes = meta(s).map_or(0, |m| m.population_size);
         c.series.push(Series::new(
             format!(
-                "ours, {chromosomes} chr. ({:.2}, {:.2}) mm",
-                b[0] * 1e3,
-                b[1] * 1e3
+                "ours, {chromosomes} chr. ({}, {}) mm",
+                mm(b[0] * 1e3),
+                mm(b[1] * 1e3)
             ),
             mm_series(times, &s.seeded.best_response),
             SeriesStyle::dashed([0, 2][k % 2]),
         ));
         parts.push(format!(
-            "our {} best design ({:.2}, {:.2}) mm after {} generations (dashed, RMS error {} m)",
+            "our {} best design ({}, {}) mm after {} generations (dashed, RMS error {} m)",
             s.experiment.name,
-            b[0] * 1e3,
-            b[1] * 1e3,
+            mm(b[0] * 1e3),
+            mm(b[1] * 1e3),
             s.experiment.ga.generations,
             error_m(s.seeded.ga.best_cost)
         ));
@@ -722,13 +722,13 @@ fn ga_paths(enlarged: &[&ScenarioOutcome]) -> (Vec<Series>, Vec<String>) {
             continue;
         };
         words.push(format!(
-            "{} ({} moves from ({}, {}) to ({:.2}, {:.2}) mm)",
+            "{} ({} moves from ({}, {}) to ({}, {}) mm)",
             s.experiment.name,
             pts.len() - 1,
             short(start.0),
             short(start.1),
-            end.0,
-            end.1
+            mm(end.0),
+            mm(end.1)
         ));
         paths.push(Series::new(
             format!("{} (seed {})", s.experiment.name, s.seeded.seed),
@@ -883,7 +883,7 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
         if pts.is_empty() {
             continue;
         }
-        words.push(format!("{name} {:.2} mm", worst));
+        words.push(format!("{name} {} mm", mm(worst)));
         c.series.push(Series::new(name, pts, style));
     }
     if c.series.is_empty() {

@@ -8,6 +8,23 @@
 //! All sizes below are in output pixels: text is at least 16 px (em size),
 //! titles 22 px, data lines 2.5 px and axes 2 px wide (grid lines are 1 px
 //! light-grey hairlines).
+//!
+//! What plotters 0.3.7 draws here: the chart areas and margins (`ChartBuilder`), the
+//! axes, tick marks, tick labels and grid (`configure_mesh`, over our [`TickAxis`]),
+//! rectangles, circles, polygons and text. What stays hand-written, and why:
+//! - supersampling and the box filter: the bitmap backend does not antialias;
+//! - thick polylines (`stroke_polyline`): the backend strokes each segment of a wide
+//!   path separately, without joins, which notches dense curves (1001 samples); ours
+//!   adds round joins;
+//! - dashes (`dashes`): plotters' `DashedPathElement` carries the pattern across
+//!   vertices too, but strokes each dash with the backend's join-less wide line;
+//! - legend placement (`place_legend`): plotters' `SeriesLabelPosition` is a fixed
+//!   corner or coordinate; ours picks the corner that hides the fewest drawn samples;
+//! - log axes and tick labels (`ticks`): plotters' `LogCoord` key points and the
+//!   key-point axis of 0.3.7 take no label formatter; we draw log10 values on a linear
+//!   axis with 1-2-5 ticks and exponent labels.
+//! Issue 8 asked for a move to plotters' own dashed series, log axes and legend; it was
+//! not done (see the issue's closing note): the figures are byte-identical to before.
 
 use std::path::Path;
 
