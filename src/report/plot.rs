@@ -23,6 +23,7 @@
 //! - log axes and tick labels (`ticks`): plotters' `LogCoord` key points and the
 //!   key-point axis of 0.3.7 take no label formatter; we draw log10 values on a linear
 //!   axis with 1-2-5 ticks and exponent labels.
+//!
 //! Issue 8 asked for a move to plotters' own dashed series, log axes and legend; it was
 //! not done (see the issue's closing note): the figures are byte-identical to before.
 
