@@ -20,9 +20,10 @@
 //!   vertices too, but strokes each dash with the backend's join-less wide line;
 //! - legend placement (`place_legend`): plotters' `SeriesLabelPosition` is a fixed
 //!   corner or coordinate; ours picks the corner that hides the fewest drawn samples;
-//! - log axes and tick labels (`ticks`): plotters' `LogCoord` key points and the
-//!   key-point axis of 0.3.7 take no label formatter; we draw log10 values on a linear
-//!   axis with 1-2-5 ticks and exponent labels.
+//! - log axes and tick labels (`ticks`): plotters' `LogCoord` chooses its own key
+//!   points, and its key-point axis over f64 takes no label formatter in 0.3.7 (see
+//!   [`TickAxis`]); we draw log10 values on a linear axis with 1-2-5 ticks and exponent
+//!   labels. (Not re-measured against `LogCoord` for issue 8.)
 //!
 //! Issue 8 asked for a move to plotters' own dashed series, log axes and legend; it was
 //! not done (see the issue's closing note): the figures are byte-identical to before.
