@@ -83,3 +83,53 @@ fn the_template_renders_the_same_bytes_twice() {
     let b = markdown::render(model(), &[]).unwrap();
     assert_eq!(a, b);
 }
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+/// A new scenario is a new file: it appears in the report with no code change; its
+/// `[meta]` is checked against the file.
+#[test]
+fn a_new_scenario_file_appears_in_the_report_and_bad_meta_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_dir(Path::new("experiments"), &tmp.path().join("experiments"));
+    let variants = tmp.path().join("experiments/paper/variants");
+    let text = std::fs::read_to_string(variants.join("enlarged30-10x50.toml")).unwrap();
+    let new = text.replace(
+        "name = \"enlarged30-10x50\"",
+        "name = \"enlarged30-10x50-seed99\"",
+    );
+    let new = new.replace("seed = 5", "seed = 99");
+    std::fs::write(variants.join("enlarged30-10x50-seed99.toml"), &new).unwrap();
+    let budget = Budget {
+        seeds: 1,
+        max_generations: Some(2),
+        landscape: (3, 3),
+    };
+    let dir = tmp.path().join("experiments/paper");
+    let rep = reproduce(&dir, &budget, &Silent).unwrap();
+    assert_eq!(rep.scenarios.len(), 13);
+    let report = markdown::render(&ReportModel::new(&rep), &[]).unwrap();
+    assert!(report
+        .contains("| enlarged30-10x50-seed99 | [30, 80] x [300, 400] | 10 (Table II) | 2 | 99 |"));
+
+    // A field [meta] does not know, and a population size that is not the file's.
+    let bad = new.replace("[meta]", "[meta]\ncolour = \"red\"");
+    std::fs::write(variants.join("enlarged30-10x50-seed99.toml"), &bad).unwrap();
+    let err = reproduce(&dir, &budget, &Silent).unwrap_err().to_string();
+    assert!(err.contains("colour"), "{err}");
+    let bad = new.replace("population_size = 10", "population_size = 20");
+    std::fs::write(variants.join("enlarged30-10x50-seed99.toml"), &bad).unwrap();
+    let err = reproduce(&dir, &budget, &Silent).unwrap_err().to_string();
+    assert!(err.contains("meta.population_size = 20"), "{err}");
+}
