@@ -119,7 +119,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             };
             let start = std::time::Instant::now();
             let progress = StudyBar::new(
-                (study::PAPER_SCENARIOS.len() + study::VARIANT_SCENARIOS.len()) as u64
+                study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64
                     * seeds.min(app::MAX_SEEDS),
             );
             let result = app::reproduce(&experiments, &out_dir, &budget, &progress);

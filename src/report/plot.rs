@@ -8,6 +8,25 @@
 //! All sizes below are in output pixels: text is at least 16 px (em size),
 //! titles 22 px, data lines 2.5 px and axes 2 px wide (grid lines are 1 px
 //! light-grey hairlines).
+//!
+//! What plotters 0.3.7 draws here: the chart areas and margins (`ChartBuilder`), the
+//! axes, tick marks, tick labels and grid (`configure_mesh`, over our [`TickAxis`]),
+//! rectangles, circles, polygons and text. What stays hand-written, and why:
+//! - supersampling and the box filter: the bitmap backend does not antialias;
+//! - thick polylines (`stroke_polyline`): the backend strokes each segment of a wide
+//!   path separately, without joins, which notches dense curves (1001 samples); ours
+//!   adds round joins;
+//! - dashes (`dashes`): plotters' `DashedPathElement` carries the pattern across
+//!   vertices too, but strokes each dash with the backend's join-less wide line;
+//! - legend placement (`place_legend`): plotters' `SeriesLabelPosition` is a fixed
+//!   corner or coordinate; ours picks the corner that hides the fewest drawn samples;
+//! - log axes and tick labels (`ticks`): plotters' `LogCoord` chooses its own key
+//!   points, and its key-point axis over f64 takes no label formatter in 0.3.7 (see
+//!   [`TickAxis`]); we draw log10 values on a linear axis with 1-2-5 ticks and exponent
+//!   labels. (Not re-measured against `LogCoord` for issue 8.)
+//!
+//! Issue 8 asked for a move to plotters' own dashed series, log axes and legend; it was
+//! not done (see the issue's closing note): the figures are byte-identical to before.
 
 use std::path::Path;
 
@@ -25,167 +44,9 @@ use super::{write_atomic, ReportError};
 // Public data model
 // ---------------------------------------------------------------------------
 
-/// How a series' points are joined.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum LineStyle {
-    #[default]
-    Solid,
-    Dashed,
-    /// No line: markers only.
-    None,
-}
-
-/// Marker drawn at every point of a series.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum MarkerShape {
-    #[default]
-    None,
-    Circle,
-    Square,
-    Triangle,
-    Cross,
-}
-
-/// Appearance of one series: a colour index into the colour-blind-safe
-/// [`PALETTE`](super::PALETTE) (wrapping), a line style and a marker.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SeriesStyle {
-    pub color: usize,
-    pub line: LineStyle,
-    pub marker: MarkerShape,
-}
-
-impl SeriesStyle {
-    /// Solid line, no markers.
-    pub const fn solid(color: usize) -> Self {
-        Self {
-            color,
-            line: LineStyle::Solid,
-            marker: MarkerShape::None,
-        }
-    }
-    /// Dashed line, no markers.
-    pub const fn dashed(color: usize) -> Self {
-        Self {
-            color,
-            line: LineStyle::Dashed,
-            marker: MarkerShape::None,
-        }
-    }
-    /// Markers only, no line.
-    pub const fn markers(color: usize, marker: MarkerShape) -> Self {
-        Self {
-            color,
-            line: LineStyle::None,
-            marker,
-        }
-    }
-    /// The same style with markers added.
-    pub const fn with_marker(self, marker: MarkerShape) -> Self {
-        Self { marker, ..self }
-    }
-}
-
-impl Default for SeriesStyle {
-    fn default() -> Self {
-        Self::solid(0)
-    }
-}
-
-/// One named data series. An empty `name` keeps it out of the legend.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Series {
-    pub name: String,
-    pub points: Vec<(f64, f64)>,
-    pub style: SeriesStyle,
-}
-
-impl Series {
-    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>, style: SeriesStyle) -> Self {
-        Self {
-            name: name.into(),
-            points,
-            style,
-        }
-    }
-}
-
-/// An x–y line chart. Axis labels should state units, e.g. `"Time (s)"`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LineChart {
-    pub title: String,
-    pub x_label: String,
-    pub y_label: String,
-    /// Logarithmic y axis; non-positive y values are skipped (lines break there).
-    pub y_log: bool,
-    pub series: Vec<Series>,
-    pub width: u32,
-    pub height: u32,
-}
-
-impl Default for LineChart {
-    fn default() -> Self {
-        Self {
-            title: String::new(),
-            x_label: String::new(),
-            y_label: String::new(),
-            y_log: false,
-            series: Vec::new(),
-            width: 1000,
-            height: 600,
-        }
-    }
-}
-
-/// A labelled point drawn over a heatmap.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Marker {
-    pub x: f64,
-    pub y: f64,
-    pub label: String,
-}
-
-/// A colour map of `values` on a rectilinear grid, with optional polylines
-/// (`paths`) and labelled points (`markers`) drawn on top.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Heatmap {
-    pub title: String,
-    pub x_label: String,
-    pub y_label: String,
-    /// Grid-cell centres along x, strictly ascending, at least 2.
-    pub x: Vec<f64>,
-    /// Grid-cell centres along y, strictly ascending, at least 2.
-    pub y: Vec<f64>,
-    /// Row-major: `values[iy * x.len() + ix]`.
-    pub values: Vec<f64>,
-    /// Colour by `log10(value)`; non-positive values get the lowest colour.
-    pub log_color: bool,
-    /// Label of the colour bar, with units.
-    pub color_label: String,
-    pub paths: Vec<Series>,
-    pub markers: Vec<Marker>,
-    pub width: u32,
-    pub height: u32,
-}
-
-impl Default for Heatmap {
-    fn default() -> Self {
-        Self {
-            title: String::new(),
-            x_label: String::new(),
-            y_label: String::new(),
-            x: Vec::new(),
-            y: Vec::new(),
-            values: Vec::new(),
-            log_color: false,
-            color_label: String::new(),
-            paths: Vec::new(),
-            markers: Vec::new(),
-            width: 1000,
-            height: 750,
-        }
-    }
-}
+pub use crate::experiment::figures::{
+    Heatmap, LineChart, LineStyle, Marker, MarkerShape, Series, SeriesStyle,
+};
 
 /// Draw `chart` into the PNG file `path` (written atomically).
 pub fn draw_line_chart(path: &Path, chart: &LineChart) -> Result<(), ReportError> {
@@ -1304,7 +1165,8 @@ fn edges(c: &[f64]) -> Vec<f64> {
     e
 }
 
-fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
+/// Reject heatmap data that cannot be drawn.
+fn check_heatmap(m: &Heatmap) -> Result<(), Fail> {
     check_size("heatmap", m.width, m.height)?;
     check_grid("x", &m.x)?;
     check_grid("y", &m.y)?;
@@ -1337,7 +1199,12 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
             mk.label, mk.x, mk.y
         ));
     }
-    let cvals: Vec<f64> = if m.log_color {
+    Ok(())
+}
+
+/// The values the colours stand for (log10 of the values on a log colour scale).
+fn color_values(m: &Heatmap) -> Result<Vec<f64>, Fail> {
+    Ok(if m.log_color {
         let Some(floor) = m
             .values
             .iter()
@@ -1350,7 +1217,150 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         m.values.iter().map(|v| v.max(floor).log10()).collect()
     } else {
         m.values.clone()
-    };
+    })
+}
+
+/// Where the colour bar goes and what it shows.
+struct ColorBar<'t> {
+    top: i32,
+    bottom_area: i32,
+    bar_gap: i32,
+    right_area: i32,
+    c0: f64,
+    c1: f64,
+    ct: &'t Ticks,
+}
+
+/// The colour bar beside a heatmap: 256 steps of viridis, its axis and label.
+fn draw_color_bar(root: &Area, cb_area: &Area, m: &Heatmap, bar: &ColorBar) -> Result<(), Fail> {
+    let ColorBar {
+        top,
+        bottom_area,
+        bar_gap,
+        right_area: cb_right_area,
+        c0,
+        c1,
+        ct,
+    } = *bar;
+    let tick = font(TICK_LABEL_PX, false);
+    let desc = font(AXIS_LABEL_PX, false);
+    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    let mut cb = ChartBuilder::on(cb_area)
+        .margin_top(top)
+        .margin_left(bar_gap)
+        .margin_right(rpi(10.0))
+        .margin_bottom(rpi(4.0))
+        .x_label_area_size(bottom_area)
+        .set_label_area_size(LabelAreaPosition::Right, cb_right_area)
+        .build_cartesian_2d(
+            TickAxis {
+                lo: 0.0,
+                hi: 1.0,
+                major: vec![],
+                minor: vec![],
+            },
+            TickAxis::new(c0, c1, ct),
+        )?;
+    let cfr = Frame::of(&cb);
+    let steps = 256;
+    for i in 0..steps {
+        let va = c0 + (c1 - c0) * i as f64 / steps as f64;
+        let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
+        let t = (i as f64 + 0.5) / steps as f64;
+        let a = cfr.map((0.0, va));
+        let b = cfr.map((1.0, vb));
+        root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
+    }
+    let cf = |v: &f64| ct.label_for(*v);
+    {
+        let mut mesh = cb.configure_mesh();
+        mesh.label_style(tick.clone())
+            .axis_desc_style(desc.clone())
+            .axis_style(stroke(INK, AXIS_W))
+            .set_all_tick_mark_size(rpi(TICK_LEN))
+            .y_label_offset(center_fix(&tick))
+            .y_label_formatter(&cf)
+            .disable_mesh()
+            .disable_x_axis();
+        mesh.draw()?;
+    }
+    let (l, t, r, b) = cfr.rect;
+    if !m.color_label.is_empty() {
+        // Reads bottom to top, like the y-axis label.
+        let (aw, _) = cb_area.dim_in_pixel();
+        let (ax, _) = cb_area.get_base_pixel();
+        draw_text(
+            root,
+            &m.color_label,
+            &desc.transform(FontTransform::Rotate270),
+            (ax + aw as i32 - rpi(10.0), (t + b) / 2),
+            (HPos::Center, VPos::Bottom),
+        )?;
+    }
+    root.draw(&PathElement::new(
+        vec![
+            (l - 1, t),
+            (r + 1, t),
+            (r + 1, b + 1),
+            (l - 1, b + 1),
+            (l - 1, t),
+        ],
+        stroke(INK, AXIS_W),
+    ))?;
+    if let Some(off) = &ct.offset {
+        draw_text(
+            root,
+            off,
+            &tick,
+            (l, t - rpi(6.0)),
+            (HPos::Left, VPos::Bottom),
+        )?;
+    }
+    Ok(())
+}
+
+/// The heatmap's cells, coloured by `cvals` over the colour range `(c0, c1)`.
+fn draw_cells(
+    root: &Area,
+    fr: &Frame,
+    cvals: &[f64],
+    (ex, ey): (&[f64], &[f64]),
+    (c0, c1): (f64, f64),
+) -> Result<(), Fail> {
+    let (nx, ny) = (ex.len() - 1, ey.len() - 1);
+    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let t = (cvals[iy * nx + ix] - c0) / (c1 - c0);
+            let a = fr.map((ex[ix], ey[iy]));
+            let b = fr.map((ex[ix + 1], ey[iy + 1]));
+            root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Paths, labelled points and the legend over a heatmap.
+fn draw_overlays(root: &Area, fr: &Frame, m: &Heatmap) -> Result<(), Fail> {
+    let mut samples = Vec::new();
+    for p in &m.paths {
+        draw_series(root, fr, &p.points, &p.style, true)?;
+        series_samples(fr, &p.points, &p.style, &mut samples);
+    }
+    for mk in &m.markers {
+        draw_point_marker(root, fr, mk, &mut samples)?;
+    }
+    let named: Vec<&Series> = m.paths.iter().filter(|s| !s.name.is_empty()).collect();
+    if let Some(lb) = place_legend(root, fr, &named, &samples)? {
+        draw_legend(root, &lb, &named)?;
+    }
+    Ok(())
+}
+
+fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
+    check_heatmap(m)?;
+    let (nx, ny) = (m.x.len(), m.y.len());
+    let cvals = color_values(m)?;
     let (cmin, cmax) = min_max(cvals.iter().copied()).unwrap_or((0.0, 1.0));
     let (c0, c1) = padded(cmin, cmax, 0.0, m.log_color);
     let ex = edges(&m.x);
@@ -1406,105 +1416,26 @@ fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         // Cells (drawn first; the axes go over their edges).
         let mut chart = build_axes(&main_area, &x, &y, &layout, right)?;
         let fr = Frame::of(&chart);
-        let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let t = (cvals[iy * nx + ix] - c0) / (c1 - c0);
-                let a = fr.map((ex[ix], ey[iy]));
-                let b = fr.map((ex[ix + 1], ey[iy + 1]));
-                root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
-            }
-        }
+        draw_cells(root, &fr, &cvals, (&ex, &ey), (c0, c1))?;
         draw_mesh(&mut chart, &x, &y, false)?;
         finish_axes(root, &fr, &x, &y)?;
 
-        // Paths and markers.
-        let mut samples = Vec::new();
-        for p in &m.paths {
-            draw_series(root, &fr, &p.points, &p.style, true)?;
-            series_samples(&fr, &p.points, &p.style, &mut samples);
-        }
-        for mk in &m.markers {
-            draw_point_marker(root, &fr, mk, &mut samples)?;
-        }
-        let named: Vec<&Series> = m.paths.iter().filter(|s| !s.name.is_empty()).collect();
-        if let Some(lb) = place_legend(root, &fr, &named, &samples)? {
-            draw_legend(root, &lb, &named)?;
-        }
+        draw_overlays(root, &fr, m)?;
 
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&cb_area)
-            .margin_top(layout.top)
-            .margin_left(bar_gap)
-            .margin_right(rpi(10.0))
-            .margin_bottom(rpi(4.0))
-            .x_label_area_size(layout.bottom_area)
-            .set_label_area_size(LabelAreaPosition::Right, cb_right_area)
-            .build_cartesian_2d(
-                TickAxis {
-                    lo: 0.0,
-                    hi: 1.0,
-                    major: vec![],
-                    minor: vec![],
-                },
-                TickAxis::new(c0, c1, &ct),
-            )?;
-        let cfr = Frame::of(&cb);
-        let steps = 256;
-        for i in 0..steps {
-            let va = c0 + (c1 - c0) * i as f64 / steps as f64;
-            let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
-            let t = (i as f64 + 0.5) / steps as f64;
-            let a = cfr.map((0.0, va));
-            let b = cfr.map((1.0, vb));
-            root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
-        }
-        let cf = |v: &f64| ct.label_for(*v);
-        {
-            let mut mesh = cb.configure_mesh();
-            mesh.label_style(tick.clone())
-                .axis_desc_style(desc.clone())
-                .axis_style(stroke(INK, AXIS_W))
-                .set_all_tick_mark_size(rpi(TICK_LEN))
-                .y_label_offset(center_fix(&tick))
-                .y_label_formatter(&cf)
-                .disable_mesh()
-                .disable_x_axis();
-            mesh.draw()?;
-        }
-        let (l, t, r, b) = cfr.rect;
-        if !m.color_label.is_empty() {
-            // Reads bottom to top, like the y-axis label.
-            let (aw, _) = cb_area.dim_in_pixel();
-            let (ax, _) = cb_area.get_base_pixel();
-            draw_text(
-                root,
-                &m.color_label,
-                &desc.transform(FontTransform::Rotate270),
-                (ax + aw as i32 - rpi(10.0), (t + b) / 2),
-                (HPos::Center, VPos::Bottom),
-            )?;
-        }
-        root.draw(&PathElement::new(
-            vec![
-                (l - 1, t),
-                (r + 1, t),
-                (r + 1, b + 1),
-                (l - 1, b + 1),
-                (l - 1, t),
-            ],
-            stroke(INK, AXIS_W),
-        ))?;
-        if let Some(off) = &ct.offset {
-            draw_text(
-                root,
-                off,
-                &tick,
-                (l, t - rpi(6.0)),
-                (HPos::Left, VPos::Bottom),
-            )?;
-        }
-        Ok(())
+        draw_color_bar(
+            root,
+            &cb_area,
+            m,
+            &ColorBar {
+                top: layout.top,
+                bottom_area: layout.bottom_area,
+                bar_gap,
+                right_area: cb_right_area,
+                c0,
+                c1,
+                ct: &ct,
+            },
+        )
     })
 }
 
