@@ -8,6 +8,7 @@
 
 pub mod experiment;
 pub mod ga;
+pub mod identify;
 pub mod integrate;
 pub mod io;
 pub mod linalg;

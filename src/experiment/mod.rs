@@ -121,6 +121,12 @@ pub struct Experiment {
     /// Choices where the paper is silent or contradicts itself (shown in the report).
     #[serde(default)]
     pub notes: Vec<String>,
+    /// Design variables (issue 12, `crate::identify::spec`); none: the paper's (l1, l2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub design: Vec<crate::identify::DesignSpec>,
+    /// Target (issue 12); none: simulated at the references.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::identify::TargetSpec>,
 }
 
 /// An experiment with its file location (to resolve the rig path).
@@ -231,6 +237,7 @@ impl Experiment {
             }
         }
         self.validate_population()?;
+        crate::identify::spec::validate(&self.design, self.target.as_ref())?;
         let size = match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
             Population::Random => self.ga.population_size,

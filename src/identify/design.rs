@@ -1,0 +1,180 @@
+//! Design variables resolved against a rig: any real-valued rig field, named by its
+//! dotted `--set` key (`crank.length`, `rod.youngs_modulus`, `slider.mass_ratio`, ...).
+//!
+//! The rig is held as a TOML table ([`RigTemplate`]); a design is applied by writing its
+//! values into a copy of the table and deserialising it, so every `f64` field of
+//! [`crate::rig::Rig`] (also ones added later) is a design key without a list to keep.
+//! The round trip Rig -> table -> Rig is exact (values stay `f64`, no decimal text), and
+//! [`RigTemplate::new`] checks that it reproduces the rig. Masses and inertias follow the
+//! lengths as in the paper (sec. III.A) because [`crate::mechanism::Mechanism::from_rig`]
+//! derives them from the rig's per-length data.
+
+use super::{invalid, IdentifyError};
+use crate::problem::Bound;
+use crate::rig::Rig;
+use serde::{Deserialize, Serialize};
+
+/// One resolved design variable (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Design {
+    /// Dotted rig key, e.g. `rod.youngs_modulus`.
+    pub key: String,
+    pub bound: Bound,
+    /// True value where known (simulated targets, bias, coverage).
+    pub reference: Option<f64>,
+    /// Unit shown in reports (e.g. "mm"); SI when absent.
+    pub display_unit: Option<String>,
+    /// Factor from SI to the display unit (e.g. 1000 for mm).
+    pub display_scale: f64,
+}
+
+impl Design {
+    /// The paper's two design variables l1 = `crank.length`, l2 = `rod.length` (eq. 8),
+    /// shown in mm as in the paper's tables.
+    pub fn paper_lengths(bounds: [Bound; 2], reference: [f64; 2]) -> Vec<Design> {
+        ["crank.length", "rod.length"]
+            .iter()
+            .zip(bounds.iter().zip(reference))
+            .map(|(key, (b, r))| Design {
+                key: key.to_string(),
+                bound: *b,
+                reference: Some(r),
+                display_unit: Some("mm".into()),
+                display_scale: 1000.0,
+            })
+            .collect()
+    }
+}
+
+/// Top-level rig sections that are not physical parameters: `simulation` (t_end would
+/// move the sample times, tolerances are numerics) and `initial` (state vectors).
+const NOT_DESIGN: [&str; 2] = ["simulation", "initial"];
+
+/// A rig as a TOML table, ready to take design values.
+#[derive(Debug, Clone)]
+pub struct RigTemplate {
+    table: toml::Table,
+}
+
+impl RigTemplate {
+    /// The table of a validated rig; fails if the exact round trip does not hold.
+    pub fn new(rig: &Rig) -> Result<Self, IdentifyError> {
+        let table = toml::Table::try_from(rig)
+            .map_err(|e| invalid("rig", &rig.name, &format!("cannot be tabulated: {e}")))?;
+        let template = Self { table };
+        let back = template.deserialize(template.table.clone())?;
+        if &back != rig {
+            return Err(invalid(
+                "rig",
+                &rig.name,
+                "does not survive the TOML table round trip exactly",
+            ));
+        }
+        Ok(template)
+    }
+
+    /// Check that `key` names a real-valued rig field that can be set. `field` names the
+    /// design in errors (e.g. `design[2].key`).
+    pub fn resolve(&self, field: &str, key: &str) -> Result<(), IdentifyError> {
+        let parts: Vec<&str> = key.split('.').collect();
+        if key.is_empty() || parts.iter().any(|p| p.is_empty()) {
+            return Err(invalid(
+                field,
+                key,
+                "must be a dotted rig field such as rod.length",
+            ));
+        }
+        if NOT_DESIGN.contains(&parts[0]) {
+            return Err(invalid(
+                field,
+                key,
+                "simulation and initial settings cannot be design variables (only physical rig fields)",
+            ));
+        }
+        if let Some(existing) = lookup(&self.table, &parts) {
+            if !matches!(existing, toml::Value::Float(_)) {
+                return Err(invalid(field, key, &not_a_number(existing)));
+            }
+        }
+        // Unknown keys and non-float fields (absent optional ones too) fail here: every
+        // rig section denies unknown fields.
+        let mut table = self.table.clone();
+        set(&mut table, &parts, 1.0).map_err(|rule| invalid(field, key, &rule))?;
+        let rig: Rig = table
+            .try_into()
+            .map_err(|e: toml::de::Error| invalid(field, key, &unknown_rule(e.message())))?;
+        let back = toml::Table::try_from(&rig).expect("a rig tabulates");
+        match lookup(&back, &parts) {
+            Some(toml::Value::Float(v)) if *v == 1.0 => Ok(()),
+            _ => Err(invalid(
+                field,
+                key,
+                "is not a settable real-valued rig field",
+            )),
+        }
+    }
+
+    /// The rig with `keys[i] = x[i]`, validated.
+    pub fn rig_with(&self, keys: &[Vec<String>], x: &[f64]) -> Result<Rig, IdentifyError> {
+        let mut table = self.table.clone();
+        for (parts, &v) in keys.iter().zip(x) {
+            let parts: Vec<&str> = parts.iter().map(String::as_str).collect();
+            set(&mut table, &parts, v).map_err(|rule| invalid(&parts.join("."), v, &rule))?;
+        }
+        let rig = self.deserialize(table)?;
+        rig.validate()?;
+        Ok(rig)
+    }
+
+    fn deserialize(&self, table: toml::Table) -> Result<Rig, IdentifyError> {
+        table
+            .try_into()
+            .map_err(|e: toml::de::Error| invalid("rig", "<design>", e.message()))
+    }
+}
+
+fn not_a_number(v: &toml::Value) -> String {
+    let kind = match v {
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::String(_) => "a string",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a section",
+        _ => "not a real number",
+    };
+    format!("is {kind} rig field; a design variable must be a real-valued (f64) rig field")
+}
+
+fn unknown_rule(msg: &str) -> String {
+    if msg.contains("unknown field") {
+        format!("is not a rig field ({})", msg.trim())
+    } else {
+        format!(
+            "is not a real-valued rig field ({}); a design variable must be an f64 field",
+            msg.trim()
+        )
+    }
+}
+
+fn lookup<'a>(table: &'a toml::Table, parts: &[&str]) -> Option<&'a toml::Value> {
+    let (last, sections) = parts.split_last()?;
+    let mut node = table;
+    for p in sections {
+        node = node.get(*p)?.as_table()?;
+    }
+    node.get(*last)
+}
+
+fn set(table: &mut toml::Table, parts: &[&str], v: f64) -> Result<(), String> {
+    let (last, sections) = parts.split_last().ok_or("empty key")?;
+    let mut node = table;
+    for p in sections {
+        node = node
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a rig section"))?;
+    }
+    node.insert(last.to_string(), toml::Value::Float(v));
+    Ok(())
+}

@@ -1,0 +1,187 @@
+//! A small bounded Levenberg-Marquardt least-squares fit (Levenberg 1944, Marquardt
+//! 1963; the damping update of Nielsen 1999), for tests and first studies until the
+//! optimiser registry of issue 11 provides its `levenberg-marquardt` method.
+//!
+//! Variables are scaled to the unit box u = (x - lo) / (hi - lo); the step solves
+//! (J^T J + mu diag(J^T J)) du = -J^T r and is projected onto the box. The Jacobian is
+//! by central differences ([`jacobian`]), its 2 p evaluations in parallel (rayon, order
+//! preserving, so the result does not depend on the thread count).
+
+use crate::problem::{Bound, CostError, Problem};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+/// A problem with a residual vector r(x); its cost is taken as sqrt(|r|^2 / n).
+pub trait LeastSquares: Problem {
+    fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError>;
+}
+
+/// Relative finite-difference step: the cube root of the machine epsilon, optimal for
+/// central differences (truncation O(h^2) against rounding O(eps / h)).
+pub fn fd_relative_step() -> f64 {
+    f64::EPSILON.cbrt()
+}
+
+/// Step for variable j at x_j: h = eps^(1/3) max(|x_j|, 1e-3 (hi - lo)).
+pub fn fd_step(x: f64, b: &Bound) -> f64 {
+    fd_relative_step() * x.abs().max(1e-3 * b.width())
+}
+
+/// Jacobian dr/dx (n x p) at `x` by central differences with [`fd_step`]; where x +- h
+/// leaves the box, the one-sided difference into the box is used.
+pub fn jacobian<P: LeastSquares + ?Sized>(p: &P, x: &[f64]) -> Result<DMatrix<f64>, CostError> {
+    let bounds = p.bounds();
+    let plan: Vec<(usize, f64, f64)> = bounds
+        .iter()
+        .enumerate()
+        .map(|(j, b)| {
+            let h = fd_step(x[j], b);
+            let (lo, hi) = match (x[j] - h >= b.lower, x[j] + h <= b.upper) {
+                (true, true) | (false, false) => (x[j] - h, x[j] + h),
+                (false, true) => (x[j], x[j] + h),
+                (true, false) => (x[j] - h, x[j]),
+            };
+            (j, lo, hi)
+        })
+        .collect();
+    let points: Vec<Vec<f64>> = plan
+        .iter()
+        .flat_map(|&(j, lo, hi)| {
+            [lo, hi].map(|v| {
+                let mut y = x.to_vec();
+                y[j] = v;
+                y
+            })
+        })
+        .collect();
+    let evals: Vec<Result<Vec<f64>, CostError>> =
+        points.par_iter().map(|y| p.residuals(y)).collect();
+    let mut cols = Vec::with_capacity(plan.len());
+    for (k, &(_, lo, hi)) in plan.iter().enumerate() {
+        let (a, b) = (evals[2 * k].clone()?, evals[2 * k + 1].clone()?);
+        let step = hi - lo;
+        cols.push(DVector::from_iterator(
+            a.len(),
+            a.iter().zip(&b).map(|(ra, rb)| (rb - ra) / step),
+        ));
+    }
+    Ok(DMatrix::from_columns(&cols))
+}
+
+/// Stopping rules and limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LmOptions {
+    pub max_iterations: usize,
+    /// Stop when every |du_j| (unit-box step) is below this.
+    pub step_tolerance: f64,
+    /// Stop when the relative decrease of |r|^2 in an accepted step is below this.
+    pub cost_tolerance: f64,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            step_tolerance: 1e-12,
+            cost_tolerance: 1e-15,
+        }
+    }
+}
+
+/// Outcome of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LmResult {
+    pub x: Vec<f64>,
+    /// sqrt(|r|^2 / n) at x.
+    pub cost: f64,
+    pub iterations: usize,
+    /// Residual evaluations (including the Jacobians').
+    pub evaluations: usize,
+    pub converged: bool,
+}
+
+fn sum_sq(r: &[f64]) -> f64 {
+    r.iter().map(|v| v * v).sum()
+}
+
+/// Minimise |r(x)|^2 over the box from `x0` (clamped into the box).
+pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
+    p: &P,
+    x0: &[f64],
+    opts: &LmOptions,
+) -> Result<LmResult, CostError> {
+    let b = p.bounds().to_vec();
+    let dim = b.len();
+    let mut x: Vec<f64> = x0
+        .iter()
+        .zip(&b)
+        .map(|(v, b)| v.clamp(b.lower, b.upper))
+        .collect();
+    let mut r = p.residuals(&x)?;
+    let mut f = sum_sq(&r);
+    let mut evaluations = 1;
+    let (mut mu, mut nu) = (1e-3, 2.0);
+    let mut converged = false;
+    let mut iterations = 0;
+    let width = DVector::from_iterator(dim, b.iter().map(Bound::width));
+    'outer: while iterations < opts.max_iterations {
+        iterations += 1;
+        let j = jacobian(p, &x)? * DMatrix::from_diagonal(&width);
+        evaluations += 2 * dim;
+        let rv = DVector::from_column_slice(&r);
+        let jtj = j.transpose() * &j;
+        let g = j.transpose() * rv;
+        loop {
+            let mut a = jtj.clone();
+            for k in 0..dim {
+                a[(k, k)] += mu * jtj[(k, k)].max(1e-300);
+            }
+            let Some(du) = a.cholesky().map(|c| c.solve(&(-&g))) else {
+                mu *= nu;
+                nu *= 2.0;
+                continue;
+            };
+            let trial: Vec<f64> = (0..dim)
+                .map(|k| (x[k] + du[k] * width[k]).clamp(b[k].lower, b[k].upper))
+                .collect();
+            let small =
+                (0..dim).all(|k| ((trial[k] - x[k]) / width[k]).abs() < opts.step_tolerance);
+            if small {
+                converged = true;
+                break 'outer;
+            }
+            evaluations += 1;
+            match p.residuals(&trial) {
+                Ok(rt) if sum_sq(&rt) < f => {
+                    let ft = sum_sq(&rt);
+                    let decrease = (f - ft) / f;
+                    x = trial;
+                    r = rt;
+                    f = ft;
+                    mu = (mu / 3.0).max(1e-12);
+                    nu = 2.0;
+                    if decrease < opts.cost_tolerance || f == 0.0 {
+                        converged = true;
+                        break 'outer;
+                    }
+                    break;
+                }
+                _ => {
+                    mu *= nu;
+                    nu *= 2.0;
+                    if mu > 1e20 {
+                        converged = true; // no decrease possible at this resolution
+                        break 'outer;
+                    }
+                }
+            }
+        }
+    }
+    Ok(LmResult {
+        cost: (f / r.len() as f64).sqrt(),
+        x,
+        iterations,
+        evaluations,
+        converged,
+    })
+}

@@ -1,0 +1,152 @@
+//! [`Identification`]: find the design vector x (any rig fields, SI) whose responses
+//! match the target, the generalisation of the paper's eq. 7:
+//!
+//! cost(x) = sqrt(1/N sum_c sum_i (w_c (y_c(t_i; x) - y_c,target(t_i)))^2),
+//!
+//! N the number of residuals over all columns, w_c the column weight (1 for a single
+//! response, so that one `w_mid` column is eq. 7 in metres, bit for bit the value of
+//! [`crate::problem::LengthIdentification`]; 1 / RMS(target_c) by default for several
+//! responses in different units). Masses and inertias follow the lengths (paper sec.
+//! III.A) through [`crate::mechanism::Mechanism::from_rig`].
+
+use super::design::{Design, RigTemplate};
+use super::target::{self, Target};
+use super::{invalid, IdentifyError, LeastSquares};
+use crate::problem::{Bound, CostError, Problem};
+use crate::rig::Rig;
+
+/// A general identification problem over `designs`.
+#[derive(Debug, Clone)]
+pub struct Identification {
+    template: RigTemplate,
+    designs: Vec<Design>,
+    keys: Vec<Vec<String>>,
+    bounds: Vec<Bound>,
+    target: Target,
+    weights: Vec<f64>,
+    times: Vec<f64>,
+}
+
+impl Identification {
+    /// `base` validated; `target` on `base`'s sample times; `weights` one per target
+    /// column (default: 1 for one column, 1 / RMS of the target column for several).
+    pub fn new(
+        base: &Rig,
+        designs: Vec<Design>,
+        target: Target,
+        weights: Option<Vec<f64>>,
+    ) -> Result<Self, IdentifyError> {
+        let template = RigTemplate::new(base)?;
+        for (i, d) in designs.iter().enumerate() {
+            template.resolve(&format!("design[{i}].key"), &d.key)?;
+        }
+        target::check_columns(base, &target.columns)?;
+        let times = crate::mechanism::Simulator::new(base).times;
+        if target.values.iter().any(|v| v.len() != times.len()) {
+            return Err(invalid(
+                "target",
+                format!("{} samples", target.len()),
+                &format!("must have one value per rig sample time ({})", times.len()),
+            ));
+        }
+        let weights = match weights {
+            Some(w) => w,
+            None if target.columns.len() == 1 => vec![1.0],
+            None => target.values.iter().map(|v| 1.0 / target::rms(v)).collect(),
+        };
+        if let Some((c, w)) = target
+            .columns
+            .iter()
+            .zip(&weights)
+            .find(|(_, w)| !w.is_finite() || **w <= 0.0)
+        {
+            return Err(invalid(
+                "target.weights",
+                w,
+                &format!("the weight of column {c} must be positive and finite (a column with zero RMS needs an explicit weight)"),
+            ));
+        }
+        Ok(Self {
+            keys: target::key_parts(&designs),
+            bounds: designs.iter().map(|d| d.bound).collect(),
+            template,
+            designs,
+            target,
+            weights,
+            times,
+        })
+    }
+
+    /// Target made by the engine at `reference` (one value per design), no noise.
+    pub fn simulated(
+        base: &Rig,
+        designs: Vec<Design>,
+        reference: &[f64],
+        columns: &[String],
+    ) -> Result<Self, IdentifyError> {
+        let template = RigTemplate::new(base)?;
+        target::check_columns(base, columns)?;
+        let tgt = Target::simulated(&template, &designs, reference, columns)?;
+        Self::new(base, designs, tgt, None)
+    }
+
+    pub fn designs(&self) -> &[Design] {
+        &self.designs
+    }
+    pub fn target(&self) -> &Target {
+        &self.target
+    }
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+    /// Sample times (s).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The base rig with the design values `x`, validated.
+    pub fn rig_for(&self, x: &[f64]) -> Result<Rig, IdentifyError> {
+        self.template.rig_with(&self.keys, x)
+    }
+
+    /// Responses of design `x`, one series per target column.
+    pub fn response(&self, x: &[f64]) -> Result<Vec<Vec<f64>>, CostError> {
+        let rig = self
+            .rig_for(x)
+            .map_err(|e| CostError::Infeasible(e.to_string()))?;
+        target::responses(&rig, &self.target.columns).map_err(CostError::Failed)
+    }
+
+    /// Weighted residuals w_c (y_c(x) - target_c), column after column.
+    pub fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
+        let y = self.response(x)?;
+        let mut r = Vec::with_capacity(self.target.len() * y.len());
+        for ((yc, tc), &w) in y.iter().zip(&self.target.values).zip(&self.weights) {
+            r.extend(yc.iter().zip(tc).map(|(a, b)| w * (a - b)));
+        }
+        Ok(r)
+    }
+}
+
+/// sqrt(sum r_i^2 / n): eq. 7 on the residuals, summed in order as
+/// [`crate::problem::rms_error`] does.
+pub fn rms_of(r: &[f64]) -> f64 {
+    let sum: f64 = r.iter().map(|d| d * d).sum();
+    (sum / r.len() as f64).sqrt()
+}
+
+impl Problem for Identification {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+
+    fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
+        Ok(rms_of(&self.residuals(x)?))
+    }
+}
+
+impl LeastSquares for Identification {
+    fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
+        Identification::residuals(self, x)
+    }
+}

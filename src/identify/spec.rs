@@ -1,0 +1,317 @@
+//! The `[[design]]` and `[target]` tables of an experiment file (issue 12, items 1-2),
+//! their static checks ([`validate`], called from `Experiment::validate`) and the
+//! construction of an [`Identification`] from a loaded experiment ([`build`]).
+//!
+//! ```toml
+//! [[design]]
+//! key = "rod.youngs_modulus"      # any real-valued rig field by its --set name
+//! bounds = [1.5e11, 2.5e11]       # SI
+//! reference = 2.0e11              # optional: the true value
+//! display_unit = "GPa"            # optional, with display_scale = 1e-9
+//! display_scale = 1e-9
+//!
+//! [target]
+//! kind = "csv"                    # or "simulated" (default): the rig at the references
+//! path = "peer.csv"               # relative to the experiment file
+//! time_column = "t"               # default t
+//! column = "w_mid"                # default w_mid; or columns = ["w_mid", "dx"]
+//! weights = [1.0]                 # optional; default 1 for one response, 1/RMS each else
+//! [target.noise]
+//! snr_db = 30.0                   # or sigma_m (>= 0, in the columns' SI unit)
+//! seed = 7
+//! ```
+
+use super::design::{Design, RigTemplate};
+use super::target::{self, Target};
+use super::{invalid, Identification, IdentifyError};
+use crate::experiment::{Experiment, LoadedExperiment};
+use crate::rig::Rig;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// One `[[design]]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSpec {
+    /// Dotted rig key (`crank.length`, `rod.youngs_modulus`, ...).
+    pub key: String,
+    /// Search interval [lo, hi] in SI units.
+    pub bounds: [f64; 2],
+    /// True value (SI), needed for a simulated target (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<f64>,
+    /// Unit shown in reports (default: the SI unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub display_unit: Option<String>,
+    /// Factor from SI to `display_unit` (default: 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub display_scale: Option<f64>,
+}
+
+/// Where the target comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum TargetKind {
+    /// The rig simulated at the designs' reference values (the paper's target).
+    #[default]
+    Simulated,
+    /// Columns of a CSV file whose times are the rig's sample times.
+    Csv,
+}
+
+/// `[target.noise]`: seeded Gaussian noise added once to the target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Standard deviation in the columns' SI unit (m for w_mid), >= 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_m: Option<f64>,
+    /// Signal-to-noise ratio in dB: sigma = RMS(column) 10^(-snr_db / 20), per column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snr_db: Option<f64>,
+    /// Seed of the noise stream.
+    pub seed: u64,
+}
+
+fn default_time_column() -> String {
+    "t".into()
+}
+fn is_default_time_column(s: &String) -> bool {
+    s == "t"
+}
+
+/// The `[target]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    #[serde(default)]
+    pub kind: TargetKind,
+    /// CSV file, relative to the experiment file (kind = "csv" only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathBuf>,
+    /// Time column of the CSV (default: t).
+    #[serde(
+        default = "default_time_column",
+        skip_serializing_if = "is_default_time_column"
+    )]
+    pub time_column: String,
+    /// One response column (default: w_mid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
+    /// Several response columns (instead of `column`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub columns: Vec<String>,
+    /// Residual weight per response (default: 1 for one response, 1 / RMS(target) each
+    /// for several).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub weights: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseSpec>,
+}
+
+impl Default for TargetSpec {
+    fn default() -> Self {
+        Self {
+            kind: TargetKind::Simulated,
+            path: None,
+            time_column: default_time_column(),
+            column: None,
+            columns: Vec::new(),
+            weights: Vec::new(),
+            noise: None,
+        }
+    }
+}
+
+impl TargetSpec {
+    /// The response column names, in order.
+    pub fn response_columns(&self) -> Vec<String> {
+        match (&self.column, self.columns.is_empty()) {
+            (_, false) => self.columns.clone(),
+            (Some(c), true) => vec![c.clone()],
+            (None, true) => vec!["w_mid".into()],
+        }
+    }
+}
+
+/// Static checks of the design and target tables (no rig needed).
+pub fn validate(design: &[DesignSpec], target: Option<&TargetSpec>) -> Result<(), IdentifyError> {
+    for (i, d) in design.iter().enumerate() {
+        validate_design(i, d)?;
+        if let Some(j) = design[..i].iter().position(|o| o.key == d.key) {
+            return Err(invalid(
+                &format!("design[{i}].key"),
+                &d.key,
+                &format!("is already design[{j}]; each key may appear once"),
+            ));
+        }
+    }
+    if let Some(t) = target {
+        validate_target(t)?;
+        if t.kind == TargetKind::Simulated {
+            if let Some(i) = design.iter().position(|d| d.reference.is_none()) {
+                return Err(invalid(
+                    &format!("design[{i}].reference"),
+                    "none",
+                    "is needed for target.kind = \"simulated\" (the target is the rig at the references)",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_design(i: usize, d: &DesignSpec) -> Result<(), IdentifyError> {
+    let [lo, hi] = d.bounds;
+    let field = format!("design[{i}].bounds ({})", d.key);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(invalid(&field, format!("[{lo}, {hi}]"), "must be finite"));
+    }
+    if lo >= hi {
+        return Err(invalid(
+            &field,
+            format!("[{lo}, {hi}]"),
+            "the lower bound must be smaller than the upper bound",
+        ));
+    }
+    if let Some(r) = d.reference {
+        if !(lo..=hi).contains(&r) {
+            return Err(invalid(
+                &format!("design[{i}].reference ({})", d.key),
+                r,
+                &format!("must lie within bounds = [{lo}, {hi}]"),
+            ));
+        }
+    }
+    if let Some(s) = d.display_scale {
+        if !s.is_finite() || s <= 0.0 {
+            return Err(invalid(
+                &format!("design[{i}].display_scale ({})", d.key),
+                s,
+                "must be positive and finite",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
+    match (t.kind, &t.path) {
+        (TargetKind::Csv, None) => {
+            return Err(invalid(
+                "target.path",
+                "none",
+                "is needed for kind = \"csv\"",
+            ))
+        }
+        (TargetKind::Simulated, Some(p)) => {
+            return Err(invalid(
+                "target.path",
+                p.display(),
+                "is only read for kind = \"csv\"",
+            ))
+        }
+        _ => {}
+    }
+    if t.column.is_some() && !t.columns.is_empty() {
+        return Err(invalid(
+            "target.columns",
+            format!("{:?}", t.columns),
+            "give either column or columns, not both",
+        ));
+    }
+    let n = t.response_columns().len();
+    if !t.weights.is_empty() && t.weights.len() != n {
+        return Err(invalid(
+            "target.weights",
+            format!("{:?}", t.weights),
+            &format!("must have one weight per response column ({n})"),
+        ));
+    }
+    if let Some(w) = t.weights.iter().find(|w| !w.is_finite() || **w <= 0.0) {
+        return Err(invalid(
+            "target.weights",
+            w,
+            "every weight must be positive and finite",
+        ));
+    }
+    if let Some(noise) = &t.noise {
+        validate_noise(noise)?;
+    }
+    Ok(())
+}
+
+fn validate_noise(n: &NoiseSpec) -> Result<(), IdentifyError> {
+    match (n.sigma_m, n.snr_db) {
+        (Some(_), Some(_)) | (None, None) => Err(invalid(
+            "target.noise",
+            format!("sigma_m = {:?}, snr_db = {:?}", n.sigma_m, n.snr_db),
+            "give exactly one of sigma_m and snr_db",
+        )),
+        (Some(s), None) if !s.is_finite() || s < 0.0 => Err(invalid(
+            "target.noise.sigma_m",
+            s,
+            "must be zero or positive and finite",
+        )),
+        (None, Some(db)) if !db.is_finite() => {
+            Err(invalid("target.noise.snr_db", db, "must be finite"))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The resolved design of an experiment: its `[[design]]` tables or, when there are
+/// none, the paper's (l1, l2) from `bounds_mm` and `reference_mm`.
+pub fn designs(exp: &Experiment) -> Vec<Design> {
+    if exp.design.is_empty() {
+        return Design::paper_lengths(exp.bounds(), exp.reference());
+    }
+    exp.design
+        .iter()
+        .map(|d| Design {
+            key: d.key.clone(),
+            bound: crate::problem::Bound::new(d.bounds[0], d.bounds[1]),
+            reference: d.reference,
+            display_unit: d.display_unit.clone(),
+            display_scale: d.display_scale.unwrap_or(1.0),
+        })
+        .collect()
+}
+
+/// Load the experiment's rig, resolve its design keys, read or simulate the target, add
+/// the noise and build the identification problem. Nothing is written.
+pub fn build(exp: &LoadedExperiment) -> Result<(Rig, Identification), IdentifyError> {
+    let e = &exp.experiment;
+    let rig = Rig::load(&exp.rig_path(), &e.rig_set)?;
+    let designs = designs(e);
+    let template = RigTemplate::new(&rig)?;
+    for (i, d) in designs.iter().enumerate() {
+        template.resolve(&format!("design[{i}].key"), &d.key)?;
+    }
+    let spec = e.target.clone().unwrap_or_default();
+    validate(&e.design, Some(&spec))?;
+    let columns = spec.response_columns();
+    target::check_columns(&rig, &columns)?;
+    let mut tgt = match spec.kind {
+        TargetKind::Simulated => {
+            let reference: Vec<f64> = designs.iter().map(|d| d.reference.unwrap()).collect();
+            Target::simulated(&template, &designs, &reference, &columns)?
+        }
+        TargetKind::Csv => {
+            let rel = spec.path.as_ref().expect("validated: csv has a path");
+            let path = exp
+                .path
+                .parent()
+                .unwrap_or(std::path::Path::new("."))
+                .join(rel);
+            let times = crate::mechanism::Simulator::new(&rig).times;
+            Target::from_csv(&path, &spec.time_column, &columns, &times)?
+        }
+    };
+    if let Some(noise) = &spec.noise {
+        tgt.add_noise(noise);
+    }
+    let weights = (!spec.weights.is_empty()).then(|| spec.weights.clone());
+    let problem = Identification::new(&rig, designs, tgt, weights)?;
+    Ok((rig, problem))
+}

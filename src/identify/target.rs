@@ -1,0 +1,265 @@
+//! Target series of an identification: the rig simulated at the reference values or
+//! columns of a CSV file on the rig's sample times, with optional seeded Gaussian noise.
+//!
+//! Response columns are any output column of `flexcrank simulate`
+//! ([`crate::io::trajectory_header`]). Noise: a ChaCha8 stream (`rand_chacha`, pinned)
+//! keyed by the noise seed expanded with SplitMix64 ([`crate::ga::rng::key_from_seed`]),
+//! stream id [`NOISE_STREAM`], uniforms from `rand`'s `random::<f64>()` and normal deviates
+//! by Marsaglia's polar method (hand-written; Marsaglia and Bray 1964), drawn column by
+//! column, sample by sample. Same seed, same bits (on one platform: `ln` is libm's).
+
+use super::design::{Design, RigTemplate};
+use super::{invalid, IdentifyError, NoiseSpec};
+use crate::io::trajectory_header;
+use crate::mechanism::{Simulator, Trajectory};
+use crate::rig::Rig;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+/// Stream id of the target noise ("NOISE" in ASCII); GA streams carry a purpose byte
+/// 1..=4 in bits 56..64 (`ga::rng`), this one 0, so they never coincide for one key.
+pub const NOISE_STREAM: u64 = 0x004E_4F49_5345;
+
+/// Tolerance on CSV times against the rig's sample times (s), issue 12.
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Target values per response column on the rig's sample times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub columns: Vec<String>,
+    /// `values[c][i]`: column c at sample i (SI).
+    pub values: Vec<Vec<f64>>,
+    /// Noise standard deviation added per column (0 without noise).
+    pub noise_sigma: Vec<f64>,
+}
+
+/// Every name must be an output column of `flexcrank simulate` for this rig (not `t`).
+pub fn check_columns(rig: &Rig, columns: &[String]) -> Result<(), IdentifyError> {
+    let header = trajectory_header(rig);
+    for c in columns {
+        if c == "t" || !header.contains(c) {
+            return Err(invalid(
+                "target.column",
+                c,
+                &format!(
+                    "must be an output column of flexcrank simulate: {}",
+                    header[1..].join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Values of the named columns of a trajectory, in the layout of
+/// [`crate::io::trajectory_csv`] (checked against it by a test).
+pub fn trajectory_columns(rig: &Rig, traj: &Trajectory, columns: &[String]) -> Vec<Vec<f64>> {
+    let header = trajectory_header(rig);
+    let index: Vec<usize> = columns
+        .iter()
+        .map(|c| header.iter().position(|h| h == c).expect("checked column"))
+        .collect();
+    let mut out = vec![Vec::with_capacity(traj.samples.len()); columns.len()];
+    let mut row = Vec::with_capacity(header.len());
+    for s in &traj.samples {
+        row.clear();
+        row.extend_from_slice(&[s.t, s.p[0], s.p[1], s.p[2], s.w_mid]);
+        row.extend_from_slice(&s.p[3..]);
+        row.extend_from_slice(&s.v);
+        row.extend_from_slice(&s.lambda);
+        row.extend_from_slice(&s.slider_pin_force());
+        row.push(s.drive_torque());
+        for (o, &k) in out.iter_mut().zip(&index) {
+            o.push(row[k]);
+        }
+    }
+    out
+}
+
+/// Responses of a validated rig. `w_mid` alone takes the simulator's fast path (the
+/// one the paper problem uses), anything else the full trajectory.
+pub fn responses(rig: &Rig, columns: &[String]) -> Result<Vec<Vec<f64>>, String> {
+    let sim = Simulator::new(rig);
+    if columns.len() == 1 && columns[0] == "w_mid" {
+        return sim
+            .response()
+            .map(|r| vec![r.w_mid])
+            .map_err(|e| e.to_string());
+    }
+    let traj = sim.run().map_err(|e| e.to_string())?;
+    Ok(trajectory_columns(rig, &traj, columns))
+}
+
+impl Target {
+    /// The rig at `reference` (one value per design), simulated.
+    pub fn simulated(
+        template: &RigTemplate,
+        designs: &[Design],
+        reference: &[f64],
+        columns: &[String],
+    ) -> Result<Self, IdentifyError> {
+        let keys = key_parts(designs);
+        let rig = template.rig_with(&keys, reference)?;
+        let values = responses(&rig, columns).map_err(|e| {
+            invalid(
+                "design.reference",
+                format!("{reference:?}"),
+                &format!("the reference design must simulate: {e}"),
+            )
+        })?;
+        Ok(Self {
+            columns: columns.to_vec(),
+            noise_sigma: vec![0.0; columns.len()],
+            values,
+        })
+    }
+
+    /// Columns of a CSV file; its `time_column` must equal `times` within
+    /// [`TIME_TOLERANCE`], row for row.
+    pub fn from_csv(
+        path: &Path,
+        time_column: &str,
+        columns: &[String],
+        times: &[f64],
+    ) -> Result<Self, IdentifyError> {
+        let shown = path.display().to_string();
+        let mut reader = csv::Reader::from_path(path)
+            .map_err(|e| invalid("target.path", &shown, &format!("cannot be read: {e}")))?;
+        let header = reader
+            .headers()
+            .map_err(|e| invalid("target.path", &shown, &format!("has no header: {e}")))?
+            .clone();
+        let find = |name: &str, field: &str| {
+            header
+                .iter()
+                .position(|h| h.trim() == name)
+                .ok_or_else(|| invalid(field, name, &format!("is not a column of {shown}")))
+        };
+        let t_index = find(time_column, "target.time_column")?;
+        let index: Vec<usize> = columns
+            .iter()
+            .map(|c| find(c, "target.column"))
+            .collect::<Result<_, _>>()?;
+        let mut values = vec![Vec::with_capacity(times.len()); columns.len()];
+        let mut rows = 0usize;
+        for (i, rec) in reader.records().enumerate() {
+            let rec =
+                rec.map_err(|e| invalid("target.path", &shown, &format!("cannot be read: {e}")))?;
+            let row = i + 2; // 1-based, after the header line
+            let get = |k: usize, name: &str| -> Result<f64, IdentifyError> {
+                let text = rec.get(k).unwrap_or("").trim();
+                let v: f64 = text.parse().map_err(|_| {
+                    invalid(
+                        &format!("{shown} line {row}, column {name}"),
+                        text,
+                        "must be a number",
+                    )
+                })?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(invalid(
+                        &format!("{shown} line {row}, column {name}"),
+                        v,
+                        "must be finite (no NaN)",
+                    ))
+                }
+            };
+            let t = get(t_index, time_column)?;
+            if let Some(&expected) = times.get(i) {
+                if (t - expected).abs() > TIME_TOLERANCE {
+                    return Err(invalid(
+                        &format!("{shown} line {row}, column {time_column}"),
+                        t,
+                        &format!("must equal the rig's sample time {expected} s within {TIME_TOLERANCE} s"),
+                    ));
+                }
+            }
+            for ((v, &k), name) in values.iter_mut().zip(&index).zip(columns) {
+                v.push(get(k, name)?);
+            }
+            rows += 1;
+        }
+        if rows != times.len() {
+            return Err(invalid(
+                "target.path",
+                &shown,
+                &format!(
+                    "has {rows} data rows; the rig has {} sample times (simulation.samples)",
+                    times.len()
+                ),
+            ));
+        }
+        Ok(Self {
+            columns: columns.to_vec(),
+            noise_sigma: vec![0.0; columns.len()],
+            values,
+        })
+    }
+
+    /// Add seeded Gaussian noise once: sigma_m to every column, or per column
+    /// sigma = RMS(column) 10^(-snr_db / 20).
+    pub fn add_noise(&mut self, noise: &NoiseSpec) {
+        let mut rng = ChaCha8Rng::from_seed(crate::ga::rng::key_from_seed(noise.seed));
+        rng.set_stream(NOISE_STREAM);
+        let mut normal = PolarNormal::default();
+        for (col, sigma_out) in self.values.iter_mut().zip(&mut self.noise_sigma) {
+            let sigma = match (noise.sigma_m, noise.snr_db) {
+                (Some(s), _) => s,
+                (None, Some(db)) => rms(col) * 10f64.powf(-db / 20.0),
+                (None, None) => 0.0,
+            };
+            for v in col.iter_mut() {
+                *v += sigma * normal.draw(&mut rng);
+            }
+            *sigma_out = sigma;
+        }
+    }
+
+    /// Number of samples per column.
+    pub fn len(&self) -> usize {
+        self.values.first().map_or(0, Vec::len)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Root mean square of a series.
+pub fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// The dotted keys of the designs, split once.
+pub fn key_parts(designs: &[Design]) -> Vec<Vec<String>> {
+    designs
+        .iter()
+        .map(|d| d.key.split('.').map(str::to_string).collect())
+        .collect()
+}
+
+/// Marsaglia's polar method: pairs of standard normal deviates from uniforms in (-1, 1).
+#[derive(Debug, Default)]
+pub struct PolarNormal {
+    spare: Option<f64>,
+}
+
+impl PolarNormal {
+    pub fn draw(&mut self, rng: &mut ChaCha8Rng) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        loop {
+            let u = 2.0 * rng.random::<f64>() - 1.0;
+            let v = 2.0 * rng.random::<f64>() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(v * f);
+                return u * f;
+            }
+        }
+    }
+}

@@ -1,0 +1,238 @@
+//! Issue 12: identification as a user runs it (design variables as data, targets,
+//! least squares, uncertainty). The paper problem (l1, l2) is the special case, bit for bit.
+mod common;
+#[allow(unused_imports)]
+use flexcrank::identify::lsq;
+use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
+use flexcrank::identify::{uncertainty, Design, Identification, Target};
+use flexcrank::problem::{Bound, LengthIdentification, Problem};
+
+fn paper_bounds() -> [Bound; 2] {
+    [Bound::new(0.045, 0.055), Bound::new(0.345, 0.355)]
+}
+
+fn w_mid() -> Vec<String> {
+    vec!["w_mid".to_string()]
+}
+
+#[test]
+fn paper_problem_is_the_special_case_bit_for_bit() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let reference = [0.050, 0.350];
+    let old = LengthIdentification::new(rig.clone(), paper_bounds(), reference).unwrap();
+    let designs = Design::paper_lengths(paper_bounds(), reference);
+    let new = Identification::simulated(&rig, designs, &reference, &w_mid()).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(old.target()), bits(&new.target().values[0]));
+    assert_eq!(old.times(), new.times());
+    for x in [
+        [0.050, 0.350],
+        [0.0458, 0.3544],
+        [0.0541, 0.3456],
+        [0.0485, 0.3519],
+    ] {
+        assert_eq!(
+            bits(&old.response(&x).unwrap()),
+            bits(&new.response(&x).unwrap()[0])
+        );
+        assert_eq!(
+            old.cost(&x).unwrap().to_bits(),
+            new.cost(&x).unwrap().to_bits(),
+            "cost at {x:?}"
+        );
+    }
+    // Infeasible designs are infeasible in both.
+    assert!(old.cost(&[0.36, 0.35]).is_err() && new.cost(&[0.36, 0.35]).is_err());
+}
+
+fn relative_errors(x: &[f64], truth: &[f64]) -> Vec<f64> {
+    x.iter()
+        .zip(truth)
+        .map(|(a, b)| ((a - b) / b).abs())
+        .collect()
+}
+
+#[test]
+fn least_squares_recovers_two_lengths() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let truth = [0.050, 0.350];
+    let p = Identification::simulated(
+        &rig,
+        Design::paper_lengths(paper_bounds(), truth),
+        &truth,
+        &w_mid(),
+    )
+    .unwrap();
+    for start in [[0.0458, 0.3544], [0.0541, 0.3456]] {
+        let fit = levenberg_marquardt(&p, &start, &LmOptions::default()).unwrap();
+        let rel = relative_errors(&fit.x, &truth);
+        assert!(
+            rel.iter().all(|e| *e < 1e-6),
+            "from {start:?}: {fit:?}, {rel:?}"
+        );
+    }
+}
+
+fn three_designs(third: &str, bound: [f64; 2], reference: f64) -> Vec<Design> {
+    let mut d = Design::paper_lengths(paper_bounds(), [0.050, 0.350]);
+    d.push(Design {
+        key: third.into(),
+        bound: Bound::new(bound[0], bound[1]),
+        reference: Some(reference),
+        display_unit: None,
+        display_scale: 1.0,
+    });
+    d
+}
+
+#[test]
+fn least_squares_recovers_three_parameters() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let truth = [0.050, 0.350, 2.0e11];
+    let designs = three_designs("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11);
+    let p = Identification::simulated(&rig, designs, &truth, &w_mid()).unwrap();
+    let fit = levenberg_marquardt(&p, &[0.0485, 0.3519, 1.8e11], &LmOptions::default()).unwrap();
+    let rel = relative_errors(&fit.x, &truth);
+    assert!(rel.iter().all(|e| *e < 1e-6), "{fit:?}, {rel:?}");
+}
+
+/// y = a + b t_i on 15 points with seeded Gaussian noise: linear in the parameters.
+struct Line {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    bounds: [Bound; 2],
+}
+
+impl Problem for Line {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+    fn cost(&self, x: &[f64]) -> Result<f64, flexcrank::problem::CostError> {
+        let r = lsq::LeastSquares::residuals(self, x)?;
+        Ok(flexcrank::identify::problem::rms_of(&r))
+    }
+}
+
+impl lsq::LeastSquares for Line {
+    fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, flexcrank::problem::CostError> {
+        Ok(self
+            .t
+            .iter()
+            .zip(&self.y)
+            .map(|(t, y)| x[0] + x[1] * t - y)
+            .collect())
+    }
+}
+
+#[test]
+fn intervals_cover_the_truth_near_95_percent_on_a_linear_problem() {
+    use flexcrank::identify::NoiseSpec;
+    let truth = [1.0, 2.0];
+    let t: Vec<f64> = (0..15).map(|i| i as f64 / 14.0).collect();
+    let clean: Vec<f64> = t.iter().map(|t| truth[0] + truth[1] * t).collect();
+    let designs: Vec<Design> = ["a", "b"]
+        .iter()
+        .zip(truth)
+        .map(|(k, r)| Design {
+            key: k.to_string(),
+            bound: Bound::new(-10.0, 10.0),
+            reference: Some(r),
+            display_unit: None,
+            display_scale: 1.0,
+        })
+        .collect();
+    let mut covered = [0usize; 2];
+    let seeds = 400;
+    for seed in 0..seeds {
+        let mut target = Target {
+            columns: w_mid(),
+            values: vec![clean.clone()],
+            noise_sigma: vec![0.0],
+        };
+        target.add_noise(&NoiseSpec {
+            sigma_m: Some(0.3),
+            snr_db: None,
+            seed,
+        });
+        let line = Line {
+            t: t.clone(),
+            y: target.values[0].clone(),
+            bounds: [Bound::new(-10.0, 10.0); 2],
+        };
+        let fit = levenberg_marquardt(&line, &[0.0, 0.0], &LmOptions::default()).unwrap();
+        let u = uncertainty::at_optimum(&line, &designs, &fit.x).unwrap();
+        assert_eq!(u.dof, 13);
+        for (k, p) in u.parameters.iter().enumerate() {
+            let [lo, hi] = p.ci95.unwrap();
+            covered[k] += usize::from(lo <= truth[k] && truth[k] <= hi);
+        }
+    }
+    for (k, c) in covered.iter().enumerate() {
+        let rate = *c as f64 / seeds as f64;
+        assert!(
+            (0.90..=0.99).contains(&rate),
+            "parameter {k}: coverage {rate}"
+        );
+    }
+}
+
+#[test]
+fn noise_is_seeded_and_reproducible() {
+    use flexcrank::identify::NoiseSpec;
+    let clean = Target {
+        columns: w_mid(),
+        values: vec![vec![1e-3; 2000]],
+        noise_sigma: vec![0.0],
+    };
+    let noisy = |seed, snr_db| {
+        let mut t = clean.clone();
+        t.add_noise(&NoiseSpec {
+            sigma_m: None,
+            snr_db: Some(snr_db),
+            seed,
+        });
+        t
+    };
+    let (a, b, c) = (noisy(7, 20.0), noisy(7, 20.0), noisy(8, 20.0));
+    let bits = |t: &Target| t.values[0].iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+    assert_ne!(bits(&a), bits(&c));
+    // SNR 20 dB on a constant 1e-3 m signal: sigma = 1e-4 m.
+    // (relative 1e-12: the RMS sums 2000 squares in floating point)
+    assert!(
+        (a.noise_sigma[0] / 1e-4 - 1.0).abs() < 1e-12,
+        "{}",
+        a.noise_sigma[0]
+    );
+    let n = a.len() as f64;
+    let mean = a.values[0].iter().map(|v| v - 1e-3).sum::<f64>() / n;
+    let sd = (a.values[0]
+        .iter()
+        .map(|v| (v - 1e-3 - mean).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    assert!(mean.abs() < 4.0 * 1e-4 / n.sqrt(), "mean {mean}");
+    assert!((sd / 1e-4 - 1.0).abs() < 0.05, "sd {sd}");
+}
+
+#[test]
+fn trajectory_columns_follow_the_simulate_csv() {
+    let rig = common::rig(
+        "paper-rig.toml",
+        &["simulation.samples=11", "simulation.t_end=0.01"],
+    );
+    let traj = flexcrank::mechanism::simulate(&rig).unwrap();
+    let header = flexcrank::io::trajectory_header(&rig);
+    let names: Vec<String> = header[1..].to_vec();
+    let cols = flexcrank::identify::target::trajectory_columns(&rig, &traj, &names);
+    let bytes = flexcrank::io::trajectory_csv(&rig, &traj);
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
+    for (i, rec) in reader.records().enumerate() {
+        let rec = rec.unwrap();
+        for (c, col) in cols.iter().enumerate() {
+            let v: f64 = rec[c + 1].parse().unwrap();
+            assert_eq!(v.to_bits(), col[i].to_bits(), "row {i} column {}", names[c]);
+        }
+    }
+}
