@@ -172,7 +172,7 @@ impl Target {
                     return Err(invalid(
                         &format!("{shown} line {row}, column {time_column}"),
                         t,
-                        &format!("must equal the rig's sample time {expected} s within {TIME_TOLERANCE} s"),
+                        &format!("must equal the rig's sample time {expected} s within {TIME_TOLERANCE:e} s"),
                     ));
                 }
             }
