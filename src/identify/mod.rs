@@ -18,6 +18,7 @@
 pub mod design;
 pub mod lsq;
 pub mod problem;
+pub mod run;
 pub mod spec;
 pub mod stats;
 pub mod target;
@@ -26,6 +27,7 @@ pub mod uncertainty;
 pub use design::Design;
 pub use lsq::{LeastSquares, LmOptions, LmResult};
 pub use problem::Identification;
+pub use run::IdentifySummary;
 pub use spec::{DesignSpec, NoiseSpec, TargetKind, TargetSpec};
 pub use target::Target;
 pub use uncertainty::{ParameterEstimate, Profile, Uncertainty};

@@ -1,0 +1,111 @@
+//! Issue 12: the example experiments under `experiments/identify/` load, build and fit
+//! with the test least-squares fit; a snapshot of one summary (noise, 30 dB).
+mod common;
+use common::sig;
+use flexcrank::experiment::LoadedExperiment;
+use flexcrank::identify::lsq::LmOptions;
+use flexcrank::identify::{run, IdentifySummary};
+use std::path::PathBuf;
+
+fn example(name: &str) -> LoadedExperiment {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/identify")
+        .join(format!("{name}.toml"));
+    LoadedExperiment::load(&path, &[]).unwrap()
+}
+
+fn summary(name: &str) -> IdentifySummary {
+    run::run(&example(name), &LmOptions::default(), 11).unwrap()
+}
+
+#[test]
+fn noise_free_examples_recover_their_references() {
+    for name in ["paper-lengths", "lengths-youngs", "lengths-mass-ratio"] {
+        let s = summary(name);
+        assert!(s.converged, "{name}");
+        for p in &s.uncertainty.parameters {
+            let r = p.reference.unwrap();
+            assert!(
+                (p.value / r - 1.0).abs() < 1e-6,
+                "{name}: {} = {} vs {r}",
+                p.key,
+                p.value
+            );
+        }
+        assert_eq!(s.profiles.len(), s.uncertainty.parameters.len());
+        // The profile's smallest cost is at the optimum (noise-free: about 0).
+        for prof in &s.profiles {
+            let best = prof
+                .cost
+                .iter()
+                .flatten()
+                .fold(f64::INFINITY, |a, &b| a.min(b));
+            assert!(
+                best <= s.uncertainty.cost * (1.0 + 1e-9) + 1e-15,
+                "{name} {}",
+                prof.key
+            );
+        }
+    }
+}
+
+#[test]
+fn peer_example_shows_a_model_form_bias_below_a_millimetre() {
+    let s = summary("peer-omega300");
+    assert!(s.converged);
+    let p = &s.uncertainty.parameters;
+    // Measured (notes): l1 = 50.0076 mm, l2 = 349.9974 mm with nonlinear stiffening and 4 modes.
+    assert!(
+        (p[0].value - 0.050).abs() < 1e-4 && (p[1].value - 0.350).abs() < 1e-4,
+        "{p:?}"
+    );
+    assert!(s.uncertainty.cost > 0.0);
+}
+
+#[test]
+fn two_responses_example_fits_both_columns() {
+    let s = summary("two-responses");
+    assert_eq!(s.columns, ["w_mid", "dx"]);
+    assert_eq!(s.weights.len(), 2);
+    assert!(s.noise_sigma.iter().all(|v| *v > 0.0));
+    for p in &s.uncertainty.parameters {
+        let [lo, hi] = p.ci95.unwrap();
+        assert!(lo < p.value && p.value < hi);
+    }
+}
+
+#[test]
+fn summary_snapshot_lengths_30db() {
+    let s = summary("lengths-30db");
+    let json = serde_json::to_value(&s).unwrap();
+    for key in ["parameters", "correlation", "condition_number"] {
+        assert!(json.get(key).is_some(), "summary lacks {key}");
+    }
+    let u = &s.uncertainty;
+    let mut text = format!(
+        "method: {}\nconverged: {}\niterations: {}\nevaluations: {}\ncost_m: {}\nnoise_sigma_m: {}\ndof: {}\nt_quantile: {}\ncondition_number: {}\ncorrelation_l1_l2: {}\n",
+        s.method,
+        s.converged,
+        s.iterations,
+        s.evaluations,
+        sig(u.cost, 4),
+        sig(s.noise_sigma[0], 4),
+        u.dof,
+        sig(u.t_quantile, 6),
+        sig(u.condition_number.unwrap(), 4),
+        sig(u.correlation[0][1], 4),
+    );
+    for p in &u.parameters {
+        let [lo, hi] = p.ci95.unwrap();
+        text.push_str(&format!(
+            "{}: value {} std_error {} ci95 [{}, {}] reference {}\n",
+            p.key,
+            sig(p.value, 6),
+            sig(p.std_error.unwrap(), 3),
+            sig(lo, 6),
+            sig(hi, 6),
+            sig(p.reference.unwrap(), 6),
+        ));
+    }
+    golden!("identify_lengths_30db_summary", text);
+}

@@ -1,0 +1,180 @@
+//! Issue 12, first-look studies (run by hand, they print markdown tables):
+//! `cargo test --release --test identify_studies -- --ignored --nocapture`.
+//! The numbers go to the issue's notes; the report layer turns them into REPORT.md later.
+mod common;
+use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
+use flexcrank::identify::{uncertainty, Design, Identification, NoiseSpec, Target};
+use flexcrank::problem::Bound;
+
+fn paper_designs() -> Vec<Design> {
+    Design::paper_lengths(
+        [Bound::new(0.045, 0.055), Bound::new(0.345, 0.355)],
+        [0.050, 0.350],
+    )
+}
+
+fn fmt_ci(p: &flexcrank::identify::ParameterEstimate) -> (String, bool) {
+    match (p.ci95, p.reference) {
+        (Some([lo, hi]), Some(r)) => (
+            format!("[{:.4}, {:.4}]", lo * 1e3, hi * 1e3),
+            lo <= r && r <= hi,
+        ),
+        _ => ("-".into(), false),
+    }
+}
+
+/// (l1, l2) from the ANCF peer curves (golden/peer, paper rig at each speed) with each
+/// stiffening model and mode count.
+#[test]
+#[ignore]
+fn model_form_error_from_the_peer_curves() {
+    println!("| omega | model | modes | l1 (mm) | l2 (mm) | bias l1, l2 (mm) | cost (m) | rel. cost | se l1, l2 (mm) | ci95 l1 | ci95 l2 | covers | iters |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for omega in [50, 100, 150, 200, 250, 300] {
+        for (model, modes) in [
+            ("rigid", 2),
+            ("rigid", 4),
+            ("nonlinear", 2),
+            ("nonlinear", 4),
+        ] {
+            let rig = common::rig(
+                "paper-rig.toml",
+                &[
+                    &format!("drive.omega={omega}"),
+                    &format!("rod.stiffening=\"{model}\""),
+                    &format!("rod.lateral_modes={modes}"),
+                ],
+            );
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("golden/peer/w_mid_omega{omega}.csv"));
+            let times = flexcrank::mechanism::Simulator::new(&rig).times;
+            let target = Target::from_csv(&path, "t", &["w_mid".into()], &times).unwrap();
+            let rms_peer = flexcrank::identify::target::rms(&target.values[0]);
+            let p = Identification::new(&rig, paper_designs(), target, None).unwrap();
+            let fit = levenberg_marquardt(&p, &[0.0485, 0.3519], &LmOptions::default()).unwrap();
+            let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+            let (c1, k1) = fmt_ci(&u.parameters[0]);
+            let (c2, k2) = fmt_ci(&u.parameters[1]);
+            let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN) * 1e3;
+            println!(
+                "| {omega} | {model} | {modes} | {:.4} | {:.4} | {:+.4}, {:+.4} | {:.3e} | {:.3} % | {:.2e}, {:.2e} | {c1} | {c2} | {} | {} |",
+                fit.x[0] * 1e3,
+                fit.x[1] * 1e3,
+                (fit.x[0] - 0.050) * 1e3,
+                (fit.x[1] - 0.350) * 1e3,
+                fit.cost,
+                100.0 * fit.cost / rms_peer,
+                se(0),
+                se(1),
+                match (k1, k2) { (true, true) => "both", (true, false) => "l1", (false, true) => "l2", _ => "neither" },
+                fit.iterations,
+            );
+        }
+    }
+}
+
+/// The paper problem (reference 50, 350 mm, paper rig) with noise at 40, 30, 20, 10 dB,
+/// 100 seeds each, least squares from (48.5, 351.9) mm (the paper's sec. IV result).
+#[test]
+#[ignore]
+fn noise_study_first_look() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let clean =
+        Identification::simulated(&rig, paper_designs(), &[0.050, 0.350], &["w_mid".into()])
+            .unwrap();
+    println!("| SNR (dB) | sigma (m) | bias l1, l2 (um) | sd l1, l2 (um) | mean se l1, l2 (um) | within 1 mm | coverage l1, l2 | both | mean corr | mean cond | unconverged |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let seeds = 100u64;
+    for snr in [40.0, 30.0, 20.0, 10.0] {
+        let (mut e1, mut e2, mut s1, mut s2) = (vec![], vec![], vec![], vec![]);
+        let (mut cover, mut both, mut within, mut unconv) = ([0, 0], 0, 0, 0);
+        let (mut corr, mut cond, mut sigma) = (0.0, 0.0, 0.0);
+        for seed in 0..seeds {
+            let mut target = clean.target().clone();
+            target.add_noise(&NoiseSpec {
+                sigma_m: None,
+                snr_db: Some(snr),
+                seed,
+            });
+            sigma = target.noise_sigma[0];
+            let p = Identification::new(&rig, paper_designs(), target, None).unwrap();
+            let fit = levenberg_marquardt(&p, &[0.0485, 0.3519], &LmOptions::default()).unwrap();
+            unconv += usize::from(!fit.converged);
+            let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+            let (_, k1) = fmt_ci(&u.parameters[0]);
+            let (_, k2) = fmt_ci(&u.parameters[1]);
+            cover[0] += usize::from(k1);
+            cover[1] += usize::from(k2);
+            both += usize::from(k1 && k2);
+            within +=
+                usize::from((fit.x[0] - 0.050).abs() <= 1e-3 && (fit.x[1] - 0.350).abs() <= 1e-3);
+            e1.push(fit.x[0] - 0.050);
+            e2.push(fit.x[1] - 0.350);
+            s1.push(u.parameters[0].std_error.unwrap());
+            s2.push(u.parameters[1].std_error.unwrap());
+            corr += u.correlation[0][1] / seeds as f64;
+            cond += u.condition_number.unwrap() / seeds as f64;
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let sd = |v: &[f64]| {
+            let m = mean(v);
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt()
+        };
+        println!(
+            "| {snr} | {sigma:.3e} | {:+.2}, {:+.2} | {:.2}, {:.2} | {:.2}, {:.2} | {within}/{seeds} | {}/{seeds}, {}/{seeds} | {both}/{seeds} | {corr:.3} | {cond:.2} | {unconv} |",
+            mean(&e1) * 1e6, mean(&e2) * 1e6, sd(&e1) * 1e6, sd(&e2) * 1e6,
+            mean(&s1) * 1e6, mean(&s2) * 1e6, cover[0], cover[1],
+        );
+    }
+}
+
+/// (l1, l2, E) and (l1, l2, slider.mass_ratio): noise-free and 30 dB, condition and correlations.
+#[test]
+#[ignore]
+fn three_parameters_first_look() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    for (key, bound, reference, start) in [
+        ("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11, 1.8e11),
+        ("slider.mass_ratio", [0.3, 0.7], 0.5, 0.45),
+    ] {
+        let mut designs = paper_designs();
+        designs.push(Design {
+            key: key.into(),
+            bound: Bound::new(bound[0], bound[1]),
+            reference: Some(reference),
+            display_unit: None,
+            display_scale: 1.0,
+        });
+        let truth = [0.050, 0.350, reference];
+        let clean =
+            Identification::simulated(&rig, designs.clone(), &truth, &["w_mid".into()]).unwrap();
+        for snr in [None, Some(30.0)] {
+            let mut target = clean.target().clone();
+            if let Some(db) = snr {
+                target.add_noise(&NoiseSpec {
+                    sigma_m: None,
+                    snr_db: Some(db),
+                    seed: 1,
+                });
+            }
+            let p = Identification::new(&rig, designs.clone(), target, None).unwrap();
+            let fit =
+                levenberg_marquardt(&p, &[0.0485, 0.3519, start], &LmOptions::default()).unwrap();
+            let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+            println!(
+                "{key}, snr {snr:?}: x = {:?}, cost {:.3e}, iters {}, cond {:.3e}",
+                fit.x,
+                fit.cost,
+                fit.iterations,
+                u.condition_number.unwrap_or(f64::NAN)
+            );
+            for q in &u.parameters {
+                println!(
+                    "   {}: value {:.6e} se {:?} ci95 {:?} ref {:?}",
+                    q.key, q.value, q.std_error, q.ci95, q.reference
+                );
+            }
+            println!("   correlation {:?}", u.correlation);
+        }
+    }
+}
