@@ -104,6 +104,17 @@ fn csv_target_equal_to_the_engine_output_gives_the_simulated_result_bit_for_bit(
 }
 
 #[test]
+fn csv_times_within_the_tolerance_are_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    write_engine_csv(&dir.path().join("engine.csv"), 0..1001, 5e-10, None);
+    let exp = write_experiment(
+        dir.path(),
+        &format!("{LENGTHS}\n[target]\nkind = \"csv\"\npath = \"engine.csv\"\n"),
+    );
+    assert!(spec::build(&exp).is_ok());
+}
+
+#[test]
 fn several_columns_are_scaled_by_their_rms() {
     let dir = tempfile::tempdir().unwrap();
     let exp = write_experiment(
@@ -135,14 +146,16 @@ fn load_error(extra: &str) -> String {
         .to_string()
 }
 
-/// The error of building the problem (rig, CSV), in a folder holding `files`.
+/// The error of loading the experiment, in a folder holding the engine CSV if asked:
+/// the checks that need the rig (keys, columns, CSV) run at load time too.
 fn build_error(extra: &str, csv: Option<(std::ops::Range<usize>, f64, Option<usize>)>) -> String {
     let dir = tempfile::tempdir().unwrap();
     if let Some((rows, shift, nan)) = csv {
         write_engine_csv(&dir.path().join("engine.csv"), rows, shift, nan);
     }
-    let exp = write_experiment(dir.path(), extra);
-    spec::build(&exp).map(|_| ()).unwrap_err().to_string()
+    let path = dir.path().join("exp.toml");
+    std::fs::write(&path, experiment_text(extra)).unwrap();
+    LoadedExperiment::load(&path, &[]).unwrap_err().to_string()
 }
 
 fn assert_one_line(msg: &str, parts: &[&str]) {
@@ -260,4 +273,49 @@ fn bad_targets_are_rejected_with_field_value_and_rule() {
         )),
         &["target.weights", "-1", "positive"],
     );
+}
+
+/// `flexcrank synth` stops on bad identification input: exit 2, one line, nothing written.
+#[test]
+fn synth_rejects_bad_identification_input_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, (extra, expect)) in [
+        (
+            one_design("rod.colour", "[0.1, 0.2]", "0.15"),
+            "design[0].key = rod.colour",
+        ),
+        (
+            one_design("crank.length", "[0.045, 0.055]", "0.06"),
+            "design[0].reference (crank.length) = 0.06",
+        ),
+        (
+            format!("{LENGTHS}\n[target]\nkind = \"csv\"\npath = \"missing.csv\"\n"),
+            "cannot be read",
+        ),
+        (
+            format!("{LENGTHS}\n[target]\n[target.noise]\nsigma_m = -1.0\nseed = 1\n"),
+            "target.noise.sigma_m = -1",
+        ),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let path = dir.path().join(format!("bad{i}.toml"));
+        std::fs::write(&path, experiment_text(extra)).unwrap();
+        let out = dir.path().join(format!("out{i}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+            .args([
+                "synth",
+                path.to_str().unwrap(),
+                "--out-dir",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(expect), "{err:?} lacks {expect:?}");
+        assert!(!out.exists());
+    }
 }

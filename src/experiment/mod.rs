@@ -301,10 +301,12 @@ impl LoadedExperiment {
             },
             other => other,
         })?;
-        Ok(Self {
+        let loaded = Self {
             path: path.to_path_buf(),
             experiment,
-        })
+        };
+        crate::identify::spec::check(&loaded)?;
+        Ok(loaded)
     }
 
     /// The rig file's path, resolved against the experiment file's folder.

@@ -315,3 +315,32 @@ pub fn build(exp: &LoadedExperiment) -> Result<(Rig, Identification), IdentifyEr
     let problem = Identification::new(&rig, designs, tgt, weights)?;
     Ok((rig, problem))
 }
+
+/// Load-time checks that need the rig (called from `LoadedExperiment::load` when the
+/// experiment has `[[design]]` or `[target]` tables): the rig loads, every design key is
+/// a real-valued rig field, the response columns exist and a CSV target reads with the
+/// rig's sample times and no NaN. No simulation is run and nothing is written.
+pub fn check(exp: &LoadedExperiment) -> Result<(), IdentifyError> {
+    let e = &exp.experiment;
+    if e.design.is_empty() && e.target.is_none() {
+        return Ok(());
+    }
+    let rig = Rig::load(&exp.rig_path(), &e.rig_set)?;
+    let template = RigTemplate::new(&rig)?;
+    for (i, d) in designs(e).iter().enumerate() {
+        template.resolve(&format!("design[{i}].key"), &d.key)?;
+    }
+    let spec = e.target.clone().unwrap_or_default();
+    let columns = spec.response_columns();
+    target::check_columns(&rig, &columns)?;
+    if let (TargetKind::Csv, Some(rel)) = (spec.kind, &spec.path) {
+        let path = exp
+            .path
+            .parent()
+            .unwrap_or(std::path::Path::new("."))
+            .join(rel);
+        let times = crate::mechanism::Simulator::new(&rig).times;
+        Target::from_csv(&path, &spec.time_column, &columns, &times)?;
+    }
+    Ok(())
+}
