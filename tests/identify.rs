@@ -236,3 +236,42 @@ fn trajectory_columns_follow_the_simulate_csv() {
         }
     }
 }
+
+#[test]
+fn fit_and_uncertainty_do_not_depend_on_the_thread_count() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let truth = [0.050, 0.350];
+    let mut target = Identification::simulated(
+        &rig,
+        Design::paper_lengths(paper_bounds(), truth),
+        &truth,
+        &w_mid(),
+    )
+    .unwrap()
+    .target()
+    .clone();
+    target.add_noise(&flexcrank::identify::NoiseSpec {
+        sigma_m: None,
+        snr_db: Some(30.0),
+        seed: 11,
+    });
+    let p = Identification::new(
+        &rig,
+        Design::paper_lengths(paper_bounds(), truth),
+        target,
+        None,
+    )
+    .unwrap();
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let fit = levenberg_marquardt(&p, &[0.0485, 0.3519], &LmOptions::default()).unwrap();
+            let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+            serde_json::to_string(&(fit.x, u)).unwrap()
+        })
+    };
+    assert_eq!(run(1), run(2));
+}

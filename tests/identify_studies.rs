@@ -178,3 +178,72 @@ fn three_parameters_first_look() {
         }
     }
 }
+
+/// Peer fits: independence of the start point and of the integrator, and the residuals'
+/// lag-1 autocorrelation (why the white-noise intervals are too narrow).
+#[test]
+#[ignore]
+fn peer_fit_checks() {
+    println!("| omega | model | modes | integrator | start (mm) | l1 (mm) | l2 (mm) | cost (m) | lag-1 autocorr | n_eff | se x sqrt(n/n_eff) l1, l2 (mm) | covers (inflated) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for omega in [50, 150, 300] {
+        for (model, modes) in [("rigid", 2), ("nonlinear", 2), ("nonlinear", 4)] {
+            for integrator in ["numerov", "dopri5"] {
+                let starts: &[[f64; 2]] = if integrator == "numerov" {
+                    &[[0.0485, 0.3519], [0.046, 0.354], [0.054, 0.346]]
+                } else {
+                    &[[0.0485, 0.3519]]
+                };
+                for start in starts {
+                    let rig = common::rig(
+                        "paper-rig.toml",
+                        &[
+                            &format!("drive.omega={omega}"),
+                            &format!("rod.stiffening=\"{model}\""),
+                            &format!("rod.lateral_modes={modes}"),
+                            &format!("simulation.integrator=\"{integrator}\""),
+                            "simulation.rtol=1e-10",
+                            "simulation.atol=1e-14",
+                        ],
+                    );
+                    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                        .join(format!("golden/peer/w_mid_omega{omega}.csv"));
+                    let times = flexcrank::mechanism::Simulator::new(&rig).times;
+                    let target = Target::from_csv(&path, "t", &["w_mid".into()], &times).unwrap();
+                    let p = Identification::new(&rig, paper_designs(), target, None).unwrap();
+                    let fit = levenberg_marquardt(&p, start, &LmOptions::default()).unwrap();
+                    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+                    let r = p.residuals(&fit.x).unwrap();
+                    let n = r.len() as f64;
+                    let mean = r.iter().sum::<f64>() / n;
+                    let var = r.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
+                    let rho = r
+                        .windows(2)
+                        .map(|w| (w[0] - mean) * (w[1] - mean))
+                        .sum::<f64>()
+                        / var;
+                    let n_eff = n * (1.0 - rho) / (1.0 + rho);
+                    let inflate = (n / n_eff).sqrt();
+                    let se: Vec<f64> = u
+                        .parameters
+                        .iter()
+                        .map(|q| q.std_error.unwrap() * inflate)
+                        .collect();
+                    let cov: Vec<bool> = u
+                        .parameters
+                        .iter()
+                        .zip(&se)
+                        .map(|(q, s)| {
+                            let t = u.t_quantile;
+                            (q.value - q.reference.unwrap()).abs() <= t * s
+                        })
+                        .collect();
+                    println!(
+                        "| {omega} | {model} | {modes} | {integrator} | {:.1}, {:.1} | {:.4} | {:.4} | {:.3e} | {rho:.5} | {n_eff:.2} | {:.3}, {:.3} | {:?} |",
+                        start[0] * 1e3, start[1] * 1e3, fit.x[0] * 1e3, fit.x[1] * 1e3, fit.cost, se[0] * 1e3, se[1] * 1e3, cov,
+                    );
+                }
+            }
+        }
+    }
+}

@@ -147,25 +147,8 @@ impl Target {
             let rec =
                 rec.map_err(|e| invalid("target.path", &shown, &format!("cannot be read: {e}")))?;
             let row = i + 2; // 1-based, after the header line
-            let get = |k: usize, name: &str| -> Result<f64, IdentifyError> {
-                let text = rec.get(k).unwrap_or("").trim();
-                let v: f64 = text.parse().map_err(|_| {
-                    invalid(
-                        &format!("{shown} line {row}, column {name}"),
-                        text,
-                        "must be a number",
-                    )
-                })?;
-                if v.is_finite() {
-                    Ok(v)
-                } else {
-                    Err(invalid(
-                        &format!("{shown} line {row}, column {name}"),
-                        v,
-                        "must be finite (no NaN)",
-                    ))
-                }
-            };
+            let get =
+                |k: usize, name: &str| cell(&rec, k, &format!("{shown} line {row}, column {name}"));
             let t = get(t_index, time_column)?;
             if let Some(&expected) = times.get(i) {
                 if (t - expected).abs() > TIME_TOLERANCE {
@@ -224,6 +207,19 @@ impl Target {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// The number in column `k` of a CSV record; `field` names it in errors.
+fn cell(rec: &csv::StringRecord, k: usize, field: &str) -> Result<f64, IdentifyError> {
+    let text = rec.get(k).unwrap_or("").trim();
+    let v: f64 = text
+        .parse()
+        .map_err(|_| invalid(field, text, "must be a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(field, v, "must be finite (no NaN)"))
     }
 }
 
