@@ -109,3 +109,46 @@ fn summary_snapshot_lengths_30db() {
     }
     golden!("identify_lengths_30db_summary", text);
 }
+
+/// End to end: the paper's GA on the general problem built from a paper experiment (no
+/// design tables) gives the run of `flexcrank synth`, bit for bit.
+#[test]
+fn paper_ga_on_the_general_problem_is_the_synth_run() {
+    use flexcrank::experiment::synth;
+    use flexcrank::ga::{Ga, Initial, NoopObserver};
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/paper/reduced-10x50.toml");
+    let exp = LoadedExperiment::load(&path, &[]).unwrap();
+    let e = &exp.experiment;
+    let old = synth::run(&exp, e.seed, &mut NoopObserver).unwrap();
+    let (_, problem) = flexcrank::identify::spec::build(&exp).unwrap();
+    let initial = Initial::Explicit(e.initial_chromosomes().unwrap());
+    let new = Ga::new(e.ga.clone())
+        .run(&problem, initial, e.seed, &mut NoopObserver)
+        .unwrap();
+    assert_eq!(
+        serde_json::to_string(&old.ga).unwrap(),
+        serde_json::to_string(&new).unwrap()
+    );
+    assert_eq!(old.ga, new);
+}
+
+/// The GA runs unchanged on three design variables (random initial population).
+#[test]
+fn ga_runs_on_three_design_variables() {
+    use flexcrank::ga::{Ga, Initial, NoopObserver};
+    let exp = example("lengths-mass-ratio");
+    let (_, problem) = flexcrank::identify::spec::build(&exp).unwrap();
+    let mut opts = exp.experiment.ga.clone();
+    opts.generations = 5;
+    opts.population_size = 10;
+    let a = Ga::new(opts.clone())
+        .run(&problem, Initial::Random, 3, &mut NoopObserver)
+        .unwrap();
+    let b = Ga::new(opts)
+        .run(&problem, Initial::Random, 3, &mut NoopObserver)
+        .unwrap();
+    assert_eq!(a.best_chromosome.len(), 3);
+    assert!(a.best_cost.is_finite() && a.best_cost > 0.0);
+    assert_eq!(a, b);
+}

@@ -100,6 +100,9 @@ pub struct LmResult {
     pub converged: bool,
 }
 
+/// Damping beyond which no step can decrease the cost in floating point.
+const MAX_DAMPING: f64 = 1e20;
+
 fn sum_sq(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
@@ -139,6 +142,9 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             let Some(du) = a.cholesky().map(|c| c.solve(&(-&g))) else {
                 mu *= nu;
                 nu *= 2.0;
+                if mu > MAX_DAMPING {
+                    break 'outer; // J^T J not usable (NaN or singular): not converged
+                }
                 continue;
             };
             let trial: Vec<f64> = (0..dim)
@@ -169,7 +175,7 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 _ => {
                     mu *= nu;
                     nu *= 2.0;
-                    if mu > 1e20 {
+                    if mu > MAX_DAMPING {
                         converged = true; // no decrease possible at this resolution
                         break 'outer;
                     }
