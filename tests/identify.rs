@@ -275,3 +275,79 @@ fn fit_and_uncertainty_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run(1), run(2));
 }
+
+#[test]
+fn line_fit_matches_the_closed_form_least_squares() {
+    let t: Vec<f64> = (0..15).map(|i| i as f64 / 14.0).collect();
+    // Deterministic "noise" (no generator needed for a closed-form check).
+    let y: Vec<f64> = t
+        .iter()
+        .enumerate()
+        .map(|(i, t)| 1.0 + 2.0 * t + 0.3 * ((i * 7 % 5) as f64 - 2.0))
+        .collect();
+    let line = Line {
+        t: t.clone(),
+        y: y.clone(),
+        bounds: [Bound::new(-10.0, 10.0); 2],
+    };
+    let designs: Vec<Design> = ["a", "b"]
+        .iter()
+        .map(|k| Design {
+            key: k.to_string(),
+            bound: Bound::new(-10.0, 10.0),
+            reference: None,
+            display_unit: None,
+            display_scale: 1.0,
+        })
+        .collect();
+    let fit = levenberg_marquardt(&line, &[0.0, 0.0], &LmOptions::default()).unwrap();
+    let u = uncertainty::at_optimum(&line, &designs, &fit.x).unwrap();
+    // Closed form: b = Sxy / Sxx, a = ybar - b tbar, se_b = s / sqrt(Sxx),
+    // se_a = s sqrt(1/n + tbar^2 / Sxx), s^2 = RSS / (n - 2).
+    let n = t.len() as f64;
+    let (tbar, ybar) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxx: f64 = t.iter().map(|t| (t - tbar).powi(2)).sum();
+    let sxy: f64 = t.iter().zip(&y).map(|(t, y)| (t - tbar) * (y - ybar)).sum();
+    let b = sxy / sxx;
+    let a = ybar - b * tbar;
+    let rss: f64 = t.iter().zip(&y).map(|(t, y)| (a + b * t - y).powi(2)).sum();
+    let s = (rss / (n - 2.0)).sqrt();
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs().max(1.0);
+    assert!(
+        close(fit.x[0], a) && close(fit.x[1], b),
+        "{:?} vs {a}, {b}",
+        fit.x
+    );
+    let se = [s * (1.0 / n + tbar * tbar / sxx).sqrt(), s / sxx.sqrt()];
+    for (q, want) in u.parameters.iter().zip(se) {
+        let got = q.std_error.unwrap();
+        assert!(
+            (got / want - 1.0).abs() < 1e-6,
+            "se {}: {got} vs {want}",
+            q.key
+        );
+    }
+    // corr(a, b) = -tbar / sqrt(Sxx / n + tbar^2)
+    let corr = -tbar / (sxx / n + tbar * tbar).sqrt();
+    assert!((u.correlation[0][1] - corr).abs() < 1e-6);
+    assert!(
+        (u.t_quantile - 2.160369).abs() < 1e-5,
+        "t_0.975,13 = {}",
+        u.t_quantile
+    );
+}
+
+/// A driven crank's mass does not enter w_mid: J has a zero column, J^T J is singular,
+/// and the uncertainty says so (no standard error, no condition number).
+#[test]
+fn a_parameter_without_influence_is_reported_unidentifiable() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    let truth = [0.050, 0.350, 2.4];
+    let designs = three_designs("crank.mass_per_length", [1.0, 4.0], 2.4);
+    let p = Identification::simulated(&rig, designs, &truth, &w_mid()).unwrap();
+    let j = lsq::jacobian(&p, &truth).unwrap();
+    assert!(j.column(2).iter().all(|v| *v == 0.0));
+    let u = uncertainty::at_optimum(&p, p.designs(), &truth).unwrap();
+    assert!(u.condition_number.is_none());
+    assert!(u.parameters.iter().all(|q| q.std_error.is_none()));
+}

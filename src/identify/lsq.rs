@@ -3,7 +3,8 @@
 //! optimiser registry of issue 11 provides its `levenberg-marquardt` method.
 //!
 //! Variables are scaled to the unit box u = (x - lo) / (hi - lo); the step solves
-//! (J^T J + mu diag(J^T J)) du = -J^T r and is projected onto the box. The Jacobian is
+//! (J^T J + mu diag(J^T J)) du = -J^T r and is projected onto the box; it is accepted when
+//! sum (r_i - r_i')(r_i + r_i') > 0. The Jacobian is
 //! by central differences ([`jacobian`]), its 2 p evaluations in parallel (rayon, order
 //! preserving, so the result does not depend on the thread count).
 
@@ -74,7 +75,9 @@ pub struct LmOptions {
     pub max_iterations: usize,
     /// Stop when every |du_j| (unit-box step) is below this.
     pub step_tolerance: f64,
-    /// Stop when the relative decrease of |r|^2 in an accepted step is below this.
+    /// Stop when the relative decrease of |r|^2 in an accepted step is below this
+    /// (default 0: off, because near the minimum |r|^2 is flat and a cost test stops
+    /// with x only sqrt(tolerance) accurate; the step test and the damping limit stop).
     pub cost_tolerance: f64,
 }
 
@@ -83,7 +86,7 @@ impl Default for LmOptions {
         Self {
             max_iterations: 100,
             step_tolerance: 1e-12,
-            cost_tolerance: 1e-15,
+            cost_tolerance: 0.0,
         }
     }
 }
@@ -100,14 +103,41 @@ pub struct LmResult {
     pub converged: bool,
 }
 
+/// Multiple of eps |r|^2 below which a predicted decrease is rounding (see
+/// [`levenberg_marquardt`]).
+pub const POLISH_EPS: f64 = 64.0;
+
+/// (J^T J + mu diag(J^T J)) du = -g by Cholesky; None when not positive definite.
+fn damped_step(jtj: &DMatrix<f64>, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>> {
+    let mut a = jtj.clone();
+    for k in 0..a.nrows() {
+        a[(k, k)] += mu * jtj[(k, k)].max(1e-300);
+    }
+    a.cholesky().map(|c| c.solve(&(-g)))
+}
+
 /// Damping beyond which no step can decrease the cost in floating point.
 const MAX_DAMPING: f64 = 1e20;
+
+/// |r|^2 - |rt|^2 as sum (r_i - rt_i)(r_i + rt_i): no cancellation of the large common
+/// part near a minimum with non-zero residual, so steps keep being accepted down to the
+/// least-squares solution (a plain |r|^2 comparison stalls at a relative x error of about
+/// sqrt(eps)).
+fn decrease_of(r: &[f64], rt: &[f64]) -> f64 {
+    r.iter().zip(rt).map(|(a, b)| (a - b) * (a + b)).sum()
+}
 
 fn sum_sq(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
 
 /// Minimise |r(x)|^2 over the box from `x0` (clamped into the box).
+///
+/// A step is accepted when it decreases |r|^2 ([`decrease_of`]). When the decrease the
+/// linear model predicts is below the rounding level of |r|^2 ([`POLISH_EPS`] eps |r|^2),
+/// no comparison of costs can judge the step any more: it is taken as the final
+/// Gauss-Newton polish and the fit stops (without it, x stalls at a relative error of
+/// about sqrt(eps) when the residual at the minimum is not zero).
 pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     p: &P,
     x0: &[f64],
@@ -131,15 +161,10 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         iterations += 1;
         let j = jacobian(p, &x)? * DMatrix::from_diagonal(&width);
         evaluations += 2 * dim;
-        let rv = DVector::from_column_slice(&r);
         let jtj = j.transpose() * &j;
-        let g = j.transpose() * rv;
+        let g = j.transpose() * DVector::from_column_slice(&r);
         loop {
-            let mut a = jtj.clone();
-            for k in 0..dim {
-                a[(k, k)] += mu * jtj[(k, k)].max(1e-300);
-            }
-            let Some(du) = a.cholesky().map(|c| c.solve(&(-&g))) else {
+            let Some(du) = damped_step(&jtj, &g, mu) else {
                 mu *= nu;
                 nu *= 2.0;
                 if mu > MAX_DAMPING {
@@ -150,23 +175,25 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
             let trial: Vec<f64> = (0..dim)
                 .map(|k| (x[k] + du[k] * width[k]).clamp(b[k].lower, b[k].upper))
                 .collect();
-            let small =
-                (0..dim).all(|k| ((trial[k] - x[k]) / width[k]).abs() < opts.step_tolerance);
-            if small {
+            if (0..dim).all(|k| ((trial[k] - x[k]) / width[k]).abs() < opts.step_tolerance) {
                 converged = true;
                 break 'outer;
             }
+            // Predicted decrease of |r|^2 by the linear model: -(2 du.g + du.JtJ.du).
+            let predicted = -(2.0 * du.dot(&g) + (&jtj * &du).dot(&du));
             evaluations += 1;
             match p.residuals(&trial) {
-                Ok(rt) if sum_sq(&rt) < f => {
-                    let ft = sum_sq(&rt);
-                    let decrease = (f - ft) / f;
+                Ok(rt)
+                    if decrease_of(&r, &rt) > 0.0 || predicted <= POLISH_EPS * f64::EPSILON * f =>
+                {
+                    let polish = decrease_of(&r, &rt) <= 0.0;
+                    let decrease = decrease_of(&r, &rt) / f;
                     x = trial;
+                    f = sum_sq(&rt);
                     r = rt;
-                    f = ft;
                     mu = (mu / 3.0).max(1e-12);
                     nu = 2.0;
-                    if decrease < opts.cost_tolerance || f == 0.0 {
+                    if polish || decrease < opts.cost_tolerance || f == 0.0 {
                         converged = true;
                         break 'outer;
                     }
