@@ -351,3 +351,22 @@ fn a_parameter_without_influence_is_reported_unidentifiable() {
     assert!(u.condition_number.is_none());
     assert!(u.parameters.iter().all(|q| q.std_error.is_none()));
 }
+
+/// A bound that cuts off the unconstrained optimum: b stops at its bound, a is the best
+/// intercept for that slope (ybar - b tbar), and the fit converges.
+#[test]
+fn least_squares_stops_on_an_active_bound() {
+    let t: Vec<f64> = (0..15).map(|i| i as f64 / 14.0).collect();
+    let y: Vec<f64> = t.iter().map(|t| 1.0 + 2.0 * t).collect();
+    let line = Line {
+        t: t.clone(),
+        y: y.clone(),
+        bounds: [Bound::new(-10.0, 10.0), Bound::new(-1.0, 1.5)],
+    };
+    let fit = levenberg_marquardt(&line, &[0.0, 0.0], &LmOptions::default()).unwrap();
+    assert!(fit.converged, "{fit:?}");
+    let n = t.len() as f64;
+    let (tbar, ybar) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    assert_eq!(fit.x[1], 1.5);
+    assert!((fit.x[0] - (ybar - 1.5 * tbar)).abs() < 1e-9, "{fit:?}");
+}

@@ -247,3 +247,68 @@ fn peer_fit_checks() {
         }
     }
 }
+
+/// Three parameters at 30 dB, 100 seeds: spread, standard errors and coverage per parameter.
+#[test]
+#[ignore]
+fn three_parameters_100_seeds_at_30_db() {
+    let rig = common::rig("paper-rig.toml", &[]);
+    println!("| problem | parameter | bias | sd | mean se | coverage | unconverged |");
+    println!("|---|---|---|---|---|---|---|");
+    for (key, bound, reference, start) in [
+        ("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11, 1.8e11),
+        ("slider.mass_ratio", [0.3, 0.7], 0.5, 0.45),
+    ] {
+        let mut designs = paper_designs();
+        designs.push(Design {
+            key: key.into(),
+            bound: Bound::new(bound[0], bound[1]),
+            reference: Some(reference),
+            display_unit: None,
+            display_scale: 1.0,
+        });
+        let truth = [0.050, 0.350, reference];
+        let clean =
+            Identification::simulated(&rig, designs.clone(), &truth, &["w_mid".into()]).unwrap();
+        let seeds = 100u64;
+        let (mut err, mut se, mut cover, mut unconv) =
+            (vec![vec![]; 3], vec![vec![]; 3], [0; 3], 0);
+        for seed in 0..seeds {
+            let mut target = clean.target().clone();
+            target.add_noise(&NoiseSpec {
+                sigma_m: None,
+                snr_db: Some(30.0),
+                seed,
+            });
+            let p = Identification::new(&rig, designs.clone(), target, None).unwrap();
+            let fit =
+                levenberg_marquardt(&p, &[0.0485, 0.3519, start], &LmOptions::default()).unwrap();
+            if !fit.converged {
+                println!("unconverged: seed {seed}, {fit:?}");
+            }
+            unconv += usize::from(!fit.converged);
+            let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).unwrap();
+            for (k, q) in u.parameters.iter().enumerate() {
+                err[k].push(q.value - truth[k]);
+                se[k].push(q.std_error.unwrap());
+                let [lo, hi] = q.ci95.unwrap();
+                cover[k] += usize::from(lo <= truth[k] && truth[k] <= hi);
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let sd = |v: &[f64]| {
+            let m = mean(v);
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt()
+        };
+        for k in 0..3 {
+            println!(
+                "| l1, l2, {key} | {} | {:.3e} | {:.3e} | {:.3e} | {}/{seeds} | {unconv} |",
+                designs[k].key,
+                mean(&err[k]),
+                sd(&err[k]),
+                mean(&se[k]),
+                cover[k]
+            );
+        }
+    }
+}

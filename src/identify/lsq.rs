@@ -3,7 +3,9 @@
 //! optimiser registry of issue 11 provides its `levenberg-marquardt` method.
 //!
 //! Variables are scaled to the unit box u = (x - lo) / (hi - lo); the step solves
-//! (J^T J + mu diag(J^T J)) du = -J^T r and is projected onto the box; it is accepted when
+//! (J^T J + mu diag(J^T J)) du = -J^T r on the variables not held at a bound (a variable at
+//! a bound whose descent direction points out is fixed for the step) and is projected
+//! onto the box; it is accepted when
 //! sum (r_i - r_i')(r_i + r_i') > 0. The Jacobian is
 //! by central differences ([`jacobian`]), its 2 p evaluations in parallel (rayon, order
 //! preserving, so the result does not depend on the thread count).
@@ -107,13 +109,41 @@ pub struct LmResult {
 /// [`levenberg_marquardt`]).
 pub const POLISH_EPS: f64 = 64.0;
 
-/// (J^T J + mu diag(J^T J)) du = -g by Cholesky; None when not positive definite.
-fn damped_step(jtj: &DMatrix<f64>, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>> {
-    let mut a = jtj.clone();
-    for k in 0..a.nrows() {
-        a[(k, k)] += mu * jtj[(k, k)].max(1e-300);
+/// (J^T J + mu diag(J^T J)) du = -g by Cholesky on the free variables; variables in
+/// `active` (at a bound, the descent direction pointing out) keep du = 0. None when not
+/// positive definite.
+fn damped_step(
+    jtj: &DMatrix<f64>,
+    g: &DVector<f64>,
+    mu: f64,
+    active: &[bool],
+) -> Option<DVector<f64>> {
+    let free: Vec<usize> = (0..g.len()).filter(|&k| !active[k]).collect();
+    let mut du = DVector::zeros(g.len());
+    if free.is_empty() {
+        return Some(du);
     }
-    a.cholesky().map(|c| c.solve(&(-g)))
+    let a = DMatrix::from_fn(free.len(), free.len(), |i, j| {
+        let v = jtj[(free[i], free[j])];
+        if i == j {
+            v + mu * v.max(1e-300)
+        } else {
+            v
+        }
+    });
+    let rhs = DVector::from_iterator(free.len(), free.iter().map(|&k| -g[k]));
+    let step = a.cholesky()?.solve(&rhs);
+    for (i, &k) in free.iter().enumerate() {
+        du[k] = step[i];
+    }
+    Some(du)
+}
+
+/// Variables at a bound whose steepest-descent direction -g points out of the box.
+fn active_set(x: &[f64], g: &DVector<f64>, b: &[Bound]) -> Vec<bool> {
+    (0..x.len())
+        .map(|k| (x[k] <= b[k].lower && g[k] > 0.0) || (x[k] >= b[k].upper && g[k] < 0.0))
+        .collect()
 }
 
 /// Damping beyond which no step can decrease the cost in floating point.
@@ -163,8 +193,9 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         evaluations += 2 * dim;
         let jtj = j.transpose() * &j;
         let g = j.transpose() * DVector::from_column_slice(&r);
+        let active = active_set(&x, &g, &b);
         loop {
-            let Some(du) = damped_step(&jtj, &g, mu) else {
+            let Some(du) = damped_step(&jtj, &g, mu, &active) else {
                 mu *= nu;
                 nu *= 2.0;
                 if mu > MAX_DAMPING {
