@@ -312,3 +312,38 @@ fn three_parameters_100_seeds_at_30_db() {
         }
     }
 }
+
+/// Cost of one evaluation: the general problem (TOML-table rig) against LengthIdentification.
+#[test]
+#[ignore]
+fn evaluation_overhead() {
+    use flexcrank::problem::{LengthIdentification, Problem};
+    let rig = common::rig("paper-rig.toml", &[]);
+    let old = LengthIdentification::new(
+        rig.clone(),
+        [Bound::new(0.045, 0.055), Bound::new(0.345, 0.355)],
+        [0.05, 0.35],
+    )
+    .unwrap();
+    let new = Identification::simulated(&rig, paper_designs(), &[0.050, 0.350], &["w_mid".into()])
+        .unwrap();
+    let xs: Vec<[f64; 2]> = (0..400)
+        .map(|i| [0.046 + 1e-5 * i as f64, 0.346 + 2e-5 * i as f64])
+        .collect();
+    for round in 0..2 {
+        let t0 = std::time::Instant::now();
+        let a: f64 = xs.iter().map(|x| old.cost(x).unwrap()).sum();
+        let t1 = t0.elapsed();
+        let t0 = std::time::Instant::now();
+        let b: f64 = xs.iter().map(|x| new.cost(x).unwrap()).sum();
+        let t2 = t0.elapsed();
+        let t0 = std::time::Instant::now();
+        for x in &xs {
+            std::hint::black_box(new.rig_for(x).unwrap());
+        }
+        let t3 = t0.elapsed();
+        assert_eq!(a.to_bits(), b.to_bits());
+        println!("round {round}: LengthIdentification {:.1} us/eval, Identification {:.1} us/eval, of which rig_for {:.1} us",
+            t1.as_secs_f64() / 400.0 * 1e6, t2.as_secs_f64() / 400.0 * 1e6, t3.as_secs_f64() / 400.0 * 1e6);
+    }
+}
