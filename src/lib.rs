@@ -9,6 +9,7 @@
 pub mod app;
 pub mod experiment;
 pub mod ga;
+pub mod identify;
 pub mod integrate;
 pub mod io;
 pub mod linalg;

@@ -140,6 +140,12 @@ pub struct Experiment {
     /// by `reproduce`, optional elsewhere; not written to `summary.json`.
     #[serde(default, skip_serializing)]
     pub meta: Option<meta::Meta>,
+    /// Design variables (issue 12, `crate::identify::spec`); none: the paper's (l1, l2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub design: Vec<crate::identify::DesignSpec>,
+    /// Target (issue 12); none: simulated at the references.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::identify::TargetSpec>,
 }
 
 /// An experiment with its file location (to resolve the rig path).
@@ -265,6 +271,7 @@ impl Experiment {
         self.validate_penalty()?;
         self.validate_paper()?;
         self.validate_population()?;
+        crate::identify::spec::validate(&self.design, self.target.as_ref())?;
         let size = match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
             Population::Random => self.ga.population_size,
@@ -396,10 +403,12 @@ impl LoadedExperiment {
             },
             other => other,
         })?;
-        Ok(Self {
+        let loaded = Self {
             path: path.to_path_buf(),
             experiment,
-        })
+        };
+        crate::identify::spec::check(&loaded)?;
+        Ok(loaded)
     }
 
     /// The rig file's path, resolved against the experiment file's folder.
