@@ -4,7 +4,8 @@
 //! Layers (arrows run one way):
 //! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
 //! `ga` knows only the `problem::Problem` trait ; `experiment` uses `problem` and `ga` ;
-//! `report` reads experiment outputs.
+//! `report` reads experiment outputs ; `app` (the command layer of the binary) uses
+//! them all.
 
 pub mod app;
 pub mod experiment;

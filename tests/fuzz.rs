@@ -7,7 +7,8 @@
 //! truncated lines, replaced characters). Asserted for every input: no panic, exit code
 //! 0 or 2 only, a successful run's outputs hold no NaN or infinity, a failed run leaves
 //! no file in its output folder. `FLEXCRANK_FUZZ_CASES` sets the number of inputs
-//! (default 10,000; the issue-9 notes record a larger run).
+//! (default 10,000) and `FLEXCRANK_FUZZ_SEED` the generator's seed; the issue-9 notes
+//! record larger runs.
 
 use flexcrank::app::{self, CommandError};
 use flexcrank::experiment::{synth, LoadedExperiment};
@@ -366,7 +367,11 @@ fn mutated_inputs_never_panic_nan_or_leave_files() {
     } else {
         tempfile::tempdir().unwrap()
     };
-    let mut g = Gen(0x1559_0009);
+    let seed = std::env::var("FLEXCRANK_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0x1559_0009);
+    let mut g = Gen(seed);
     let mut c = Counts::default();
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));

@@ -399,3 +399,141 @@ fn argument_syntax_errors_exit_2() {
     let (code, _) = run(&["synth", EXP, "--seed", "minus-one"]);
     assert_eq!(code, 2);
 }
+
+/// Every file under `dir` with its bytes.
+fn snapshot(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut std::collections::BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.insert(
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// The folder is one complete run: its manifest lists exactly its files (besides the
+/// foreign ones given).
+fn complete(dir: &Path, foreign: &[&str]) -> bool {
+    let Ok(m) = std::fs::read_to_string(dir.join("manifest.txt")) else {
+        return false;
+    };
+    let listed: std::collections::BTreeSet<PathBuf> = m
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(PathBuf::from)
+        .collect();
+    let mut present: std::collections::BTreeSet<PathBuf> = snapshot(dir).into_keys().collect();
+    present.remove(Path::new("manifest.txt"));
+    for f in foreign {
+        present.remove(Path::new(f));
+    }
+    listed == present
+}
+
+fn reproduce_args(out: &str, seeds: &str) -> Vec<String> {
+    [
+        "reproduce",
+        "--out-dir",
+        out,
+        "--seeds",
+        seeds,
+        "--max-generations",
+        "2",
+        "--landscape",
+        "4",
+        "4",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+#[test]
+fn interrupted_reproduce_leaves_old_or_new_results_never_a_mix() {
+    let dir = tempfile::tempdir().unwrap();
+    let res = dir.path().join("results");
+    std::fs::create_dir_all(res.join("rigs")).unwrap();
+    std::fs::write(res.join("rigs/paper-rig.csv"), "kept").unwrap();
+    let o = res.to_str().unwrap();
+    let (code, err) = {
+        let a = reproduce_args(o, "1");
+        run(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    assert_eq!(code, 0, "{err}");
+    assert!(complete(&res, &["rigs/paper-rig.csv"]));
+    let old = snapshot(&res);
+    for (signal, delay_ms) in [("-INT", 300), ("-INT", 900), ("-KILL", 500), ("-INT", 1500)] {
+        let child = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+            .args(reproduce_args(o, "3"))
+            .current_dir(root())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status();
+        let status = child.wait_with_output().unwrap().status;
+        if signal == "-KILL" {
+            // the next start finishes or undoes what the kill cut short
+            flexcrank::io::recover(&res).unwrap();
+        }
+        let now = snapshot(&res);
+        assert!(
+            now == old || complete(&res, &["rigs/paper-rig.csv"]),
+            "{signal} after {delay_ms} ms ({status:?}): a mix"
+        );
+        assert_eq!(
+            std::fs::read_to_string(res.join("rigs/paper-rig.csv")).unwrap(),
+            "kept"
+        );
+        let side: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .filter(|n| n != "results")
+            .collect();
+        assert!(side.is_empty(), "{signal}: left {side:?}");
+    }
+}
+
+#[test]
+fn recover_finishes_a_swap_that_a_kill_cut_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("out");
+    let staging = dir.path().join(".out.staging-999999999");
+    let old = dir.path().join(".out.old-999999999");
+    // killed between the two renames: the target is gone, the new run is complete
+    std::fs::create_dir(&staging).unwrap();
+    std::fs::write(staging.join("a.csv"), "new").unwrap();
+    std::fs::write(staging.join("manifest.txt"), "a.csv\n").unwrap();
+    std::fs::create_dir(&old).unwrap();
+    std::fs::write(old.join("a.csv"), "old").unwrap();
+    flexcrank::io::recover(&target).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(target.join("a.csv")).unwrap(),
+        "new"
+    );
+    assert!(!staging.exists() && !old.exists());
+    // killed while staging (no manifest yet): the old results come back
+    std::fs::remove_dir_all(&target).unwrap();
+    std::fs::create_dir(&staging).unwrap();
+    std::fs::write(staging.join("a.csv"), "half").unwrap();
+    std::fs::create_dir(&old).unwrap();
+    std::fs::write(old.join("a.csv"), "old").unwrap();
+    flexcrank::io::recover(&target).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(target.join("a.csv")).unwrap(),
+        "old"
+    );
+    assert!(!staging.exists() && !old.exists());
+}
