@@ -416,7 +416,7 @@ impl Rig {
     /// Check every field against its admissible range (README "Rig files" lists each
     /// range with its reason); the error names the field, its value and the rule.
     /// Ranges that depend on the model (stability of the fixed-step integrators, memory
-    /// and time of a run) are checked by [`crate::mechanism::simulate::check_resources`].
+    /// and time of a run) are checked by [`crate::mechanism::health::check_run`].
     pub fn validate(&self) -> Result<(), RigError> {
         self.validate_geometry()?;
         self.validate_drive()?;

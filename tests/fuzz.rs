@@ -318,12 +318,29 @@ fn one_case(
             Some(o.csv)
         })
     };
+    judge(
+        result,
+        &out_dir,
+        &format!("--set {shown:?}, rig {rig:?}"),
+        c,
+    );
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// Count one outcome: a success must hold only finite numbers, a failure must exit 2
+/// and leave nothing in `out_dir`.
+fn judge(
+    result: Result<Option<Vec<u8>>, CommandError>,
+    out_dir: &Path,
+    shown: &str,
+    c: &mut Counts,
+) {
     match result {
         Ok(Some(bytes)) => {
             c.ok += 1;
             if !finite_csv(&bytes) {
                 c.non_finite += 1;
-                eprintln!("non-finite output: --set {shown:?}, rig {rig:?}");
+                eprintln!("non-finite output: {shown}");
             }
         }
         Ok(None) => c.ok += 1,
@@ -331,16 +348,15 @@ fn one_case(
             c.rejected += 1;
             if e.exit_code() != 2 {
                 c.bad_codes += 1;
-                eprintln!("exit {}: {e} (--set {shown:?})", e.exit_code());
+                eprintln!("exit {}: {e} ({shown})", e.exit_code());
             }
-            let left = leftovers(&out_dir, &[]);
+            let left = leftovers(out_dir, &[]);
             if !left.is_empty() {
                 c.leftovers += 1;
-                eprintln!("failed run left {left:?}: {e} (--set {shown:?})");
+                eprintln!("failed run left {left:?}: {e} ({shown})");
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 #[test]

@@ -258,9 +258,10 @@ impl Experiment {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
             Population::Random => self.ga.population_size,
         };
-        self.ga.validate(2)?;
+        self.ga.validate(2).map_err(short_values)?;
         self.ga
-            .check_population_size(size, "population (number of chromosomes)")?;
+            .check_population_size(size, "population (number of chromosomes)")
+            .map_err(short_values)?;
         Ok(())
     }
 
@@ -347,6 +348,18 @@ impl Experiment {
             }
         }
         Ok(())
+    }
+}
+
+/// A GA option's value in short form (`1e-300`, not 300 digits).
+fn short_values(e: GaError) -> GaError {
+    match e {
+        GaError::InvalidOption { field, value, rule } => GaError::InvalidOption {
+            field,
+            value: value.parse::<f64>().map_or(value, fmt_num),
+            rule,
+        },
+        other => other,
     }
 }
 
