@@ -36,7 +36,7 @@ impl RigError {
                 RigError::Invalid {
                     field: format!("rig.{field}"),
                     value,
-                    rule,
+                    rule: prefix_fields(&rule),
                 }
             }
             RigError::Override { assignment, reason } if !assignment.starts_with("rig.") => {
@@ -48,6 +48,29 @@ impl RigError {
             other => other,
         }
     }
+}
+
+/// Rig field names mentioned in a rule (`simulation.substeps >= 4`), prefixed `rig.`.
+fn prefix_fields(rule: &str) -> String {
+    const SECTIONS: [&str; 6] = [
+        "crank.",
+        "rod.",
+        "slider.",
+        "drive.",
+        "initial.",
+        "simulation.",
+    ];
+    let mut out = String::with_capacity(rule.len() + 16);
+    let mut rest = rule;
+    while let Some(c) = rest.chars().next() {
+        let at_word = out.is_empty() || out.ends_with([' ', '(', '"', '`']);
+        if at_word && SECTIONS.iter().any(|s| rest.starts_with(s)) {
+            out.push_str("rig.");
+        }
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    out
 }
 
 fn invalid(field: &str, value: impl std::fmt::Display, rule: &str) -> RigError {
@@ -695,6 +718,9 @@ fn check_range(
     why: &str,
 ) -> Result<(), RigError> {
     check_finite(field, v)?;
+    if v >= range.0 && v <= range.1 && !(range.0 > 0.0 && v <= 0.0) {
+        return Ok(()); // the hot path (every GA design is validated): no formatting
+    }
     let unit = if unit.is_empty() {
         String::new()
     } else {
@@ -705,10 +731,8 @@ fn check_range(
         format!("must be positive (admissible: {admissible}; {why})")
     } else if range.0 == 0.0 && v < 0.0 {
         format!("must be zero or positive (admissible: {admissible}; {why})")
-    } else if v < range.0 || v > range.1 {
-        format!("must lie in {admissible}: {why}")
     } else {
-        return Ok(());
+        format!("must lie in {admissible}: {why}")
     };
     Err(invalid(field, fmt_num(v), &rule))
 }

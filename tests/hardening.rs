@@ -145,6 +145,14 @@ fn unstable_fixed_step_names_the_substeps_that_work() {
             "simulation.substeps >= 4 would work",
         ],
     );
+    synth_rejected(
+        EXP,
+        "rig.simulation.samples=51",
+        &[
+            "rig.simulation.substeps = 2",
+            "rig.simulation.substeps >= 4 would work",
+        ],
+    );
 }
 
 #[test]

@@ -22,8 +22,8 @@ pub fn problem_for(exp: &LoadedExperiment) -> Result<(Rig, LengthIdentification)
     Ok((rig, problem))
 }
 
-/// Check the reference design and the feasible corners of the bounds (the shortest rod
-/// has the highest modal frequency); returns the largest per-evaluation estimate.
+/// Check the reference design and the feasible shortest-rod corners of the bounds (the
+/// highest modal frequencies); returns the largest per-evaluation estimate.
 fn check_designs(exp: &LoadedExperiment, rig: &Rig) -> Result<Estimate, ExperimentError> {
     let e = &exp.experiment;
     let with = |l1: f64, l2: f64| {
@@ -50,8 +50,10 @@ fn check_designs(exp: &LoadedExperiment, rig: &Rig) -> Result<Estimate, Experime
         })?;
     let mut worst = reference;
     let [b1, b2] = e.bounds();
+    // omega_max falls with l2 (~1/l2^2) and the axial load grows with l1: the corners
+    // with the shortest rod are the costliest and least stable.
     for l1 in [b1.lower, b1.upper] {
-        for l2 in [b2.lower, b2.upper] {
+        for l2 in [b2.lower] {
             let design = with(l1, l2);
             if l1 >= l2 || design.validate().is_err() {
                 continue; // an infeasible corner is a penalised design, not an error

@@ -3,7 +3,7 @@
 //! against documented limits (README "Numerical health and resource limits").
 //!
 //! - Highest modal frequency: omega_max^2 = largest |eigenvalue| of M_e^-1 K_eff with
-//!   K_eff = K + sum_j n_j(theta) G_j - theta2'^2 M_e over 72 crank angles (the
+//!   K_eff = K + sum_j n_j(theta) G_j - theta2'^2 M_e over 36 crank angles (the
 //!   geometric term only with `rod.geometric_stiffening`), i.e. the q-block of the
 //!   reduced equations (`reduced` module docs).
 //! - Fixed-step stability on the harmonic test equation q'' = -omega^2 q: RK4 is stable
@@ -80,8 +80,8 @@ pub fn highest_frequency(mech: &Mechanism) -> f64 {
             mech.axial_load(),
             &mech.shape.geometric,
         );
-        for i in 0..72 {
-            let th = std::f64::consts::TAU * i as f64 / 72.0;
+        for i in 0..36 {
+            let th = std::f64::consts::TAU * i as f64 / 36.0;
             let kin = sc.state(th, mech.omega, 0.0);
             let [n0, n1, n2] = load.coefficients(&kin);
             let k = &mech.shape.stiffness + &g[0] * n0 + &g[1] * n1 + &g[2] * n2

@@ -154,9 +154,7 @@ impl Simulator {
             Formulation::Reduced => {
                 let r = by_size!(self.mech.shape.dofs(), response_reduced(self);
                 1 => 2; 2 => 4; 3 => 6; 4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16)?;
-                for (&t, &w) in self.times.iter().zip(&r.w_mid) {
-                    check_deflection(w, self.mech.l2, t)?;
-                }
+                check_response(&r.w_mid, &self.times, self.mech.l2)?;
                 Ok(r)
             }
             _ => {
@@ -390,6 +388,28 @@ fn check_deflection(w: f64, l2: f64, t: f64) -> Result<(), SimError> {
     }
     if w.abs() > l2 {
         return Err(SimError::Deflection { w, l2, t });
+    }
+    Ok(())
+}
+
+/// Every w_mid finite and |w_mid| <= l2. Hot path of the GA: one vectorisable sum of
+/// squares (non-finite values propagate into it; max w^2 <= sum), the sample scan only
+/// when it exceeds l2^2.
+fn check_response(w_mid: &[f64], times: &[f64], l2: f64) -> Result<(), SimError> {
+    let mut acc = [0.0f64; 4]; // four lanes: the compiler vectorises the sum
+    let chunks = w_mid.chunks_exact(4);
+    let tail: f64 = chunks.remainder().iter().map(|w| w * w).sum();
+    for c in chunks {
+        for (a, w) in acc.iter_mut().zip(c) {
+            *a += w * w;
+        }
+    }
+    let ss = acc.iter().sum::<f64>() + tail;
+    if ss.is_finite() && ss <= l2 * l2 {
+        return Ok(());
+    }
+    for (&t, &w) in times.iter().zip(w_mid) {
+        check_deflection(w, l2, t)?;
     }
     Ok(())
 }
