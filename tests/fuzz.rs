@@ -7,7 +7,8 @@
 //! truncated lines, replaced characters). Asserted for every input: no panic, exit code
 //! 0 or 2 only, a successful run's outputs hold no NaN or infinity, a failed run leaves
 //! no file in its output folder. `FLEXCRANK_FUZZ_CASES` sets the number of inputs
-//! (default 10,000; the issue-9 notes record a larger run).
+//! (default 10,000) and `FLEXCRANK_FUZZ_SEED` the generator's seed; the issue-9 notes
+//! record larger runs.
 
 use flexcrank::app::{self, CommandError};
 use flexcrank::experiment::{synth, LoadedExperiment};
@@ -317,12 +318,29 @@ fn one_case(
             Some(o.csv)
         })
     };
+    judge(
+        result,
+        &out_dir,
+        &format!("--set {shown:?}, rig {rig:?}"),
+        c,
+    );
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// Count one outcome: a success must hold only finite numbers, a failure must exit 2
+/// and leave nothing in `out_dir`.
+fn judge(
+    result: Result<Option<Vec<u8>>, CommandError>,
+    out_dir: &Path,
+    shown: &str,
+    c: &mut Counts,
+) {
     match result {
         Ok(Some(bytes)) => {
             c.ok += 1;
             if !finite_csv(&bytes) {
                 c.non_finite += 1;
-                eprintln!("non-finite output: --set {shown:?}, rig {rig:?}");
+                eprintln!("non-finite output: {shown}");
             }
         }
         Ok(None) => c.ok += 1,
@@ -330,16 +348,15 @@ fn one_case(
             c.rejected += 1;
             if e.exit_code() != 2 {
                 c.bad_codes += 1;
-                eprintln!("exit {}: {e} (--set {shown:?})", e.exit_code());
+                eprintln!("exit {}: {e} ({shown})", e.exit_code());
             }
-            let left = leftovers(&out_dir, &[]);
+            let left = leftovers(out_dir, &[]);
             if !left.is_empty() {
                 c.leftovers += 1;
-                eprintln!("failed run left {left:?}: {e} (--set {shown:?})");
+                eprintln!("failed run left {left:?}: {e} ({shown})");
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 #[test]
@@ -366,7 +383,11 @@ fn mutated_inputs_never_panic_nan_or_leave_files() {
     } else {
         tempfile::tempdir().unwrap()
     };
-    let mut g = Gen(0x1559_0009);
+    let seed = std::env::var("FLEXCRANK_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0x1559_0009);
+    let mut g = Gen(seed);
     let mut c = Counts::default();
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
