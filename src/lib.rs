@@ -3,7 +3,9 @@
 //!
 //! Layers (arrows run one way):
 //! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
-//! `ga` knows only the `problem::Problem` trait ; `experiment` uses `problem` and `ga` ;
+//! `ga` and `solve` know only the `problem::Problem` trait (`solve` owns the ask/tell
+//! seam and its runner, the paper GA is one of its solvers) ; `experiment` uses `problem`,
+//! `ga` and `solve` ;
 //! `report` reads experiment outputs.
 
 pub mod experiment;
@@ -15,3 +17,4 @@ pub mod mechanism;
 pub mod problem;
 pub mod report;
 pub mod rig;
+pub mod solve;

@@ -2,8 +2,10 @@
 //!
 //! The design vector `x` is in SI units. A problem owns its box bounds
 //! (paper eq. 8) and evaluates a scalar cost (paper eq. 7 for the length
-//! identification). Solvers (see `crate::ga`) are generic over [`Problem`] and
-//! never see the simulator.
+//! identification); least-squares problems also offer the residual vector
+//! ([`Problem::evaluate`]: for eq. 7, w(x) - w_target, whose RMS is the cost). Solvers
+//! (see `crate::ga`, `crate::solve`) are generic over [`Problem`] and never see the
+//! simulator.
 
 use thiserror::Error;
 
@@ -47,6 +49,22 @@ pub trait Problem: Sync {
     fn dim(&self) -> usize {
         self.bounds().len()
     }
+    /// Cost and, for least-squares problems, the residual vector `r(x)` with
+    /// `cost = sqrt(mean(r_i^2))` (one simulation). The default has no residuals.
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
+        Ok(Evaluation {
+            cost: self.cost(x)?,
+            residuals: None,
+        })
+    }
+}
+
+/// Outcome of one evaluation: the cost and, where the problem offers them, the residuals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub cost: f64,
+    /// `r(x)`, with `cost = sqrt(mean(r_i^2))` (eq. 7 for the length identification).
+    pub residuals: Option<Vec<f64>>,
 }
 
 use crate::mechanism::Simulator;
@@ -106,6 +124,12 @@ impl LengthIdentification {
         Ok(rig)
     }
 
+    /// Residual vector w(x) - w_target (m) at the sample times; its RMS is the cost (eq. 7).
+    pub fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
+        let w = self.response(x)?;
+        Ok(w.iter().zip(&self.target).map(|(a, b)| a - b).collect())
+    }
+
     /// Response of design `x`.
     pub fn response(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
         let rig = self
@@ -116,6 +140,12 @@ impl LengthIdentification {
             .map(|r| r.w_mid)
             .map_err(|e| CostError::Failed(e.to_string()))
     }
+}
+
+/// RMS of a residual vector, summed in order exactly as [`rms_error`] does (same bits).
+pub fn rms(r: &[f64]) -> f64 {
+    let sum: f64 = r.iter().map(|d| d * d).sum();
+    (sum / r.len() as f64).sqrt()
 }
 
 /// RMS of the difference of two equally long series (paper eq. 7).
@@ -131,5 +161,13 @@ impl Problem for LengthIdentification {
 
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
         Ok(rms_error(&self.response(x)?, &self.target))
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
+        let r = self.residuals(x)?;
+        Ok(Evaluation {
+            cost: rms(&r),
+            residuals: Some(r),
+        })
     }
 }

@@ -44,4 +44,4 @@ pub use evaluate::Totals;
 pub use history::{convergence_generation, GenerationRecord, History, NoopObserver, Observer};
 pub use options::{CrossoverKind, FitnessTransform, GaOptions, MutationKind, SelectionKind};
 pub use population::{Chromosome, Initial};
-pub use runner::{Ga, GaResult};
+pub use runner::{Ga, GaResult, GaSolver};

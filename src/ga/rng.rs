@@ -56,6 +56,12 @@ pub enum Purpose {
     Crossover = 3,
     /// Mutation decision, allele and new value of child `index`.
     Mutation = 4,
+    /// Draws of the other optimisers (`crate::solve`): `generation` is the method's
+    /// iteration (or generation) counter, `index` the individual or the draw within it.
+    Method = 5,
+    /// Restart decisions and restart points of the other optimisers: `generation` is
+    /// the restart number.
+    Restart = 6,
 }
 
 /// SplitMix64 step (Steele, Lea and Flood 2014): advances `state` and
@@ -137,6 +143,14 @@ impl GaRng {
     /// Uniform integer in `range` (must be non-empty).
     pub fn index(&mut self, range: std::ops::Range<usize>) -> usize {
         self.rng.random_range(range)
+    }
+
+    /// Standard normal draw (Box and Muller 1958, the cosine branch; two uniforms per
+    /// draw, the first mapped into (0, 1] so the logarithm is finite).
+    pub fn gaussian(&mut self) -> f64 {
+        let u1 = 1.0 - self.unit();
+        let u2 = self.unit();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 
     /// Uniform in `[lower, upper]`, never outside it (also when rounding).

@@ -20,14 +20,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::problem::{Bound, Problem};
 
+use crate::solve::{Runner, Silent, Solver, Told};
+
 use super::crossover::{self, Crossover};
 use super::error::GaError;
-use super::evaluate::{Evaluator, Totals};
+use super::evaluate::Totals;
 use super::history::{convergence_generation, GenerationRecord, History, Observer};
 use super::mutation::{self, Mutation};
 use super::options::GaOptions;
 use super::population::{check_bounds, check_explicit, random_population, Chromosome, Initial};
-use super::rng::{Purpose, Streams};
+use super::rng::{Purpose, Streams, MAX_GENERATION};
 use super::selection::{self, Selection, Selector};
 
 /// Outcome of a GA run.
@@ -109,41 +111,110 @@ impl Ga {
         }
     }
 
-    fn operators(&self) -> Operators {
-        Operators {
-            selection: selection::build(self.options.selection, self.options.fitness),
-            crossover: crossover::build(self.options.crossover),
-            mutation: mutation::build(self.options.mutation),
-        }
-    }
-
     fn evolve<P: Problem + ?Sized>(
         &self,
         problem: &P,
-        mut population: Vec<Chromosome>,
+        population: Vec<Chromosome>,
         streams: &Streams,
         observer: &mut dyn Observer,
     ) -> (History, Totals) {
-        let operators = self.operators();
-        let mut evaluator = Evaluator::new(problem, self.options.penalty_cost);
-        let mut history = History::with_capacity(self.options.generations + 1);
-        for generation in 0..=self.options.generations {
-            let costs = evaluator.evaluate(&population);
-            let record = GenerationRecord::new(generation, &population, &costs, evaluator.totals());
-            observer.on_generation(&record);
-            history.push(record);
-            if generation < self.options.generations {
-                let breeder = Breeder {
-                    options: &self.options,
-                    operators: &operators,
-                    bounds: problem.bounds(),
-                    streams,
-                    generation: generation + 1,
-                };
-                population = breeder.next_generation(&population, &costs);
-            }
+        let mut solver = GaSolver::new(
+            self.options.clone(),
+            problem.bounds().to_vec(),
+            population,
+            streams.clone(),
+            Some(self.options.generations),
+        )
+        .with_observer(observer);
+        let runner = Runner::new(problem, u64::MAX, self.options.penalty_cost);
+        let outcome = runner.run(&mut solver, &mut Silent);
+        (solver.into_history(), outcome.totals)
+    }
+}
+
+/// The paper's GA as an ask/tell solver: one batch per generation (evaluated in
+/// parallel by the runner, with its run-wide cache), bred exactly as [`Ga::run`]
+/// documents. With `generations = None` it breeds until the runner's budget is spent.
+pub struct GaSolver<'o> {
+    options: GaOptions,
+    operators: Operators,
+    bounds: Vec<Bound>,
+    streams: Streams,
+    generations: Option<usize>,
+    generation: usize,
+    population: Vec<Chromosome>,
+    history: History,
+    done: bool,
+    observer: Option<&'o mut dyn Observer>,
+}
+
+impl<'o> GaSolver<'o> {
+    /// A GA from `population` (validated by the caller) that stops after `generations`
+    /// new generations (`None`: never on its own).
+    pub fn new(
+        options: GaOptions,
+        bounds: Vec<Bound>,
+        population: Vec<Chromosome>,
+        streams: Streams,
+        generations: Option<usize>,
+    ) -> Self {
+        let operators = Operators {
+            selection: selection::build(options.selection, options.fitness),
+            crossover: crossover::build(options.crossover),
+            mutation: mutation::build(options.mutation),
+        };
+        Self {
+            options,
+            operators,
+            bounds,
+            streams,
+            generations,
+            generation: 0,
+            population,
+            history: History::new(),
+            done: false,
+            observer: None,
         }
-        (history, evaluator.totals())
+    }
+
+    /// Report each generation record to `observer`.
+    pub fn with_observer(mut self, observer: &'o mut dyn Observer) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// One record per evaluated generation.
+    pub fn into_history(self) -> History {
+        self.history
+    }
+}
+
+impl Solver for GaSolver<'_> {
+    fn ask(&mut self) -> Option<Vec<Vec<f64>>> {
+        (!self.done).then(|| self.population.clone())
+    }
+
+    fn tell(&mut self, told: &Told<'_>) {
+        let costs: Vec<f64> = told.results.iter().map(|r| r.cost).collect();
+        let record = GenerationRecord::new(self.generation, &self.population, &costs, told.totals);
+        if let Some(observer) = self.observer.as_deref_mut() {
+            observer.on_generation(&record);
+        }
+        self.history.push(record);
+        let last = self.generations.unwrap_or(MAX_GENERATION as usize);
+        if self.generation >= last {
+            self.done = true;
+            return;
+        }
+        let breeder = Breeder {
+            options: &self.options,
+            operators: &self.operators,
+            bounds: &self.bounds,
+            streams: &self.streams,
+            generation: self.generation + 1,
+        };
+        self.population = breeder.next_generation(&self.population, &costs);
+        self.generation += 1;
     }
 }
 

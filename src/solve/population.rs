@@ -1,0 +1,46 @@
+//! The shared start of the population methods: the experiment's initial population,
+//! padded with uniform points (stream `Restart`, restart 0) up to the method's size,
+//! and the restart rule when a population has collapsed.
+
+use crate::ga::rng::{Purpose, Streams};
+use crate::problem::Bound;
+
+use super::unit::{spread, to_unit, uniform};
+
+/// Spread (largest coordinate range in unit coordinates) below which a population
+/// counts as collapsed and is restarted.
+pub const COLLAPSED: f64 = 1e-10;
+
+/// The first `size` members: the initial population in order, then uniform points.
+/// If the initial population is larger than `size`, all of it is kept.
+pub fn initial(
+    setup_initial: &[Vec<f64>],
+    size: usize,
+    bounds: &[Bound],
+    streams: &Streams,
+) -> Vec<Vec<f64>> {
+    let mut members: Vec<Vec<f64>> = setup_initial.to_vec();
+    let mut i = 0;
+    while members.len() < size {
+        let mut rng = streams.stream(Purpose::Restart, 0, i);
+        members.push(uniform(bounds, &mut rng));
+        i += 1;
+    }
+    members
+}
+
+/// A fresh uniform population for restart number `restart` (>= 1).
+pub fn fresh(size: usize, bounds: &[Bound], streams: &Streams, restart: usize) -> Vec<Vec<f64>> {
+    (0..size)
+        .map(|i| {
+            let mut rng = streams.stream(Purpose::Restart, restart, i);
+            uniform(bounds, &mut rng)
+        })
+        .collect()
+}
+
+/// Whether `members` have collapsed onto (nearly) one point.
+pub fn collapsed(members: &[Vec<f64>], bounds: &[Bound]) -> bool {
+    let unit: Vec<Vec<f64>> = members.iter().map(|x| to_unit(x, bounds)).collect();
+    spread(&unit) < COLLAPSED
+}

@@ -1,0 +1,292 @@
+//! The runner: owns the loop, the budget, the evaluation cache and the observers.
+//!
+//! A budget is the number of simulations actually run (`Problem::evaluate` calls):
+//! a design met again (exact bit pattern, earlier in the run or earlier in the same
+//! batch) is a free cache hit; each finite-difference column a solver asks for is one
+//! design and costs one. A batch that would overrun the budget is cut after the last
+//! design that still fits, so no method ever runs one simulation over its budget.
+//!
+//! Determinism: keys, deduplication, truncation, counters, the best-so-far and the
+//! trace are computed sequentially in batch order; only the simulations of a batch run
+//! in parallel (rayon, order preserving), so results are identical for any thread count.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::ga::Totals;
+use crate::problem::{Bound, Problem};
+
+use super::{Solver, Told};
+
+/// Consecutive batches without a single new simulation after which a run is declared
+/// stalled and ends (a safety net; every registered method restarts long before).
+pub const STALL_BATCHES: usize = 1000;
+
+/// One design's outcome as the solver sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluated {
+    /// Cost, or the penalty cost if the design could not be evaluated.
+    pub cost: f64,
+    /// Residual vector (only kept for solvers that ask for it), `None` if penalised
+    /// or the problem has none.
+    pub residuals: Option<Arc<[f64]>>,
+    /// The design could not be evaluated (error or non-finite cost).
+    pub penalised: bool,
+}
+
+/// One real simulation, as the observers see it (the record shared by every method).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvaluationRecord<'a> {
+    /// 1-based count of simulations so far (this one included).
+    pub evaluation: u64,
+    pub x: &'a [f64],
+    pub cost: f64,
+    /// Best cost after this evaluation.
+    pub best_so_far: f64,
+    pub penalised: bool,
+}
+
+/// Receives every real simulation in order (on the runner's thread).
+pub trait RunObserver {
+    fn on_evaluation(&mut self, record: &EvaluationRecord<'_>);
+}
+
+/// An observer that does nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl RunObserver for Silent {
+    fn on_evaluation(&mut self, _record: &EvaluationRecord<'_>) {}
+}
+
+/// A best-so-far improvement: after `evaluations` simulations the best cost is `best`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TracePoint {
+    pub evaluations: u64,
+    pub best: f64,
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ending {
+    /// Every simulation of the budget was run.
+    BudgetSpent,
+    /// The solver finished on its own rule (the paper GA's generation count).
+    SolverDone,
+    /// [`STALL_BATCHES`] batches in a row asked only for known designs.
+    Stalled,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    pub totals: Totals,
+    /// Best design of the run (first met on ties) and its cost; `None` if nothing ran.
+    pub best: Option<(Vec<f64>, f64)>,
+    /// Every improvement of the best-so-far, in order.
+    pub trace: Vec<TracePoint>,
+    /// Designs the runner had to move into the box (a solver bug; always 0 for the
+    /// registered methods, checked by the tests).
+    pub projected: u64,
+    pub ending: Ending,
+}
+
+/// Exact-bits cache key of a design.
+fn key(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
+/// Owns the cache, the budget, the counters and the trace of one run.
+pub struct Runner<'p, P: Problem + ?Sized> {
+    problem: &'p P,
+    budget: u64,
+    penalty_cost: f64,
+    keep_residuals: bool,
+    cache: HashMap<Vec<u64>, Evaluated>,
+    totals: Totals,
+    best: Option<(Vec<f64>, f64)>,
+    trace: Vec<TracePoint>,
+    projected: u64,
+}
+
+impl<'p, P: Problem + ?Sized> Runner<'p, P> {
+    /// A runner with `budget` simulations (`u64::MAX`: unlimited); failed designs cost
+    /// `penalty_cost`.
+    pub fn new(problem: &'p P, budget: u64, penalty_cost: f64) -> Self {
+        Self {
+            problem,
+            budget,
+            penalty_cost,
+            keep_residuals: false,
+            cache: HashMap::new(),
+            totals: Totals::default(),
+            best: None,
+            trace: Vec::new(),
+            projected: 0,
+        }
+    }
+
+    /// Counters so far.
+    pub fn totals(&self) -> Totals {
+        self.totals
+    }
+
+    /// Simulations left.
+    pub fn remaining(&self) -> u64 {
+        self.budget - self.totals.evaluations
+    }
+
+    /// Drive `solver` until the budget is spent, the solver finishes or the run stalls.
+    pub fn run(mut self, solver: &mut dyn Solver, observer: &mut dyn RunObserver) -> RunOutcome {
+        self.keep_residuals = solver.wants_residuals();
+        let mut idle = 0;
+        let ending = loop {
+            if self.remaining() == 0 {
+                break Ending::BudgetSpent;
+            }
+            let Some(batch) = solver.ask() else {
+                break Ending::SolverDone;
+            };
+            let before = self.totals.evaluations;
+            let (results, complete) = self.evaluate(batch, observer);
+            if !complete {
+                break Ending::BudgetSpent;
+            }
+            idle = if self.totals.evaluations == before {
+                idle + 1
+            } else {
+                0
+            };
+            solver.tell(&Told {
+                results: &results,
+                totals: self.totals,
+            });
+            if idle >= STALL_BATCHES {
+                break Ending::Stalled;
+            }
+        };
+        RunOutcome {
+            totals: self.totals,
+            best: self.best,
+            trace: self.trace,
+            projected: self.projected,
+            ending,
+        }
+    }
+
+    /// Evaluate `batch` in order (new designs in parallel). Returns the outcomes and
+    /// whether the whole batch fitted in the budget (if not, only a prefix ran and the
+    /// outcomes are empty).
+    pub fn evaluate(
+        &mut self,
+        mut batch: Vec<Vec<f64>>,
+        observer: &mut dyn RunObserver,
+    ) -> (Vec<Evaluated>, bool) {
+        let bounds = self.problem.bounds();
+        for x in &mut batch {
+            self.projected += project(x, bounds) as u64;
+        }
+        let keys: Vec<Vec<u64>> = batch.iter().map(|x| key(x)).collect();
+        let (pending, complete) = self.pending(&keys);
+        let problem = self.problem;
+        let keep = self.keep_residuals;
+        let outcomes: Vec<Evaluated> = pending
+            .par_iter()
+            .map(|&i| evaluate_one(problem, &batch[i], keep))
+            .collect();
+        for (&i, outcome) in pending.iter().zip(outcomes) {
+            self.record(&batch[i], outcome, keys[i].clone(), observer);
+        }
+        if !complete {
+            return (Vec::new(), false);
+        }
+        self.totals.cache_hits += (batch.len() - pending.len()) as u64;
+        let results = keys.iter().map(|k| self.cache[k].clone()).collect();
+        (results, true)
+    }
+
+    /// First occurrences of designs not yet cached, cut at the budget.
+    fn pending(&self, keys: &[Vec<u64>]) -> (Vec<usize>, bool) {
+        let room = self.remaining();
+        let mut seen = HashSet::new();
+        let mut pending = Vec::new();
+        for (i, k) in keys.iter().enumerate() {
+            if !self.cache.contains_key(k) && seen.insert(k) {
+                if pending.len() as u64 == room {
+                    return (pending, false);
+                }
+                pending.push(i);
+            }
+        }
+        (pending, true)
+    }
+
+    fn record(
+        &mut self,
+        x: &[f64],
+        mut outcome: Evaluated,
+        key: Vec<u64>,
+        observer: &mut dyn RunObserver,
+    ) {
+        self.totals.evaluations += 1;
+        if outcome.penalised {
+            self.totals.penalised += 1;
+            outcome.cost = self.penalty_cost;
+        }
+        let improved = self.best.as_ref().is_none_or(|(_, b)| outcome.cost < *b);
+        if improved {
+            self.best = Some((x.to_vec(), outcome.cost));
+            self.trace.push(TracePoint {
+                evaluations: self.totals.evaluations,
+                best: outcome.cost,
+            });
+        }
+        observer.on_evaluation(&EvaluationRecord {
+            evaluation: self.totals.evaluations,
+            x,
+            cost: outcome.cost,
+            best_so_far: self.best.as_ref().map_or(outcome.cost, |b| b.1),
+            penalised: outcome.penalised,
+        });
+        self.cache.insert(key, outcome);
+    }
+}
+
+/// Move `x` into the box; true if anything moved (NaN goes to the lower bound).
+fn project(x: &mut [f64], bounds: &[Bound]) -> bool {
+    let mut moved = false;
+    for (v, b) in x.iter_mut().zip(bounds) {
+        if !b.contains(*v) {
+            *v = if v.is_nan() {
+                b.lower
+            } else {
+                v.clamp(b.lower, b.upper)
+            };
+            moved = true;
+        }
+    }
+    moved
+}
+
+fn evaluate_one<P: Problem + ?Sized>(problem: &P, x: &[f64], keep: bool) -> Evaluated {
+    match problem.evaluate(x) {
+        Ok(e) if e.cost.is_finite() => Evaluated {
+            cost: e.cost,
+            residuals: if keep {
+                e.residuals.map(Arc::from)
+            } else {
+                None
+            },
+            penalised: false,
+        },
+        _ => Evaluated {
+            cost: f64::NAN,
+            residuals: None,
+            penalised: true,
+        },
+    }
+}
