@@ -12,7 +12,7 @@
 use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
 
-use super::population::{collapsed, fresh, initial};
+use super::population::{collapsed, fresh, initial, Stagnation};
 use super::unit::ranked;
 use super::{Setup, Solver, Told};
 
@@ -32,6 +32,7 @@ pub struct De {
     trials: Vec<Vec<f64>>,
     generation: usize,
     restarts: usize,
+    stagnation: Stagnation,
 }
 
 /// The registry builder.
@@ -51,6 +52,7 @@ pub fn build(setup: &Setup) -> Box<dyn Solver> {
         trials,
         generation: 0,
         restarts: 0,
+        stagnation: Stagnation::new(setup.bounds.len(), np),
     })
 }
 
@@ -76,9 +78,12 @@ impl Solver for De {
                 }
             }
         }
-        if collapsed(&self.members, &self.bounds) {
+        let best_index = ranked(&self.costs)[0];
+        let stagnated = self.stagnation.stagnated(self.costs[best_index]);
+        if stagnated || collapsed(&self.members, &self.bounds) {
+            self.stagnation.reset();
             self.restarts += 1;
-            let best = self.members[ranked(&self.costs)[0]].clone();
+            let best = self.members[best_index].clone();
             let mut next = fresh(
                 self.members.len() - 1,
                 &self.bounds,

@@ -11,7 +11,7 @@
 use crate::ga::rng::{GaRng, Purpose, Streams};
 use crate::problem::Bound;
 
-use super::population::{collapsed, fresh, initial};
+use super::population::{collapsed, fresh, initial, Stagnation};
 use super::unit::ranked;
 use super::{Setup, Solver, Told};
 
@@ -35,6 +35,7 @@ pub struct ModernGa {
     asked: Vec<Vec<f64>>,
     generation: usize,
     restarts: usize,
+    stagnation: Stagnation,
 }
 
 /// The registry builder.
@@ -42,7 +43,9 @@ pub fn build(setup: &Setup) -> Box<dyn Solver> {
     let streams = Streams::new(setup.seed);
     let size = setup.initial.len().max(MIN_SIZE);
     let asked = initial(&setup.initial, size, &setup.bounds, &streams);
+    let stagnation = Stagnation::new(setup.bounds.len(), asked.len());
     Box::new(ModernGa {
+        stagnation,
         bounds: setup.bounds.clone(),
         streams,
         size: asked.len(),
@@ -71,7 +74,9 @@ impl Solver for ModernGa {
         let keep: Vec<usize> = ranked(&costs).into_iter().take(self.size).collect();
         self.parents = keep.iter().map(|&i| pool[i].clone()).collect();
         self.costs = keep.iter().map(|&i| costs[i]).collect();
-        if collapsed(&self.parents, &self.bounds) {
+        let stagnated = self.stagnation.stagnated(self.costs[0]);
+        if stagnated || collapsed(&self.parents, &self.bounds) {
+            self.stagnation.reset();
             // Restart: keep the best, draw the rest anew.
             self.restarts += 1;
             let mut next = fresh(self.size - 1, &self.bounds, &self.streams, self.restarts);

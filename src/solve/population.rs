@@ -11,6 +11,49 @@ use super::unit::{spread, to_unit, uniform};
 /// counts as collapsed and is restarted.
 pub const COLLAPSED: f64 = 1e-10;
 
+/// Relative improvement of the population's best below which a generation counts as
+/// stagnant (the TolFun of Hansen's CMA-ES tutorial, App. B.3, made relative).
+pub const STAGNANT: f64 = 1e-12;
+
+/// Restart rule on stagnation: the best cost has improved by less than [`STAGNANT`]
+/// (relative) over the last 10 + ceil(30 n / size) generations (the history length of
+/// the tutorial's TolFun).
+#[derive(Debug, Clone)]
+pub struct Stagnation {
+    window: usize,
+    history: Vec<f64>,
+}
+
+impl Stagnation {
+    pub fn new(dim: usize, size: usize) -> Self {
+        Self::with_window(10 + (30 * dim).div_ceil(size.max(1)))
+    }
+
+    /// A rule over `window` generations.
+    pub fn with_window(window: usize) -> Self {
+        Self {
+            window,
+            history: Vec::new(),
+        }
+    }
+
+    /// Record a generation's best; true when the run has stagnated.
+    pub fn stagnated(&mut self, best: f64) -> bool {
+        self.history.push(best);
+        let h = &self.history;
+        if h.len() <= self.window {
+            return false;
+        }
+        let old = h[h.len() - 1 - self.window];
+        old - best <= STAGNANT * best.abs()
+    }
+
+    /// Forget the history (after a restart).
+    pub fn reset(&mut self) {
+        self.history.clear();
+    }
+}
+
 /// The first `size` members: the initial population in order, then uniform points.
 /// If the initial population is larger than `size`, all of it is kept.
 pub fn initial(

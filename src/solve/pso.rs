@@ -8,12 +8,13 @@
 //! 2007); a particle leaving the box stops on the bound with that velocity component
 //! set to zero (SPSO 2007 confinement); |v_j| at most the box width (Eberhart and Shi,
 //! CEC 2000: Vmax = Xmax with constriction). When the swarm has collapsed onto its
-//! best, it restarts as a fresh uniform swarm.
+//! best (spread below [`COLLAPSED`]), it restarts as a fresh uniform
+//! swarm around the best particle kept.
 
 use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
 
-use super::population::{collapsed, fresh, initial};
+use super::population::{fresh, initial};
 use super::unit::{ranked, uniform};
 use super::{Setup, Solver, Told};
 
@@ -81,16 +82,31 @@ impl Solver for Pso {
                 }
             }
         }
-        let g = &self.best_x[ranked(&self.best_cost)[0]];
+        let best = ranked(&self.best_cost)[0];
         let mut all: Vec<Vec<f64>> = self.x.clone();
-        all.push(g.clone());
-        if collapsed(&all, &self.bounds) {
+        all.push(self.best_x[best].clone());
+        if swarm_collapsed(&all, &self.bounds) {
             self.restarts += 1;
+            let keep = self.best_x[best].clone();
             self.x = fresh(self.x.len(), &self.bounds, &self.streams, self.restarts);
+            self.x[0] = keep; // a cache hit: the restart keeps the best for free
             self.v = self.initial_velocities();
             self.fresh = true;
         }
     }
+}
+
+/// Spread (unit coordinates) of the swarm and its best below which the swarm counts as
+/// collapsed: the particles then move by less than the cost can resolve near a
+/// quadratic minimum (a relative cost change ~1e-16 needs a step ~1e-8).
+pub const COLLAPSED: f64 = 1e-8;
+
+fn swarm_collapsed(points: &[Vec<f64>], bounds: &[Bound]) -> bool {
+    let unit: Vec<Vec<f64>> = points
+        .iter()
+        .map(|x| super::unit::to_unit(x, bounds))
+        .collect();
+    super::unit::spread(&unit) < COLLAPSED
 }
 
 impl Pso {
