@@ -70,6 +70,35 @@ enum Command {
         #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
         landscape: Vec<usize>,
     },
+    /// Compare the optimisers at an equal budget of simulations (issue 11).
+    Compare {
+        /// Experiment file (TOML), e.g. experiments/paper/reduced-10x50.toml.
+        experiment: PathBuf,
+        /// Comma-separated methods (default: all, see `flexcrank::solve::METHODS`).
+        #[arg(long)]
+        methods: Option<String>,
+        /// Simulations per run.
+        #[arg(long, default_value_t = 1000)]
+        budget: u64,
+        /// Seeds 0..N per method.
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// Run shard K of N (the seeds s with s mod N = K - 1).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder (default: results/compare/<experiment name>).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+    },
+    /// Join the shard folders of one comparison into the files a single run writes.
+    Merge {
+        /// Shard folders written by `compare --shard K/N`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out_dir: PathBuf,
+    },
 }
 
 /// An error caused by the user's input: reported on one line, exit code 2.
@@ -121,7 +150,63 @@ fn run(cli: Cli) -> Result<()> {
             max_generations,
             landscape,
         } => run_reproduce(experiments, out_dir, seeds, max_generations, landscape),
+        Command::Compare {
+            experiment,
+            methods,
+            budget,
+            seeds,
+            shard,
+            out_dir,
+        } => run_compare(experiment, methods, budget, seeds, shard, out_dir),
+        Command::Merge { dirs, out_dir } => run_merge(dirs, out_dir),
     }
+}
+
+fn run_compare(
+    experiment: PathBuf,
+    methods: Option<String>,
+    budget: u64,
+    seeds: u64,
+    shard: Option<String>,
+    out_dir: Option<PathBuf>,
+) -> Result<()> {
+    use flexcrank::experiment::compare;
+    let plan =
+        compare::Plan::new(methods.as_deref(), budget, seeds, shard.as_deref()).map_err(input)?;
+    let exp = LoadedExperiment::load(&experiment, &[]).map_err(input)?;
+    let (comparison, timing) = compare::run(&exp, &plan).map_err(input)?;
+    let dir =
+        out_dir.unwrap_or_else(|| PathBuf::from("results/compare").join(&exp.experiment.name));
+    comparison
+        .write(&dir, Some(&timing))
+        .context("cannot write the comparison")?;
+    eprintln!(
+        "{}: {} runs in {:.2} s ({:.2} s simulating on {} threads, overhead {:.1} %) -> {}",
+        exp.experiment.name,
+        comparison.runs.len(),
+        timing.wall_s,
+        timing.simulation_s,
+        timing.threads,
+        100.0 * timing.overhead_fraction,
+        dir.display()
+    );
+    Ok(())
+}
+
+fn run_merge(dirs: Vec<PathBuf>, out_dir: PathBuf) -> Result<()> {
+    use flexcrank::experiment::compare;
+    let refs: Vec<&std::path::Path> = dirs.iter().map(PathBuf::as_path).collect();
+    let merged = compare::merge(&refs).map_err(input)?;
+    merged
+        .write(&out_dir, None)
+        .context("cannot write the merged comparison")?;
+    eprintln!(
+        "{} runs merged from {} shards -> {}",
+        merged.runs.len(),
+        dirs.len(),
+        out_dir.display()
+    );
+    Ok(())
 }
 
 /// One line per 10 % of the generations on stderr.

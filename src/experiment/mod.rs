@@ -6,6 +6,7 @@
 //! converted to metres on load. Every result file is a pure function of the experiment
 //! file and the seed; wall-clock times go to `timing.json` only.
 
+pub mod compare;
 pub mod output;
 pub mod study;
 pub mod synth;

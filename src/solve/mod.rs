@@ -78,6 +78,18 @@ pub struct Method {
     pub build: fn(&Setup) -> Box<dyn Solver>,
 }
 
+impl std::fmt::Debug for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name)
+    }
+}
+
+impl PartialEq for Method {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+    }
+}
+
 /// The registry: contract names (issue 11) and builders, in report order.
 pub const METHODS: &[Method] = &[
     Method {
