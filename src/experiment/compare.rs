@@ -171,7 +171,11 @@ impl<P: Problem> Problem for Timed<'_, P> {
         self.inner.bounds()
     }
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
-        Ok(self.evaluate(x)?.cost)
+        let start = Instant::now();
+        let out = self.inner.cost(x);
+        self.nanos
+            .fetch_add(start.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        out
     }
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
         let start = Instant::now();

@@ -69,7 +69,7 @@ impl Solver for ModernGa {
     fn tell(&mut self, told: &Told<'_>) {
         let mut pool = std::mem::take(&mut self.parents);
         let mut costs = std::mem::take(&mut self.costs);
-        pool.extend(self.asked.drain(..));
+        pool.append(&mut self.asked);
         costs.extend(told.results.iter().map(|r| r.cost));
         let keep: Vec<usize> = ranked(&costs).into_iter().take(self.size).collect();
         self.parents = keep.iter().map(|&i| pool[i].clone()).collect();

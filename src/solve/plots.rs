@@ -103,6 +103,7 @@ pub fn ecdf_png(series: &[Series<'_>], budget: u64, title: &str) -> Result<Vec<u
             .configure_mesh()
             .x_desc("simulations")
             .y_desc("fraction of (run, target) pairs")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .label_style((FONT, 14))
             .draw()
             .map_err(e)?;
@@ -118,7 +119,7 @@ pub fn ecdf_png(series: &[Series<'_>], budget: u64, title: &str) -> Result<Vec<u
                 .label(s.method)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
         }
-        legend(&mut chart).map_err(e)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(e)?;
         root.present().map_err(e)?;
     }
     png(&buf, FIG)
@@ -174,6 +175,8 @@ pub fn error_png(series: &[Series<'_>], budget: u64, title: &str) -> Result<Vec<
             .configure_mesh()
             .x_desc("simulations")
             .y_desc("best-so-far error (m): median, IQR")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0e}"))
             .label_style((FONT, 14))
             .draw()
             .map_err(e)?;
@@ -194,7 +197,7 @@ pub fn error_png(series: &[Series<'_>], budget: u64, title: &str) -> Result<Vec<
                 .label(series[i].method)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
         }
-        legend(&mut chart).map_err(e)?;
+        legend(&mut chart, SeriesLabelPosition::LowerLeft).map_err(e)?;
         root.present().map_err(e)?;
     }
     png(&buf, FIG)
@@ -202,12 +205,13 @@ pub fn error_png(series: &[Series<'_>], budget: u64, title: &str) -> Result<Vec<
 
 fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
         .configure_series_labels()
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .draw()
 }

@@ -1,6 +1,7 @@
 //! The runner: owns the loop, the budget, the evaluation cache and the observers.
 //!
-//! A budget is the number of simulations actually run (`Problem::evaluate` calls):
+//! A budget is the number of simulations actually run (`Problem::cost` or, for
+//! solvers that read residuals, `Problem::evaluate` calls):
 //! a design met again (exact bit pattern, earlier in the run or earlier in the same
 //! batch) is a free cache hit; each finite-difference column a solver asks for is one
 //! design and costs one. A batch that would overrun the budget is cut after the last
@@ -17,7 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ga::Totals;
-use crate::problem::{Bound, Problem};
+use crate::problem::{Bound, Evaluation, Problem};
 
 use super::{Solver, Told};
 
@@ -272,15 +273,21 @@ fn project(x: &mut [f64], bounds: &[Bound]) -> bool {
     moved
 }
 
+/// One simulation: `Problem::evaluate` for solvers that read residuals, else
+/// `Problem::cost` (no residual vector is built on the GA's path).
 fn evaluate_one<P: Problem + ?Sized>(problem: &P, x: &[f64], keep: bool) -> Evaluated {
-    match problem.evaluate(x) {
+    let outcome = if keep {
+        problem.evaluate(x)
+    } else {
+        problem.cost(x).map(|cost| Evaluation {
+            cost,
+            residuals: None,
+        })
+    };
+    match outcome {
         Ok(e) if e.cost.is_finite() => Evaluated {
             cost: e.cost,
-            residuals: if keep {
-                e.residuals.map(Arc::from)
-            } else {
-                None
-            },
+            residuals: e.residuals.map(Arc::from),
             penalised: false,
         },
         _ => Evaluated {

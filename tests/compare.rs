@@ -1,0 +1,239 @@
+//! `flexcrank compare` / `merge` (issue 11): identical bytes for 1, 2 and 8 threads, for
+//! reruns and for merged shards; bad input rejected on one line with exit 2 and nothing
+//! written; the summary at a small budget as a golden snapshot.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use flexcrank::experiment::compare::{self, Comparison, Plan};
+use flexcrank::experiment::LoadedExperiment;
+
+mod common;
+use common::sig;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn experiment(name: &str) -> LoadedExperiment {
+    LoadedExperiment::load(&root().join("experiments/paper").join(name), &[]).unwrap()
+}
+
+/// Budget and seeds of the byte-identity tests: small, but every method restarts or
+/// breeds several times within it.
+const BUDGET: u64 = 40;
+const SEEDS: u64 = 3;
+
+fn run_on(threads: usize, exp: &LoadedExperiment, shard: Option<&str>) -> Comparison {
+    let plan = Plan::new(None, BUDGET, SEEDS, shard).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| compare::run(exp, &plan).unwrap().0)
+}
+
+fn bytes(c: &Comparison) -> [Vec<u8>; 3] {
+    [c.runs_csv(), c.trace_csv(), c.summary_json()]
+}
+
+#[test]
+fn bytes_identical_for_thread_counts_reruns_and_merged_shards() {
+    let exp = experiment("reduced-10x50.toml");
+    let one = run_on(1, &exp, None);
+    assert_eq!(one.runs.len(), 8 * SEEDS as usize);
+    let reference = bytes(&one);
+    for threads in [2, 8, 2] {
+        assert!(
+            bytes(&run_on(threads, &exp, None)) == reference,
+            "{threads} threads differ"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let [a, b, single, merged] = ["a", "b", "single", "merged"].map(|n| dir.path().join(n));
+    run_on(2, &exp, Some("2/2")).write(&b, None).unwrap();
+    run_on(1, &exp, Some("1/2")).write(&a, None).unwrap();
+    one.write(&single, None).unwrap();
+    compare::merge(&[b.as_path(), a.as_path()])
+        .unwrap()
+        .write(&merged, None)
+        .unwrap();
+    for file in [
+        "runs.csv",
+        "trace.csv",
+        "summary.json",
+        "manifest.json",
+        "ecdf.png",
+        "error_vs_budget.png",
+    ] {
+        let s = std::fs::read(single.join(file)).unwrap();
+        let m = std::fs::read(merged.join(file)).unwrap();
+        assert!(s == m, "{file}: merged shards differ from one run");
+    }
+    // what a shard wrote reads back exactly
+    assert_eq!(bytes(&compare::read(&single).unwrap()), reference);
+}
+
+#[test]
+fn every_run_spends_its_budget_exactly() {
+    let exp = experiment("enlarged-10x50.toml");
+    let c = run_on(2, &exp, None);
+    for r in &c.runs {
+        assert_eq!(r.evaluations, BUDGET, "{} seed {}", r.method, r.seed);
+        let last = r.trace.last().unwrap();
+        assert!(last.evaluations <= BUDGET && last.best == r.best_error_m);
+    }
+}
+
+fn cli(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn rejected(args: &[&str], out: &Path, expect: &[&str]) {
+    let (code, err) = cli(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    for e in expect {
+        assert!(err.contains(e), "{args:?}: {err:?} lacks {e:?}");
+    }
+    assert!(!out.exists(), "{args:?}: output written");
+}
+
+#[test]
+fn bad_input_exits_2_on_one_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let e = "experiments/paper/reduced-10x50.toml";
+    let base = [
+        "compare",
+        e,
+        "--out-dir",
+        o,
+        "--seeds",
+        "1",
+        "--budget",
+        "5",
+    ];
+    let with = |extra: &[&'static str]| {
+        base.iter()
+            .copied()
+            .chain(extra.iter().copied())
+            .collect::<Vec<_>>()
+    };
+    rejected(
+        &with(&["--methods", "de,simplex"]),
+        &out,
+        &["--methods", "simplex", "unknown method"],
+    );
+    rejected(
+        &with(&["--methods", "de,de"]),
+        &out,
+        &["--methods", "de", "twice"],
+    );
+    rejected(
+        &["compare", e, "--out-dir", o, "--budget", "0"],
+        &out,
+        &["--budget = 0", "at least 1"],
+    );
+    rejected(
+        &with(&["--shard", "0/2"]),
+        &out,
+        &["--shard = 0/2", "1 <= K <= N"],
+    );
+    rejected(
+        &with(&["--shard", "3/2"]),
+        &out,
+        &["--shard = 3/2", "1 <= K <= N"],
+    );
+    rejected(&with(&["--shard", "x"]), &out, &["--shard = x"]);
+}
+
+#[test]
+fn merge_rejects_shards_of_different_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let reduced = experiment("reduced-10x50.toml");
+    let enlarged = experiment("enlarged-10x50.toml");
+    let shard = |exp: &LoadedExperiment, budget: u64, k: &str, to: &Path| {
+        let plan = Plan::new(Some("random,de"), budget, 2, Some(k)).unwrap();
+        compare::run(exp, &plan).unwrap().0.write(to, None).unwrap();
+    };
+    shard(&reduced, 5, "1/2", &d("r1"));
+    shard(&reduced, 5, "2/2", &d("r2"));
+    shard(&reduced, 6, "2/2", &d("r2b6"));
+    shard(&enlarged, 5, "2/2", &d("e2"));
+    let out = d("out");
+    let path = |n: &str| d(n).to_str().unwrap().to_string();
+    let o = out.to_str().unwrap().to_string();
+    for (other, expect) in [
+        ("r2b6", vec!["budget = 6", "same budget"]),
+        (
+            "e2",
+            vec!["experiment_digest = enlarged-10x50", "same experiment"],
+        ),
+        ("r1", vec!["shard = 1/2", "twice"]),
+    ] {
+        let (r1, x) = (path("r1"), path(other));
+        rejected(&["merge", &r1, &x, "--out-dir", &o], &out, &expect);
+    }
+    let r1 = path("r1");
+    rejected(
+        &["merge", &r1, "--out-dir", &o],
+        &out,
+        &["shard 2/2", "missing"],
+    );
+    let r2 = path("r2");
+    let (code, err) = cli(&["merge", &r1, &r2, "--out-dir", &o]);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// Summary text: success, median error and ERT at each decade, rounded as the other
+/// snapshots (errors to 4 significant digits, ERT to 4).
+fn summary_text(c: &Comparison) -> String {
+    let s = c.summary();
+    let mut t = format!(
+        "experiment: {}\nbudget: {}\nseeds: {}\n",
+        s.experiment, s.budget, s.seeds
+    );
+    t.push_str("method | success | median error (m) | ERT 1e-3 | 1e-4 | 1e-5 | 1e-6 | 1e-7 | 1e-8 (simulations, reached fraction)\n");
+    for m in &s.methods {
+        let erts: Vec<String> = m
+            .targets
+            .iter()
+            .step_by(5)
+            .map(|x| match x.ert_evaluations {
+                Some(e) => format!("{} ({:.2})", sig(e, 4), x.reached_fraction),
+                None => "-".into(),
+            })
+            .collect();
+        t.push_str(&format!(
+            "{} | {:.2} | {} | {}\n",
+            m.method,
+            m.success_fraction,
+            sig(m.median_error_m, 4),
+            erts.join(" | ")
+        ));
+    }
+    t
+}
+
+#[test]
+fn summary_snapshot_at_a_small_budget() {
+    let exp = experiment("reduced-10x50.toml");
+    let plan = Plan::new(None, 60, 4, None).unwrap();
+    let c = compare::run(&exp, &plan).unwrap().0;
+    golden!("compare_reduced-10x50_budget60_seeds4", summary_text(&c));
+}
