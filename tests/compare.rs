@@ -200,6 +200,16 @@ fn merge_rejects_shards_of_different_runs() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// An error to 4 significant digits; below 1e-12 m it is round-off (the model
+/// reproduces the target exactly at the reference) and shown as "< 1e-12".
+fn rounded(e: f64) -> String {
+    if e < 1e-12 {
+        "< 1e-12".into()
+    } else {
+        sig(e, 4)
+    }
+}
+
 /// Summary text: success, median error and ERT at each decade, rounded as the other
 /// snapshots (errors to 4 significant digits, ERT to 4).
 fn summary_text(c: &Comparison) -> String {
@@ -223,7 +233,7 @@ fn summary_text(c: &Comparison) -> String {
             "{} | {:.2} | {} | {}\n",
             m.method,
             m.success_fraction,
-            sig(m.median_error_m, 4),
+            rounded(m.median_error_m),
             erts.join(" | ")
         ));
     }

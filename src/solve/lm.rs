@@ -194,9 +194,11 @@ impl LevenbergMarquardt {
 
     /// Solve the damped normal equations and ask for the projected trial point.
     fn propose(&mut self) {
-        let jt = self.jacobian.transpose();
-        let jtj = &jt * &self.jacobian;
-        let g = &jt * &self.r;
+        // J^T J and J^T r by column dot products (n is small; no transposed copy).
+        let n = self.jacobian.ncols();
+        let col = |j: usize| self.jacobian.column(j);
+        let jtj = DMatrix::from_fn(n, n, |i, k| col(i).dot(&col(k)));
+        let g = DVector::from_fn(n, |i, _| col(i).dot(&self.r));
         let scale = jtj.diagonal().max().max(1e-300);
         let mut a = jtj.clone();
         for i in 0..a.nrows() {

@@ -195,10 +195,15 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         let (pending, complete) = self.pending(&keys);
         let problem = self.problem;
         let keep = self.keep_residuals;
-        let outcomes: Vec<Evaluated> = pending
-            .par_iter()
-            .map(|&i| evaluate_one(problem, &batch[i], keep))
-            .collect();
+        // A single design (the local methods' usual batch) skips rayon's fork/join.
+        let outcomes: Vec<Evaluated> = if pending.len() == 1 {
+            vec![evaluate_one(problem, &batch[pending[0]], keep)]
+        } else {
+            pending
+                .par_iter()
+                .map(|&i| evaluate_one(problem, &batch[i], keep))
+                .collect()
+        };
         for (&i, outcome) in pending.iter().zip(outcomes) {
             self.record(&batch[i], outcome, keys[i].clone(), observer);
         }
