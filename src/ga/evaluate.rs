@@ -7,6 +7,10 @@
 //! evaluations and cache hits do not depend on thread scheduling. The
 //! parallel map (`rayon` `par_iter().map().collect()`) preserves order and
 //! the cache is filled sequentially afterwards.
+//!
+//! [`crate::ga::Ga::run`] now evaluates through the generic [`crate::solve::Runner`],
+//! which applies exactly these rules (same counts, same penalties); `Evaluator` stays
+//! as the one-generation kernel of the benchmarks (`benches/`).
 
 use std::collections::HashMap;
 

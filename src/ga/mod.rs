@@ -4,6 +4,11 @@
 //! and mutation with probability 0.3 (III.E), repeated for a fixed number of
 //! generations.
 //!
+//! The GA is one solver of the ask/tell seam ([`GaSolver`], one batch per generation);
+//! the loop, the cache and the counters are the generic [`crate::solve::Runner`], and
+//! [`Ga::run`] is the thin wrapper that runs it for `generations` generations (the
+//! comparison, `crate::solve`, runs the same solver until a budget is spent).
+//!
 //! The GA knows only the [`crate::problem::Problem`] trait. Runs are
 //! deterministic: for a given seed the history is bit-identical whatever
 //! the rayon thread count (see [`rng`] for the random-stream scheme and

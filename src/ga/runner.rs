@@ -12,6 +12,8 @@
 //!   with probability `crossover_probability` (else copies), then each
 //!   child mutated with probability `mutation_probability`. If one slot is
 //!   left, the second child of the last pair is dropped;
+//! * a generation is one batch of [`GaSolver`] for the generic
+//!   [`crate::solve::Runner`] (run-wide exact-bits cache, counters);
 //! * evaluation is parallel (rayon, order preserving); every reduction and
 //!   every random draw is sequential and tied to its own stream (see
 //!   [`super::rng`]), so results are identical for any thread count.
