@@ -504,6 +504,11 @@ pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
         });
     }
     let trace_path = dir.join("trace.csv").display().to_string();
+    let index: std::collections::HashMap<(String, u64), usize> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| ((r.method.clone(), r.seed), i))
+        .collect();
     for (i, line) in read_text(dir, "trace.csv")?.lines().enumerate().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let bad = || {
@@ -517,10 +522,7 @@ pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
             return Err(bad());
         }
         let seed: u64 = parse(&trace_path, i + 1, "seed", f[1])?;
-        let run = runs
-            .iter_mut()
-            .find(|r| r.method == f[0] && r.seed == seed)
-            .ok_or_else(bad)?;
+        let run = &mut runs[*index.get(&(f[0].to_string(), seed)).ok_or_else(bad)?];
         run.trace.push(TracePoint {
             evaluations: parse(&trace_path, i + 1, "evaluations", f[2])?,
             best: parse(&trace_path, i + 1, "best_error_m", f[3])?,

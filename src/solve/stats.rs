@@ -79,22 +79,28 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
     v[lo] + (h - lo as f64) * (v[hi] - v[lo])
 }
 
-/// ERT of `target` over the runs with indices `sample` (infinite if none reached it).
-fn ert(runs: &[RunRecord], sample: impl Iterator<Item = usize>, target: f64) -> f64 {
-    let (mut spent, mut reached) = (0u64, 0u64);
+/// Per run: simulations spent on a target (until it was reached, else the whole run)
+/// and whether it was reached.
+fn spent(runs: &[RunRecord], target: f64) -> Vec<(u64, bool)> {
+    runs.iter()
+        .map(|r| match r.hitting(target) {
+            Some(e) => (e, true),
+            None => (r.evaluations, false),
+        })
+        .collect()
+}
+
+/// ERT over the runs with indices `sample` (infinite if none reached the target).
+fn ert(spent: &[(u64, bool)], sample: impl Iterator<Item = usize>) -> f64 {
+    let (mut total, mut reached) = (0u64, 0u64);
     for i in sample {
-        match runs[i].hitting(target) {
-            Some(e) => {
-                spent += e;
-                reached += 1;
-            }
-            None => spent += runs[i].evaluations,
-        }
+        total += spent[i].0;
+        reached += spent[i].1 as u64;
     }
     if reached == 0 {
         f64::INFINITY
     } else {
-        spent as f64 / reached as f64
+        total as f64 / reached as f64
     }
 }
 
@@ -121,12 +127,21 @@ pub fn target_stats(runs: &[RunRecord], stream: usize) -> Vec<TargetStat> {
         .into_iter()
         .enumerate()
         .map(|(k, target)| {
-            let reached = runs.iter().filter(|r| r.hitting(target).is_some()).count();
+            let spent = spent(runs, target);
+            let reached = spent.iter().filter(|s| s.1).count();
+            if n == 0 {
+                return TargetStat {
+                    target_m: target,
+                    reached_fraction: 0.0,
+                    ert_evaluations: None,
+                    ert_ci95: [None, None],
+                };
+            }
             let mut rng = streams.stream(Purpose::Method, stream, k);
             let mut boot: Vec<f64> = (0..BOOTSTRAP_SAMPLES)
                 .map(|_| {
                     let sample: Vec<usize> = (0..n).map(|_| rng.index(0..n)).collect();
-                    ert(runs, sample.into_iter(), target)
+                    ert(&spent, sample.into_iter())
                 })
                 .collect();
             boot.sort_by(f64::total_cmp);
@@ -135,7 +150,7 @@ pub fn target_stats(runs: &[RunRecord], stream: usize) -> Vec<TargetStat> {
             TargetStat {
                 target_m: target,
                 reached_fraction: reached as f64 / n as f64,
-                ert_evaluations: finite(ert(runs, 0..n, target)),
+                ert_evaluations: finite(ert(&spent, 0..n)),
                 ert_ci95: [finite(lo), finite(hi)],
             }
         })
@@ -213,9 +228,12 @@ mod tests {
     fn ert_counts_unsuccessful_runs_whole() {
         let runs = [run(100, &[(1, 1e-2), (40, 1e-4)]), run(100, &[(1, 1e-2)])];
         // target 1e-3: (40 + 100) / 1
-        assert_eq!(ert(&runs, 0..2, 1e-3), 140.0);
-        assert_eq!(ert(&runs, 0..2, 1e-2), 1.0);
-        assert!(ert(&runs, 0..2, 1e-9).is_infinite());
+        assert_eq!(ert(&spent(&runs, 1e-3), 0..2), 140.0);
+        assert_eq!(ert(&spent(&runs, 1e-2), 0..2), 1.0);
+        assert!(ert(&spent(&runs, 1e-9), 0..2).is_infinite());
+        assert!(target_stats(&[], 0)
+            .iter()
+            .all(|t| t.ert_evaluations.is_none()));
     }
 
     #[test]
