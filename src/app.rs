@@ -233,3 +233,70 @@ pub fn reproduce(
     staging.commit().map_err(|e| fail(e.to_string()))?;
     Ok(rep)
 }
+
+/// What `compare` or `merge` produced.
+#[derive(Debug)]
+pub struct CompareOutcome {
+    pub comparison: crate::experiment::compare::Comparison,
+    pub timing: Option<crate::experiment::compare::CompareTiming>,
+    pub dir: PathBuf,
+}
+
+/// `flexcrank compare EXPERIMENT [--methods ...] [--budget N] [--seeds N] [--shard K/N]
+/// [--out-dir DIR]` (issue 11): every argument is checked, and the output folder too,
+/// before any simulation; the folder is replaced at once (staging folder).
+pub fn compare(
+    experiment: &Path,
+    methods: Option<&str>,
+    budget: u64,
+    seeds: u64,
+    shard: Option<&str>,
+    out_dir: Option<&Path>,
+) -> Result<CompareOutcome, CommandError> {
+    use crate::experiment::compare;
+    let plan = compare::Plan::new(methods, budget, seeds, shard).map_err(input)?;
+    if let Some(dir) = out_dir {
+        io::check_output_dir(dir).map_err(input)?;
+    }
+    let exp = LoadedExperiment::load(experiment, &[]).map_err(input)?;
+    let dir = out_dir.map_or_else(
+        || PathBuf::from("results/compare").join(&exp.experiment.name),
+        Path::to_path_buf,
+    );
+    io::check_output_dir(&dir).map_err(input)?;
+    let (comparison, timing) = compare::run(&exp, &plan).map_err(input)?;
+    write_comparison(&comparison, Some(&timing), &dir)?;
+    Ok(CompareOutcome {
+        comparison,
+        timing: Some(timing),
+        dir,
+    })
+}
+
+/// `flexcrank merge DIR... --out-dir DIR`: join the shards of one comparison.
+pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<CompareOutcome, CommandError> {
+    use crate::experiment::compare;
+    io::check_output_dir(out_dir).map_err(input)?;
+    let refs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    let comparison = compare::merge(&refs).map_err(input)?;
+    write_comparison(&comparison, None, out_dir)?;
+    Ok(CompareOutcome {
+        comparison,
+        timing: None,
+        dir: out_dir.to_path_buf(),
+    })
+}
+
+fn write_comparison(
+    comparison: &crate::experiment::compare::Comparison,
+    timing: Option<&crate::experiment::compare::CompareTiming>,
+    dir: &Path,
+) -> Result<(), CommandError> {
+    let fail = |e: String| io_fail(&format!("cannot write results into {}", dir.display()), e);
+    let staging = Staging::begin(dir).map_err(|e| fail(e.to_string()))?;
+    comparison
+        .write(staging.path(), timing)
+        .map_err(|e| fail(e.to_string()))?;
+    staging.commit().map_err(|e| fail(e.to_string()))?;
+    Ok(())
+}

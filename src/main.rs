@@ -71,6 +71,35 @@ enum Command {
         #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
         landscape: Vec<usize>,
     },
+    /// Compare the optimisers at an equal budget of simulations (issue 11).
+    Compare {
+        /// Experiment file (TOML), e.g. experiments/paper/reduced-10x50.toml.
+        experiment: PathBuf,
+        /// Comma-separated methods (default: all, see `flexcrank::solve::METHODS`).
+        #[arg(long)]
+        methods: Option<String>,
+        /// Simulations per run.
+        #[arg(long, default_value_t = 1000)]
+        budget: u64,
+        /// Seeds 0..N per method.
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// Run shard K of N (the seeds s with s mod N = K - 1).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder (default: results/compare/<experiment name>).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+    },
+    /// Join the shard folders of one comparison into the files a single run writes.
+    Merge {
+        /// Shard folders written by `compare --shard K/N`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out_dir: PathBuf,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), CommandError> {
@@ -129,6 +158,46 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 "[{:6.1} s] results written to {}",
                 start.elapsed().as_secs_f64(),
                 out_dir.display()
+            );
+            Ok(())
+        }
+        Command::Compare {
+            experiment,
+            methods,
+            budget,
+            seeds,
+            shard,
+            out_dir,
+        } => {
+            let o = app::compare(
+                &experiment,
+                methods.as_deref(),
+                budget,
+                seeds,
+                shard.as_deref(),
+                out_dir.as_deref(),
+            )?;
+            if let Some(t) = &o.timing {
+                eprintln!(
+                    "{}: {} runs in {:.2} s ({:.2} s simulating on {} threads, overhead {:.1} %) -> {}",
+                    o.comparison.manifest.experiment,
+                    o.comparison.runs.len(),
+                    t.wall_s,
+                    t.simulation_s,
+                    t.threads,
+                    100.0 * t.overhead_fraction,
+                    o.dir.display()
+                );
+            }
+            Ok(())
+        }
+        Command::Merge { dirs, out_dir } => {
+            let o = app::merge(&dirs, &out_dir)?;
+            eprintln!(
+                "{} runs merged from {} shards -> {}",
+                o.comparison.runs.len(),
+                dirs.len(),
+                o.dir.display()
             );
             Ok(())
         }

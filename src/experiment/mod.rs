@@ -7,6 +7,7 @@
 //! file and the seed; wall-clock times go to `timing.json` only.
 
 pub mod claims;
+pub mod compare;
 pub mod figures;
 pub mod format;
 pub mod meta;
