@@ -7,6 +7,26 @@
 //! order 4, one linear N x N solve per step (implicit in q_{n+1}) and one table point per
 //! step, against two for RK4. The start value q_1 comes from two RK4 steps of h / 2 on
 //! coefficients evaluated directly by the caller's closure.
+//!
+//! [`integrate_perturbed`] adds a small state-dependent perturbation g(t, q, q') (the
+//! second-order terms of the nonlinear stiffening model): the linear part stays implicit
+//! as above; g enters explicitly, g_{n+1} extrapolated from g_n .. g_{n-3} (cubic,
+//! error O(h^4); a local error e of the two-step recurrence becomes a global one of
+//! e / h^2, so quadratic extrapolation would give order 3, measured), with the rates q'_n
+//! it needs from the 5-point backward difference of the grid values (O(h^4)). One evaluation of g per step, against four right-hand sides per RK4 step.
+//! The weights are fitted per component to a frequency w_i (exponential fitting, Ixaru &
+//! Rizea, Comput. Phys. Commun. 19, 1980; Ixaru & Vanden Berghe, *Exponential Fitting*,
+//! 2004, sec. 3.4):
+//!
+//! q_{n+1} - 2 q_n + q_{n-1} = h^2 (b_i (a_{n+1} + a_{n-1}) + (1 - 2 b_i) a_n),
+//! b_i = (H^2 - 2 (1 - cos H)) / (2 H^2 (1 - cos H)), H = w_i h ([`fitted_weight`]),
+//!
+//! exact for cos(w_i t), sin(w_i t) and still of order 4 (b_i = 1/12 + H^2/240 + ...).
+//! Fitted to the mean natural frequencies of the elastic modes, the free vibrations of
+//! the high modes keep their phase over the run: plain Numerov's phase error there
+//! (relative H^4 / 480 per radian) is what limits its step on 3 or 4 modes.
+//! The scheme is an implicit-explicit (IMEX) Stormer-Cowell method in the sense of
+//! Hairer, Norsett & Wanner, sec. III.10, with an explicit part of Adams-Bashforth type.
 
 use super::LinearCoefficients as Linear2;
 use nalgebra::{SMatrix, SVector};
@@ -72,6 +92,115 @@ pub fn integrate<const N: usize>(
         if (k + 1) % stride == 0 {
             out(k + 1, &q);
         }
+    }
+    true
+}
+
+/// Numerov weight b fitted to the frequency w for the step h (module docs); 1/12 (plain
+/// Numerov) for w^2 <= 0, the series 1/12 + u/240 + u^2/6048 (u = H^2) for small H.
+pub fn fitted_weight(w2: f64, h: f64) -> f64 {
+    let u = w2 * h * h;
+    if u <= 0.0 || u.is_nan() {
+        1.0 / 12.0
+    } else if u < 1e-2 {
+        1.0 / 12.0 + u / 240.0 + u * u / 6048.0
+    } else {
+        let one_minus_cos = 1.0 - u.sqrt().cos();
+        (u - 2.0 * one_minus_cos) / (2.0 * u * one_minus_cos)
+    }
+}
+
+/// Solve (I + diag(c) S) x = r by Gaussian elimination without pivoting: the step
+/// matrix is the identity plus h^2 b S, whose entries are below 1 in magnitude for the
+/// steps in use (h^2 b w_max^2 ~ 0.2), so it is diagonally dominant. `None` on a zero
+/// or non-finite pivot.
+#[inline]
+#[allow(clippy::needless_range_loop)] // the elimination's index notation
+fn solve_step<const N: usize>(
+    c: &SVector<f64, N>,
+    s: &SMatrix<f64, N, N>,
+    r: SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut m = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..N {
+            m[i][j] = c[i] * s[(i, j)] + if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    let mut x: [f64; N] = r.into();
+    for j in 0..N {
+        let pivot = m[j][j];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return None;
+        }
+        let inv = 1.0 / pivot;
+        for i in j + 1..N {
+            let f = m[i][j] * inv;
+            for k in j + 1..N {
+                m[i][k] -= f * m[j][k];
+            }
+            x[i] -= f * x[j];
+        }
+    }
+    for i in (0..N).rev() {
+        let mut v = x[i];
+        for k in i + 1..N {
+            v -= m[i][k] * x[k];
+        }
+        x[i] = v / m[i][i];
+    }
+    Some(SVector::from(x))
+}
+
+/// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
+pub const START: usize = 4;
+
+/// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid of `table`
+/// (spacing `h`) with the fitted weights `b` ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start` (q_k, q'_k, k = 0..START, e.g. by a
+/// fine RK4 run), calling `out(k, q_k)` at every grid point (the start ones included).
+/// `g(k, q, q', a_lin)` is the perturbation at grid point k given the linear acceleration
+/// a_lin = f_k - S_k q. Returns false if a step matrix I + h^2/12 S is singular.
+pub fn integrate_perturbed<const N: usize>(
+    table: &[Linear2<N>],
+    h: f64,
+    b: &SVector<f64, N>,
+    start: &[(SVector<f64, N>, SVector<f64, N>); START],
+    mut g: impl FnMut(usize, &SVector<f64, N>, &SVector<f64, N>, &SVector<f64, N>) -> SVector<f64, N>,
+    mut out: impl FnMut(usize, &SVector<f64, N>),
+) -> bool {
+    let n_start = START.min(table.len());
+    // history (oldest first): q_{n-3}..q_n, g_{n-3}..g_n, a_{n-1}, a_n (full accelerations)
+    let mut qs = [SVector::<f64, N>::zeros(); START];
+    let mut gs = [SVector::<f64, N>::zeros(); START];
+    let mut acc = [SVector::<f64, N>::zeros(); 2];
+    for (k, (q, v)) in start.iter().enumerate().take(n_start) {
+        out(k, q);
+        let lin = table[k].accel(q);
+        let gk = g(k, q, v, &lin);
+        qs = [qs[1], qs[2], qs[3], *q];
+        gs = [gs[1], gs[2], gs[3], gk];
+        acc = [acc[1], lin + gk];
+    }
+    let h2 = h * h;
+    let outer = b * h2;
+    let centre = b.map(|bi| (1.0 - 2.0 * bi) * h2);
+    let w = 1.0 / (12.0 * h);
+    for (k, next) in table.iter().enumerate().skip(START) {
+        let [q3, q2, q1, q0] = qs;
+        let g_pred = (gs[3] + gs[1]) * 4.0 - gs[2] * 6.0 - gs[0];
+        let rhs = q0 * 2.0 - q1
+            + (next.force + g_pred + acc[0]).component_mul(&outer)
+            + acc[1].component_mul(&centre);
+        let Some(q) = solve_step(&outer, &next.stiffness, rhs) else {
+            return false;
+        };
+        let v = (q * 25.0 - q0 * 48.0 + q1 * 36.0 - q2 * 16.0 + q3 * 3.0) * w;
+        let lin = next.accel(&q);
+        let gk = g(k, &q, &v, &lin);
+        qs = [q2, q1, q0, q];
+        gs = [gs[1], gs[2], gs[3], gk];
+        acc = [acc[1], lin + gk];
+        out(k, &q);
     }
     true
 }

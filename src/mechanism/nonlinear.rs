@@ -187,41 +187,47 @@ pub struct Frame {
     pub n_bq: f64,
 }
 
-/// Second-order terms of the reduced formulation (module docs).
-///
-/// The polynomial parts are stored as coefficient columns over the output row i, for
-/// the monomials with non-decreasing indices only (q_j q_m with j <= m, q_j q_m q_n
-/// with j <= m <= n, q_j q'_m q'_n with m <= n), in plain nested arrays: for the small
-/// mode counts in use the loops unroll and the column updates vectorise.
+/// The tensors of [`SecondOrder`] for the unit rod (l2 = 1, rho A = 1, EI = 1, modes
+/// sin(i pi s)). With s = l2 sigma, k_i = i pi / l2: phi' scales as 1 / l2, phi'' as
+/// 1 / l2^2, Phi and ds as l2, G(s) as 1 / l2, so H is scale-free, C as l2^-5 and
+/// G4 = int G G as l2^-1: A = rho A A^, B = rho A B^, E = EI / l2^5 E^,
+/// Q = rho A / l2 Q^ (and the mass-correction coefficients likewise). They depend only
+/// on the mode count (and the rig's value of pi): built once per process for pi = PI.
 #[derive(Debug, Clone)]
-pub struct SecondOrder<const N: usize> {
-    l2: f64,
-    j2: f64,
-    m3: f64,
-    /// Diagonal of the (diagonal) lateral mass matrix Me.
-    me: [f64; N],
-    g0: [f64; N],
-    b: [f64; N],
-    sv: [f64; N],
-    /// [j][m][i]: A^i_jm (j <= m, the pair counted once) and B^i_jm.
+struct Tensors<const N: usize> {
     a: [[[f64; N]; N]; N],
     bt: [[[f64; N]; N]; N],
-    /// [j][m][n][i]: E^ij_mn summed over the distinct orderings of (j, m, n), j <= m <= n.
     e: [[[[f64; N]; N]; N]; N],
-    /// [j][m][n][i]: Q^ij_mn for m <= n (the pair counted once).
     q4: [[[[f64; N]; N]; N]; N],
-    /// [j][m][i][n]: coefficient of q_j q_m (j <= m) in dM_in = sum_jm Q^ij_mn q_j q_m.
     r4: [[[[f64; N]; N]; N]; N],
 }
 
+/// Mode counts with a cached [`Tensors`] (`rod.lateral_modes` is at most 8).
+const CACHED_MODES: usize = 8;
+
 // The index loops follow the tensor notation of the module docs.
 #[allow(clippy::needless_range_loop)]
-impl<const N: usize> SecondOrder<N> {
-    pub fn new(mech: &Mechanism) -> Self {
-        assert_eq!(mech.shape.lateral, N, "mode count");
-        assert!(!mech.shape.axial, "the nonlinear model has no axial field");
-        let k = wavenumbers(mech);
-        let l = mech.l2;
+impl<const N: usize> Tensors<N> {
+    /// The unit-rod tensors for the value `pi` of pi, cached for pi = PI.
+    fn cached(pi: f64) -> Self {
+        use std::any::Any;
+        use std::sync::OnceLock;
+        type Slot = OnceLock<Box<dyn Any + Send + Sync>>;
+        static CACHE: [Slot; CACHED_MODES + 1] = [const { OnceLock::new() }; CACHED_MODES + 1];
+        if pi.to_bits() != std::f64::consts::PI.to_bits() || N > CACHED_MODES {
+            return Self::unit(pi);
+        }
+        CACHE[N]
+            .get_or_init(|| Box::new(Self::unit(pi)))
+            .downcast_ref::<Self>()
+            .expect("one tensor type per mode count")
+            .clone()
+    }
+
+    /// Gauss quadrature of the unit-rod integrals and their assembly (module docs).
+    fn unit(pi: f64) -> Self {
+        let k: Vec<f64> = (1..=N).map(|i| i as f64 * pi).collect();
+        let l = 1.0;
         // H_ijm = int phi_i' phi_j' Phi_m, C_ijmn = int phi_i'' phi_j'' phi_m' phi_n',
         // G4_ijmn = int G_ij G_mn
         let mut h = [[[0.0; N]; N]; N];
@@ -245,13 +251,12 @@ impl<const N: usize> SecondOrder<N> {
                 }
             }
         }
-        let ra = mech.rho_a;
+        let ra = 1.0;
         // full tensors: f_i -= th2'' A^i_jm q_j q_m + th2' B^i_jm q_j q'_m
         //   + E^ij_mn q_j q_m q_n + Q^ij_mn q_j q'_m q'_n
         let a_full =
             |i: usize, j: usize, m: usize| 0.5 * ra * (h[i][j][m] + h[i][m][j] - h[j][m][i]);
-        let e_full =
-            |i: usize, j: usize, m: usize, n: usize| mech.ei * (c4[i][j][m][n] + c4[m][n][i][j]);
+        let e_full = |i: usize, j: usize, m: usize, n: usize| c4[i][j][m][n] + c4[m][n][i][j];
         let mut a = [[[0.0; N]; N]; N];
         let mut bt = [[[0.0; N]; N]; N];
         let mut e = [[[[0.0; N]; N]; N]; N];
@@ -301,6 +306,47 @@ impl<const N: usize> SecondOrder<N> {
                 }
             }
         }
+        Self { a, bt, e, q4, r4 }
+    }
+}
+
+/// Second-order terms of the reduced formulation (module docs).
+///
+/// The polynomial parts are stored as coefficient columns over the output row i, for
+/// the monomials with non-decreasing indices only (q_j q_m with j <= m, q_j q_m q_n
+/// with j <= m <= n, q_j q'_m q'_n with m <= n), in plain nested arrays: for the small
+/// mode counts in use the loops unroll and the column updates vectorise.
+#[derive(Debug, Clone)]
+pub struct SecondOrder<const N: usize> {
+    l2: f64,
+    j2: f64,
+    m3: f64,
+    /// Diagonal of the (diagonal) lateral mass matrix Me.
+    me: [f64; N],
+    g0: [f64; N],
+    b: [f64; N],
+    sv: [f64; N],
+    /// [j][m][i]: A^i_jm (j <= m, the pair counted once) and B^i_jm.
+    a: [[[f64; N]; N]; N],
+    bt: [[[f64; N]; N]; N],
+    /// [j][m][n][i]: E^ij_mn summed over the distinct orderings of (j, m, n), j <= m <= n.
+    e: [[[[f64; N]; N]; N]; N],
+    /// [j][m][n][i]: Q^ij_mn for m <= n (the pair counted once).
+    q4: [[[[f64; N]; N]; N]; N],
+    /// [j][m][i][n]: coefficient of q_j q_m (j <= m) in dM_in = sum_jm Q^ij_mn q_j q_m.
+    r4: [[[[f64; N]; N]; N]; N],
+}
+
+// The index loops follow the tensor notation of the module docs.
+#[allow(clippy::needless_range_loop)]
+impl<const N: usize> SecondOrder<N> {
+    pub fn new(mech: &Mechanism) -> Self {
+        assert_eq!(mech.shape.lateral, N, "mode count");
+        assert!(!mech.shape.axial, "the nonlinear model has no axial field");
+        let l = mech.l2;
+        let unit = Tensors::<N>::cached(mech.pi);
+        // scaling of the unit-rod integrals (module docs of `Tensors`)
+        let (ra, e_scale, g_scale) = (mech.rho_a, mech.ei / l.powi(5), mech.rho_a / l);
         let g0 = chord_diagonal(mech);
         Self {
             l2: l,
@@ -310,11 +356,15 @@ impl<const N: usize> SecondOrder<N> {
             g0: std::array::from_fn(|i| g0[i]),
             b: std::array::from_fn(|i| mech.shape.b[i]),
             sv: std::array::from_fn(|i| mech.shape.sv[i]),
-            a,
-            bt,
-            e,
-            q4,
-            r4,
+            a: unit.a.map(|x| x.map(|y| y.map(|z| ra * z))),
+            bt: unit.bt.map(|x| x.map(|y| y.map(|z| ra * z))),
+            e: unit.e.map(|x| x.map(|y| y.map(|z| z.map(|w| e_scale * w)))),
+            q4: unit
+                .q4
+                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
+            r4: unit
+                .r4
+                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
         }
     }
 

@@ -197,9 +197,15 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         (out, frames)
     }
 
-    /// Whether the equations are linear in q and undamped (what Numerov needs).
+    /// Whether the equations are linear in q and undamped (what plain Numerov needs).
     pub fn linear_undamped(&self) -> bool {
         self.damp.is_none() && self.nonlinear.is_none()
+    }
+
+    /// Whether the equations are undamped (linear, or with the second-order terms that
+    /// Numerov takes as a perturbation, `numerov::integrate_perturbed`).
+    pub fn undamped(&self) -> bool {
+        self.damp.is_none()
     }
 
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {

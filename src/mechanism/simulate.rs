@@ -231,9 +231,7 @@ fn integrate_reduced<const N: usize, const S: usize>(
     let y0 = SVector::<f64, S>::zeros();
     let s = &sim.rig.simulation;
     match s.integrator {
-        IntegratorKind::Numerov if model.linear_undamped() => {
-            integrate_numerov(sim, model, rates, out)
-        }
+        IntegratorKind::Numerov if model.undamped() => integrate_numerov(sim, model, rates, out),
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
             let spacing = s.t_end / (s.samples - 1) as f64;
             let table = Tabulated::new(model, 0.5 * spacing / s.substeps as f64, s.t_end);
@@ -243,9 +241,10 @@ fn integrate_reduced<const N: usize, const S: usize>(
     }
 }
 
-/// Numerov on the grid of `substeps` steps per sample; with `rates`, the rates at the
-/// samples from 4th-order finite differences of the grid values (one-sided at the ends),
-/// else zeros.
+/// Numerov on the grid of `substeps` steps per sample (with the second-order terms of
+/// the nonlinear stiffening model as an explicit perturbation, `numerov::integrate_perturbed`);
+/// with `rates`, the rates at the samples from 4th-order finite differences of the grid
+/// values (one-sided at the ends), else zeros.
 fn integrate_numerov<const N: usize, const S: usize>(
     sim: &Simulator,
     model: &Reduced<N, S>,
@@ -256,12 +255,9 @@ fn integrate_numerov<const N: usize, const S: usize>(
     let sub = s.substeps;
     let h = s.t_end / ((s.samples - 1) * sub) as f64;
     let count = (s.samples - 1) * sub;
-    let (table, _) = model.table(h, count);
-    let mut q = Vec::with_capacity(count + 1);
+    let q = numerov_grid(model, h, count);
     let zero = SVector::<f64, N>::zeros();
-    let coeff = |t: f64| model.coefficients(&model.rigid(t));
-    let solvable = numerov::integrate(&table, h, zero, zero, coeff, 1, |_, qk| q.push(*qk));
-    if !solvable || q.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
+    if q.len() != count + 1 || q.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
         return Err(IntegrateError::NonFinite { t: s.t_end });
     }
     for (i, &t) in sim.times.iter().enumerate() {
@@ -282,6 +278,49 @@ fn integrate_numerov<const N: usize, const S: usize>(
         rhs_evaluations: count + 5,
         projections: 0,
     })
+}
+
+/// RK4 steps per grid interval for the start values of the perturbed Numerov scheme.
+const START_SUBSTEPS: usize = 2;
+
+/// Elastic coordinates on the grid t_k = k h, k = 0..=count, by Numerov from rest
+/// (shorter than count + 1 if a step matrix was singular).
+fn numerov_grid<const N: usize, const S: usize>(
+    model: &Reduced<N, S>,
+    h: f64,
+    count: usize,
+) -> Vec<SVector<f64, N>> {
+    let (table, frames) = model.table(h, count);
+    let mut q = Vec::with_capacity(count + 1);
+    let zero = SVector::<f64, N>::zeros();
+    let Some(nl) = model.nonlinear() else {
+        let coeff = |t: f64| model.coefficients(&model.rigid(t));
+        numerov::integrate(&table, h, zero, zero, coeff, 1, |_, qk| q.push(*qk));
+        return q;
+    };
+    // start: RK4 on the model itself, START_SUBSTEPS steps per grid interval
+    let mut start = [(zero, zero); numerov::START];
+    let times: Vec<f64> = (0..numerov::START).map(|k| k as f64 * h).collect();
+    let fine = rk4::integrate(
+        model,
+        SVector::<f64, S>::zeros(),
+        &times,
+        START_SUBSTEPS,
+        |k, _, y| {
+            start[k] = Reduced::<N, S>::split(y);
+        },
+    );
+    if fine.is_err() {
+        return q;
+    }
+    let g = |k: usize, qk: &SVector<f64, N>, vk: &SVector<f64, N>, lin: &SVector<f64, N>| {
+        nl.acceleration(&frames[k], qk, vk, lin) - lin
+    };
+    // weights fitted to the mean of each mode's diagonal stiffness over the run
+    let mean = table.iter().fold(zero, |m, c| m + c.stiffness.diagonal()) / table.len() as f64;
+    let b = mean.map(|w2| numerov::fitted_weight(w2, h));
+    numerov::integrate_perturbed(&table, h, &b, &start, g, |_, qk| q.push(*qk));
+    q
 }
 
 /// dq/dt at grid point k by 4th-order central differences, one-sided near the ends.
