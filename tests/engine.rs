@@ -303,6 +303,79 @@ fn paper_rig_preset_is_within_1e_8_of_converged() {
     }
 }
 
+/// The nonlinear model's fast path (`integrator = "numerov"`: fitted IMEX Numerov with
+/// the second-order terms explicit, `integrate::numerov::integrate_perturbed`) at one
+/// step per sample (h = 1e-4 s) is within 1e-8 m of a converged run of the same model
+/// for 2, 3 and 4 modes at 300 rad/s (measured 1.5e-9, 1.8e-9, 1.7e-9 m); its rates
+/// (finite differences of the grid) are within 1e-3 m/s of the converged ones (measured
+/// 1.1e-4 .. 5.6e-4 m/s, the largest in the high modes; amplitude ~3 m/s
+/// amplitude), and `run()` and `response()` give the same w_mid.
+#[test]
+fn nonlinear_fast_path_is_within_1e_8_of_converged() {
+    for modes in [2, 3, 4] {
+        let base = [
+            "rod.stiffening=\"nonlinear\"".to_string(),
+            format!("rod.lateral_modes={modes}"),
+        ];
+        let with = |extra: &[&str]| {
+            let mut s: Vec<&str> = base.iter().map(String::as_str).collect();
+            s.extend_from_slice(extra);
+            rig("paper-rig.toml", &s)
+        };
+        let converged = simulate(&with(&[
+            "simulation.integrator=\"dopri5\"",
+            "simulation.rtol=1e-13",
+            "simulation.atol=1e-16",
+        ]))
+        .unwrap();
+        let r = with(&["simulation.integrator=\"numerov\"", "simulation.substeps=1"]);
+        let fast = Simulator::new(&r).response().unwrap().w_mid;
+        let err = max_abs_diff(&fast, &converged.w_mid());
+        let traj = simulate(&r).unwrap();
+        let rate_err = traj
+            .samples
+            .iter()
+            .zip(&converged.samples)
+            .flat_map(|(a, b)| a.v[3..].iter().zip(&b.v[3..]).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max);
+        eprintln!("nonlinear, {modes} modes, h = 1e-4 s: max |w - w_converged| = {err:.2e} m, max rate error {rate_err:.2e} m/s");
+        assert!(err <= 1e-8, "{modes} modes: {err:e}");
+        assert!(rate_err <= 1e-3, "{modes} modes: {rate_err:e}");
+        assert_eq!(traj.w_mid(), fast, "{modes} modes: run and response differ");
+        assert!(traj.max_position_residual < 1e-12);
+    }
+}
+
+/// The fast path against the exact augmented nonlinear formulation (DOPRI5, rtol 1e-12),
+/// with the bounds of [`augmented_and_reduced_agree`] for the converged reduced model:
+/// the integration error of the fast path (1e-9 m at 300 rad/s) is small beside the
+/// second-order expansion's 1.3e-7 m there (measured 1.31e-7 m), and keeps the 1e-9 m at
+/// 150 rad/s (2.1e-10 m).
+#[test]
+fn nonlinear_fast_path_agrees_with_exact_augmented() {
+    for (omega, bound) in [(300.0, 4e-7), (150.0, 1e-9)] {
+        let run = |extra: &[&str]| {
+            let mut s = vec![
+                format!("drive.omega={omega}"),
+                "rod.stiffening=\"nonlinear\"".to_string(),
+            ];
+            s.extend(extra.iter().map(|x| x.to_string()));
+            let s: Vec<&str> = s.iter().map(String::as_str).collect();
+            simulate(&rig("paper-rig.toml", &s)).unwrap()
+        };
+        let exact = run(&[
+            "simulation.formulation=\"augmented\"",
+            "simulation.integrator=\"dopri5\"",
+            "simulation.rtol=1e-12",
+            "simulation.atol=1e-15",
+        ]);
+        let fast = run(&["simulation.integrator=\"numerov\"", "simulation.substeps=1"]);
+        let d = max_abs_diff(&exact.w_mid(), &fast.w_mid());
+        eprintln!("nonlinear fast path vs exact augmented at {omega} rad/s: {d:.2e} m");
+        assert!(d <= bound, "{omega} rad/s: {d:e}");
+    }
+}
+
 /// `rod.stiffening` parses, defaults to "rigid" and refuses the axial field.
 #[test]
 fn stiffening_field_is_validated() {

@@ -46,26 +46,47 @@ fn peer_curve(omega: u32) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
-/// Relative RMS gap to the peer for a model: "linear", "rigid" or "nonlinear".
+/// Relative RMS gap to the peer for a model: "linear", "rigid" or "nonlinear" (DOPRI5,
+/// rtol 1e-10).
 fn relative_rms_gap(omega: u32, model: &str, modes: usize) -> f64 {
+    gap_with(
+        omega,
+        model,
+        modes,
+        &[
+            "simulation.integrator=\"dopri5\"",
+            "simulation.rtol=1e-10",
+            "simulation.atol=1e-14",
+        ],
+    )
+}
+
+/// The same on the GA's fast path: Numerov with one step per sample (h = 1e-4 s).
+fn fast_gap(omega: u32, modes: usize) -> f64 {
+    gap_with(
+        omega,
+        "nonlinear",
+        modes,
+        &["simulation.integrator=\"numerov\"", "simulation.substeps=1"],
+    )
+}
+
+fn gap_with(omega: u32, model: &str, modes: usize, integrator: &[&str]) -> f64 {
     let (t, peer) = peer_curve(omega);
     let stiffening = if model == "nonlinear" {
         "nonlinear"
     } else {
         "rigid"
     };
-    let rig = common::rig(
-        "paper-rig.toml",
-        &[
-            &format!("drive.omega={omega}"),
-            &format!("rod.geometric_stiffening={}", model != "linear"),
-            &format!("rod.stiffening=\"{stiffening}\""),
-            &format!("rod.lateral_modes={modes}"),
-            "simulation.integrator=\"dopri5\"",
-            "simulation.rtol=1e-10",
-            "simulation.atol=1e-14",
-        ],
-    );
+    let model_set = [
+        format!("drive.omega={omega}"),
+        format!("rod.geometric_stiffening={}", model != "linear"),
+        format!("rod.stiffening=\"{stiffening}\""),
+        format!("rod.lateral_modes={modes}"),
+    ];
+    let mut set: Vec<&str> = model_set.iter().map(String::as_str).collect();
+    set.extend_from_slice(integrator);
+    let rig = common::rig("paper-rig.toml", &set);
     let sim = Simulator::new(&rig);
     assert_eq!(sim.times.len(), t.len());
     assert!(sim.times.iter().zip(&t).all(|(a, b)| (a - b).abs() < 1e-12));
@@ -130,6 +151,32 @@ fn nonlinear_engine_matches_ancf_peer_at_every_speed() {
         );
         assert!(g2 <= bound2, "{omega} rad/s, 2 modes: {g2}");
         assert!(g4 <= bound4, "{omega} rad/s, 4 modes: {g4}");
+    }
+}
+
+/// The fast path (fitted IMEX Numerov, h = 1e-4 s) keeps the gaps of the converged
+/// runs to 1e-7 (measured <= 3e-8, i.e. 3e-6 %) and so the bounds above; with
+/// 3 modes the gap is at most 0.053 % (0.030-0.053 %, mode 4 does not show in w_mid), the
+/// fewest modes within 0.1 % at every committed speed (2 modes: 0.34-0.39 %).
+#[test]
+fn nonlinear_fast_path_matches_ancf_peer() {
+    for (omega, _, bound2, bound4) in SPEEDS {
+        let (g2, g3, g4) = (fast_gap(omega, 2), fast_gap(omega, 3), fast_gap(omega, 4));
+        let (c2, c4) = (
+            relative_rms_gap(omega, "nonlinear", 2),
+            relative_rms_gap(omega, "nonlinear", 4),
+        );
+        eprintln!(
+            "fast path, {omega} rad/s: {:.4} % (2 modes), {:.4} % (3), {:.4} % (4)",
+            100.0 * g2,
+            100.0 * g3,
+            100.0 * g4
+        );
+        assert!(g2 <= bound2 && g4 <= bound4, "{omega} rad/s: {g2} {g4}");
+        assert!(g3 <= 0.001 && g3 <= bound4, "{omega} rad/s, 3 modes: {g3}");
+        eprintln!("  vs converged: {:.1e}, {:.1e}", g2 - c2, g4 - c4);
+        assert!((g2 - c2).abs() <= 1e-7, "{omega}: {g2} vs {c2}");
+        assert!((g4 - c4).abs() <= 1e-7, "{omega}: {g4} vs {c4}");
     }
 }
 

@@ -18,7 +18,11 @@ Counts are deterministic for a given binary: the same build gives the same count
 within 1e-5 (the GA kernels vary by a few hundred instructions because the GA's cache is
 a std HashMap with a per-process random hash seed; every other kernel is exact). They do
 depend on the compiler, the valgrind version and the processor (glibc picks libm variants
-by CPU features): the baseline records these and the gate warns when they differ.
+by CPU features): the baseline records these (`[environment]`) and the code commit it
+counted (`[minted] commit`). When this machine's environment differs, the gate compares
+like with like: it builds the minted commit in a temporary `git worktree`, counts it
+here, and compares the current counts against those (a verdict is then a ratio measured
+in one run, on one machine); `--reference` forces that path.
 Standard library only (Python >= 3.11 for tomllib).
 """
 
@@ -29,8 +33,10 @@ import datetime as dt
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -38,6 +44,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 BASELINE = ROOT / "golden" / "perf" / "instructions.toml"
 BENCH = "instructions"
+SLOWDOWN = "FLEXCRANK_PERF_SLOWDOWN"
+# Target directory of the reference builds (kept between runs, so CI can cache it apart
+# from the main build: sharing `target/` would overwrite target/release/flexcrank).
+REFERENCE_TARGET = ROOT / "target" / "perf-reference"
 
 # What each kernel is (benches/common/mod.rs has the details), for the baseline file.
 DESCRIPTIONS = {
@@ -79,11 +89,11 @@ def environment() -> dict[str, str]:
     }
 
 
-def run_benches(extra_cargo: list[str]) -> str:
-    """`cargo bench --bench instructions -- --output-format=json`; returns its stdout."""
+def run_benches(extra_cargo: list[str], cwd: Path = ROOT, env: dict[str, str] | None = None) -> str:
+    """`cargo bench --bench instructions -- --output-format=json` in `cwd`; returns its stdout."""
     cmd = ["cargo", "bench", "--locked", *extra_cargo, "--bench", BENCH, "--", "--output-format=json"]
-    print("+ " + " ".join(cmd), file=sys.stderr, flush=True)
-    proc = subprocess.run(cmd, cwd=ROOT, stdout=subprocess.PIPE, text=True, check=False)
+    print(f"+ (in {cwd}) " + " ".join(cmd), file=sys.stderr, flush=True)
+    proc = subprocess.run(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, text=True, check=False)
     if proc.returncode != 0:
         sys.stderr.write(proc.stdout)
         raise SystemExit(f"gate: the benches failed (exit code {proc.returncode})")
@@ -118,20 +128,44 @@ def parse(output: str) -> dict[str, int]:
     return counts
 
 
-def read_baseline(path: Path) -> tuple[dict[str, int], dict]:
+def read_baseline(path: Path) -> tuple[dict[str, int], dict, str | None]:
+    """Counts, environment and the code commit they were minted on (None if not recorded)."""
     with path.open("rb") as f:
         data = tomllib.load(f)
-    return {k: int(v) for k, v in data["instructions"].items()}, data.get("environment", {})
+    counts = {k: int(v) for k, v in data["instructions"].items()}
+    return counts, data.get("environment", {}), data.get("minted", {}).get("commit")
 
 
-def write_baseline(path: Path, counts: dict[str, int], env: dict[str, str]) -> None:
+def git(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=False)
+
+
+def code_commit() -> str:
+    """The commit whose code a mint counts: HEAD, with a clean tree apart from the
+    baseline file itself (that file is committed afterwards, in a child of this commit)."""
+    head = git("rev-parse", "HEAD")
+    if head.returncode != 0:
+        raise SystemExit("gate: --mint needs a git checkout (the baseline records the code commit)")
+    dirty = [line for line in git("status", "--porcelain", "--untracked-files=no").stdout.splitlines()
+             if not line.endswith(str(BASELINE.relative_to(ROOT)))]
+    if dirty:
+        raise SystemExit("gate: refusing to mint on a modified tree (commit the code first, so that "
+                         "the baseline can name the commit it counts):\n  " + "\n  ".join(dirty))
+    return head.stdout.strip()
+
+
+def write_baseline(path: Path, counts: dict[str, int], env: dict[str, str], commit: str) -> None:
     lines = [
         "# Instruction counts (callgrind Ir) of the kernels in benches/instructions.rs: the",
         "# baseline of the CI regression gate (scripts/perf/gate.py fails on > 2 % more).",
         "# Minted by `make bench-baseline` after an intended change; review the diff.",
-        f"# Minted {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}.",
         "",
-        "[environment]  # what the counts depend on besides the code (the gate warns on a change)",
+        "[minted]  # the code commit counted (this file is committed in a later commit)",
+        f"commit = {json.dumps(commit)}",
+        f"date = {json.dumps(dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC'))}",
+        "",
+        "[environment]  # what the counts depend on besides the code: if it differs, the gate",
+        "               # counts the minted commit on this machine and compares with that",
     ]
     lines += [f"{k} = {json.dumps(v)}" for k, v in env.items()]
     lines += ["", "[instructions]"]
@@ -140,6 +174,31 @@ def write_baseline(path: Path, counts: dict[str, int], env: dict[str, str]) -> N
         lines.append(f'"{name}" = {n}' + (f"  # {desc}" if desc else ""))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
+
+
+def reference_counts(commit: str, extra_cargo: list[str]) -> dict[str, int]:
+    """Count the minted commit on this machine: build it in a temporary git worktree (its
+    own benches, its own Cargo.lock) without the slow-down switch, run its gungraun benches."""
+    if git("cat-file", "-e", f"{commit}^{{commit}}").returncode != 0:
+        raise SystemExit(f"gate: the baseline's commit {commit} is not in this clone "
+                         f"(fetch it, e.g. `git fetch origin {commit}`, or fetch full history)")
+    tmp = Path(tempfile.mkdtemp(prefix="flexcrank-perf-ref-"))
+    tree = tmp / "tree"
+    added = git("worktree", "add", "--detach", str(tree), commit)
+    if added.returncode != 0:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise SystemExit(f"gate: git worktree add failed: {added.stderr.strip()}")
+    env = {k: v for k, v in os.environ.items() if k != SLOWDOWN}
+    env["CARGO_TARGET_DIR"] = str(REFERENCE_TARGET)
+    try:
+        start = time.monotonic()
+        counts = parse(run_benches(extra_cargo, cwd=tree, env=env))
+        print(f"gate: counted the baseline's commit {commit[:12]} on this machine "
+              f"in {time.monotonic() - start:.0f} s (build included)")
+        return counts
+    finally:
+        git("worktree", "remove", "--force", str(tree))
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def compare(base: dict[str, int], now: dict[str, int], threshold: float) -> bool:
@@ -174,6 +233,9 @@ def main() -> int:
     ap.add_argument("--threshold", type=float, default=2.0, help="allowed increase in %% (default 2)")
     ap.add_argument("--from", dest="from_file", type=Path, help="compare a saved JSON run instead of running")
     ap.add_argument("--save", type=Path, help="also save the raw JSON lines of this run")
+    ap.add_argument("--reference", action="store_true",
+                    help="count the baseline's commit on this machine and compare with that, "
+                         "even if the environment matches the baseline's")
     ap.add_argument("cargo_args", nargs="*", help="extra arguments for cargo bench (before --bench)")
     args = ap.parse_args()
 
@@ -181,23 +243,30 @@ def main() -> int:
     slowed = os.environ.get("FLEXCRANK_PERF_SLOWDOWN", "") not in ("", "0")
     if args.mint and slowed:
         raise SystemExit("gate: refusing to mint a baseline with FLEXCRANK_PERF_SLOWDOWN set")
+    commit = code_commit() if args.mint else ""
     output = args.from_file.read_text() if args.from_file else run_benches(args.cargo_args)
     if args.save:
         args.save.write_text(output)
     now = parse(output)
     env = environment()
     if args.mint:
-        write_baseline(args.baseline, now, env)
+        write_baseline(args.baseline, now, env, commit)
         print(f"gate: wrote {len(now)} kernels to {args.baseline.relative_to(ROOT)}")
         for name, n in now.items():
             print(f"  {name} = {n}")
         return 0
 
-    base, base_env = read_baseline(args.baseline)
-    for key, value in base_env.items():
-        if env.get(key) != value:
-            print(f"gate: warning: {key} is {env.get(key)!r}, the baseline was minted with {value!r}; "
-                  "counts may differ for that reason alone (re-mint if so)")
+    base, base_env, base_commit = read_baseline(args.baseline)
+    differs = [k for k, v in base_env.items() if env.get(k) != v]
+    for key in differs:
+        print(f"gate: {key} is {env.get(key)!r}, the baseline was minted with {base_env[key]!r}")
+    if differs or args.reference:
+        if base_commit is None:
+            raise SystemExit("gate: the environment differs and the baseline records no commit "
+                             "to count here: re-mint (`make bench-baseline`)")
+        why = "forced (--reference)" if not differs else "the environment differs"
+        print(f"gate: {why}: comparing with the baseline's commit {base_commit[:12]} counted here")
+        base = reference_counts(base_commit, args.cargo_args)
     if slowed:
         print("gate: FLEXCRANK_PERF_SLOWDOWN is set: every kernel does ~5 % extra work; this run must fail")
     ok = compare(base, now, args.threshold)
