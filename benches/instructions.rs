@@ -51,6 +51,10 @@ fn rhs_tabulated_paper(f: common::TabulatedFixture) -> (nalgebra::SVector<f64, 4
 
 #[library_benchmark]
 #[bench::paper_rig(common::paper_rig())]
+#[bench::rigid_2(common::paper_rig_rigid_2())]
+#[bench::nonlinear_2(common::paper_rig_nonlinear(2))]
+#[bench::nonlinear_3(common::paper_rig_nonlinear(3))]
+#[bench::nonlinear_4(common::paper_rig_nonlinear(4))]
 fn response(f: common::SimFixture) -> (f64, impl Sized) {
     (black_box(f.response()), f)
 }

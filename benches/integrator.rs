@@ -7,6 +7,10 @@
 //! - `paper_rig_response`: `Simulator::response()` of the paper rig (the GA's fast path);
 //! - `paper_rig_build_and_response`: the same plus `Simulator::new` (what one GA cost
 //!   evaluation does besides the rig clone and validation);
+//! - `paper_rig_model/*`: `Simulator::response()` of the paper rig with the model before
+//!   issue 10 (`rigid_2`: rigid-body stiffening, 2 modes, Numerov h = 5e-5 s) and with the
+//!   nonlinear model on its fast path (`nonlinear_N`, N modes, fitted IMEX Numerov
+//!   h = 1e-4 s);
 //! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1.
 mod common;
 
@@ -43,6 +47,16 @@ fn paper_rig(c: &mut Criterion) {
     c.bench_function("paper_rig_build_and_response", |b| {
         b.iter(|| black_box(Simulator::new(black_box(&rig)).response().unwrap()))
     });
+    let mut g = c.benchmark_group("paper_rig_model");
+    let rigid = common::paper_rig_rigid_2();
+    g.bench_function("rigid_2", |b| b.iter(|| black_box(rigid.response())));
+    for modes in [2, 3, 4] {
+        let f = common::paper_rig_nonlinear(modes);
+        g.bench_function(format!("nonlinear_{modes}"), |b| {
+            b.iter(|| black_box(f.response()))
+        });
+    }
+    g.finish();
 }
 
 fn simeon(c: &mut Criterion) {

@@ -137,12 +137,36 @@ fn augmented_fixture<const D: usize, const S: usize>(rig: &Rig) -> RhsFixture<Au
     }
 }
 
+/// The paper rig's model before issue 10 (rigid-body stiffening, 2 modes, Numerov with
+/// 2 steps per sample), pinned so that the RHS kernels keep their meaning whatever the
+/// preset.
+pub const RIGID_2: [&str; 3] = [
+    "rod.stiffening=\"rigid\"",
+    "rod.lateral_modes=2",
+    "simulation.substeps=2",
+];
+
+/// The paper rig with the nonlinear stiffening model, `modes` modes, on its fast path
+/// (fitted IMEX Numerov, one step per sample).
+pub fn nonlinear_set(modes: usize) -> Vec<String> {
+    vec![
+        "rod.geometric_stiffening=true".into(),
+        "rod.stiffening=\"nonlinear\"".into(),
+        format!("rod.lateral_modes={modes}"),
+        "simulation.integrator=\"numerov\"".into(),
+        "simulation.substeps=1".into(),
+    ]
+}
+
+fn pinned(extra: &[&str]) -> Rig {
+    let mut set: Vec<&str> = RIGID_2.to_vec();
+    set.extend_from_slice(extra);
+    preset("paper-rig.toml", &set)
+}
+
 /// Augmented model of the paper rig (`simulation.formulation = augmented`): D = 5.
 pub fn rhs_augmented_paper() -> RhsFixture<Augmented<5, 10>, 10> {
-    augmented_fixture::<5, 10>(&preset(
-        "paper-rig.toml",
-        &["simulation.formulation=augmented"],
-    ))
+    augmented_fixture::<5, 10>(&pinned(&["simulation.formulation=augmented"]))
 }
 
 /// Augmented model of the Simeon preset (2 lateral + 2 axial coordinates): D = 7.
@@ -162,7 +186,7 @@ fn reduced_states(rig: &Rig) -> Vec<(f64, SVector<f64, 4>)> {
 
 /// Reduced model of the paper rig (2 lateral modes, closed-form rigid motion per call).
 pub fn rhs_reduced_paper() -> RhsFixture<Reduced<2, 4>, 4> {
-    let rig = preset("paper-rig.toml", &[]);
+    let rig = pinned(&[]);
     RhsFixture {
         model: Reduced::<2, 4>::new(&Mechanism::from_rig(&rig)),
         states: reduced_states(&rig),
@@ -180,7 +204,7 @@ pub struct TabulatedFixture {
 }
 
 pub fn rhs_tabulated_paper() -> TabulatedFixture {
-    let rig = preset("paper-rig.toml", &[]);
+    let rig = pinned(&[]);
     let s = &rig.simulation;
     let dt = 0.5 * s.t_end / (s.samples - 1) as f64 / s.substeps as f64;
     let model: &'static Reduced<2, 4> =
@@ -221,6 +245,18 @@ fn sim_fixture(rig: Rig) -> SimFixture {
 
 pub fn paper_rig() -> SimFixture {
     sim_fixture(preset("paper-rig.toml", &[]))
+}
+
+/// The paper rig's model before issue 10 ([`RIGID_2`]).
+pub fn paper_rig_rigid_2() -> SimFixture {
+    sim_fixture(pinned(&[]))
+}
+
+/// The paper rig with the nonlinear model and `modes` modes ([`nonlinear_set`]).
+pub fn paper_rig_nonlinear(modes: usize) -> SimFixture {
+    let set = nonlinear_set(modes);
+    let set: Vec<&str> = set.iter().map(String::as_str).collect();
+    sim_fixture(preset("paper-rig.toml", &set))
 }
 
 pub fn simeon() -> SimFixture {

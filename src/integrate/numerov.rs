@@ -114,7 +114,7 @@ pub fn fitted_weight(w2: f64, h: f64) -> f64 {
 /// matrix is the identity plus h^2 b S, whose entries are below 1 in magnitude for the
 /// steps in use (h^2 b w_max^2 ~ 0.2), so it is diagonally dominant. `None` on a zero
 /// or non-finite pivot.
-#[inline]
+#[inline(always)]
 #[allow(clippy::needless_range_loop)] // the elimination's index notation
 fn solve_step<const N: usize>(
     c: &SVector<f64, N>,
@@ -155,17 +155,31 @@ fn solve_step<const N: usize>(
 /// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
 pub const START: usize = 4;
 
+/// The perturbation g of [`integrate_perturbed`] at grid point k given q, q' and the
+/// linear acceleration a_lin = f_k - S_k q (a trait rather than a closure, so that an
+/// implementation marked `#[inline(always)]` is compiled with its caller's target
+/// features).
+pub trait Perturbation<const N: usize> {
+    fn at(
+        &self,
+        k: usize,
+        q: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        lin: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+}
+
 /// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid of `table`
 /// (spacing `h`) with the fitted weights `b` ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start` (q_k, q'_k, k = 0..START, e.g. by a
 /// fine RK4 run), calling `out(k, q_k)` at every grid point (the start ones included).
-/// `g(k, q, q', a_lin)` is the perturbation at grid point k given the linear acceleration
-/// a_lin = f_k - S_k q. Returns false if a step matrix I + h^2/12 S is singular.
+/// `g` is the perturbation ([`Perturbation`]). Returns false if a step matrix I + h^2/12 S is singular.
+#[inline(always)]
 pub fn integrate_perturbed<const N: usize>(
     table: &[Linear2<N>],
     h: f64,
     b: &SVector<f64, N>,
     start: &[(SVector<f64, N>, SVector<f64, N>); START],
-    mut g: impl FnMut(usize, &SVector<f64, N>, &SVector<f64, N>, &SVector<f64, N>) -> SVector<f64, N>,
+    g: &impl Perturbation<N>,
     mut out: impl FnMut(usize, &SVector<f64, N>),
 ) -> bool {
     let n_start = START.min(table.len());
@@ -176,7 +190,7 @@ pub fn integrate_perturbed<const N: usize>(
     for (k, (q, v)) in start.iter().enumerate().take(n_start) {
         out(k, q);
         let lin = table[k].accel(q);
-        let gk = g(k, q, v, &lin);
+        let gk = g.at(k, q, v, &lin);
         qs = [qs[1], qs[2], qs[3], *q];
         gs = [gs[1], gs[2], gs[3], gk];
         acc = [acc[1], lin + gk];
@@ -196,7 +210,7 @@ pub fn integrate_perturbed<const N: usize>(
         };
         let v = (q * 25.0 - q0 * 48.0 + q1 * 36.0 - q2 * 16.0 + q3 * 3.0) * w;
         let lin = next.accel(&q);
-        let gk = g(k, &q, &v, &lin);
+        let gk = g.at(k, &q, &v, &lin);
         qs = [q2, q1, q0, q];
         gs = [gs[1], gs[2], gs[3], gk];
         acc = [acc[1], lin + gk];

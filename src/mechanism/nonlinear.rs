@@ -407,7 +407,7 @@ impl<const N: usize> SecondOrder<N> {
     /// The second-order terms at the rigid frame `f` and elastic state (q, q'):
     /// the force f_2 without its part in q'', and the mass correction dM with
     /// f_2 = f - dM q'' (module docs).
-    #[inline]
+    #[inline(always)]
     pub fn terms(&self, f: &Frame, q: &[f64; N], qd: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
         let gq: [f64; N] = std::array::from_fn(|i| self.g0[i] * q[i]);
         let (mut c, mut cd, mut cdd, mut bq) = (0.0, 0.0, 0.0, 0.0);
@@ -488,7 +488,7 @@ impl<const N: usize> SecondOrder<N> {
     /// model, `acc_lin` = Me^-1 (linear right-hand side):
     /// q'' = (Me + dM)^-1 (Me acc_lin + f), by an LDL^T factorisation (Me + dM is the
     /// positive definite elastic mass matrix of the second-order kinetic energy).
-    #[inline]
+    #[inline(always)]
     pub fn acceleration(
         &self,
         f: &Frame,

@@ -173,7 +173,10 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         }
     }
 
-    fn fill_table<const FRAMES: bool>(
+    /// [`Reduced::table`] with or without the frames; always inlined, so that a caller
+    /// compiled for wider vectors (`simulate`) gets the table loop compiled likewise.
+    #[inline(always)]
+    pub(crate) fn fill_table<const FRAMES: bool>(
         &self,
         dt: f64,
         count: usize,

@@ -5,6 +5,7 @@
 //! maps the rig's runtime mode count onto them.
 
 use super::augmented::Augmented;
+use super::nonlinear::{Frame, SecondOrder};
 use super::reduced::{Reduced, Tabulated};
 use super::Mechanism;
 use crate::integrate::{dopri5, numerov, rk4, IntegrateError, OdeSystem, Stats};
@@ -290,14 +291,48 @@ fn numerov_grid<const N: usize, const S: usize>(
     h: f64,
     count: usize,
 ) -> Vec<SVector<f64, N>> {
-    let (table, frames) = model.table(h, count);
+    if model.nonlinear().is_some() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { perturbed_grid_avx2(model, h, count) };
+        }
+        return perturbed_grid(model, h, count);
+    }
+    let (table, _) = model.table(h, count);
     let mut q = Vec::with_capacity(count + 1);
     let zero = SVector::<f64, N>::zeros();
-    let Some(nl) = model.nonlinear() else {
-        let coeff = |t: f64| model.coefficients(&model.rigid(t));
-        numerov::integrate(&table, h, zero, zero, coeff, 1, |_, qk| q.push(*qk));
-        return q;
-    };
+    let coeff = |t: f64| model.coefficients(&model.rigid(t));
+    numerov::integrate(&table, h, zero, zero, coeff, 1, |_, qk| q.push(*qk));
+    q
+}
+
+/// [`perturbed_grid`] compiled for AVX2 (the same arithmetic in the same order, so the
+/// same bits: Rust never contracts a * b + c into an FMA, and AVX2 adds only wider
+/// vectors and three-operand forms; about 20 % (2 modes) to 40 % (4 modes) fewer
+/// instructions, scripts/perf/README.md).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn perturbed_grid_avx2<const N: usize, const S: usize>(
+    model: &Reduced<N, S>,
+    h: f64,
+    count: usize,
+) -> Vec<SVector<f64, N>> {
+    perturbed_grid(model, h, count)
+}
+
+/// The nonlinear model on the grid: fitted IMEX Numerov (`numerov::integrate_perturbed`)
+/// with the second-order terms as the perturbation, from start values by RK4.
+#[inline(always)]
+fn perturbed_grid<const N: usize, const S: usize>(
+    model: &Reduced<N, S>,
+    h: f64,
+    count: usize,
+) -> Vec<SVector<f64, N>> {
+    let nl = model.nonlinear().expect("nonlinear model");
+    let (table, frames) = model.fill_table::<true>(h, count);
+    let mut q = Vec::with_capacity(count + 1);
+    let zero = SVector::<f64, N>::zeros();
     // start: RK4 on the model itself, START_SUBSTEPS steps per grid interval
     let mut start = [(zero, zero); numerov::START];
     let times: Vec<f64> = (0..numerov::START).map(|k| k as f64 * h).collect();
@@ -313,14 +348,35 @@ fn numerov_grid<const N: usize, const S: usize>(
     if fine.is_err() {
         return q;
     }
-    let g = |k: usize, qk: &SVector<f64, N>, vk: &SVector<f64, N>, lin: &SVector<f64, N>| {
-        nl.acceleration(&frames[k], qk, vk, lin) - lin
+    let g = SecondOrderTerms {
+        nl,
+        frames: &frames,
     };
     // weights fitted to the mean of each mode's diagonal stiffness over the run
     let mean = table.iter().fold(zero, |m, c| m + c.stiffness.diagonal()) / table.len() as f64;
     let b = mean.map(|w2| numerov::fitted_weight(w2, h));
-    numerov::integrate_perturbed(&table, h, &b, &start, g, |_, qk| q.push(*qk));
+    numerov::integrate_perturbed(&table, h, &b, &start, &g, |_, qk| q.push(*qk));
     q
+}
+
+/// The second-order terms as the perturbation of the Numerov scheme: the nonlinear
+/// acceleration minus the linear one, at the tabulated frames.
+struct SecondOrderTerms<'a, const N: usize> {
+    nl: &'a SecondOrder<N>,
+    frames: &'a [Frame],
+}
+
+impl<const N: usize> numerov::Perturbation<N> for SecondOrderTerms<'_, N> {
+    #[inline(always)]
+    fn at(
+        &self,
+        k: usize,
+        q: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        lin: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        self.nl.acceleration(&self.frames[k], q, v, lin) - lin
+    }
 }
 
 /// dq/dt at grid point k by 4th-order central differences, one-sided near the ends.
