@@ -50,7 +50,6 @@ fn rhs_tabulated_paper(f: common::TabulatedFixture) -> (nalgebra::SVector<f64, 4
 }
 
 #[library_benchmark]
-#[bench::paper_rig(common::paper_rig())]
 #[bench::rigid_2(common::paper_rig_rigid_2())]
 #[bench::nonlinear_2(common::paper_rig_nonlinear(2))]
 #[bench::nonlinear_3(common::paper_rig_nonlinear(3))]
@@ -65,25 +64,30 @@ fn run(f: common::SimFixture) -> (f64, impl Sized) {
     (black_box(f.run()), f)
 }
 
-fn generation_fixture(name: &str) -> common::GenerationFixture {
+/// The GA kernels run the pre-issue-10 model ([`common::RIGID_2`]) or the nonlinear one
+/// with 3 modes, pinned, so that none moves with the preset.
+fn generation_fixture(name: &str, model: &[impl AsRef<str>]) -> common::GenerationFixture {
     common::single_thread_rayon();
-    common::ga_generation(name)
+    common::ga_generation(name, model)
 }
 
-fn scenario_fixture(name: &str, overrides: &[&str]) -> common::ScenarioFixture {
+fn scenario_fixture(name: &str) -> common::ScenarioFixture {
     common::single_thread_rayon();
-    common::scenario(name, overrides)
+    let keys = common::rig_keys(&common::RIGID_2);
+    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+    common::scenario(name, &keys)
 }
 
 #[library_benchmark]
-#[bench::generation_20(generation_fixture("reduced-20x250.toml"))]
+#[bench::generation_20(generation_fixture("reduced-20x250.toml", &common::RIGID_2))]
+#[bench::generation_20_nonlinear_3(generation_fixture("reduced-20x250.toml", &common::nonlinear_set(3)))]
 fn ga(f: common::GenerationFixture) -> (Vec<f64>, impl Sized) {
     (black_box(f.run()), f)
 }
 
 #[library_benchmark]
-#[bench::reduced_10x50(scenario_fixture("reduced-10x50.toml", &[]))]
-#[bench::reduced_20x250(scenario_fixture("reduced-20x250.toml", &[]))]
+#[bench::reduced_10x50(scenario_fixture("reduced-10x50.toml"))]
+#[bench::reduced_20x250(scenario_fixture("reduced-20x250.toml"))]
 fn scenario(f: common::ScenarioFixture) -> (f64, impl Sized) {
     (black_box(f.run()), f)
 }

@@ -328,8 +328,17 @@ pub struct GenerationFixture {
     pub problem: Slowed,
 }
 
-pub fn ga_generation(name: &str) -> GenerationFixture {
-    let exp = experiment(name, &[]);
+/// Experiment overrides that set the rig fields `set` (`rig.` prefix).
+pub fn rig_keys(set: &[impl AsRef<str>]) -> Vec<String> {
+    set.iter().map(|s| format!("rig.{}", s.as_ref())).collect()
+}
+
+/// `model`: rig overrides (e.g. [`RIGID_2`]), so that the kernel does not move with the
+/// preset.
+pub fn ga_generation(name: &str, model: &[impl AsRef<str>]) -> GenerationFixture {
+    let keys = rig_keys(model);
+    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+    let exp = experiment(name, &keys);
     let (_, problem) = flexcrank::experiment::synth::problem_for(&exp).expect("problem builds");
     GenerationFixture {
         population: exp

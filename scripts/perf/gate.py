@@ -55,15 +55,15 @@ DESCRIPTIONS = {
     "rhs_augmented_simeon/augmented_simeon_7": "1000 x Augmented<7,14>::rhs, Simeon preset",
     "rhs_reduced_paper/reduced_paper_rig_2": "1000 x Reduced<2,4>::rhs, paper rig",
     "rhs_tabulated_paper/tabulated_paper_rig_2": "1000 x Tabulated<2,4>::rhs (the reduced model's RK4 path), paper rig",
-    "response/paper_rig": "Simulator::response(), paper rig preset (1001 samples)",
     "response/rigid_2": "Simulator::response(), paper rig, rigid stiffening, 2 modes (Numerov h = 5e-5 s)",
     "response/nonlinear_2": "Simulator::response(), paper rig, nonlinear, 2 modes (fitted IMEX Numerov h = 1e-4 s)",
     "response/nonlinear_3": "Simulator::response(), paper rig, nonlinear, 3 modes (fitted IMEX Numerov h = 1e-4 s)",
     "response/nonlinear_4": "Simulator::response(), paper rig, nonlinear, 4 modes (fitted IMEX Numerov h = 1e-4 s)",
     "run/simeon_to_0_1": "Simulator::run(), Simeon preset to t = 0.1 (DOPRI5 rtol 1e-11)",
-    "ga/generation_20": "one GA generation: Evaluator::evaluate of reduced-20x250's 20 Table I chromosomes",
-    "scenario/reduced_10x50": "synth::run of experiments/paper/reduced-10x50.toml (seed 1)",
-    "scenario/reduced_20x250": "synth::run of experiments/paper/reduced-20x250.toml (seed 4)",
+    "ga/generation_20": "one GA generation: Evaluator::evaluate of reduced-20x250's 20 Table I chromosomes (rigid stiffening, 2 modes)",
+    "ga/generation_20_nonlinear_3": "the same generation with the nonlinear model, 3 modes (fitted IMEX Numerov h = 1e-4 s)",
+    "scenario/reduced_10x50": "synth::run of experiments/paper/reduced-10x50.toml (seed 1; rigid stiffening, 2 modes)",
+    "scenario/reduced_20x250": "synth::run of experiments/paper/reduced-20x250.toml (seed 4; rigid stiffening, 2 modes)",
 }
 
 
