@@ -252,11 +252,15 @@ pub fn paper_rig_rigid_2() -> SimFixture {
     sim_fixture(pinned(&[]))
 }
 
-/// The paper rig with the nonlinear model and `modes` modes ([`nonlinear_set`]).
+/// The paper rig with the nonlinear model and `modes` modes ([`nonlinear_set`]). One
+/// response is run while building the fixture, so that the kernel measures the steady
+/// state (the unit-rod tensors are built once per process and mode count).
 pub fn paper_rig_nonlinear(modes: usize) -> SimFixture {
     let set = nonlinear_set(modes);
     let set: Vec<&str> = set.iter().map(String::as_str).collect();
-    sim_fixture(preset("paper-rig.toml", &set))
+    let fixture = sim_fixture(preset("paper-rig.toml", &set));
+    black_box(fixture.sim.response().expect("simulates"));
+    fixture
 }
 
 pub fn simeon() -> SimFixture {
