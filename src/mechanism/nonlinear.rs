@@ -790,9 +790,11 @@ mod tests {
     fn paper(overrides: &[&str]) -> Mechanism {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("experiments/rigs/paper-rig.toml");
+        // 2 modes: the fixed sizes below (Reduced<2, 4>, Augmented<5, 10>)
         let mut set: Vec<String> = vec![
             "rod.geometric_stiffening=true".into(),
             "rod.stiffening=\"nonlinear\"".into(),
+            "rod.lateral_modes=2".into(),
         ];
         set.extend(overrides.iter().map(|s| s.to_string()));
         let mech = Mechanism::from_rig(&Rig::load(&path, &set).expect("preset"));
