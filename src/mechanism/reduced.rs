@@ -173,7 +173,10 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         }
     }
 
-    fn fill_table<const FRAMES: bool>(
+    /// [`Reduced::table`] with or without the frames; always inlined, so that a caller
+    /// compiled for wider vectors (`simulate`) gets the table loop compiled likewise.
+    #[inline(always)]
+    pub(crate) fn fill_table<const FRAMES: bool>(
         &self,
         dt: f64,
         count: usize,
@@ -197,9 +200,15 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         (out, frames)
     }
 
-    /// Whether the equations are linear in q and undamped (what Numerov needs).
+    /// Whether the equations are linear in q and undamped (what plain Numerov needs).
     pub fn linear_undamped(&self) -> bool {
         self.damp.is_none() && self.nonlinear.is_none()
+    }
+
+    /// Whether the equations are undamped (linear, or with the second-order terms that
+    /// Numerov takes as a perturbation, `numerov::integrate_perturbed`).
+    pub fn undamped(&self) -> bool {
+        self.damp.is_none()
     }
 
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {
