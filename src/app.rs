@@ -116,6 +116,93 @@ pub fn synth(
         io::check_output_dir(dir).map_err(input)?;
     }
     let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
+    synth_paper(&exp, seed, out_dir, progress)
+}
+
+/// `flexcrank synth` as the binary runs it: the identification path for an experiment
+/// with `[[design]]`, `[target]` or `[optimizer]` tables ([`synth_identify`]), else the
+/// paper path ([`synth`]). Returns the line for stderr.
+pub fn synth_command(
+    experiment: &Path,
+    seed: Option<u64>,
+    set: &[String],
+    out_dir: Option<&Path>,
+    progress: bool,
+) -> Result<String, CommandError> {
+    if let Some(dir) = out_dir {
+        io::check_output_dir(dir).map_err(input)?;
+    }
+    let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
+    if crate::identify::synth::applies(&exp.experiment) {
+        let (run, dir, wall_s) = synth_identify(&exp, seed, out_dir, progress)?;
+        return Ok(format!(
+            "{}, {:.2} s -> {}",
+            run.line(),
+            wall_s,
+            dir.display()
+        ));
+    }
+    let o = synth_paper(&exp, seed, out_dir, progress)?;
+    let r = &o.result.ga;
+    Ok(format!(
+        "{}: best l1 = {:.3} mm, l2 = {:.3} mm, error {:.4e} m, {} evaluations, {:.2} s -> {}",
+        o.name,
+        r.best_chromosome[0] * 1e3,
+        r.best_chromosome[1] * 1e3,
+        r.best_cost,
+        r.totals.evaluations,
+        o.wall_s,
+        o.dir.display()
+    ))
+}
+
+/// The identification path of `synth` (issue 12, [`crate::identify::synth`]); returns
+/// the run, its folder and the wall-clock time.
+pub fn synth_identify(
+    exp: &LoadedExperiment,
+    seed: Option<u64>,
+    out_dir: Option<&Path>,
+    progress: bool,
+) -> Result<(crate::identify::synth::IdentifyRun, PathBuf, f64), CommandError> {
+    let e = &exp.experiment;
+    let dir = out_dir.map_or_else(
+        || PathBuf::from("results/synth").join(&e.name),
+        Path::to_path_buf,
+    );
+    io::check_output_dir(&dir).map_err(input)?;
+    let start = std::time::Instant::now();
+    let mut lines = Progress {
+        name: e.name.clone(),
+        generations: e.ga.generations,
+        keys: Some(
+            crate::identify::spec::designs(e)
+                .into_iter()
+                .map(|d| d.key)
+                .collect(),
+        ),
+    };
+    let mut quiet = NoopObserver;
+    let observer: &mut dyn Observer = if progress { &mut lines } else { &mut quiet };
+    let seed = seed.unwrap_or(e.seed);
+    let run = crate::identify::synth::run(exp, seed, observer).map_err(input)?;
+    let timing = output::Timing {
+        wall_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    let fail =
+        |e: std::io::Error| io_fail(&format!("cannot write results into {}", dir.display()), e);
+    let staging = Staging::begin(&dir).map_err(fail)?;
+    crate::identify::synth::write_all(staging.path(), &run, &timing).map_err(fail)?;
+    staging.commit().map_err(fail)?;
+    Ok((run, dir, timing.wall_s))
+}
+
+fn synth_paper(
+    exp: &LoadedExperiment,
+    seed: Option<u64>,
+    out_dir: Option<&Path>,
+    progress: bool,
+) -> Result<SynthOutcome, CommandError> {
     let e = &exp.experiment;
     let dir = out_dir.map_or_else(
         || PathBuf::from("results/synth").join(&e.name),
@@ -124,15 +211,16 @@ pub fn synth(
     io::check_output_dir(&dir).map_err(input)?;
     let seed = seed.unwrap_or(e.seed);
     let start = std::time::Instant::now();
-    let (rig, problem) = synth::problem_for(&exp).map_err(input)?;
-    announce(&exp);
+    let (rig, problem) = synth::problem_for(exp).map_err(input)?;
+    announce(exp);
     let mut lines = Progress {
         name: e.name.clone(),
         generations: e.ga.generations,
+        keys: None,
     };
     let mut quiet = NoopObserver;
     let observer: &mut dyn Observer = if progress { &mut lines } else { &mut quiet };
-    let result = synth::run_with(&exp, &rig, &problem, seed, observer).map_err(input)?;
+    let result = synth::run_with(exp, &rig, &problem, seed, observer).map_err(input)?;
     let timing = output::Timing {
         wall_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
@@ -154,6 +242,8 @@ pub fn synth(
 pub struct Progress {
     pub name: String,
     pub generations: usize,
+    /// The design keys of an identification run (None: the paper's l1, l2 in mm).
+    pub keys: Option<Vec<String>>,
 }
 
 impl Observer for Progress {
@@ -161,13 +251,16 @@ impl Observer for Progress {
         let step = (self.generations / 10).max(1);
         if g.generation % step == 0 || g.generation == self.generations {
             eprintln!(
-                "{}: generation {}/{} best error {:.4e} m at l1 = {:.3} mm, l2 = {:.3} mm",
+                "{}: generation {}/{} best error {:.4e} {}",
                 self.name,
                 g.generation,
                 self.generations,
                 g.best,
-                g.best_chromosome[0] * 1e3,
-                g.best_chromosome[1] * 1e3
+                match (&self.keys, g.best_chromosome.as_slice()) {
+                    (None, [l1, l2]) =>
+                        format!("m at l1 = {:.3} mm, l2 = {:.3} mm", l1 * 1e3, l2 * 1e3),
+                    (keys, x) => format!("at {keys:?} = {x:?}"),
+                }
             );
         }
     }

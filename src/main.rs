@@ -91,18 +91,8 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             set,
             out_dir,
         } => {
-            let o = app::synth(&experiment, seed, &set, out_dir.as_deref(), true)?;
-            let r = &o.result.ga;
-            eprintln!(
-                "{}: best l1 = {:.3} mm, l2 = {:.3} mm, error {:.4e} m, {} evaluations, {:.2} s -> {}",
-                o.name,
-                r.best_chromosome[0] * 1e3,
-                r.best_chromosome[1] * 1e3,
-                r.best_cost,
-                r.totals.evaluations,
-                o.wall_s,
-                o.dir.display()
-            );
+            let line = app::synth_command(&experiment, seed, &set, out_dir.as_deref(), true)?;
+            eprintln!("{line}");
             Ok(())
         }
         Command::Reproduce {

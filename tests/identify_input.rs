@@ -6,21 +6,30 @@ use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
 use flexcrank::identify::spec;
 use std::path::Path;
 
+/// The paper-only fields, given only without `[[design]]` tables (refused with them).
+const PAPER_FIELDS: &str = r#"reference_mm = [50.0, 350.0]
+[bounds_mm]
+l1 = [45.0, 55.0]
+l2 = [345.0, 355.0]
+[population]
+kind = "random"
+"#;
+
 /// An experiment file with the given `[[design]]` / `[target]` text (rig: paper-rig).
 fn experiment_text(extra: &str) -> String {
     format!(
         r#"name = "identify-test"
 rig = "{rig}"
 seed = 1
-reference_mm = [50.0, 350.0]
-[bounds_mm]
-l1 = [45.0, 55.0]
-l2 = [345.0, 355.0]
-[population]
-kind = "random"
+{paper}
 {extra}
 "#,
-        rig = common::rig_path("paper-rig.toml").display()
+        rig = common::rig_path("paper-rig.toml").display(),
+        paper = if extra.contains("[[design]]") {
+            ""
+        } else {
+            PAPER_FIELDS
+        }
     )
 }
 

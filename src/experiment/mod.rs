@@ -57,7 +57,7 @@ fn invalid(field: &str, value: impl std::fmt::Display, rule: &str) -> Experiment
 }
 
 /// Search interval per design variable, in mm (paper eq. 8).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsMm {
     pub l1: [f64; 2],
@@ -77,7 +77,7 @@ pub enum Outside {
 }
 
 /// Initial population.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Population {
     /// Chromosomes [l1, l2] in mm, in order (paper Tables I, II).
@@ -87,6 +87,7 @@ pub enum Population {
         outside: Outside,
     },
     /// `ga.population_size` chromosomes drawn uniformly within the bounds from the seed.
+    #[default]
     Random,
 }
 
@@ -126,8 +127,12 @@ pub struct Experiment {
     pub rig_set: Vec<String>,
     pub seed: u64,
     /// Target design [l1, l2] in mm: its response is the target (Tables I, II "References").
+    /// Required without `[[design]]`, refused with it ([`PAPER_ONLY_FIELDS`]).
+    #[serde(default)]
     pub reference_mm: [f64; 2],
+    #[serde(default)]
     pub bounds_mm: BoundsMm,
+    #[serde(default)]
     pub population: Population,
     #[serde(default)]
     pub ga: GaOptions,
@@ -146,6 +151,42 @@ pub struct Experiment {
     /// Target (issue 12); none: simulated at the references.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target: Option<crate::identify::TargetSpec>,
+    /// `[optimizer]` (issue 12 item 3; `crate::identify::optimizer`); none: `ga-paper`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimizer: Option<crate::identify::OptimizerSpec>,
+}
+
+/// The paper's (l1, l2) fields: required without `[[design]]` tables, refused with them
+/// (the design tables then hold bounds, references and the initial population, in SI).
+pub const PAPER_ONLY_FIELDS: [&str; 3] = ["reference_mm", "bounds_mm", "population"];
+
+/// Presence of the paper-only fields, checked on the TOML table before deserialising
+/// (the struct holds defaults for them when absent).
+fn check_paper_fields(table: &toml::Table) -> Result<(), ExperimentError> {
+    let with_design = table
+        .get("design")
+        .and_then(|d| d.as_array())
+        .is_some_and(|a| !a.is_empty());
+    for field in PAPER_ONLY_FIELDS {
+        match (with_design, table.contains_key(field)) {
+            (false, false) => {
+                return Err(invalid(
+                    field,
+                    "missing",
+                    "is required when the experiment has no [[design]] tables",
+                ))
+            }
+            (true, true) => {
+                return Err(invalid(
+                    field,
+                    "given",
+                    "is not used with [[design]] tables (give bounds, reference and initial values in SI in each [[design]] table)",
+                ))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// An experiment with its file location (to resolve the rig path).
@@ -172,6 +213,7 @@ impl Experiment {
                 None => apply_override(&mut table, o)?,
             }
         }
+        check_paper_fields(&table)?;
         let mut exp: Experiment =
             serde_path_to_error::deserialize(table).map_err(|e| ExperimentError::File {
                 path: "<experiment>".into(),
@@ -231,6 +273,12 @@ impl Experiment {
     /// default output folder), `ga.penalty_cost` above every attainable error.
     pub fn validate(&self) -> Result<(), ExperimentError> {
         validate_name(&self.name)?;
+        crate::identify::optimizer::validate(self.optimizer.as_ref())?;
+        if !self.design.is_empty() {
+            crate::identify::spec::validate(&self.design, self.target.as_ref())?;
+            crate::identify::spec::validate_initial(&self.design)?;
+            return Ok(()); // the GA's checks need the resolved keys: validate_solver
+        }
         let mm = (crate::rig::LENGTH.0 * 1e3, crate::rig::LENGTH.1 * 1e3);
         let pair = |b: [f64; 2]| format!("[{}, {}]", fmt_num(b[0]), fmt_num(b[1]));
         for (field, b) in [
@@ -279,6 +327,23 @@ impl Experiment {
         self.ga.validate(2)?;
         self.ga
             .check_population_size(size, "population (number of chromosomes)")?;
+        Ok(())
+    }
+
+    /// With `[[design]]` tables and the GA as method (after the design keys are resolved,
+    /// so that a bad key is named first): the GA options for the design's dimension and
+    /// the size of the initial population. Other methods do not read `[ga]`.
+    fn validate_solver(&self) -> Result<(), ExperimentError> {
+        if self.design.is_empty()
+            || crate::identify::optimizer::method(self.optimizer.as_ref()) != "ga-paper"
+        {
+            return Ok(());
+        }
+        let size = crate::identify::spec::validate_initial(&self.design)?
+            .unwrap_or(self.ga.population_size);
+        self.ga.validate(self.design.len())?;
+        self.ga
+            .check_population_size(size, "design[].initial (number of values)")?;
         Ok(())
     }
 
@@ -408,6 +473,7 @@ impl LoadedExperiment {
             experiment,
         };
         crate::identify::spec::check(&loaded)?;
+        loaded.experiment.validate_solver()?;
         Ok(loaded)
     }
 

@@ -81,6 +81,9 @@ pub struct LmOptions {
     /// (default 0: off, because near the minimum |r|^2 is flat and a cost test stops
     /// with x only sqrt(tolerance) accurate; the step test and the damping limit stop).
     pub cost_tolerance: f64,
+    /// Stop (not converged) before an iteration whose Jacobian would take the count of
+    /// simulations above this (`[optimizer] budget`; default: no limit).
+    pub max_evaluations: usize,
 }
 
 impl Default for LmOptions {
@@ -89,6 +92,7 @@ impl Default for LmOptions {
             max_iterations: 100,
             step_tolerance: 1e-12,
             cost_tolerance: 0.0,
+            max_evaluations: usize::MAX,
         }
     }
 }
@@ -182,12 +186,15 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
         .collect();
     let mut r = p.residuals(&x)?;
     let mut f = sum_sq(&r);
-    let mut evaluations = 1;
+    let mut evaluations: usize = 1;
     let (mut mu, mut nu) = (1e-3, 2.0);
     let mut converged = false;
     let mut iterations = 0;
     let width = DVector::from_iterator(dim, b.iter().map(Bound::width));
     'outer: while iterations < opts.max_iterations {
+        if evaluations.saturating_add(2 * dim + 1) > opts.max_evaluations {
+            break; // budget spent: not converged
+        }
         iterations += 1;
         let j = jacobian(p, &x)? * DMatrix::from_diagonal(&width);
         evaluations += 2 * dim;

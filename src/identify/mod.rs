@@ -13,19 +13,24 @@
 //! - [`lsq`]: a small bounded Levenberg-Marquardt fit (Marquardt 1963) used until the
 //!   optimiser registry of issue 11 provides one;
 //! - [`uncertainty`]: covariance s^2 (J^T J)^-1, standard errors, Student-t 95 %
-//!   intervals, correlations, the bound-scaled condition number and cost profiles.
+//!   intervals, correlations, the bound-scaled condition number and cost profiles;
+//! - [`optimizer`]: the `[optimizer]` table and the one-match seam to the methods;
+//! - [`synth`]: `flexcrank synth` on an experiment with `[[design]]`/`[target]`/`[optimizer]`.
 
 pub mod design;
 pub mod lsq;
+pub mod optimizer;
 pub mod problem;
 pub mod run;
 pub mod spec;
 pub mod stats;
+pub mod synth;
 pub mod target;
 pub mod uncertainty;
 
 pub use design::Design;
 pub use lsq::{LeastSquares, LmOptions, LmResult};
+pub use optimizer::OptimizerSpec;
 pub use problem::Identification;
 pub use run::IdentifySummary;
 pub use spec::{DesignSpec, NoiseSpec, TargetKind, TargetSpec};

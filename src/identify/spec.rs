@@ -46,6 +46,59 @@ pub struct DesignSpec {
     /// Factor from SI to `display_unit` (default: 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub display_scale: Option<f64>,
+    /// Explicit initial population of the GA, one SI value per chromosome (all designs
+    /// the same count, or none: `ga.population_size` random chromosomes).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub initial: Vec<f64>,
+}
+
+/// The explicit initial population's size (`None`: random): every `[[design]]` gives
+/// `initial` with the same count, or none does; each value finite and inside its bounds.
+pub fn validate_initial(design: &[DesignSpec]) -> Result<Option<usize>, IdentifyError> {
+    let Some(first) = design.first().filter(|d| !d.initial.is_empty()) else {
+        if let Some(i) = design.iter().position(|d| !d.initial.is_empty()) {
+            return Err(invalid(
+                &format!("design[{i}].initial"),
+                format!("[{} values]", design[i].initial.len()),
+                "design[0] has no initial values; give initial values for every design variable or for none",
+            ));
+        }
+        return Ok(None);
+    };
+    let n = first.initial.len();
+    for (i, d) in design.iter().enumerate() {
+        if d.initial.len() != n {
+            return Err(invalid(
+                &format!("design[{i}].initial"),
+                format!("[{} values]", d.initial.len()),
+                &format!("must have as many values as design[0].initial ({n}), one per chromosome"),
+            ));
+        }
+        let [lo, hi] = d.bounds;
+        if let Some((j, v)) = d
+            .initial
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(lo..=hi).contains(*v))
+        {
+            return Err(invalid(
+                &format!("design[{i}].initial[{j}] ({})", d.key),
+                v,
+                &format!("must be finite and lie in design[{i}].bounds = [{lo}, {hi}]"),
+            ));
+        }
+    }
+    Ok(Some(n))
+}
+
+/// The explicit initial chromosomes (SI) of `[[design]]` tables, if given.
+pub fn initial_chromosomes(design: &[DesignSpec]) -> Option<Vec<Vec<f64>>> {
+    let n = design.first().map_or(0, |d| d.initial.len());
+    (n > 0).then(|| {
+        (0..n)
+            .map(|j| design.iter().map(|d| d.initial[j]).collect())
+            .collect()
+    })
 }
 
 /// Where the target comes from.

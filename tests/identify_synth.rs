@@ -1,0 +1,245 @@
+//! Issue 12 phase 2: `flexcrank synth` on experiments with `[[design]]` / `[target]` /
+//! `[optimizer]`: the GA on the identification path matches the paper path bit for bit,
+//! least squares recovers the reference, summary.json holds the uncertainty, bad input
+//! exits 2 with one line and writes nothing.
+mod common;
+use flexcrank::app;
+use flexcrank::experiment::{LoadedExperiment, Population};
+use flexcrank::ga::NoopObserver;
+use flexcrank::identify::DesignSpec;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A paper scenario, run by the paper path and re-expressed as `[[design]]` tables with
+/// the same bounds, reference and initial population in SI: same best design and cost bits.
+#[test]
+fn ga_paper_on_the_identification_path_matches_the_paper_path_bit_for_bit() {
+    let path = root().join("experiments/paper/reduced-10x50.toml");
+    let set = vec!["ga.generations=6".to_string()];
+    let paper = LoadedExperiment::load(&path, &set).unwrap();
+    let old = flexcrank::experiment::synth::run(&paper, 3, &mut NoopObserver).unwrap();
+
+    let mut e = paper.experiment.clone();
+    let initial = e.initial_chromosomes().expect("explicit population");
+    let (b, r) = (e.bounds(), e.reference());
+    e.design = ["crank.length", "rod.length"]
+        .iter()
+        .enumerate()
+        .map(|(j, key)| DesignSpec {
+            key: key.to_string(),
+            bounds: [b[j].lower, b[j].upper],
+            reference: Some(r[j]),
+            display_unit: None,
+            display_scale: None,
+            initial: initial.iter().map(|c| c[j]).collect(),
+        })
+        .collect();
+    e.population = Population::Random; // not read on the identification path
+    let ident = LoadedExperiment {
+        path,
+        experiment: e,
+    };
+    let new = flexcrank::identify::synth::run(&ident, 3, &mut NoopObserver).unwrap();
+    let ga = new.solution.ga.as_ref().unwrap();
+    assert_eq!(ga.best_cost.to_bits(), old.ga.best_cost.to_bits());
+    for k in 0..2 {
+        assert_eq!(
+            ga.best_chromosome[k].to_bits(),
+            old.ga.best_chromosome[k].to_bits()
+        );
+    }
+    assert_eq!(ga.totals, old.ga.totals);
+    assert_eq!(new.best_response[0], old.best_response);
+    assert_eq!(
+        new.summary.best_l1_mm,
+        Some(old.ga.best_chromosome[0] * 1e3)
+    );
+}
+
+const LENGTHS: &str = r#"
+[[design]]
+key = "crank.length"
+bounds = [0.045, 0.055]
+reference = 0.050
+display_unit = "mm"
+display_scale = 1000.0
+[[design]]
+key = "rod.length"
+bounds = [0.345, 0.355]
+reference = 0.350
+"#;
+
+fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let text = format!(
+        "name = \"{name}\"\nrig = \"{}\"\nseed = 4\n{body}\n",
+        common::rig_path("paper-rig.toml").display()
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn least_squares_synth_recovers_the_reference_and_writes_the_uncertainty() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = format!("{LENGTHS}\n[optimizer]\nmethod = \"levenberg-marquardt\"\n");
+    let exp = write(dir.path(), "lm", &body);
+    let out = [dir.path().join("a"), dir.path().join("b")];
+    for o in &out {
+        let line = app::synth_command(&exp, None, &[], Some(o), false).unwrap();
+        assert!(line.contains("levenberg-marquardt"), "{line}");
+    }
+    let bytes = |o: &PathBuf| std::fs::read(o.join("summary.json")).unwrap();
+    assert_eq!(bytes(&out[0]), bytes(&out[1]), "same input, same bytes");
+    let s = summary(&out[0]);
+    assert_eq!(s["method"], "levenberg-marquardt");
+    let p = s["parameters"].as_array().unwrap();
+    assert_eq!(p.len(), 2);
+    for (q, truth) in p.iter().zip([0.050, 0.350]) {
+        let v = q["value"].as_f64().unwrap();
+        assert!(((v - truth) / truth).abs() < 1e-6, "{q}");
+        assert_eq!(q["reference"].as_f64(), Some(truth));
+        assert_eq!(q["ci95"].as_array().unwrap().len(), 2);
+    }
+    assert_eq!(s["correlation"].as_array().unwrap().len(), 2);
+    assert!(s["condition_number"].as_f64().unwrap() >= 1.0);
+    assert_eq!(s["jacobian_evaluations"], 4);
+    assert!(s["best_l1_mm"].as_f64().is_some() && s["best_l2_mm"].as_f64().is_some());
+    let settings = s["settings"].as_object().unwrap();
+    for f in ["reference_mm", "bounds_mm", "population"] {
+        assert!(!settings.contains_key(f), "{f} not used with [[design]]");
+    }
+    assert!(!out[0].join("history.csv").exists(), "no generations");
+    let response = std::fs::read_to_string(out[0].join("response.csv")).unwrap();
+    assert!(response.starts_with("t,target_w_mid,best_w_mid\n"));
+}
+
+#[test]
+fn ga_synth_takes_an_explicit_initial_population_in_si_and_three_variables() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = r#"
+[[design]]
+key = "crank.length"
+bounds = [0.045, 0.055]
+reference = 0.050
+initial = [0.046, 0.049, 0.052, 0.054]
+[[design]]
+key = "rod.length"
+bounds = [0.345, 0.355]
+reference = 0.350
+initial = [0.346, 0.351, 0.354, 0.349]
+[[design]]
+key = "slider.mass_ratio"
+bounds = [0.3, 0.7]
+reference = 0.5
+initial = [0.35, 0.45, 0.55, 0.65]
+[ga]
+generations = 3
+"#;
+    let exp = write(dir.path(), "ga3", body);
+    let out = dir.path().join("out");
+    app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
+    let s = summary(&out);
+    assert_eq!(s["method"], "ga-paper");
+    assert_eq!(s["parameters"].as_array().unwrap().len(), 3);
+    assert_eq!(s["jacobian_evaluations"], 6);
+    assert!(s["evaluations"].as_u64().unwrap() <= 4 * 4);
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 1 + 4, "{history}");
+    assert!(history
+        .lines()
+        .next()
+        .unwrap()
+        .contains("best_slider.mass_ratio"));
+}
+
+#[test]
+fn least_squares_budget_caps_the_simulations() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = format!("{LENGTHS}\n[optimizer]\nmethod = \"levenberg-marquardt\"\nbudget = 8\n");
+    let exp = write(dir.path(), "lm-budget", &body);
+    let out = dir.path().join("out");
+    app::synth_command(&exp, None, &[], Some(&out), false).unwrap();
+    let s = summary(&out);
+    assert!(
+        s["evaluations"].as_u64().unwrap() <= 8,
+        "{}",
+        s["evaluations"]
+    );
+    assert_eq!(s["converged"], false);
+}
+
+#[test]
+fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = "reference_mm = [50.0, 350.0]\n[bounds_mm]\nl1 = [45.0, 55.0]\nl2 = [345.0, 355.0]\n[population]\nkind = \"random\"\n";
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("{LENGTHS}[optimizer]\nmethod = \"de\"\n"),
+            "optimizer.method = \"de\": is not available in this build",
+        ),
+        (
+            format!("{LENGTHS}[optimizer]\nmethod = \"simplex\"\n"),
+            "optimizer.method = \"simplex\": must be one of ga-paper, ga-modern",
+        ),
+        (
+            format!("{LENGTHS}[optimizer]\nbudget = 100\n"),
+            "optimizer.budget = 100: is for methods that are not generation-based",
+        ),
+        (
+            format!("{LENGTHS}[optimizer]\nmethod = \"levenberg-marquardt\"\nbudget = 0\n"),
+            "optimizer.budget = 0: must be at least 1",
+        ),
+        (
+            format!("reference_mm = [50.0, 350.0]\n{LENGTHS}"),
+            "reference_mm = given: is not used with [[design]] tables",
+        ),
+        (
+            "[bounds_mm]\nl1 = [45.0, 55.0]\nl2 = [345.0, 355.0]\n[population]\nkind = \"random\"\n"
+                .to_string(),
+            "reference_mm = missing: is required when the experiment has no [[design]] tables",
+        ),
+        (
+            format!("{paper}[optimizer]\nmethod = \"pso\"\n"),
+            "is not available in this build",
+        ),
+        (
+            LENGTHS.replace(
+                "reference = 0.050\n",
+                "reference = 0.050\ninitial = [0.046, 0.05]\n",
+            ),
+            "design[1].initial = [0 values]: must have as many values as design[0].initial (2)",
+        ),
+        (
+            LENGTHS
+                .replace("reference = 0.050\n", "reference = 0.050\ninitial = [0.046, 0.06]\n")
+                .replace("reference = 0.350\n", "reference = 0.350\ninitial = [0.35, 0.35]\n"),
+            "design[0].initial[1] (crank.length) = 0.06: must be finite and lie in design[0].bounds",
+        ),
+    ];
+    for (i, (body, expect)) in cases.iter().enumerate() {
+        let exp = write(dir.path(), &format!("bad{i}"), body);
+        let out = dir.path().join(format!("out{i}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+            .args([
+                "synth",
+                exp.to_str().unwrap(),
+                "--out-dir",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "case {i}: {err}");
+        assert!(err.contains(expect), "case {i}: {err:?} lacks {expect:?}");
+        assert!(!out.exists());
+    }
+}
