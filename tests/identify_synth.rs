@@ -243,3 +243,36 @@ fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// The studies as library code: the 30 dB noise row over 20 seeds is the same with 1 and
+/// 2 threads, and agrees with the notes' first look (within 1 mm everywhere, spread of
+/// l1 tens of um); a peer row at 300 rad/s, nonlinear, 4 modes has |bias| < 0.1 mm.
+#[test]
+fn studies_are_thread_independent_and_match_the_notes() {
+    use flexcrank::identify::studies;
+    let rig = common::rig("paper-rig.toml", &[]);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| studies::noise_row(&rig, 30.0, 20).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one, two);
+    assert_eq!(one.within, 20);
+    assert!(one.spread[0] > 1e-5 && one.spread[0] < 1e-4, "{one:?}");
+    assert!(one.coverage[0] >= 16 && one.coverage[1] >= 16, "{one:?}");
+    let peer = common::rig(
+        "paper-rig.toml",
+        &[
+            "drive.omega=300",
+            "rod.stiffening=\"nonlinear\"",
+            "rod.lateral_modes=4",
+        ],
+    );
+    let row =
+        studies::model_form_row(&peer, &root().join("golden/peer/w_mid_omega300.csv")).unwrap();
+    assert!(row.bias.iter().all(|b| b.abs() < 1e-4), "{row:?}");
+    assert_eq!(row.stiffening, "nonlinear");
+}

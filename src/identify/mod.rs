@@ -15,6 +15,7 @@
 //! - [`uncertainty`]: covariance s^2 (J^T J)^-1, standard errors, Student-t 95 %
 //!   intervals, correlations, the bound-scaled condition number and cost profiles;
 //! - [`optimizer`]: the `[optimizer]` table and the one-match seam to the methods;
+//! - [`studies`]: the model-form and noise studies of item 5 (for the report section);
 //! - [`synth`]: `flexcrank synth` on an experiment with `[[design]]`/`[target]`/`[optimizer]`.
 
 pub mod design;
@@ -24,6 +25,7 @@ pub mod problem;
 pub mod run;
 pub mod spec;
 pub mod stats;
+pub mod studies;
 pub mod synth;
 pub mod target;
 pub mod uncertainty;

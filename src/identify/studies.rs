@@ -1,0 +1,149 @@
+//! The identification studies of issue 12 item 5 as library code (the report section
+//! "Identification beyond the paper" is to be built from these; see the notes): (a)
+//! model-form error, (l1, l2) from an ANCF peer curve with one stiffening model and mode
+//! count ([`model_form_row`]); (b) noise, the paper problem at one SNR over seeds 0..n
+//! ([`noise_row`]). Least squares ([`super::lsq`]) from the paper's sec. IV result
+//! (48.5, 351.9) mm; seeds run in parallel with rayon, results kept in seed order, so
+//! the numbers do not depend on the thread count.
+
+use super::lsq::{levenberg_marquardt, LmOptions};
+use super::uncertainty::{self, ParameterEstimate};
+use super::{Design, Identification, IdentifyError, NoiseSpec, Target};
+use crate::problem::Bound;
+use crate::rig::Rig;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// The paper's reduced interval (sec. IV, eq. 8) and Table I reference, in m.
+pub fn paper_designs() -> Vec<Design> {
+    Design::paper_lengths(
+        [Bound::new(0.045, 0.055), Bound::new(0.345, 0.355)],
+        [0.050, 0.350],
+    )
+}
+
+/// Start of every fit: the paper's sec. IV GA result (48.5, 351.9) mm.
+pub const START: [f64; 2] = [0.0485, 0.3519];
+
+/// "Success": both lengths within 1 mm of the truth (issue 12 item 5b).
+pub const WITHIN_M: f64 = 1e-3;
+
+fn covers(p: &ParameterEstimate) -> bool {
+    matches!((p.ci95, p.reference), (Some([lo, hi]), Some(r)) if lo <= r && r <= hi)
+}
+
+/// One row of the model-form table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelFormRow {
+    pub omega: f64,
+    pub stiffening: String,
+    pub modes: usize,
+    /// Identified (l1, l2) and their bias from the peer's (50, 350) mm, in m.
+    pub x: [f64; 2],
+    pub bias: [f64; 2],
+    /// Cost at the optimum (m) and relative to RMS(peer).
+    pub cost: f64,
+    pub relative_cost: f64,
+    pub std_error: [f64; 2],
+    /// Whether each 95 % interval contains the truth.
+    pub covers: [bool; 2],
+}
+
+/// (l1, l2) from the peer curve `peer_csv` (columns t, w_mid) with `rig` (its speed,
+/// stiffening model and mode count set by the caller).
+pub fn model_form_row(rig: &Rig, peer_csv: &Path) -> Result<ModelFormRow, IdentifyError> {
+    let times = crate::mechanism::Simulator::new(rig).times;
+    let target = Target::from_csv(peer_csv, "t", &["w_mid".into()], &times)?;
+    let rms_peer = super::target::rms(&target.values[0]);
+    let p = Identification::new(rig, paper_designs(), target, None)?;
+    let failed = |e: crate::problem::CostError| {
+        super::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
+    };
+    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(failed)?;
+    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(failed)?;
+    let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
+    Ok(ModelFormRow {
+        omega: rig.drive.omega,
+        stiffening: format!("{:?}", rig.rod.stiffening).to_lowercase(),
+        modes: rig.rod.lateral_modes,
+        x: [fit.x[0], fit.x[1]],
+        bias: [fit.x[0] - 0.050, fit.x[1] - 0.350],
+        cost: fit.cost,
+        relative_cost: fit.cost / rms_peer,
+        std_error: [se(0), se(1)],
+        covers: [covers(&u.parameters[0]), covers(&u.parameters[1])],
+    })
+}
+
+/// One row of the noise table: the paper problem at `snr_db` over seeds 0..seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NoiseRow {
+    pub snr_db: f64,
+    pub seeds: u64,
+    pub sigma: f64,
+    /// Mean error and its sample standard deviation per length (m).
+    pub bias: [f64; 2],
+    pub spread: [f64; 2],
+    /// Mean Gauss-Newton standard error per length (m).
+    pub mean_std_error: [f64; 2],
+    /// Seeds with both lengths within [`WITHIN_M`] of the truth.
+    pub within: u64,
+    /// Seeds whose 95 % interval covers the truth, per length.
+    pub coverage: [u64; 2],
+}
+
+/// One fit of the noise study: (error l1, error l2, se l1, se l2, covers l1, covers l2).
+type SeedFit = ([f64; 2], [f64; 2], [bool; 2]);
+
+fn noise_fit(rig: &Rig, clean: &Target, snr_db: f64, seed: u64) -> Result<SeedFit, String> {
+    let mut target = clean.clone();
+    target.add_noise(&NoiseSpec {
+        sigma_m: None,
+        snr_db: Some(snr_db),
+        seed,
+    });
+    let p = Identification::new(rig, paper_designs(), target, None).map_err(|e| e.to_string())?;
+    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(|e| e.to_string())?;
+    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(|e| e.to_string())?;
+    let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
+    Ok((
+        [fit.x[0] - 0.050, fit.x[1] - 0.350],
+        [se(0), se(1)],
+        [covers(&u.parameters[0]), covers(&u.parameters[1])],
+    ))
+}
+
+/// The paper problem (the rig at 50, 350 mm) with noise at `snr_db`, seeds 0..seeds.
+pub fn noise_row(rig: &Rig, snr_db: f64, seeds: u64) -> Result<NoiseRow, IdentifyError> {
+    let clean =
+        Identification::simulated(rig, paper_designs(), &[0.050, 0.350], &["w_mid".into()])?;
+    let fits: Vec<SeedFit> = (0..seeds)
+        .into_par_iter()
+        .map(|s| noise_fit(rig, clean.target(), snr_db, s))
+        .collect::<Result<_, _>>()
+        .map_err(|e| super::invalid("noise study", snr_db, &e))?;
+    let mut probe = clean.target().clone();
+    probe.add_noise(&NoiseSpec {
+        sigma_m: None,
+        snr_db: Some(snr_db),
+        seed: 0,
+    });
+    let n = fits.len() as f64;
+    let mean = |f: &dyn Fn(&SeedFit) -> f64| fits.iter().map(f).sum::<f64>() / n;
+    let sd = |f: &dyn Fn(&SeedFit) -> f64| {
+        let m = mean(f);
+        (fits.iter().map(|x| (f(x) - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    };
+    let count = |f: &dyn Fn(&SeedFit) -> bool| fits.iter().filter(|x| f(x)).count() as u64;
+    Ok(NoiseRow {
+        snr_db,
+        seeds,
+        sigma: probe.noise_sigma[0],
+        bias: [mean(&|f| f.0[0]), mean(&|f| f.0[1])],
+        spread: [sd(&|f| f.0[0]), sd(&|f| f.0[1])],
+        mean_std_error: [mean(&|f| f.1[0]), mean(&|f| f.1[1])],
+        within: count(&|f| f.0.iter().all(|e| e.abs() <= WITHIN_M)),
+        coverage: [count(&|f| f.2[0]), count(&|f| f.2[1])],
+    })
+}
