@@ -329,6 +329,37 @@ fn fig02(rep: &Reproduction) -> Option<FigureSpec> {
     })
 }
 
+/// The dashed horizontal lines of an error figure: the paper's reported error and our
+/// error at the paper's design, with their caption words.
+fn paper_error_lines(s: &ScenarioOutcome, last: f64, c: &mut LineChart, caption: &mut String) {
+    if let Some(e) = s.experiment.paper.as_ref().and_then(|p| p.error) {
+        if e > 0.0 {
+            c.series.push(Series::new(
+                "paper: reported final error",
+                vec![(0.0, e), (last, e)],
+                SeriesStyle::dashed(1),
+            ));
+            caption.push_str(&format!(
+                " Dashed vermillion: the paper's reported error {} (unitless in the paper, read as m).",
+                error_m(e)
+            ));
+        }
+    }
+    if let Some(pc) = &s.paper_check {
+        if pc.our_error_m.is_finite() && pc.our_error_m > 0.0 {
+            c.series.push(Series::new(
+                "ours at the paper's design",
+                vec![(0.0, pc.our_error_m), (last, pc.our_error_m)],
+                SeriesStyle::dashed(2),
+            ));
+            caption.push_str(&format!(
+                " Dashed green: our error at the paper's reported design, {} m.",
+                error_m(pc.our_error_m)
+            ));
+        }
+    }
+}
+
 fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
     let h = &s.seeded.ga.history;
     if h.is_empty() {
@@ -377,32 +408,7 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
         mm(s.seeded.ga.best_chromosome[1] * 1e3),
         s.seeded.ga.convergence_generation
     );
-    if let Some(e) = s.experiment.paper.as_ref().and_then(|p| p.error) {
-        if e > 0.0 {
-            c.series.push(Series::new(
-                "paper: reported final error",
-                vec![(0.0, e), (last, e)],
-                SeriesStyle::dashed(1),
-            ));
-            caption.push_str(&format!(
-                " Dashed vermillion: the paper's reported error {} (unitless in the paper, read as m).",
-                error_m(e)
-            ));
-        }
-    }
-    if let Some(pc) = &s.paper_check {
-        if pc.our_error_m.is_finite() && pc.our_error_m > 0.0 {
-            c.series.push(Series::new(
-                "ours at the paper's design",
-                vec![(0.0, pc.our_error_m), (last, pc.our_error_m)],
-                SeriesStyle::dashed(2),
-            ));
-            caption.push_str(&format!(
-                " Dashed green: our error at the paper's reported design, {} m.",
-                error_m(pc.our_error_m)
-            ));
-        }
-    }
+    paper_error_lines(s, last, &mut c, &mut caption);
     if c.series.is_empty() {
         return None;
     }

@@ -1026,7 +1026,11 @@ fn draw_legend(root: &Area, bx: &LegendBox, entries: &[&Series]) -> Result<(), F
 // Line chart
 // ---------------------------------------------------------------------------
 
-fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
+/// The drawable runs of every series (log10 y on a log axis) and the padded x and y
+/// ranges of a line chart.
+type Runs = Vec<Vec<Vec<(f64, f64)>>>;
+type Span = (f64, f64);
+fn chart_data(c: &LineChart) -> Result<(Runs, Span, Span), Fail> {
     check_size("chart", c.width, c.height)?;
     if c.series.is_empty() {
         return data_err("line chart has no series");
@@ -1034,8 +1038,7 @@ fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
     for (i, s) in c.series.iter().enumerate() {
         check_series("series", i, s)?;
     }
-    let all_runs: Vec<Vec<Vec<(f64, f64)>>> =
-        c.series.iter().map(|s| runs(&s.points, c.y_log)).collect();
+    let all_runs: Runs = c.series.iter().map(|s| runs(&s.points, c.y_log)).collect();
     let pts = || all_runs.iter().flatten().flatten();
     let (Some((xmin, xmax)), Some((ymin, ymax))) =
         (min_max(pts().map(|p| p.0)), min_max(pts().map(|p| p.1)))
@@ -1048,6 +1051,11 @@ fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
     let (y0, y1) = padded(ymin, ymax, 0.05, c.y_log);
     check_span("x", x0, x1)?;
     check_span("y", y0, y1)?;
+    Ok((all_runs, (x0, x1), (y0, y1)))
+}
+
+fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
+    let (all_runs, (x0, x1), (y0, y1)) = chart_data(c)?;
 
     let named: Vec<&Series> = c.series.iter().filter(|s| !s.name.is_empty()).collect();
 
@@ -1231,6 +1239,21 @@ struct ColorBar<'t> {
     ct: &'t Ticks,
 }
 
+/// The colour bar's 256 steps of viridis over `(c0, c1)`.
+fn draw_gradient(root: &Area, cfr: &Frame, (c0, c1): (f64, f64)) -> Result<(), Fail> {
+    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    let steps = 256;
+    for i in 0..steps {
+        let va = c0 + (c1 - c0) * i as f64 / steps as f64;
+        let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
+        let t = (i as f64 + 0.5) / steps as f64;
+        let a = cfr.map((0.0, va));
+        let b = cfr.map((1.0, vb));
+        root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
+    }
+    Ok(())
+}
+
 /// The colour bar beside a heatmap: 256 steps of viridis, its axis and label.
 fn draw_color_bar(root: &Area, cb_area: &Area, m: &Heatmap, bar: &ColorBar) -> Result<(), Fail> {
     let ColorBar {
@@ -1244,7 +1267,6 @@ fn draw_color_bar(root: &Area, cb_area: &Area, m: &Heatmap, bar: &ColorBar) -> R
     } = *bar;
     let tick = font(TICK_LABEL_PX, false);
     let desc = font(AXIS_LABEL_PX, false);
-    let ip = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
     let mut cb = ChartBuilder::on(cb_area)
         .margin_top(top)
         .margin_left(bar_gap)
@@ -1262,15 +1284,7 @@ fn draw_color_bar(root: &Area, cb_area: &Area, m: &Heatmap, bar: &ColorBar) -> R
             TickAxis::new(c0, c1, ct),
         )?;
     let cfr = Frame::of(&cb);
-    let steps = 256;
-    for i in 0..steps {
-        let va = c0 + (c1 - c0) * i as f64 / steps as f64;
-        let vb = c0 + (c1 - c0) * (i + 1) as f64 / steps as f64;
-        let t = (i as f64 + 0.5) / steps as f64;
-        let a = cfr.map((0.0, va));
-        let b = cfr.map((1.0, vb));
-        root.draw(&Rectangle::new([ip(a), ip(b)], rgb(viridis(t)).filled()))?;
-    }
+    draw_gradient(root, &cfr, (c0, c1))?;
     let cf = |v: &f64| ct.label_for(*v);
     {
         let mut mesh = cb.configure_mesh();
