@@ -4,7 +4,8 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use flexcrank::experiment::{output, study, synth, LoadedExperiment};
+use flexcrank::experiment::model::ReportModel;
+use flexcrank::experiment::{output, study, synth, variants, LoadedExperiment};
 use flexcrank::ga::{GenerationRecord, Observer};
 use flexcrank::io::{atomic_write, trajectory_csv};
 use flexcrank::mechanism::simulate;
@@ -69,7 +70,23 @@ enum Command {
         /// Landscape grid points along l1 and l2.
         #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
         landscape: Vec<usize>,
+        #[command(flatten)]
+        variants: VariantArgs,
     },
+}
+
+/// The rig-variant study of `reproduce` (issue 10).
+#[derive(clap::Args, Debug, Clone)]
+struct VariantArgs {
+    /// Folder of the rig variant files.
+    #[arg(long = "variants", default_value = "experiments/variants/rigs")]
+    dir: PathBuf,
+    /// Seeds 0..N per paper scenario and rig variant.
+    #[arg(long, default_value_t = variants::DEFAULT_VARIANT_SEEDS)]
+    variant_seeds: u64,
+    /// Skip the rig-variant study (quick runs).
+    #[arg(long)]
+    no_variants: bool,
 }
 
 /// An error caused by the user's input: reported on one line, exit code 2.
@@ -120,7 +137,13 @@ fn run(cli: Cli) -> Result<()> {
             seeds,
             max_generations,
             landscape,
-        } => run_reproduce(experiments, out_dir, seeds, max_generations, landscape),
+            variants,
+        } => run_reproduce(
+            experiments,
+            out_dir,
+            (seeds, max_generations, landscape),
+            variants,
+        ),
     }
 }
 
@@ -243,10 +266,14 @@ impl study::StudyProgress for StudyBar {
 fn run_reproduce(
     experiments: PathBuf,
     out_dir: PathBuf,
-    seeds: u64,
-    max_generations: Option<usize>,
-    landscape: Vec<usize>,
+    (seeds, max_generations, landscape): (u64, Option<usize>, Vec<usize>),
+    va: VariantArgs,
 ) -> Result<()> {
+    if !va.no_variants && va.variant_seeds == 0 {
+        return Err(input(
+            "--variant-seeds = 0: must be at least 1 (or use --no-variants)",
+        ));
+    }
     if seeds == 0 || landscape.iter().any(|&n| n < 2) || max_generations == Some(0) {
         return Err(input(format!(
             "--seeds = {seeds}, --landscape = {landscape:?}, --max-generations = {max_generations:?}: seeds and generations must be at least 1, landscape at least 2 x 2"
@@ -262,9 +289,21 @@ fn run_reproduce(
         StudyBar::new(study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64 * seeds);
     let rep = study::reproduce(&experiments, &budget, &progress).map_err(input)?;
     progress.finish();
+    let mut model = ReportModel::new(&rep);
+    if !va.no_variants {
+        let vb = variants::VariantBudget {
+            seeds: va.variant_seeds,
+            max_generations,
+        };
+        let (vs, times) = variants::run(&experiments, &va.dir, &vb).map_err(input)?;
+        for (name, s) in &times {
+            eprintln!("[variant] {name}: {s:.2} s wall");
+        }
+        model = model.with_variants(vs);
+    }
     output::write_reproduction(&out_dir, &rep)
         .with_context(|| format!("cannot write results into {}", out_dir.display()))?;
-    flexcrank::report::write_report(&out_dir, &rep)
+    flexcrank::report::write_model(&out_dir, &model, Some(&rep))
         .with_context(|| format!("cannot write the report into {}", out_dir.display()))?;
     eprintln!(
         "[{:6.1} s] results written to {}",

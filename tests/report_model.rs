@@ -6,10 +6,14 @@
 //! others, the rig table's integrator line (Numerov: steps per sample and step, no
 //! tolerances).
 //!
+//! The model includes the rig-variant study (issue 10) at the same budget: its verdict
+//! matrix is part of both snapshots.
+//!
 //! After an intended change: `make golden`, then review `git diff golden/`.
 
 use flexcrank::experiment::model::ReportModel;
 use flexcrank::experiment::study::{reproduce, Budget, Silent};
+use flexcrank::experiment::variants::{self, VariantBudget, VariantStudy};
 use flexcrank::report::{markdown, write_model};
 use serde_json::Value;
 use std::path::Path;
@@ -26,8 +30,23 @@ fn model() -> &'static ReportModel {
             landscape: (9, 7),
         };
         let rep = reproduce(Path::new("experiments/paper"), &budget, &Silent).unwrap();
-        ReportModel::new(&rep)
+        ReportModel::new(&rep).with_variants(small_variant_study())
     })
+}
+
+/// The rig-variant study (issue 10) at the snapshot budget: 2 seeds, 5 generations.
+fn small_variant_study() -> VariantStudy {
+    let vb = VariantBudget {
+        seeds: 2,
+        max_generations: Some(5),
+    };
+    variants::run(
+        Path::new("experiments/paper"),
+        Path::new("experiments/variants/rigs"),
+        &vb,
+    )
+    .unwrap()
+    .0
 }
 
 /// Numbers to 6 significant digits; long numeric arrays (figure data) to their length.
@@ -132,4 +151,96 @@ fn a_new_scenario_file_appears_in_the_report_and_bad_meta_is_an_error() {
     std::fs::write(variants.join("enlarged30-10x50-seed99.toml"), &bad).unwrap();
     let err = reproduce(&dir, &budget, &Silent).unwrap_err().to_string();
     assert!(err.contains("meta.population_size = 20"), "{err}");
+}
+
+/// The verdict matrix is the same for 1 and 2 worker threads, covers every claim row of
+/// sec. 5 on the paper families and every variant file, and its figure is in the model.
+#[test]
+fn verdict_matrix_is_thread_independent_and_complete() {
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(small_variant_study);
+    let m = model();
+    let vs = m.variants.as_ref().expect("the study is in the model");
+    assert_eq!(&one, vs);
+    let files = std::fs::read_dir("experiments/variants/rigs")
+        .unwrap()
+        .count();
+    assert_eq!(vs.variants.len(), files);
+    assert_eq!(vs.variants[0].name, "preset");
+    assert!(vs.variants[0].set.is_empty());
+    assert_eq!(vs.scenarios.len(), 8, "{:?}", vs.scenarios);
+    let ids: Vec<&str> = vs.rows.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, ["C1", "C2", "C3", "C4", "C5"]);
+    assert!(vs.rows.iter().all(|r| r.cells.len() == files));
+    // Column 0 re-runs the preset at the same seeds and budget as sec. 5: same verdicts.
+    for r in &vs.rows {
+        let c = m
+            .claims
+            .claims
+            .iter()
+            .find(|c| c.id == r.id && c.family == r.family);
+        assert_eq!(Some(r.cells[0].verdict), c.map(|c| c.verdict), "{}", r.id);
+    }
+    assert!(m
+        .figures
+        .iter()
+        .any(|f| f.name == "fig_variants_verdicts.png"));
+}
+
+/// The sentence names exactly the variants whose verdict differs from the preset's.
+#[test]
+fn sentence_names_the_assumptions_that_flip_a_claim() {
+    use flexcrank::experiment::claims::Verdict;
+    use flexcrank::experiment::variants::{sentence, RigVariant, VariantCell};
+    let v = |n: &str| RigVariant {
+        name: n.into(),
+        changes: String::new(),
+        why: String::new(),
+        set: vec![],
+    };
+    let c = |verdict| VariantCell {
+        verdict,
+        statistic: String::new(),
+    };
+    let vs = [v("preset"), v("a"), v("b"), v("c")];
+    let same = [
+        c(Verdict::Holds),
+        c(Verdict::Holds),
+        c(Verdict::Holds),
+        c(Verdict::Holds),
+    ];
+    assert!(sentence("C1", &vs, &same).contains("under every variant"));
+    let mixed = [
+        c(Verdict::Holds),
+        c(Verdict::DoesNotHold),
+        c(Verdict::Holds),
+        c(Verdict::DoesNotHold),
+    ];
+    assert_eq!(
+        sentence("C1", &vs, &mixed),
+        "C1 holds under preset; a, c flip it to \"does not hold\"."
+    );
+}
+
+/// A variant that sets an unknown rig key is an error naming the variant and the key.
+#[test]
+fn a_bad_variant_is_an_error_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_dir(Path::new("experiments/variants/rigs"), tmp.path());
+    std::fs::write(
+        tmp.path().join("99-bad.toml"),
+        "name = \"bad\"\nchanges = \"x\"\nwhy = \"y\"\nset = [\"rod.colour=3\"]\n",
+    )
+    .unwrap();
+    let vb = VariantBudget {
+        seeds: 1,
+        max_generations: Some(1),
+    };
+    let err = variants::run(Path::new("experiments/paper"), tmp.path(), &vb)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("bad") && err.contains("colour"), "{err}");
 }

@@ -16,6 +16,7 @@ pub mod output;
 pub mod stats;
 pub mod study;
 pub mod synth;
+pub mod variants;
 
 use crate::ga::{GaError, GaOptions};
 use crate::problem::Bound;

@@ -50,6 +50,8 @@ pub struct ReportModel {
     pub diagnostics: super::model_diag::Diagnostics,
     pub inconsistencies: super::model_diag::Inconsistencies,
     pub figures: Vec<FigureSpec>,
+    /// Verdicts across rig assumptions (issue 10); `None` when the study was not run.
+    pub variants: Option<super::variants::VariantStudy>,
 }
 
 /// The budget as the report states it.
@@ -416,6 +418,14 @@ impl ReportModel {
             inconsistencies: super::model_diag::inconsistencies(rep, &claims),
             claims,
             figures: figures::figures(rep),
+            variants: None,
         }
+    }
+
+    /// The model with the rig-variant study: its section and its figure.
+    pub fn with_variants(mut self, study: super::variants::VariantStudy) -> Self {
+        self.figures.push(super::variants::figure(&study));
+        self.variants = Some(study);
+        self
     }
 }

@@ -113,7 +113,7 @@ fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
     exp
 }
 
-fn seed_outcome(seed: u64, reference: [f64; 2], ga: &GaResult) -> SeedOutcome {
+pub(super) fn seed_outcome(seed: u64, reference: [f64; 2], ga: &GaResult) -> SeedOutcome {
     let b = &ga.best_chromosome;
     let (l1, l2) = (b[0] * 1e3, b[1] * 1e3);
     SeedOutcome {

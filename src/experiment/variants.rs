@@ -1,0 +1,393 @@
+//! Verdicts across rig assumptions (issue 10, deliverable 3). The paper gives only the
+//! reference lengths of its rig (sec. II, Table I); everything else in
+//! `experiments/rigs/paper-rig.toml` is our assumption. Each rig variant
+//! (`experiments/variants/rigs/*.toml`) is a documented override set on the rig the
+//! paper scenarios use; for each variant this study reruns the paper scenarios at seeds
+//! 0..N and evaluates the claims C1-C5 with the same declaration ([`CLAIMS`]) and code
+//! ([`claims::evaluate`]) as REPORT.md sec. 5. The result is a verdict matrix (claims x
+//! variants), a figure and one sentence per claim, all computed from the runs.
+//!
+//! Deterministic: the (variant, scenario, seed) runs are collected in order, so the
+//! bytes do not depend on the thread count.
+//!
+//! [`CLAIMS`]: super::claims::CLAIMS
+
+use super::claims::{self, ScenarioRuns, Stat, Verdict};
+use super::figures::{Drawing, FigureSpec, Heatmap};
+use super::format::{fraction, num, p_value};
+use super::meta::Kind;
+use super::study::{self, SeedOutcome};
+use super::{invalid, synth, ExperimentError, LoadedExperiment};
+use crate::ga::NoopObserver;
+use crate::problem::LengthIdentification;
+use crate::rig::Rig;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Seeds per scenario and variant of the default study (`make reproduce`).
+pub const DEFAULT_VARIANT_SEEDS: u64 = 50;
+
+/// One rig variant file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigVariant {
+    /// Named by what it sets, e.g. "stiffening = rigid".
+    pub name: String,
+    /// What it changes, in words.
+    pub changes: String,
+    /// Why this assumption is worth testing.
+    pub why: String,
+    /// Rig overrides `dotted.key=value`, applied to every paper scenario's rig.
+    pub set: Vec<String>,
+}
+
+/// How much work the variant study does.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VariantBudget {
+    pub seeds: u64,
+    /// Cap on the generations (as [`study::Budget::max_generations`]).
+    pub max_generations: Option<usize>,
+}
+
+/// One cell of the matrix: the verdict and its key statistic.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantCell {
+    pub verdict: Verdict,
+    /// The claim's key statistic in words ([`key_statistic`]).
+    pub statistic: String,
+}
+
+/// One claim (on one family) across the variants.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantRow {
+    pub id: String,
+    pub claim: String,
+    pub family: String,
+    pub cells: Vec<VariantCell>,
+    /// Robust to every variant, or which assumptions flip it (computed from `cells`).
+    pub sentence: String,
+}
+
+/// The whole study, as the report shows it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VariantStudy {
+    pub seeds: u64,
+    pub max_generations: Option<usize>,
+    /// The paper scenarios run under every variant.
+    pub scenarios: Vec<String>,
+    pub variants: Vec<RigVariant>,
+    pub rows: Vec<VariantRow>,
+}
+
+/// Wall time (s) per variant; for `timing.json` / stderr only, never the report.
+pub type VariantTimes = Vec<(String, f64)>;
+
+/// Read every `*.toml` of `dir` (sorted by file name) as a [`RigVariant`].
+pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| file_error(dir, e.to_string()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut out: Vec<RigVariant> = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).map_err(|e| file_error(&f, e.to_string()))?;
+        let v: RigVariant = toml::from_str(&text).map_err(|e| file_error(&f, e.to_string()))?;
+        if out.iter().any(|o| o.name == v.name) {
+            return Err(invalid(
+                "name",
+                &v.name,
+                "two rig variants use the same name",
+            ));
+        }
+        out.push(v);
+    }
+    if out.len() < 2 {
+        return Err(invalid(
+            "variants",
+            out.len(),
+            "the study needs at least 2 rig variants",
+        ));
+    }
+    Ok(out)
+}
+
+fn file_error(path: &Path, reason: String) -> ExperimentError {
+    ExperimentError::File {
+        path: path.display().to_string(),
+        reason,
+    }
+}
+
+/// An experiment under a variant, its rig and its identification problem.
+type Loaded = (LoadedExperiment, Rig, LengthIdentification);
+
+/// The paper scenario `files`, loaded under `variant`.
+fn scenarios_under(
+    files: &[PathBuf],
+    variant: &RigVariant,
+    budget: &VariantBudget,
+) -> Result<Vec<Loaded>, ExperimentError> {
+    let set: Vec<String> = variant.set.iter().map(|s| format!("rig.{s}")).collect();
+    let mut out = Vec::new();
+    for f in files {
+        let mut exp = LoadedExperiment::load(f, &set)?;
+        if let Some(cap) = budget.max_generations {
+            exp.experiment.ga.generations = exp.experiment.ga.generations.min(cap);
+        }
+        let (rig, problem) = synth::problem_for(&exp).map_err(|e| {
+            invalid(
+                "set",
+                variant.set.join(", "),
+                &format!("variant \"{}\": {e}", variant.name),
+            )
+        })?;
+        out.push((exp, rig, problem));
+    }
+    Ok(out)
+}
+
+/// Seeds 0..N of every paper scenario under one variant, as the claims read them.
+fn run_variant(
+    files: &[PathBuf],
+    variant: &RigVariant,
+    budget: &VariantBudget,
+) -> Result<Vec<ScenarioRuns>, ExperimentError> {
+    let loaded = scenarios_under(files, variant, budget)?;
+    let n = budget.seeds as usize;
+    let runs: Vec<SeedOutcome> = (0..loaded.len() * n)
+        .into_par_iter()
+        .map(|k| {
+            let (exp, rig, problem) = &loaded[k / n];
+            let seed = (k % n) as u64;
+            synth::run_with(exp, rig, problem, seed, &mut NoopObserver)
+                .map(|r| study::seed_outcome(seed, exp.experiment.reference(), &r.ga))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(loaded
+        .iter()
+        .zip(runs.chunks(n.max(1)))
+        .filter_map(|((exp, _, _), chunk)| {
+            let e = &exp.experiment;
+            Some(ScenarioRuns {
+                name: e.name.clone(),
+                meta: e.meta.clone()?,
+                bounds_mm: [e.bounds_mm.l1, e.bounds_mm.l2],
+                runs: chunk.to_vec(),
+            })
+        })
+        .collect())
+}
+
+/// The paper scenario files (kind = paper) of `experiments_dir`, in report order.
+fn paper_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let mut out = Vec::new();
+    for f in study::scenario_files(experiments_dir)? {
+        let exp = LoadedExperiment::load(&f, &[])?.experiment;
+        if exp.meta.as_ref().is_some_and(|m| m.kind == Kind::Paper) {
+            out.push(f);
+        }
+    }
+    Ok(out)
+}
+
+/// Run the study: every variant of `variants_dir` on the paper scenarios of
+/// `experiments_dir`. Variants run one after another (each parallel over scenarios and
+/// seeds), so that the per-variant wall times are meaningful.
+pub fn run(
+    experiments_dir: &Path,
+    variants_dir: &Path,
+    budget: &VariantBudget,
+) -> Result<(VariantStudy, VariantTimes), ExperimentError> {
+    if budget.seeds == 0 {
+        return Err(invalid("variant_seeds", 0, "must be at least 1"));
+    }
+    let variants = load_variants(variants_dir)?;
+    let files = paper_files(experiments_dir)?;
+    let mut results = Vec::new();
+    let mut times = Vec::new();
+    for v in &variants {
+        let start = Instant::now();
+        let runs = run_variant(&files, v, budget)?;
+        times.push((v.name.clone(), start.elapsed().as_secs_f64()));
+        results.push(claims::evaluate(&runs));
+    }
+    let scenarios = files
+        .iter()
+        .map(|f| {
+            f.file_stem()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    let rows = matrix(&variants, &results);
+    Ok((
+        VariantStudy {
+            seeds: budget.seeds,
+            max_generations: budget.max_generations,
+            scenarios,
+            variants,
+            rows,
+        },
+        times,
+    ))
+}
+
+/// The key statistic of a claim result, by the kind of its statistic in [`CLAIMS`]:
+/// the success fractions, the pairs whose median error dropped, or the p value.
+///
+/// [`CLAIMS`]: super::claims::CLAIMS
+fn key_statistic(c: &claims::ClaimResult) -> String {
+    let kind = claims::CLAIMS.iter().find(|s| s.id == c.id).map(|s| s.stat);
+    let named = |prefix: &'static str| {
+        c.statistics
+            .iter()
+            .filter(move |s| s.name.starts_with(prefix))
+    };
+    match kind {
+        Some(Stat::SuccessAtLeast | Stat::SuccessBelow) => {
+            let f: Vec<String> = named("success_fraction")
+                .map(|s| fraction(s.value))
+                .collect();
+            format!("success {}", f.join(" / "))
+        }
+        Some(Stat::MedianRatio) => {
+            let pairs = named("factor_").count();
+            let drops = named("pairs_with_lower_median")
+                .next()
+                .map_or(0.0, |s| s.value);
+            format!("{} of {pairs} pairs lower", num(drops))
+        }
+        Some(Stat::RankTest) => named("mann_whitney_p")
+            .next()
+            .map_or_else(String::new, |s| format!("p = {}", p_value(s.value))),
+        None => String::new(),
+    }
+}
+
+fn cell(c: &claims::ClaimResult) -> VariantCell {
+    VariantCell {
+        verdict: c.verdict,
+        statistic: key_statistic(c),
+    }
+}
+
+/// Rows of the matrix: claim k of every variant's evaluation (the same claims and
+/// families in every column, since every variant runs the same scenarios).
+fn matrix(variants: &[RigVariant], results: &[Vec<claims::ClaimResult>]) -> Vec<VariantRow> {
+    let Some(first) = results.first() else {
+        return Vec::new();
+    };
+    first
+        .iter()
+        .enumerate()
+        .map(|(k, c0)| {
+            let cells: Vec<VariantCell> = results.iter().map(|r| cell(&r[k])).collect();
+            VariantRow {
+                id: c0.id.clone(),
+                claim: c0.claim.clone(),
+                family: c0.family.clone(),
+                sentence: sentence(&c0.id, variants, &cells),
+                cells,
+            }
+        })
+        .collect()
+}
+
+/// "C1 holds under every variant: ..." or "C1 holds under preset; stiffening = linear,
+/// Omega = 150 rad/s flip it to "does not hold"." Column 0 is the reference.
+pub fn sentence(id: &str, variants: &[RigVariant], cells: &[VariantCell]) -> String {
+    let Some(base) = cells.first().map(|c| c.verdict) else {
+        return format!("{id}: no variants.");
+    };
+    if cells.iter().all(|c| c.verdict == base) {
+        return format!(
+            "{id} {} under every variant: robust to these assumptions.",
+            base.label()
+        );
+    }
+    let mut parts = vec![format!("{id} {} under {}", base.label(), variants[0].name)];
+    let mut seen: Vec<Verdict> = vec![base];
+    for c in cells {
+        if seen.contains(&c.verdict) {
+            continue;
+        }
+        seen.push(c.verdict);
+        let names: Vec<&str> = variants
+            .iter()
+            .zip(cells)
+            .filter(|(_, x)| x.verdict == c.verdict)
+            .map(|(v, _)| v.name.as_str())
+            .collect();
+        let verb = if names.len() == 1 { "flips" } else { "flip" };
+        parts.push(format!(
+            "{} {verb} it to \"{}\"",
+            names.join(", "),
+            c.verdict.label()
+        ));
+    }
+    format!("{}.", parts.join("; "))
+}
+
+/// Colour value of a verdict on the matrix figure.
+fn verdict_value(v: Verdict) -> f64 {
+    match v {
+        Verdict::NotTested => 0.0,
+        Verdict::DoesNotHold => 1.0,
+        Verdict::Partially => 2.0,
+        Verdict::Holds => 3.0,
+    }
+}
+
+/// Pixel size of the verdict-matrix figure.
+pub const MATRIX_FIGURE_SIZE: (u32, u32) = (1100, 700);
+
+/// The verdict matrix as a heat grid: variant (x, numbered as the table's columns)
+/// against claim row (y, numbered as the table's rows).
+pub fn figure(study: &VariantStudy) -> FigureSpec {
+    let nx = study.variants.len();
+    let ny = study.rows.len();
+    let values = study
+        .rows
+        .iter()
+        .flat_map(|r| r.cells.iter().map(|c| verdict_value(c.verdict)))
+        .collect();
+    let columns: Vec<String> = study
+        .variants
+        .iter()
+        .enumerate()
+        .map(|(i, v)| format!("{} = {}", i + 1, v.name))
+        .collect();
+    let rows: Vec<String> = study
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| format!("{} = {} ({})", i + 1, r.id, r.family))
+        .collect();
+    FigureSpec {
+        name: "fig_variants_verdicts.png".into(),
+        caption: format!(
+            "Verdicts of the claims (rows: {}) under each rig variant (columns: {}), {} seeds per scenario. Colour: 3 holds, 2 holds partially, 1 does not hold, 0 not tested.",
+            rows.join(", "),
+            columns.join(", "),
+            study.seeds
+        ),
+        drawing: Drawing::Map(Heatmap {
+            title: "Claim verdicts across rig assumptions".into(),
+            x_label: "rig variant (column of the matrix)".into(),
+            y_label: "claim (row of the matrix)".into(),
+            x: (1..=nx).map(|i| i as f64).collect(),
+            y: (1..=ny).map(|i| i as f64).collect(),
+            values,
+            log_color: false,
+            color_label: "verdict (0 not tested ... 3 holds)".into(),
+            width: MATRIX_FIGURE_SIZE.0,
+            height: MATRIX_FIGURE_SIZE.1,
+            ..Heatmap::default()
+        }),
+    }
+}
