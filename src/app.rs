@@ -8,7 +8,8 @@
 //! command writes nothing: outputs are checked before the work, written to temporary
 //! names (files) or a staging folder (result folders), and swapped in at the end.
 
-use crate::experiment::{output, study, synth, LoadedExperiment};
+use crate::experiment::model::ReportModel;
+use crate::experiment::{output, study, synth, variants, LoadedExperiment};
 use crate::ga::{GenerationRecord, NoopObserver, Observer};
 use crate::io::{self, Staging};
 use crate::mechanism::health::{self, fmt_seconds, Output};
@@ -299,6 +300,7 @@ pub fn reproduce(
     experiments: &Path,
     out_dir: &Path,
     budget: &study::Budget,
+    variant_study: Option<(&Path, &variants::VariantBudget)>,
     progress: &dyn study::StudyProgress,
 ) -> Result<study::Reproduction, CommandError> {
     let (n1, n2) = budget.landscape;
@@ -312,8 +314,24 @@ pub fn reproduce(
             budget.seeds, budget.max_generations
         )));
     }
+    if let Some((_, vb)) = variant_study {
+        if !(1..=MAX_SEEDS).contains(&vb.seeds) {
+            return Err(CommandError::Input(format!(
+                "--variant-seeds = {}: must lie in 1..={MAX_SEEDS} (or use --no-variants)",
+                vb.seeds
+            )));
+        }
+    }
     io::check_output_dir(out_dir).map_err(input)?;
     let rep = study::reproduce(experiments, budget, progress).map_err(input)?;
+    let mut model = ReportModel::new(&rep);
+    if let Some((dir, vb)) = variant_study {
+        let (vs, times) = variants::run(experiments, dir, vb).map_err(input)?;
+        for (name, s) in &times {
+            eprintln!("[variant] {name}: {s:.2} s wall");
+        }
+        model = model.with_variants(vs);
+    }
     let fail = |e: String| {
         CommandError::Io(one_line(&format!(
             "cannot write results into {}: {e}",
@@ -322,7 +340,8 @@ pub fn reproduce(
     };
     let staging = Staging::begin(out_dir).map_err(|e| fail(e.to_string()))?;
     output::write_reproduction(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
-    crate::report::write_report(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
+    crate::report::write_model(staging.path(), &model, Some(&rep))
+        .map_err(|e| fail(e.to_string()))?;
     staging.commit().map_err(|e| fail(e.to_string()))?;
     Ok(rep)
 }

@@ -9,7 +9,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use flexcrank::app::{self, CommandError};
-use flexcrank::experiment::study;
+use flexcrank::experiment::{study, variants};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,6 +70,8 @@ enum Command {
         /// Landscape grid points along l1 and l2.
         #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
         landscape: Vec<usize>,
+        #[command(flatten)]
+        variants: VariantArgs,
     },
     /// Compare the optimisers at an equal budget of simulations (issue 11).
     Compare {
@@ -102,6 +104,20 @@ enum Command {
     },
 }
 
+/// The rig-variant study of `reproduce` (issue 10).
+#[derive(clap::Args, Debug, Clone)]
+struct VariantArgs {
+    /// Folder of the rig variant files.
+    #[arg(long = "variants", default_value = "experiments/variants/rigs")]
+    dir: PathBuf,
+    /// Seeds 0..N per paper scenario and rig variant.
+    #[arg(long, default_value_t = variants::DEFAULT_VARIANT_SEEDS)]
+    variant_seeds: u64,
+    /// Skip the rig-variant study (quick runs).
+    #[arg(long)]
+    no_variants: bool,
+}
+
 fn run(cli: Cli) -> Result<(), CommandError> {
     match cli.command {
         Command::Simulate { rig, set, out } => {
@@ -130,7 +146,13 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             seeds,
             max_generations,
             landscape,
+            variants: va,
         } => {
+            let vb = variants::VariantBudget {
+                seeds: va.variant_seeds,
+                max_generations,
+            };
+            let variant_study = (!va.no_variants).then_some((va.dir.as_path(), &vb));
             let budget = study::Budget {
                 seeds,
                 max_generations,
@@ -141,7 +163,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64
                     * seeds.min(app::MAX_SEEDS),
             );
-            let result = app::reproduce(&experiments, &out_dir, &budget, &progress);
+            let result = app::reproduce(&experiments, &out_dir, &budget, variant_study, &progress);
             progress.finish();
             result?;
             eprintln!(

@@ -459,6 +459,7 @@ fn reproduce_args(out: &str, seeds: &str) -> Vec<String> {
         "--landscape",
         "4",
         "4",
+        "--no-variants",
     ]
     .iter()
     .map(|s| s.to_string())
