@@ -182,10 +182,6 @@ fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
     let paper = "reference_mm = [50.0, 350.0]\n[bounds_mm]\nl1 = [45.0, 55.0]\nl2 = [345.0, 355.0]\n[population]\nkind = \"random\"\n";
     let cases: Vec<(String, &str)> = vec![
         (
-            format!("{LENGTHS}[optimizer]\nmethod = \"de\"\n"),
-            "optimizer.method = \"de\": is not available in this build",
-        ),
-        (
             format!("{LENGTHS}[optimizer]\nmethod = \"simplex\"\n"),
             "optimizer.method = \"simplex\": must be one of ga-paper, ga-modern",
         ),
@@ -207,8 +203,8 @@ fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
             "reference_mm = missing: is required when the experiment has no [[design]] tables",
         ),
         (
-            format!("{paper}[optimizer]\nmethod = \"pso\"\n"),
-            "is not available in this build",
+            format!("{paper}[optimizer]\nmethod = \"pso\"\nbudget = 0\n"),
+            "optimizer.budget = 0: must be at least 1",
         ),
         (
             LENGTHS.replace(
@@ -275,4 +271,87 @@ fn studies_are_thread_independent_and_match_the_notes() {
         studies::model_form_row(&peer, &root().join("golden/peer/w_mid_omega300.csv")).unwrap();
     assert!(row.bias.iter().all(|b| b.abs() < 1e-4), "{row:?}");
     assert_eq!(row.stiffening, "nonlinear");
+}
+
+/// Every method of the registry (issue 11) runs from an experiment's `[optimizer]` through
+/// `flexcrank synth` on the 2-parameter identification at a small budget: exit 0, the
+/// method named in summary.json, at most the budget of simulations, the best design
+/// inside the bounds with a finite cost.
+#[test]
+fn every_registry_method_runs_through_synth_at_a_small_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let ga = "[ga]\npopulation_size = 6\ngenerations = 3\n";
+    for m in flexcrank::solve::METHODS {
+        let budget = if m.name == "ga-paper" {
+            String::new()
+        } else {
+            "budget = 18\n".into()
+        };
+        let body = format!(
+            "{LENGTHS}{ga}[optimizer]\nmethod = \"{}\"\n{budget}",
+            m.name
+        );
+        let exp = write(dir.path(), m.name, &body);
+        let out = dir.path().join(format!("out-{}", m.name));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+            .args(["synth", exp.to_str().unwrap(), "--out-dir"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{}: {err}", m.name);
+        let s = summary(&out);
+        assert_eq!(s["method"], m.name);
+        assert!(
+            s["evaluations"].as_u64().unwrap() <= 18,
+            "{}: {}",
+            m.name,
+            s["evaluations"]
+        );
+        assert!(s["best_error"].as_f64().unwrap().is_finite(), "{}", m.name);
+        let best = s["best"].as_array().unwrap();
+        for (v, (lo, hi)) in best.iter().zip([(0.045, 0.055), (0.345, 0.355)]) {
+            let v = v.as_f64().unwrap();
+            assert!(
+                (lo..=hi).contains(&v),
+                "{}: {v} outside [{lo}, {hi}]",
+                m.name
+            );
+        }
+    }
+}
+
+/// issue 12's bounded LM (identify::lsq) against the registry's `levenberg-marquardt`
+/// (solve::lm) on the 30 dB paper problem from the same start: prints both (notes).
+#[test]
+#[ignore]
+fn compare_the_two_levenberg_marquardt_fits() {
+    use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
+    use flexcrank::solve::{self, Setup, Silent};
+    let exp = LoadedExperiment::load(&root().join("experiments/identify/lengths-30db.toml"), &[])
+        .unwrap();
+    let (_, p) = flexcrank::identify::spec::build(&exp).unwrap();
+    let start = vec![0.0485, 0.3519];
+    let a = levenberg_marquardt(&p, &start, &LmOptions::default()).unwrap();
+    println!(
+        "identify::lsq  x = {:?} cost = {:e} evals = {} converged = {}",
+        a.x, a.cost, a.evaluations, a.converged
+    );
+    for budget in [20, 40, 100, 400] {
+        let setup = Setup {
+            bounds: flexcrank::problem::Problem::bounds(&p).to_vec(),
+            initial: vec![start.clone()],
+            seed: 1,
+            ga: exp.experiment.ga.clone(),
+        };
+        let m = solve::method("levenberg-marquardt").unwrap();
+        let out = solve::run_method(m, &p, &setup, budget, &mut Silent);
+        let (x, c) = out.best.unwrap();
+        println!(
+            "solve::lm b={budget:4} x = {x:?} cost = {c:e} evals = {} dx = {:e}, {:e}",
+            out.totals.evaluations,
+            x[0] - a.x[0],
+            x[1] - a.x[1]
+        );
+    }
 }

@@ -1,8 +1,11 @@
-//! The `[optimizer]` table of an experiment (issue 12 item 3) and the seam to the methods:
-//! [`solve`] is one `match` on the method name. The names are those of the optimiser
-//! registry of issue 11; this build runs `ga-paper` (the paper's GA, sec. III) and
-//! `levenberg-marquardt` (the bounded fit of [`super::lsq`]) and refuses the others at
-//! load with "not available in this build" (the registry is wired in at its merge).
+//! The `[optimizer]` table of an experiment (issue 12 item 3) and the seam to the methods
+//! of the optimiser registry of issue 11 ([`crate::solve::METHODS`]): [`solve`] runs
+//! `ga-paper` through [`Ga`] (bit-identical to the paper path, with its generation
+//! history), `levenberg-marquardt` through the bounded fit of [`super::lsq`] (acceptance
+//! by sum (r - r')(r + r'), a final Gauss-Newton polish and an active set at the bounds;
+//! compared with the registry's LM in /work/notes/ident.md and tests/identify_synth.rs),
+//! and every other method through [`crate::solve::run_method`] with the experiment's
+//! budget (default: the GA's, `ga.population_size` x `ga.generations`).
 //!
 //! ```toml
 //! [optimizer]
@@ -13,23 +16,12 @@
 use super::lsq::{levenberg_marquardt, LmOptions};
 use super::{invalid, Identification, IdentifyError};
 use crate::experiment::{Experiment, ExperimentError};
+use crate::ga::population::random_population;
+use crate::ga::rng::Streams;
 use crate::ga::{Ga, GaResult, Initial, Observer};
+use crate::problem::Problem;
+use crate::solve::{self, Ending, Setup, Silent};
 use serde::{Deserialize, Serialize};
-
-/// Every method name of the optimiser registry (issue 11).
-pub const METHODS: [&str; 8] = [
-    "ga-paper",
-    "ga-modern",
-    "de",
-    "pso",
-    "cma-es",
-    "nelder-mead",
-    "levenberg-marquardt",
-    "random",
-];
-
-/// The methods this build runs.
-pub const AVAILABLE: [&str; 2] = ["ga-paper", "levenberg-marquardt"];
 
 fn default_method() -> String {
     "ga-paper".into()
@@ -52,26 +44,16 @@ pub fn method(spec: Option<&OptimizerSpec>) -> &str {
     spec.map_or("ga-paper", |s| s.method.as_str())
 }
 
-/// Check the `[optimizer]` table: a known name, available in this build, and a budget
-/// only (and at least 1) for a method that is not generation-based.
+/// Check the `[optimizer]` table: a name of the registry, and a budget only (and at
+/// least 1) for a method that is not generation-based.
 pub fn validate(spec: Option<&OptimizerSpec>) -> Result<(), IdentifyError> {
     let Some(s) = spec else { return Ok(()) };
     let m = s.method.as_str();
-    if !METHODS.contains(&m) {
+    if solve::method(m).is_none() {
         return Err(invalid(
             "optimizer.method",
             format!("{m:?}"),
-            &format!("must be one of {}", METHODS.join(", ")),
-        ));
-    }
-    if !AVAILABLE.contains(&m) {
-        return Err(invalid(
-            "optimizer.method",
-            format!("{m:?}"),
-            &format!(
-                "is not available in this build (available: {})",
-                AVAILABLE.join(", ")
-            ),
+            &format!("must be one of {}", solve::method_names()),
         ));
     }
     match (m, s.budget) {
@@ -98,8 +80,7 @@ pub struct Solution {
     pub ga: Option<GaResult>,
 }
 
-/// Run the experiment's method on `problem` (the one seam: wiring the registry of issue
-/// 11 adds its arms here).
+/// Run the experiment's method on `problem`.
 pub fn solve(
     e: &Experiment,
     problem: &Identification,
@@ -146,11 +127,38 @@ pub fn solve(
                 ga: None,
             })
         }
-        other => Err(invalid(
-            "optimizer.method",
-            format!("{other:?}"),
-            "is not available in this build",
-        )
-        .into()),
+        other => Ok(registry(e, problem, other, seed)),
+    }
+}
+
+/// A registry method other than the two above, at the experiment's budget (default the
+/// GA's), from the explicit initial population or a seeded random one (as `compare`).
+fn registry(e: &Experiment, problem: &Identification, name: &str, seed: u64) -> Solution {
+    let m = solve::method(name).expect("validated at load");
+    let bounds = problem.bounds().to_vec();
+    let initial = super::spec::initial_chromosomes(&e.design)
+        .unwrap_or_else(|| random_population(e.ga.population_size, &bounds, &Streams::new(seed)));
+    let budget = e
+        .optimizer
+        .as_ref()
+        .and_then(|o| o.budget)
+        .unwrap_or((e.ga.population_size * e.ga.generations) as u64);
+    let setup = Setup {
+        bounds,
+        initial,
+        seed,
+        ga: e.ga.clone(),
+    };
+    let out = solve::run_method(m, problem, &setup, budget, &mut Silent);
+    let (x, cost) = out
+        .best
+        .unwrap_or_else(|| (vec![f64::NAN; problem.dim()], f64::NAN));
+    Solution {
+        method: name.into(),
+        x,
+        cost,
+        evaluations: out.totals.evaluations,
+        converged: out.ending == Ending::SolverDone,
+        ga: None,
     }
 }

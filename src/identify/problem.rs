@@ -12,7 +12,7 @@
 use super::design::{Design, RigTemplate};
 use super::target::{self, Target};
 use super::{invalid, IdentifyError, LeastSquares};
-use crate::problem::{Bound, CostError, Problem};
+use crate::problem::{Bound, CostError, Evaluation, Problem};
 use crate::rig::Rig;
 
 /// A general identification problem over `designs`.
@@ -142,6 +142,16 @@ impl Problem for Identification {
 
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
         Ok(rms_of(&self.residuals(x)?))
+    }
+
+    /// One simulation: the weighted residuals and their RMS (the least-squares
+    /// methods of the registry, issue 11, read them).
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
+        let r = self.residuals(x)?;
+        Ok(Evaluation {
+            cost: rms_of(&r),
+            residuals: Some(r),
+        })
     }
 }
 
