@@ -50,6 +50,8 @@ pub struct ReportModel {
     pub diagnostics: super::model_diag::Diagnostics,
     pub inconsistencies: super::model_diag::Inconsistencies,
     pub figures: Vec<FigureSpec>,
+    /// Issue 12's identification studies (REPORT.md "Identification beyond the paper").
+    pub identification: Option<crate::identify::report::IdentificationStudy>,
 }
 
 /// The budget as the report states it.
@@ -416,6 +418,7 @@ impl ReportModel {
             inconsistencies: super::model_diag::inconsistencies(rep, &claims),
             claims,
             figures: figures::figures(rep),
+            identification: rep.identification.clone(),
         }
     }
 }

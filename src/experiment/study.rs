@@ -307,6 +307,9 @@ pub struct Reproduction {
     pub times: Vec<f64>,
     pub target: Vec<f64>,
     pub wall_total_s: f64,
+    /// Issue 12's identification studies (`None` without `../rigs/paper-rig.toml` and
+    /// `../../golden/peer` next to the experiments folder).
+    pub identification: Option<crate::identify::report::IdentificationStudy>,
 }
 
 /// The eight paper scenarios (`experiments/paper/`), in the paper's order. Only the
@@ -412,6 +415,7 @@ pub fn reproduce(
         enlarged.seeded.times.clone(),
         enlarged.seeded.target.clone(),
     );
+    let identification = identification(experiments_dir)?;
     Ok(Reproduction {
         budget: *budget,
         scenarios,
@@ -419,5 +423,19 @@ pub fn reproduce(
         times,
         target,
         wall_total_s: start.elapsed().as_secs_f64(),
+        identification,
     })
+}
+
+/// Issue 12's identification studies on the paper rig next to `experiments_dir`.
+fn identification(
+    experiments_dir: &Path,
+) -> Result<Option<crate::identify::report::IdentificationStudy>, ExperimentError> {
+    let rig_path = experiments_dir.join("../rigs/paper-rig.toml");
+    let peer = experiments_dir.join("../../golden/peer");
+    if !rig_path.is_file() || !peer.is_dir() {
+        return Ok(None);
+    }
+    let rig = crate::rig::Rig::load(&rig_path, &[])?;
+    Ok(Some(crate::identify::report::study(&rig, &peer)?))
 }

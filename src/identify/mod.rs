@@ -22,6 +22,7 @@ pub mod design;
 pub mod lsq;
 pub mod optimizer;
 pub mod problem;
+pub mod report;
 pub mod run;
 pub mod spec;
 pub mod stats;

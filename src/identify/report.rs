@@ -1,0 +1,213 @@
+//! The identification section of REPORT.md (issue 12 item 5): the studies of
+//! [`super::studies`] collected into one serialisable value with the sentences the
+//! template prints (generated from the numbers, not typed). (a) model-form error: (l1, l2)
+//! from the ANCF peer curves (`golden/peer`, Simeon's benchmark speeds) with each
+//! stiffening model and mode count; (b) noise: the paper problem at 40/30/20/10 dB over
+//! seeds 0..[`NOISE_SEEDS`]; (c) three parameters, (l1, l2, E) and (l1, l2, slider mass
+//! ratio), from the noise-free and the 30 dB target (noise seed [`MORE_SEED`]).
+//! Least squares ([`super::lsq`], no budget: it stops on its own rule) everywhere.
+
+use super::lsq::{levenberg_marquardt, LmOptions};
+use super::studies::{self, ModelFormRow, NoiseRow};
+use super::{invalid, uncertainty, Design, Identification, IdentifyError, NoiseSpec};
+use crate::problem::Bound;
+use crate::rig::Rig;
+use serde::Serialize;
+use std::path::Path;
+
+/// Noise seeds per SNR (issue 12: at least 100).
+pub const NOISE_SEEDS: u64 = 100;
+/// SNRs of the noise study (issue 12 item 5b), dB.
+pub const SNRS_DB: [f64; 4] = [40.0, 30.0, 20.0, 10.0];
+/// Peer speeds (rad/s), the files golden/peer/w_mid_omega<speed>.csv.
+pub const PEER_OMEGAS: [u32; 6] = [50, 100, 150, 200, 250, 300];
+/// Noise seed of the 30 dB three-parameter fits.
+pub const MORE_SEED: u64 = 1;
+
+/// One three-parameter fit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MoreRow {
+    pub key: String,
+    /// `None`: noise-free.
+    pub snr_db: Option<f64>,
+    pub value: [f64; 3],
+    pub std_error: [f64; 3],
+    /// Relative standard error of the third parameter.
+    pub relative_se: f64,
+    pub condition_number: f64,
+    /// corr(l1, l2), corr(l1, p3), corr(l2, p3).
+    pub correlation: [f64; 3],
+    pub identifiable: bool,
+}
+
+/// The section's data.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IdentificationStudy {
+    pub noise_seeds: u64,
+    pub more_seed: u64,
+    pub model_form: Vec<ModelFormRow>,
+    pub noise: Vec<NoiseRow>,
+    pub more: Vec<MoreRow>,
+    /// Generated sentences: (a), (b), (c).
+    pub sentences: Vec<String>,
+}
+
+/// Run the three studies; `rig` is the paper rig, `peer_dir` holds the peer CSVs.
+pub fn study(rig: &Rig, peer_dir: &Path) -> Result<IdentificationStudy, IdentifyError> {
+    let mut model_form = Vec::new();
+    for omega in PEER_OMEGAS {
+        for (stiffening, modes) in [
+            (crate::rig::Stiffening::Rigid, 2),
+            (crate::rig::Stiffening::Rigid, 4),
+            (crate::rig::Stiffening::Nonlinear, 2),
+            (crate::rig::Stiffening::Nonlinear, 4),
+        ] {
+            let mut r = rig.clone();
+            r.drive.omega = f64::from(omega);
+            r.rod.stiffening = stiffening;
+            r.rod.lateral_modes = modes;
+            let csv = peer_dir.join(format!("w_mid_omega{omega}.csv"));
+            model_form.push(studies::model_form_row(&r, &csv)?);
+        }
+    }
+    let noise = SNRS_DB
+        .iter()
+        .map(|&s| studies::noise_row(rig, s, NOISE_SEEDS))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut more = Vec::new();
+    for (key, bound, reference, start) in [
+        // E of steel, paper Table I; bounds +-20 %.
+        ("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11, 1.8e11),
+        // Slider mass = 0.5 rod mass (paper Table I); bounds [0.3, 0.7].
+        ("slider.mass_ratio", [0.3, 0.7], 0.5, 0.45),
+    ] {
+        for snr in [None, Some(30.0)] {
+            more.push(more_row(rig, key, bound, reference, start, snr)?);
+        }
+    }
+    let sentences = vec![
+        model_form_sentence(&model_form),
+        noise_sentence(&noise),
+        more_sentence(&more),
+    ];
+    Ok(IdentificationStudy {
+        noise_seeds: NOISE_SEEDS,
+        more_seed: MORE_SEED,
+        model_form,
+        noise,
+        more,
+        sentences,
+    })
+}
+
+fn more_row(
+    rig: &Rig,
+    key: &str,
+    bound: [f64; 2],
+    reference: f64,
+    start: f64,
+    snr: Option<f64>,
+) -> Result<MoreRow, IdentifyError> {
+    let mut designs = studies::paper_designs();
+    designs.push(Design {
+        key: key.into(),
+        bound: Bound::new(bound[0], bound[1]),
+        reference: Some(reference),
+        display_unit: None,
+        display_scale: 1.0,
+    });
+    let truth = [0.050, 0.350, reference];
+    let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
+    let mut target = clean.target().clone();
+    if let Some(db) = snr {
+        target.add_noise(&NoiseSpec {
+            sigma_m: None,
+            snr_db: Some(db),
+            seed: MORE_SEED,
+        });
+    }
+    let p = Identification::new(rig, designs, target, None)?;
+    let failed =
+        |e: crate::problem::CostError| invalid("identification study", key, &e.to_string());
+    let start = [studies::START[0], studies::START[1], start];
+    let fit = levenberg_marquardt(&p, &start, &LmOptions::default()).map_err(failed)?;
+    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(failed)?;
+    let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
+    let c = |i: usize, j: usize| u.correlation.get(i).map_or(f64::NAN, |r| r[j]);
+    let correlation = [c(0, 1), c(0, 2), c(1, 2)];
+    let condition_number = u.condition_number.unwrap_or(f64::INFINITY);
+    Ok(MoreRow {
+        key: key.into(),
+        snr_db: snr,
+        value: [fit.x[0], fit.x[1], fit.x[2]],
+        std_error: [se(0), se(1), se(2)],
+        relative_se: se(2) / reference,
+        condition_number,
+        correlation,
+        // Identifiable: |corr| < 0.99 and condition < 1e4 (bound-scaled J^T J).
+        identifiable: correlation.iter().all(|r| r.abs() < 0.99) && condition_number < 1e4,
+    })
+}
+
+fn model_form_sentence(rows: &[ModelFormRow]) -> String {
+    let max_bias = rows
+        .iter()
+        .flat_map(|r| r.bias)
+        .fold(0.0_f64, |m, b| m.max(b.abs()));
+    let covered = rows.iter().filter(|r| r.covers[0] && r.covers[1]).count();
+    let best = rows
+        .iter()
+        .filter(|r| r.stiffening == "nonlinear" && r.modes == 4)
+        .flat_map(|r| r.bias)
+        .fold(0.0_f64, |m, b| m.max(b.abs()));
+    format!(
+        "Over {} peer fits the largest bias is {:.3} mm (nonlinear stiffening with 4 modes: at most {:.1} um); the white-noise 95 % interval covers both lengths in {covered} of {} fits: the residual is systematic model-form error, not noise, so these intervals are too narrow.",
+        rows.len(),
+        max_bias * 1e3,
+        best * 1e6,
+        rows.len()
+    )
+}
+
+fn noise_sentence(rows: &[NoiseRow]) -> String {
+    let cov: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{} dB: {} % / {} %",
+                r.snr_db,
+                100 * r.coverage[0] / r.seeds,
+                100 * r.coverage[1] / r.seeds
+            )
+        })
+        .collect();
+    let worst = rows.iter().map(|r| r.within).min().unwrap_or(0);
+    format!(
+        "Coverage of the 95 % intervals for l1 / l2 over {} seeds per SNR: {} (binomial sd about 2.2 %); at least {worst} of {} fits lie within 1 mm at every SNR.",
+        NOISE_SEEDS,
+        cov.join(", "),
+        NOISE_SEEDS
+    )
+}
+
+fn more_sentence(rows: &[MoreRow]) -> String {
+    let judge = |key: &str| {
+        let r: Vec<&MoreRow> = rows.iter().filter(|r| r.key == key).collect();
+        let yes = r.iter().all(|r| r.identifiable);
+        let noisy = r.iter().find(|r| r.snr_db.is_some());
+        let (cond, corr, rse) = noisy.map_or((f64::NAN, f64::NAN, f64::NAN), |r| {
+            let c = r.correlation.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+            (r.condition_number, c, r.relative_se)
+        });
+        format!(
+            "({key}) is {} (condition number {cond:.3e}, largest |correlation| {corr:.5}, relative standard error of the third parameter at 30 dB {:.2} %)",
+            if yes { "identifiable" } else { "not identifiable" },
+            rse * 100.0
+        )
+    };
+    format!(
+        "With l1 and l2, {}; {}.",
+        judge("rod.youngs_modulus"),
+        judge("slider.mass_ratio")
+    )
+}
