@@ -52,6 +52,8 @@ pub struct ReportModel {
     pub figures: Vec<FigureSpec>,
     /// Verdicts across rig assumptions (issue 10); `None` when the study was not run.
     pub variants: Option<super::variants::VariantStudy>,
+    /// Issue 12's identification studies (REPORT.md "Identification beyond the paper").
+    pub identification: Option<crate::identify::report::IdentificationStudy>,
 }
 
 /// The budget as the report states it.
@@ -419,6 +421,7 @@ impl ReportModel {
             claims,
             figures: figures::figures(rep),
             variants: None,
+            identification: rep.identification.clone(),
         }
     }
 
