@@ -70,6 +70,12 @@ enum Command {
         /// Landscape grid points along l1 and l2.
         #[arg(long, num_args = 2, value_names = ["N1", "N2"], default_values_t = [121, 101])]
         landscape: Vec<usize>,
+        /// Optimiser comparison: seeds 0..N per method (full study: 100).
+        #[arg(long, default_value_t = 10)]
+        compare_seeds: u64,
+        /// Optimiser comparison: simulations per run (full study: 2000).
+        #[arg(long, default_value_t = 500)]
+        compare_budget: u64,
     },
     /// Compare the optimisers at an equal budget of simulations (issue 11).
     Compare {
@@ -130,11 +136,17 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             seeds,
             max_generations,
             landscape,
+            compare_seeds,
+            compare_budget,
         } => {
             let budget = study::Budget {
                 seeds,
                 max_generations,
                 landscape: (landscape[0], landscape[1]),
+                compare: study::CompareBudget {
+                    seeds: compare_seeds,
+                    budget: compare_budget,
+                },
             };
             let start = std::time::Instant::now();
             let progress = StudyBar::new(

@@ -9,7 +9,7 @@
 //! After an intended change: `make golden`, then review `git diff golden/`.
 
 use flexcrank::experiment::model::ReportModel;
-use flexcrank::experiment::study::{reproduce, Budget, Silent};
+use flexcrank::experiment::study::{reproduce, Budget, CompareBudget, Silent};
 use flexcrank::report::{markdown, write_model};
 use serde_json::Value;
 use std::path::Path;
@@ -24,6 +24,10 @@ fn model() -> &'static ReportModel {
             seeds: 2,
             max_generations: Some(5),
             landscape: (9, 7),
+            compare: CompareBudget {
+                seeds: 2,
+                budget: 60,
+            },
         };
         let rep = reproduce(Path::new("experiments/paper"), &budget, &Silent).unwrap();
         ReportModel::new(&rep)
@@ -115,6 +119,10 @@ fn a_new_scenario_file_appears_in_the_report_and_bad_meta_is_an_error() {
         seeds: 1,
         max_generations: Some(2),
         landscape: (3, 3),
+        compare: CompareBudget {
+            seeds: 2,
+            budget: 60,
+        },
     };
     let dir = tmp.path().join("experiments/paper");
     let rep = reproduce(&dir, &budget, &Silent).unwrap();

@@ -6,7 +6,7 @@
 //! writes a full-budget report (100 seeds, or `FLEXCRANK_REPORT_SEEDS`) into `dir`.
 
 use flexcrank::experiment::study::{
-    reproduce, Budget, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
+    reproduce, Budget, CompareBudget, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
 };
 use flexcrank::report::markdown::TIMING_HEADING;
 use flexcrank::report::{write_report, ReportFiles};
@@ -23,6 +23,10 @@ fn small() -> &'static Reproduction {
                 seeds: 2,
                 max_generations: Some(5),
                 landscape: (9, 7),
+                compare: CompareBudget {
+                    seeds: 2,
+                    budget: 60,
+                },
             },
             &flexcrank::experiment::study::Silent,
         )

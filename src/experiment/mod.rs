@@ -12,6 +12,7 @@ pub mod figures;
 pub mod format;
 pub mod meta;
 pub mod model;
+pub mod model_compare;
 pub mod model_diag;
 pub mod output;
 pub mod stats;

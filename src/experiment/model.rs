@@ -50,6 +50,8 @@ pub struct ReportModel {
     pub diagnostics: super::model_diag::Diagnostics,
     pub inconsistencies: super::model_diag::Inconsistencies,
     pub figures: Vec<FigureSpec>,
+    /// "Which optimiser?" (issue 11 part 5); `None` without a comparison.
+    pub optimisers: Option<super::model_compare::OptimiserSection>,
 }
 
 /// The budget as the report states it.
@@ -416,6 +418,7 @@ impl ReportModel {
             inconsistencies: super::model_diag::inconsistencies(rep, &claims),
             claims,
             figures: figures::figures(rep),
+            optimisers: super::model_compare::section(rep),
         }
     }
 }

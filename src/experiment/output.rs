@@ -235,7 +235,24 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         &serde_json::to_vec_pretty(&summaries).expect("serialises"),
     )?;
     atomic_write(&dir.join("landscape.csv"), &landscape_csv(rep))?;
+    write_comparisons(dir, rep)?;
     write_timing(dir, rep, None)
+}
+
+/// `compare/<problem>/` (the comparison's own files) for each compared scenario, and its
+/// `ecdf.png` copied to `figures/ecdf_<problem>.png` (the report links that copy).
+fn write_comparisons(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
+    for c in &rep.comparisons {
+        let name = &c.comparison.manifest.experiment;
+        let sub = dir.join("compare").join(name);
+        std::fs::create_dir_all(&sub)?;
+        c.comparison
+            .write(&sub, None)
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        let ecdf = std::fs::read(sub.join("ecdf.png"))?;
+        atomic_write(&dir.join("figures").join(format!("ecdf_{name}.png")), &ecdf)?;
+    }
+    Ok(())
 }
 
 /// `timing.json` of a reproduction (wall times only; never compared), with the figures'

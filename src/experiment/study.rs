@@ -24,6 +24,28 @@ pub struct Budget {
     pub max_generations: Option<usize>,
     /// Landscape grid points per axis (default: 121 x 101 over the enlarged interval).
     pub landscape: (usize, usize),
+    /// Optimiser comparison (issue 11 part 5): seeds 0..N per method and simulations per run.
+    #[serde(skip)]
+    pub compare: CompareBudget,
+}
+
+/// Seeds and simulation budget of the optimiser comparison inside `reproduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CompareBudget {
+    pub seeds: u64,
+    pub budget: u64,
+}
+
+impl Default for CompareBudget {
+    /// 10 seeds x 500 simulations: measured to add about 15 s to `make reproduce` on 2
+    /// cores (notes of issue 11 part 5); the full study is `--compare-seeds 100
+    /// --compare-budget 2000`.
+    fn default() -> Self {
+        Self {
+            seeds: 10,
+            budget: 500,
+        }
+    }
 }
 
 impl Default for Budget {
@@ -32,6 +54,7 @@ impl Default for Budget {
             seeds: 100,
             max_generations: None,
             landscape: (121, 101),
+            compare: CompareBudget::default(),
         }
     }
 }
@@ -306,7 +329,48 @@ pub struct Reproduction {
     /// Sample times (s) and target response w_mid (m) of the reference design (Fig. 2).
     pub times: Vec<f64>,
     pub target: Vec<f64>,
+    /// The optimiser comparison on each family's 10-chromosome 50-generation paper scenario.
+    pub comparisons: Vec<FamilyComparison>,
     pub wall_total_s: f64,
+}
+
+/// One problem of the optimiser comparison.
+#[derive(Debug, Clone)]
+pub struct FamilyComparison {
+    pub family: super::meta::Family,
+    /// Index into [`Reproduction::scenarios`] of the scenario compared on.
+    pub scenario: usize,
+    pub comparison: super::compare::Comparison,
+    pub wall_s: f64,
+}
+
+/// The 10-chromosome 50-generation scenario (paper or variant) of each family, found by
+/// `[meta]`, compared with every method at `budget.compare`.
+fn comparisons(
+    scenarios: &[ScenarioOutcome],
+    files: &[PathBuf],
+    budget: &Budget,
+) -> Result<Vec<FamilyComparison>, ExperimentError> {
+    use super::meta::Family;
+    let plan = super::compare::Plan::new(None, budget.compare.budget, budget.compare.seeds, None)?;
+    let mut out = Vec::new();
+    for family in [Family::Reduced, Family::Enlarged, Family::Enlarged30] {
+        let found = scenarios.iter().position(|s| {
+            s.experiment.meta.as_ref().is_some_and(|m| {
+                m.family == family && m.population_size == 10 && m.generations == 50
+            })
+        });
+        let Some(i) = found else { continue };
+        let exp = LoadedExperiment::load(&files[i], &[])?;
+        let (comparison, timing) = super::compare::run(&exp, &plan)?;
+        out.push(FamilyComparison {
+            family,
+            scenario: i,
+            comparison,
+            wall_s: timing.wall_s,
+        });
+    }
+    Ok(out)
 }
 
 /// The eight paper scenarios (`experiments/paper/`), in the paper's order. Only the
@@ -412,12 +476,14 @@ pub fn reproduce(
         enlarged.seeded.times.clone(),
         enlarged.seeded.target.clone(),
     );
+    let comparisons = comparisons(&scenarios, &files, budget)?;
     Ok(Reproduction {
         budget: *budget,
         scenarios,
         landscape,
         times,
         target,
+        comparisons,
         wall_total_s: start.elapsed().as_secs_f64(),
     })
 }
