@@ -596,9 +596,16 @@ fn map_markers(rep: &Reproduction, enlarged: &[&ScenarioOutcome]) -> Vec<Marker>
             add(p.l1_mm, p.l2_mm, format!("paper {size}"));
         }
     }
+    for m in &rep.local_minima {
+        add(m.l1_mm, m.l2_mm, format!("local {:e}", m.error_m));
+    }
     points
         .into_iter()
         .map(|(x, y, labels)| {
+            let local: Vec<f64> = labels
+                .iter()
+                .filter_map(|l| l.strip_prefix("local ")?.parse().ok())
+                .collect();
             let mut parts: Vec<String> = Vec::new();
             let papers: Vec<&str> = labels
                 .iter()
@@ -609,6 +616,9 @@ fn map_markers(rep: &Reproduction, enlarged: &[&ScenarioOutcome]) -> Vec<Marker>
             }
             if !papers.is_empty() {
                 parts.push(format!("paper {}", papers.join(", ")));
+            }
+            if let Some(worst) = local.iter().copied().reduce(f64::max) {
+                parts.push(format!("local end, error <= {} m", error_m(worst)));
             }
             Marker {
                 x,
@@ -777,6 +787,29 @@ fn landscape_caption(
     )
 }
 
+/// Caption words on the local minima: how many local runs end where, and their errors.
+fn local_minima_words(rep: &Reproduction) -> String {
+    let m = &rep.local_minima;
+    let worst = m.iter().map(|m| m.error_m).fold(f64::NAN, f64::max);
+    let near = m
+        .iter()
+        .filter(|m| {
+            let r = rep
+                .scenarios
+                .first()
+                .map_or([50.0, 350.0], |s| s.experiment.reference_mm);
+            (m.l1_mm - r[0]).hypot(m.l2_mm - r[1]) < LABEL_MERGE_MM
+        })
+        .count();
+    format!(
+        " Local minima (rings labelled \"local end\"): {} runs of {} from each initial chromosome alone ({} simulations each, not checked for convergence) end at the marked points, {near} of them within {LABEL_MERGE_MM} mm of the reference; the largest final error is {} m.",
+        m.len(),
+        crate::experiment::study::LOCAL_METHODS.join(" and "),
+        crate::experiment::study::LOCAL_BUDGET,
+        error_m(worst)
+    )
+}
+
 fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
     let cells = landscape_cells(rep, zoom)?;
     let enlarged = paper_family(rep, Some(Family::Enlarged));
@@ -791,7 +824,10 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
             Some(format!("{size} ({}, {}) mm", p.l1_mm, p.l2_mm))
         })
         .collect();
-    let caption = landscape_caption(rep, &cells, zoom.is_some(), &path_words, &marker_words);
+    let mut caption = landscape_caption(rep, &cells, zoom.is_some(), &path_words, &marker_words);
+    if !rep.local_minima.is_empty() && zoom.is_none() {
+        caption.push_str(&local_minima_words(rep));
+    }
     let map = Heatmap {
         title: match zoom {
             None => "Error landscape over the enlarged interval, with the GA paths".into(),

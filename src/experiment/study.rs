@@ -331,7 +331,70 @@ pub struct Reproduction {
     pub target: Vec<f64>,
     /// The optimiser comparison on each family's 10-chromosome 50-generation paper scenario.
     pub comparisons: Vec<FamilyComparison>,
+    /// Local minima the local methods find from each initial chromosome of the largest
+    /// enlarged paper population (Table II), drawn on the landscape.
+    pub local_minima: Vec<LocalMinimum>,
     pub wall_total_s: f64,
+}
+
+/// Simulations per local run from one chromosome (small: LM converges in ~10, NM in
+/// ~60 on this problem, issue 11 study).
+pub const LOCAL_BUDGET: u64 = 80;
+/// The local methods started from each chromosome.
+pub const LOCAL_METHODS: [&str; 2] = ["levenberg-marquardt", "nelder-mead"];
+
+/// Where a local method ends from one initial chromosome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalMinimum {
+    pub method: String,
+    /// 1-based chromosome number (C1, C2, ...).
+    pub chromosome: usize,
+    pub l1_mm: f64,
+    pub l2_mm: f64,
+    pub error_m: f64,
+}
+
+/// Run each of [`LOCAL_METHODS`] from each initial chromosome of `s` alone.
+fn local_minima(s: &ScenarioOutcome) -> Vec<LocalMinimum> {
+    let e = &s.experiment;
+    let Some(initial) = e.initial_chromosomes() else {
+        return Vec::new();
+    };
+    let Ok(problem) = LengthIdentification::new(s.seeded.rig.clone(), e.bounds(), e.reference())
+    else {
+        return Vec::new();
+    };
+    let tasks: Vec<(&str, usize)> = LOCAL_METHODS
+        .iter()
+        .flat_map(|&m| (0..initial.len()).map(move |k| (m, k)))
+        .collect();
+    tasks
+        .par_iter()
+        .filter_map(|&(name, k)| {
+            let m = crate::solve::METHODS.iter().find(|m| m.name == name)?;
+            let setup = crate::solve::Setup {
+                bounds: e.bounds().to_vec(),
+                initial: vec![initial[k].clone()],
+                seed: e.seed,
+                ga: e.ga.clone(),
+            };
+            let out = crate::solve::run_method(
+                m,
+                &problem,
+                &setup,
+                LOCAL_BUDGET,
+                &mut crate::solve::Silent,
+            );
+            let (x, cost) = out.best?;
+            Some(LocalMinimum {
+                method: name.to_string(),
+                chromosome: k + 1,
+                l1_mm: x[0] * 1e3,
+                l2_mm: x[1] * 1e3,
+                error_m: cost,
+            })
+        })
+        .collect()
 }
 
 /// One problem of the optimiser comparison.
@@ -477,6 +540,15 @@ pub fn reproduce(
         enlarged.seeded.target.clone(),
     );
     let comparisons = comparisons(&scenarios, &files, budget)?;
+    let local_minima = scenarios
+        .iter()
+        .filter(|s| {
+            s.experiment.meta.as_ref().is_some_and(|m| {
+                m.kind == super::meta::Kind::Paper && m.family == super::meta::Family::Enlarged
+            })
+        })
+        .max_by_key(|s| s.experiment.meta.as_ref().map_or(0, |m| m.population_size))
+        .map_or_else(Vec::new, local_minima);
     Ok(Reproduction {
         budget: *budget,
         scenarios,
@@ -484,6 +556,7 @@ pub fn reproduce(
         times,
         target,
         comparisons,
+        local_minima,
         wall_total_s: start.elapsed().as_secs_f64(),
     })
 }
