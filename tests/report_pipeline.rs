@@ -135,7 +135,7 @@ fn check(files: &ReportFiles, dir: &Path) {
     // Sections in order, Timing last, no wall times above it.
     let mut at = 0;
     for h in [
-        "## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.",
+        "## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.", "## 9.",
     ] {
         let i = text[at..]
             .find(&format!("\n{h}"))

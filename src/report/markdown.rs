@@ -12,7 +12,7 @@ use minijinja::{AutoEscape, Environment};
 use serde::Serialize;
 
 /// The heading of the last section (a pointer to `timing.json`).
-pub const TIMING_HEADING: &str = "## 8. Timing";
+pub const TIMING_HEADING: &str = "## 9. Timing";
 
 /// The template, compiled into the binary so that `flexcrank` runs from any folder.
 pub const TEMPLATE: &str = include_str!("../../templates/REPORT.md.j2");
