@@ -72,6 +72,12 @@ enum Command {
         landscape: Vec<usize>,
         #[command(flatten)]
         variants: VariantArgs,
+        /// Optimiser comparison: seeds 0..N per method (full study: 100).
+        #[arg(long, default_value_t = 10)]
+        compare_seeds: u64,
+        /// Optimiser comparison: simulations per run (full study: 2000).
+        #[arg(long, default_value_t = 500)]
+        compare_budget: u64,
     },
     /// Compare the optimisers at an equal budget of simulations (issue 11).
     Compare {
@@ -147,6 +153,8 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             max_generations,
             landscape,
             variants: va,
+            compare_seeds,
+            compare_budget,
         } => {
             let vb = variants::VariantBudget {
                 seeds: va.variant_seeds,
@@ -157,6 +165,10 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 seeds,
                 max_generations,
                 landscape: (landscape[0], landscape[1]),
+                compare: study::CompareBudget {
+                    seeds: compare_seeds,
+                    budget: compare_budget,
+                },
             };
             let start = std::time::Instant::now();
             let progress = StudyBar::new(

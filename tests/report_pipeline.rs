@@ -6,7 +6,7 @@
 //! writes a full-budget report (100 seeds, or `FLEXCRANK_REPORT_SEEDS`) into `dir`.
 
 use flexcrank::experiment::study::{
-    reproduce, Budget, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
+    reproduce, Budget, CompareBudget, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
 };
 use flexcrank::report::markdown::TIMING_HEADING;
 use flexcrank::report::{write_report, ReportFiles};
@@ -23,6 +23,10 @@ fn small() -> &'static Reproduction {
                 seeds: 2,
                 max_generations: Some(5),
                 landscape: (9, 7),
+                compare: CompareBudget {
+                    seeds: 2,
+                    budget: 60,
+                },
             },
             &flexcrank::experiment::study::Silent,
         )
@@ -131,7 +135,7 @@ fn check(files: &ReportFiles, dir: &Path) {
     // Sections in order, Timing last, no wall times above it.
     let mut at = 0;
     for h in [
-        "## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.",
+        "## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7.", "## 8.", "## 9.",
     ] {
         let i = text[at..]
             .find(&format!("\n{h}"))

@@ -54,6 +54,8 @@ pub struct ReportModel {
     pub variants: Option<super::variants::VariantStudy>,
     /// Issue 12's identification studies (REPORT.md "Identification beyond the paper").
     pub identification: Option<crate::identify::report::IdentificationStudy>,
+    /// "Which optimiser?" (issue 11 part 5); `None` without a comparison.
+    pub optimisers: Option<super::model_compare::OptimiserSection>,
 }
 
 /// The budget as the report states it.
@@ -422,6 +424,7 @@ impl ReportModel {
             figures: figures::figures(rep),
             variants: None,
             identification: rep.identification.clone(),
+            optimisers: super::model_compare::section(rep),
         }
     }
 

@@ -24,6 +24,28 @@ pub struct Budget {
     pub max_generations: Option<usize>,
     /// Landscape grid points per axis (default: 121 x 101 over the enlarged interval).
     pub landscape: (usize, usize),
+    /// Optimiser comparison (issue 11 part 5): seeds 0..N per method and simulations per run.
+    #[serde(skip)]
+    pub compare: CompareBudget,
+}
+
+/// Seeds and simulation budget of the optimiser comparison inside `reproduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CompareBudget {
+    pub seeds: u64,
+    pub budget: u64,
+}
+
+impl Default for CompareBudget {
+    /// 10 seeds x 500 simulations: measured to add about 15 s to `make reproduce` on 2
+    /// cores (notes of issue 11 part 5); the full study is `--compare-seeds 100
+    /// --compare-budget 2000`.
+    fn default() -> Self {
+        Self {
+            seeds: 10,
+            budget: 500,
+        }
+    }
 }
 
 impl Default for Budget {
@@ -32,6 +54,7 @@ impl Default for Budget {
             seeds: 100,
             max_generations: None,
             landscape: (121, 101),
+            compare: CompareBudget::default(),
         }
     }
 }
@@ -306,10 +329,114 @@ pub struct Reproduction {
     /// Sample times (s) and target response w_mid (m) of the reference design (Fig. 2).
     pub times: Vec<f64>,
     pub target: Vec<f64>,
+    /// The optimiser comparison on each family's 10-chromosome 50-generation paper scenario.
+    pub comparisons: Vec<FamilyComparison>,
+    /// Local minima the local methods find from each initial chromosome of the largest
+    /// enlarged paper population (Table II), drawn on the landscape.
+    pub local_minima: Vec<LocalMinimum>,
     pub wall_total_s: f64,
     /// Issue 12's identification studies (`None` without `../rigs/paper-rig.toml` and
     /// `../../golden/peer` next to the experiments folder).
     pub identification: Option<crate::identify::report::IdentificationStudy>,
+}
+
+/// Simulations per local run from one chromosome (small: LM converges in ~10, NM in
+/// ~60 on this problem, issue 11 study).
+pub const LOCAL_BUDGET: u64 = 80;
+/// The local methods started from each chromosome.
+pub const LOCAL_METHODS: [&str; 2] = ["levenberg-marquardt", "nelder-mead"];
+
+/// Where a local method ends from one initial chromosome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalMinimum {
+    pub method: String,
+    /// 1-based chromosome number (C1, C2, ...).
+    pub chromosome: usize,
+    pub l1_mm: f64,
+    pub l2_mm: f64,
+    pub error_m: f64,
+}
+
+/// Run each of [`LOCAL_METHODS`] from each initial chromosome of `s` alone.
+fn local_minima(s: &ScenarioOutcome) -> Vec<LocalMinimum> {
+    let e = &s.experiment;
+    let Some(initial) = e.initial_chromosomes() else {
+        return Vec::new();
+    };
+    let Ok(problem) = LengthIdentification::new(s.seeded.rig.clone(), e.bounds(), e.reference())
+    else {
+        return Vec::new();
+    };
+    let tasks: Vec<(&str, usize)> = LOCAL_METHODS
+        .iter()
+        .flat_map(|&m| (0..initial.len()).map(move |k| (m, k)))
+        .collect();
+    tasks
+        .par_iter()
+        .filter_map(|&(name, k)| {
+            let m = crate::solve::METHODS.iter().find(|m| m.name == name)?;
+            let setup = crate::solve::Setup {
+                bounds: e.bounds().to_vec(),
+                initial: vec![initial[k].clone()],
+                seed: e.seed,
+                ga: e.ga.clone(),
+            };
+            let out = crate::solve::run_method(
+                m,
+                &problem,
+                &setup,
+                LOCAL_BUDGET,
+                &mut crate::solve::Silent,
+            );
+            let (x, cost) = out.best?;
+            Some(LocalMinimum {
+                method: name.to_string(),
+                chromosome: k + 1,
+                l1_mm: x[0] * 1e3,
+                l2_mm: x[1] * 1e3,
+                error_m: cost,
+            })
+        })
+        .collect()
+}
+
+/// One problem of the optimiser comparison.
+#[derive(Debug, Clone)]
+pub struct FamilyComparison {
+    pub family: super::meta::Family,
+    /// Index into [`Reproduction::scenarios`] of the scenario compared on.
+    pub scenario: usize,
+    pub comparison: super::compare::Comparison,
+    pub wall_s: f64,
+}
+
+/// The 10-chromosome 50-generation scenario (paper or variant) of each family, found by
+/// `[meta]`, compared with every method at `budget.compare`.
+fn comparisons(
+    scenarios: &[ScenarioOutcome],
+    files: &[PathBuf],
+    budget: &Budget,
+) -> Result<Vec<FamilyComparison>, ExperimentError> {
+    use super::meta::Family;
+    let plan = super::compare::Plan::new(None, budget.compare.budget, budget.compare.seeds, None)?;
+    let mut out = Vec::new();
+    for family in [Family::Reduced, Family::Enlarged, Family::Enlarged30] {
+        let found = scenarios.iter().position(|s| {
+            s.experiment.meta.as_ref().is_some_and(|m| {
+                m.family == family && m.population_size == 10 && m.generations == 50
+            })
+        });
+        let Some(i) = found else { continue };
+        let exp = LoadedExperiment::load(&files[i], &[])?;
+        let (comparison, timing) = super::compare::run(&exp, &plan)?;
+        out.push(FamilyComparison {
+            family,
+            scenario: i,
+            comparison,
+            wall_s: timing.wall_s,
+        });
+    }
+    Ok(out)
 }
 
 /// The eight paper scenarios (`experiments/paper/`), in the paper's order. Only the
@@ -416,12 +543,24 @@ pub fn reproduce(
         enlarged.seeded.target.clone(),
     );
     let identification = identification(experiments_dir)?;
+    let comparisons = comparisons(&scenarios, &files, budget)?;
+    let local_minima = scenarios
+        .iter()
+        .filter(|s| {
+            s.experiment.meta.as_ref().is_some_and(|m| {
+                m.kind == super::meta::Kind::Paper && m.family == super::meta::Family::Enlarged
+            })
+        })
+        .max_by_key(|s| s.experiment.meta.as_ref().map_or(0, |m| m.population_size))
+        .map_or_else(Vec::new, local_minima);
     Ok(Reproduction {
         budget: *budget,
         scenarios,
         landscape,
         times,
         target,
+        comparisons,
+        local_minima,
         wall_total_s: start.elapsed().as_secs_f64(),
         identification,
     })
