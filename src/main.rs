@@ -155,36 +155,16 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             variants: va,
             compare_seeds,
             compare_budget,
-        } => {
-            let vb = variants::VariantBudget {
-                seeds: va.variant_seeds,
-                max_generations,
-            };
-            let variant_study = (!va.no_variants).then_some((va.dir.as_path(), &vb));
-            let budget = study::Budget {
-                seeds,
-                max_generations,
-                landscape: (landscape[0], landscape[1]),
-                compare: study::CompareBudget {
-                    seeds: compare_seeds,
-                    budget: compare_budget,
-                },
-            };
-            let start = std::time::Instant::now();
-            let progress = StudyBar::new(
-                study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64
-                    * seeds.min(app::MAX_SEEDS),
-            );
-            let result = app::reproduce(&experiments, &out_dir, &budget, variant_study, &progress);
-            progress.finish();
-            result?;
-            eprintln!(
-                "[{:6.1} s] results written to {}",
-                start.elapsed().as_secs_f64(),
-                out_dir.display()
-            );
-            Ok(())
-        }
+        } => reproduce(ReproduceArgs {
+            experiments,
+            out_dir,
+            seeds,
+            max_generations,
+            landscape,
+            va,
+            compare_seeds,
+            compare_budget,
+        }),
         Command::Compare {
             experiment,
             methods,
@@ -226,6 +206,60 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             Ok(())
         }
     }
+}
+
+/// The arguments of `reproduce`, gathered for [`reproduce`].
+struct ReproduceArgs {
+    experiments: PathBuf,
+    out_dir: PathBuf,
+    seeds: u64,
+    max_generations: Option<usize>,
+    landscape: Vec<usize>,
+    va: VariantArgs,
+    compare_seeds: u64,
+    compare_budget: u64,
+}
+
+/// `flexcrank reproduce`: the budgets from the arguments, a progress bar, [`app::reproduce`].
+fn reproduce(a: ReproduceArgs) -> Result<(), CommandError> {
+    let ReproduceArgs {
+        experiments,
+        out_dir,
+        seeds,
+        max_generations,
+        landscape,
+        va,
+        compare_seeds,
+        compare_budget,
+    } = a;
+    let vb = variants::VariantBudget {
+        seeds: va.variant_seeds,
+        max_generations,
+    };
+    let variant_study = (!va.no_variants).then_some((va.dir.as_path(), &vb));
+    let budget = study::Budget {
+        seeds,
+        max_generations,
+        landscape: (landscape[0], landscape[1]),
+        compare: study::CompareBudget {
+            seeds: compare_seeds,
+            budget: compare_budget,
+        },
+    };
+    let start = std::time::Instant::now();
+    let progress = StudyBar::new(
+        study::scenario_files(&experiments).map_or(0, |f| f.len()) as u64
+            * seeds.min(app::MAX_SEEDS),
+    );
+    let result = app::reproduce(&experiments, &out_dir, &budget, variant_study, &progress);
+    progress.finish();
+    result?;
+    eprintln!(
+        "[{:6.1} s] results written to {}",
+        start.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    Ok(())
 }
 
 /// Progress of `reproduce`: an indicatif bar on a terminal, one line per scenario otherwise.
