@@ -326,7 +326,8 @@ pub fn reproduce(
     let rep = study::reproduce(experiments, budget, progress).map_err(input)?;
     let mut model = ReportModel::new(&rep);
     if let Some((dir, vb)) = variant_study {
-        let (vs, times) = variants::run(experiments, dir, vb).map_err(input)?;
+        let mut known = variants::KnownRuns::of(&rep);
+        let (vs, times) = variants::run(experiments, dir, vb, &mut known).map_err(input)?;
         for (name, s) in &times {
             eprintln!("[variant] {name}: {s:.2} s wall");
         }

@@ -13,7 +13,7 @@
 
 use flexcrank::experiment::model::ReportModel;
 use flexcrank::experiment::study::{reproduce, Budget, CompareBudget, Silent};
-use flexcrank::experiment::variants::{self, VariantBudget, VariantStudy};
+use flexcrank::experiment::variants::{self, KnownRuns, VariantBudget, VariantStudy};
 use flexcrank::report::{markdown, write_model};
 use serde_json::Value;
 use std::path::Path;
@@ -34,12 +34,13 @@ fn model() -> &'static ReportModel {
             },
         };
         let rep = reproduce(Path::new("experiments/paper"), &budget, &Silent).unwrap();
-        ReportModel::new(&rep).with_variants(small_variant_study())
+        let study = small_variant_study(&mut KnownRuns::of(&rep));
+        ReportModel::new(&rep).with_variants(study)
     })
 }
 
 /// The rig-variant study (issue 10) at the snapshot budget: 2 seeds, 5 generations.
-fn small_variant_study() -> VariantStudy {
+fn small_variant_study(known: &mut KnownRuns) -> VariantStudy {
     let vb = VariantBudget {
         seeds: 2,
         max_generations: Some(5),
@@ -48,6 +49,7 @@ fn small_variant_study() -> VariantStudy {
         Path::new("experiments/paper"),
         Path::new("experiments/variants/rigs"),
         &vb,
+        known,
     )
     .unwrap()
     .0
@@ -161,18 +163,25 @@ fn a_new_scenario_file_appears_in_the_report_and_bad_meta_is_an_error() {
     assert!(err.contains("meta.population_size = 20"), "{err}");
 }
 
-/// The verdict matrix is the same for 1 and 2 worker threads, covers every claim row of
-/// sec. 5 on the paper families and every variant file, and its figure is in the model.
+/// The verdict matrix is the same for 1 and 2 worker threads, and the same whether the
+/// preset's runs are shared with the main study or run again; it covers every claim row
+/// of sec. 5 on the paper families and every variant file, and its figure is in the model.
 #[test]
 fn verdict_matrix_is_thread_independent_and_complete() {
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap()
-        .install(small_variant_study);
+        .install(|| small_variant_study(&mut KnownRuns::default()));
     let m = model();
     let vs = m.variants.as_ref().expect("the study is in the model");
-    assert_eq!(&one, vs);
+    assert_eq!(vs.shared.first().map(String::as_str), Some("preset"));
+    assert!(!one.shared.contains(&"preset".to_string()), "{:?}", one.shared);
+    let unshared = |s: &VariantStudy| VariantStudy {
+        shared: Vec::new(),
+        ..s.clone()
+    };
+    assert_eq!(unshared(&one), unshared(vs));
     let files = std::fs::read_dir("experiments/variants/rigs")
         .unwrap()
         .count();
@@ -247,7 +256,12 @@ fn a_bad_variant_is_an_error_naming_it() {
         seeds: 1,
         max_generations: Some(1),
     };
-    let err = variants::run(Path::new("experiments/paper"), tmp.path(), &vb)
+    let err = variants::run(
+        Path::new("experiments/paper"),
+        tmp.path(),
+        &vb,
+        &mut KnownRuns::default(),
+    )
         .unwrap_err()
         .to_string();
     assert!(err.contains("bad") && err.contains("colour"), "{err}");

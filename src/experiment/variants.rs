@@ -16,8 +16,8 @@ use super::claims::{self, ScenarioRuns, Stat, Verdict};
 use super::figures::{Drawing, FigureSpec, Heatmap};
 use super::format::{fraction, num, p_value};
 use super::meta::Kind;
-use super::study::{self, SeedOutcome};
-use super::{invalid, synth, ExperimentError, LoadedExperiment};
+use super::study::{self, Reproduction, SeedOutcome};
+use super::{invalid, synth, Experiment, ExperimentError, LoadedExperiment};
 use crate::ga::NoopObserver;
 use crate::problem::LengthIdentification;
 use crate::rig::Rig;
@@ -79,6 +79,9 @@ pub struct VariantStudy {
     pub scenarios: Vec<String>,
     pub variants: Vec<RigVariant>,
     pub rows: Vec<VariantRow>,
+    /// Variants whose every run was already known (the preset's runs are the main
+    /// study's seeds 0..N; a variant with the same rigs as an earlier one shares its runs).
+    pub shared: Vec<String>,
 }
 
 /// Wall time (s) per variant; for `timing.json` / stderr only, never the report.
@@ -150,36 +153,95 @@ fn scenarios_under(
     Ok(out)
 }
 
-/// Seeds 0..N of every paper scenario under one variant, as the claims read them.
+/// GA runs already made, keyed by what a run is a function of: the experiment (without
+/// its rig overrides, which only matter through the rig) and the resolved rig; the seed
+/// is the index. Filled from the main study's robustness seeds and from every variant
+/// run, so a variant whose rigs equal the preset's (or an earlier variant's) is not run
+/// again: its runs would be the same bits.
+#[derive(Default)]
+pub struct KnownRuns {
+    entries: Vec<(Experiment, Rig, Vec<SeedOutcome>)>,
+}
+
+impl KnownRuns {
+    /// The robustness runs (seeds 0..N) of a reproduction's scenarios.
+    pub fn of(rep: &Reproduction) -> Self {
+        let mut known = Self::default();
+        for s in &rep.scenarios {
+            known.insert(&s.experiment, &s.seeded.rig, s.robustness.clone());
+        }
+        known
+    }
+
+    fn key(exp: &Experiment) -> Experiment {
+        Experiment {
+            rig_set: Vec::new(),
+            ..exp.clone()
+        }
+    }
+
+    /// Seeds 0..n of `exp` on `rig`, if known.
+    fn get(&self, exp: &Experiment, rig: &Rig, n: usize) -> Option<Vec<SeedOutcome>> {
+        let key = Self::key(exp);
+        self.entries
+            .iter()
+            .find(|(e, r, runs)| *e == key && r == rig && runs.len() >= n)
+            .filter(|(_, _, runs)| runs.iter().take(n).enumerate().all(|(i, o)| o.seed == i as u64))
+            .map(|(_, _, runs)| runs[..n].to_vec())
+    }
+
+    fn insert(&mut self, exp: &Experiment, rig: &Rig, runs: Vec<SeedOutcome>) {
+        self.entries.push((Self::key(exp), rig.clone(), runs));
+    }
+}
+
+/// Seeds 0..N of every paper scenario under one variant, as the claims read them; runs
+/// found in `known` are taken from there (and new ones added to it). Returns the runs
+/// and whether every scenario's runs were already known.
 fn run_variant(
     files: &[PathBuf],
     variant: &RigVariant,
     budget: &VariantBudget,
-) -> Result<Vec<ScenarioRuns>, ExperimentError> {
+    known: &mut KnownRuns,
+) -> Result<(Vec<ScenarioRuns>, bool), ExperimentError> {
     let loaded = scenarios_under(files, variant, budget)?;
     let n = budget.seeds as usize;
-    let runs: Vec<SeedOutcome> = (0..loaded.len() * n)
+    let found: Vec<Option<Vec<SeedOutcome>>> = loaded
+        .iter()
+        .map(|(exp, rig, _)| known.get(&exp.experiment, rig, n))
+        .collect();
+    let todo: Vec<usize> = (0..loaded.len()).filter(|&i| found[i].is_none()).collect();
+    let fresh: Vec<SeedOutcome> = (0..todo.len() * n)
         .into_par_iter()
         .map(|k| {
-            let (exp, rig, problem) = &loaded[k / n];
+            let (exp, rig, problem) = &loaded[todo[k / n]];
             let seed = (k % n) as u64;
             synth::run_with(exp, rig, problem, seed, &mut NoopObserver)
                 .map(|r| study::seed_outcome(seed, exp.experiment.reference(), &r.ga))
         })
         .collect::<Result<_, _>>()?;
-    Ok(loaded
-        .iter()
-        .zip(runs.chunks(n.max(1)))
-        .filter_map(|((exp, _, _), chunk)| {
-            let e = &exp.experiment;
-            Some(ScenarioRuns {
+    let mut fresh = fresh.chunks(n.max(1));
+    let mut out = Vec::new();
+    for ((exp, rig, _), f) in loaded.iter().zip(found.iter()) {
+        let runs = match f {
+            Some(runs) => runs.clone(),
+            None => {
+                let runs = fresh.next().unwrap_or_default().to_vec();
+                known.insert(&exp.experiment, rig, runs.clone());
+                runs
+            }
+        };
+        let e = &exp.experiment;
+        if let Some(meta) = e.meta.clone() {
+            out.push(ScenarioRuns {
                 name: e.name.clone(),
-                meta: e.meta.clone()?,
+                meta,
                 bounds_mm: [e.bounds_mm.l1, e.bounds_mm.l2],
-                runs: chunk.to_vec(),
-            })
-        })
-        .collect())
+                runs,
+            });
+        }
+    }
+    Ok((out, todo.is_empty()))
 }
 
 /// The paper scenario files (kind = paper) of `experiments_dir`, in report order.
@@ -201,6 +263,7 @@ pub fn run(
     experiments_dir: &Path,
     variants_dir: &Path,
     budget: &VariantBudget,
+    known: &mut KnownRuns,
 ) -> Result<(VariantStudy, VariantTimes), ExperimentError> {
     if budget.seeds == 0 {
         return Err(invalid("variant_seeds", 0, "must be at least 1"));
@@ -209,10 +272,14 @@ pub fn run(
     let files = paper_files(experiments_dir)?;
     let mut results = Vec::new();
     let mut times = Vec::new();
+    let mut shared = Vec::new();
     for v in &variants {
         let start = Instant::now();
-        let runs = run_variant(&files, v, budget)?;
+        let (runs, all_known) = run_variant(&files, v, budget, known)?;
         times.push((v.name.clone(), start.elapsed().as_secs_f64()));
+        if all_known {
+            shared.push(v.name.clone());
+        }
         results.push(claims::evaluate(&runs));
     }
     let scenarios = files
@@ -232,6 +299,7 @@ pub fn run(
             scenarios,
             variants,
             rows,
+            shared,
         },
         times,
     ))
