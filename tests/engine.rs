@@ -142,7 +142,9 @@ fn free_crank_conserves_energy() {
             }
             match p.len() {
                 5 => e!(5, 10),
+                6 => e!(6, 12),
                 7 => e!(7, 14),
+                8 => e!(8, 16),
                 n => panic!("unexpected size {n}"),
             }
         };
@@ -269,10 +271,10 @@ fn augmented_and_reduced_agree() {
     }
 }
 
-/// The paper-rig preset (Numerov, h = 5e-5 s, the GA's configuration) is within 1e-8 m of
-/// a converged run, and so is RK4 at the same step. The elastic rates (Numerov: 4th-order
-/// differences of its grid) are within 2e-4 m/s, below 1e-4 of their ~3 m/s amplitude; the
-/// largest rate errors sit in mode 2, which w_mid does not see (sin(2 pi / 2) = 0).
+/// The paper-rig preset (nonlinear model, 3 modes, fitted IMEX Numerov with h = 1e-4 s,
+/// the GA's configuration) is within 1e-8 m of a converged run, and so is RK4 with 4 steps
+/// per sample (RK4 at the preset's step: 7.4e-7 m). The elastic rates (Numerov: 4th-order
+/// differences of its grid) are within 1e-3 m/s, below 3e-4 of their ~3 m/s amplitude.
 #[test]
 fn paper_rig_preset_is_within_1e_8_of_converged() {
     let converged = simulate(&rig(
@@ -284,9 +286,11 @@ fn paper_rig_preset_is_within_1e_8_of_converged() {
         ],
     ))
     .unwrap();
-    for integrator in ["numerov", "rk4"] {
-        let set = format!("simulation.integrator=\"{integrator}\"");
-        let r = rig("paper-rig.toml", &[&set]);
+    for (integrator, substeps) in [("numerov", None), ("rk4", Some(4))] {
+        let mut set = vec![format!("simulation.integrator=\"{integrator}\"")];
+        set.extend(substeps.map(|n| format!("simulation.substeps={n}")));
+        let set: Vec<&str> = set.iter().map(String::as_str).collect();
+        let r = rig("paper-rig.toml", &set);
         let fast = Simulator::new(&r).response().unwrap().w_mid;
         let err = max_abs_diff(&fast, &converged.w_mid());
         let traj = simulate(&r).unwrap();
@@ -294,11 +298,11 @@ fn paper_rig_preset_is_within_1e_8_of_converged() {
             .samples
             .iter()
             .zip(&converged.samples)
-            .map(|(a, b)| (a.v[3] - b.v[3]).abs().max((a.v[4] - b.v[4]).abs()))
+            .flat_map(|(a, b)| a.v[3..].iter().zip(&b.v[3..]).map(|(x, y)| (x - y).abs()))
             .fold(0.0, f64::max);
         eprintln!("{integrator}: max |w - w_converged| = {err:.2e} m, max |dq - dq_converged| = {rate_err:.2e} m/s");
         assert!(err <= 1e-8, "{integrator}: {err:e}");
-        assert!(rate_err <= 2e-4, "{integrator}: {rate_err:e}");
+        assert!(rate_err <= 1e-3, "{integrator}: {rate_err:e}");
         assert_eq!(traj.w_mid(), fast, "{integrator}: run and response differ");
     }
 }
