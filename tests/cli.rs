@@ -83,8 +83,9 @@ fn simulate_writes_the_contracted_columns() {
         "--set",
         "simulation.samples=11",
         "--set",
-        // h = 5e-4 s: h x omega_max = 1.9, inside Numerov's stability limit (issue 9)
-        "simulation.substeps=20",
+        // h = 2e-4 s: h x omega_max = 1.7 (3 modes, omega_max = 8520 rad/s), inside
+        // 0.9 x Numerov's stability limit sqrt(6) (issue 9)
+        "simulation.substeps=50",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -105,8 +106,7 @@ fn simulate_writes_the_contracted_columns() {
             "--set",
             "simulation.samples=11",
             "--set",
-            // h = 5e-4 s: h x omega_max = 1.9, inside Numerov's stability limit (issue 9)
-            "simulation.substeps=20",
+            "simulation.substeps=50",
         ])
         .current_dir(root())
         .output()

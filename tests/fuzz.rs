@@ -431,7 +431,7 @@ fn real_binary_cases() {
     let out = dir.path().join("o.csv");
     for (set, code) in [
         ("simulation.samples=11", 2),
-        ("simulation.samples=101", 0),
+        ("simulation.samples=501", 0),
         ("rod.height=1e-300", 2),
         ("simulation.samples=51", 2),
         ("rod={length=0.3}", 0),

@@ -140,17 +140,18 @@ fn unstable_fixed_step_names_the_substeps_that_work() {
     simulate_rejected(
         "simulation.samples=51",
         &[
-            "simulation.substeps = 2",
+            // the preset: 1 step per sample, 3 modes (omega_max = 8520 rad/s)
+            "simulation.substeps = 1",
             "Numerov stability limit",
-            "simulation.substeps >= 4 would work",
+            "simulation.substeps >= 8 would work",
         ],
     );
     synth_rejected(
         EXP,
         "rig.simulation.samples=51",
         &[
-            "rig.simulation.substeps = 2",
-            "rig.simulation.substeps >= 4 would work",
+            "rig.simulation.substeps = 1",
+            "rig.simulation.substeps >= 8 would work",
         ],
     );
 }

@@ -91,7 +91,11 @@ fn least_squares_recovers_three_parameters() {
     let truth = [0.050, 0.350, 2.0e11];
     let designs = three_designs("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11);
     let p = Identification::simulated(&rig, designs, &truth, &w_mid()).unwrap();
-    let fit = levenberg_marquardt(&p, &[0.0485, 0.3519, 1.8e11], &LmOptions::default()).unwrap();
+    // A start inside the basin of the truth: 1 % off in l1, 0.14 % in l2, 5 % in E. From
+    // (48.5 mm, 351.9 mm, 1.8e11 Pa) the rigid-stiffening model (the preset before issue 10)
+    // converges, the nonlinear preset stops at a local minimum on the l1 and l2 bounds
+    // (cost 1.37e-3 m; measured; the cost is multimodal in the response's phase).
+    let fit = levenberg_marquardt(&p, &[0.0495, 0.3505, 1.9e11], &LmOptions::default()).unwrap();
     let rel = relative_errors(&fit.x, &truth);
     assert!(rel.iter().all(|e| *e < 1e-6), "{fit:?}, {rel:?}");
 }
@@ -220,7 +224,11 @@ fn noise_is_seeded_and_reproducible() {
 fn trajectory_columns_follow_the_simulate_csv() {
     let rig = common::rig(
         "paper-rig.toml",
-        &["simulation.samples=11", "simulation.t_end=0.01"],
+        &[
+            "simulation.samples=11",
+            "simulation.t_end=0.01",
+            "simulation.substeps=4",
+        ],
     );
     let traj = flexcrank::mechanism::simulate(&rig).unwrap();
     let header = flexcrank::io::trajectory_header(&rig);

@@ -176,7 +176,11 @@ fn verdict_matrix_is_thread_independent_and_complete() {
     let m = model();
     let vs = m.variants.as_ref().expect("the study is in the model");
     assert_eq!(vs.shared.first().map(String::as_str), Some("preset"));
-    assert!(!one.shared.contains(&"preset".to_string()), "{:?}", one.shared);
+    assert!(
+        !one.shared.contains(&"preset".to_string()),
+        "{:?}",
+        one.shared
+    );
     let unshared = |s: &VariantStudy| VariantStudy {
         shared: Vec::new(),
         ..s.clone()
@@ -262,7 +266,7 @@ fn a_bad_variant_is_an_error_naming_it() {
         &vb,
         &mut KnownRuns::default(),
     )
-        .unwrap_err()
-        .to_string();
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("bad") && err.contains("colour"), "{err}");
 }

@@ -7,7 +7,7 @@
 //! Also here: the calibration check (our errors at the paper's designs against the
 //! paper's errors) and `claims.json` ([`ClaimsFile`]).
 
-use super::format::{error_m, factor, fraction, p_value};
+use super::format::{error_m, factor, fraction, mm_pair, p_value};
 use super::meta::{Family, Kind, Meta};
 use super::stats::{geometric_mean, mann_whitney, median, spearman};
 use super::study::{success_fraction, Budget, Reproduction, RobustnessSummary, SeedOutcome};
@@ -60,6 +60,7 @@ pub struct ClaimSpec {
     pub stat: Stat,
     pub threshold: f64,
     /// The rule; `{names}` (joined by "and"), `{first}`, `{threshold}`, `{success_mm}`,
+    /// `{reference}` (the scenarios' target design, e.g. "(50, 350)"),
     /// `{short}`/`{long}` (generations) and `{pairs}` are filled in.
     pub rule: &'static str,
 }
@@ -75,7 +76,7 @@ pub const CLAIMS: [ClaimSpec; 5] = [
         sizes: &[(10, 50), (20, 50)],
         stat: Stat::SuccessAtLeast,
         threshold: C1_SUCCESS_MIN,
-        rule: "holds if the success fraction (both lengths within {success_mm} mm of (50, 350) mm) of {names} is >= {threshold}",
+        rule: "holds if the success fraction (both lengths within {success_mm} mm of {reference} mm) of {names} is >= {threshold}",
     },
     ClaimSpec {
         id: "C2",
@@ -184,6 +185,8 @@ pub struct ScenarioRuns {
     pub name: String,
     pub meta: Meta,
     pub bounds_mm: [[f64; 2]; 2],
+    /// The target design (l1, l2) in mm: the success test's reference.
+    pub reference_mm: [f64; 2],
     pub runs: Vec<SeedOutcome>,
 }
 
@@ -202,6 +205,7 @@ impl ScenarioRuns {
             name: s.experiment.name.clone(),
             meta: s.experiment.meta.clone()?,
             bounds_mm: [b.l1, b.l2],
+            reference_mm: s.experiment.reference_mm,
             runs: s.robustness.clone(),
         })
     }
@@ -243,7 +247,7 @@ struct Target<'a> {
     picked: Vec<(String, Option<&'a ScenarioRuns>)>,
 }
 
-fn rule_text(spec: &ClaimSpec, names: &[String]) -> String {
+fn rule_text(spec: &ClaimSpec, names: &[String], reference: &str) -> String {
     let gens: Vec<usize> = spec.sizes.iter().map(|s| s.1).collect();
     let (short, long) = (
         gens.iter().min().copied().unwrap_or(0),
@@ -258,6 +262,7 @@ fn rule_text(spec: &ClaimSpec, names: &[String]) -> String {
         .replace("{first}", names.first().map_or("", String::as_str))
         .replace("{threshold}", &spec.threshold.to_string())
         .replace("{success_mm}", &SUCCESS_MM.to_string())
+        .replace("{reference}", reference)
         .replace("{short}", &short.to_string())
         .replace("{long}", &long.to_string())
         .replace("{pairs}", &pairs)
@@ -271,11 +276,16 @@ fn result(
     statistics: Vec<Statistic>,
 ) -> ClaimResult {
     let names: Vec<String> = t.picked.iter().map(|p| p.0.clone()).collect();
+    let reference = t
+        .picked
+        .iter()
+        .find_map(|p| p.1)
+        .map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
     ClaimResult {
         id: spec.id.into(),
         claim: spec.statement.into(),
         family: t.family.clone(),
-        rule: rule_text(spec, &names),
+        rule: rule_text(spec, &names, &reference),
         verdict,
         summary,
         statistics,
@@ -697,6 +707,7 @@ mod tests {
                 paper_calls_inaccurate: false,
             },
             bounds_mm: [l1, l2],
+            reference_mm: [50.0, 350.0],
             runs: r,
         }
     }

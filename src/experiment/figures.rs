@@ -783,12 +783,15 @@ fn landscape_caption(
     }
     let (n1, n2) = (rep.landscape.l1_mm.len(), rep.landscape.l2_mm.len());
     format!(
-        "New (not in the paper): our error (eq. 7, m, log colour) on a {n1} x {n2} grid over l1 in [{}, {}] mm, l2 in [{}, {}] mm; errors below {LANDSCAPE_FLOOR_M:e} m share the lowest colour{failed_words}. Lines with dots: the best chromosome of each generation of the seeded runs, {}. Crosses: the initial chromosomes (Table II). Target symbols: the reference (50, 350) mm and the paper's reported designs, {} (labels merged within {LABEL_MERGE_MM} mm).",
+        "New (not in the paper): our error (eq. 7, m, log colour) on a {n1} x {n2} grid over l1 in [{}, {}] mm, l2 in [{}, {}] mm; errors below {LANDSCAPE_FLOOR_M:e} m share the lowest colour{failed_words}. Lines with dots: the best chromosome of each generation of the seeded runs, {}. Crosses: the initial chromosomes (Table II). Target symbols: the reference {} mm and the paper's reported designs, {} (labels merged within {LABEL_MERGE_MM} mm).",
         short(x0),
         short(x1),
         short(y0),
         short(y1),
         path_words.join(", "),
+        rep.scenarios
+            .first()
+            .map_or_else(String::new, |s| super::format::mm_pair(s.experiment.reference_mm)),
         marker_words.join(", ")
     )
 }

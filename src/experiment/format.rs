@@ -96,3 +96,8 @@ mod tests {
         assert_eq!(mm(f64::NAN), "n/a");
     }
 }
+
+/// A design (l1, l2) in mm as the paper writes it: "(50, 350)".
+pub fn mm_pair(l: [f64; 2]) -> String {
+    format!("({}, {})", num(l[0]), num(l[1]))
+}

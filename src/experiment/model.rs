@@ -32,6 +32,8 @@ pub struct ReportModel {
     pub version: String,
     pub budget: BudgetView,
     pub success_mm: f64,
+    /// The first scenario's reference design as "(l1, l2)" in mm (all paper scenarios share it).
+    pub reference_mm: String,
     pub coincident_mm: f64,
     pub discordance_factor: f64,
     pub scenarios: Vec<ScenarioView>,
@@ -408,6 +410,9 @@ impl ReportModel {
                 landscape: b.landscape,
             },
             success_mm: SUCCESS_MM,
+            reference_mm: rep.scenarios.first().map_or_else(String::new, |s| {
+                super::format::mm_pair(s.experiment.reference_mm)
+            }),
             coincident_mm: COINCIDENT_MM.min(0.1),
             discordance_factor: DISCORDANCE_DISTANCE_FACTOR,
             n_paper: scenarios.iter().filter(|s| s.is_paper).count(),

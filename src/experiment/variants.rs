@@ -186,7 +186,12 @@ impl KnownRuns {
         self.entries
             .iter()
             .find(|(e, r, runs)| *e == key && r == rig && runs.len() >= n)
-            .filter(|(_, _, runs)| runs.iter().take(n).enumerate().all(|(i, o)| o.seed == i as u64))
+            .filter(|(_, _, runs)| {
+                runs.iter()
+                    .take(n)
+                    .enumerate()
+                    .all(|(i, o)| o.seed == i as u64)
+            })
             .map(|(_, _, runs)| runs[..n].to_vec())
     }
 
@@ -237,6 +242,7 @@ fn run_variant(
                 name: e.name.clone(),
                 meta,
                 bounds_mm: [e.bounds_mm.l1, e.bounds_mm.l2],
+                reference_mm: e.reference_mm,
                 runs,
             });
         }
