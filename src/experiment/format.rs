@@ -79,6 +79,11 @@ pub fn paper_error(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// A design (l1, l2) in mm as the paper writes it: "(50, 350)".
+pub fn mm_pair(l: [f64; 2]) -> String {
+    format!("({}, {})", num(l[0]), num(l[1]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,9 +100,4 @@ mod tests {
         assert_eq!(paper_error(0.00140904), "1.40904e-3");
         assert_eq!(mm(f64::NAN), "n/a");
     }
-}
-
-/// A design (l1, l2) in mm as the paper writes it: "(50, 350)".
-pub fn mm_pair(l: [f64; 2]) -> String {
-    format!("({}, {})", num(l[0]), num(l[1]))
 }
