@@ -300,7 +300,7 @@ impl study::StudyProgress for StudyBar {
         match &self.bar {
             Some(b) => b.set_message(format!("{name} ({}/{total})", index + 1)),
             None => eprintln!(
-                "[{:6.1} s] scenario {}/{total}: {name} (seeded run + {seeds} seeds)",
+                "[{:6.1} s] robustness {}/{total}: {name} ({seeds} seeds)",
                 self.start.elapsed().as_secs_f64(),
                 index + 1
             ),

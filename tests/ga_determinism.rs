@@ -105,3 +105,25 @@ fn explicit_population_runs_are_reproducible_too() {
         .unwrap();
     assert!(bytes(&go()) == bytes(&pool.install(go)));
 }
+
+/// A run of G generations cut to its first g is, to the bit, the run of g generations
+/// (`GaResult::truncated`, which lets the studies run 10x50 as the start of 10x250).
+#[test]
+fn a_truncated_run_is_the_shorter_run() {
+    let long = run(7);
+    for g in [1, 2, 5, 12, 30] {
+        let short = Ga::new(GaOptions {
+            generations: g,
+            ..options()
+        })
+        .run(&problem(), Initial::Random, 7, &mut NoopObserver)
+        .unwrap();
+        assert!(
+            bytes(&long.truncated(g).unwrap()) == bytes(&short),
+            "{g} generations"
+        );
+    }
+    assert!(long.truncated(31).is_none());
+    // not trivial: the cut moves the best design and the counters
+    assert_ne!(long.truncated(5).unwrap().totals, long.totals);
+}

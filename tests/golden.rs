@@ -7,9 +7,9 @@
 use flexcrank::experiment::study::{
     self, Budget, RobustnessSummary, PAPER_SCENARIOS, VARIANT_SCENARIOS,
 };
-use flexcrank::experiment::{synth, LoadedExperiment};
+use flexcrank::experiment::{runs, synth, LoadedExperiment};
 use flexcrank::ga::NoopObserver;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 mod common;
 use common::{sig, summary_text};
@@ -48,12 +48,29 @@ fn robustness_table_100_seeds() {
     let mut text = String::from(
         "scenario | seeds | median error (m) | IQR (m) | within 1 mm | median conv. gen. | median evals\n",
     );
-    for f in scenario_files().iter().take(PAPER_SCENARIOS.len()) {
-        let s = study::run_scenario(Path::new(f), &budget, &mut NoopObserver).unwrap();
-        let r = RobustnessSummary::new(&s.robustness);
+    // All 8 at once, as `reproduce` runs them: each x50 scenario's runs are cut from its
+    // x250 twin's (experiment::runs). The snapshot was minted with every scenario run on
+    // its own (study::run_scenario), so this also checks that the cut runs are the same.
+    let loaded: Vec<runs::Loaded> = scenario_files()
+        .iter()
+        .take(PAPER_SCENARIOS.len())
+        .map(|f| {
+            let exp = LoadedExperiment::load(f, &[]).unwrap();
+            let (rig, problem) = synth::problem_for(&exp).unwrap();
+            (exp, rig, problem)
+        })
+        .collect();
+    let all = runs::robustness(
+        &loaded.iter().collect::<Vec<_>>(),
+        budget.seeds,
+        &study::Silent,
+    )
+    .unwrap();
+    for (l, (runs, _)) in loaded.iter().zip(&all) {
+        let r = RobustnessSummary::new(runs);
         text.push_str(&format!(
             "{} | {} | {} | [{}, {}] | {:.2} | {} | {}\n",
-            s.experiment.name,
+            l.0.experiment.name,
             r.seeds,
             sig(r.median_error_m, 4),
             sig(r.q1_error_m, 4),

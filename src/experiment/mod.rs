@@ -15,6 +15,7 @@ pub mod model;
 pub mod model_compare;
 pub mod model_diag;
 pub mod output;
+pub mod runs;
 pub mod stats;
 pub mod study;
 pub mod synth;

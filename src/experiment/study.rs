@@ -5,6 +5,7 @@
 //! Everything here is deterministic for a given budget; wall-clock times are kept in
 //! separate fields that never reach snapshot or result files other than `timing.json`.
 
+use super::runs;
 use super::synth::{self, SynthResult};
 use super::{Experiment, ExperimentError, LoadedExperiment};
 use crate::ga::{GaResult, NoopObserver, Observer};
@@ -189,7 +190,8 @@ pub fn paper_check(exp: &Experiment, problem: &LengthIdentification) -> Option<P
 
 /// Progress of a reproduction (called from worker threads; never affects results).
 pub trait StudyProgress: Sync {
-    /// Scenario `index` of `total` starts, with `seeds` robustness runs.
+    /// Robustness group `index` of `total` starts (scenarios sharing runs, named by
+    /// `name`), with `seeds` runs.
     fn scenario(&self, _name: &str, _index: usize, _total: usize, _seeds: u64) {}
     /// One robustness run finished.
     fn seed_done(&self) {}
@@ -217,30 +219,35 @@ pub fn run_scenario_with(
     observer: &mut dyn Observer,
     progress: &dyn StudyProgress,
 ) -> Result<ScenarioOutcome, ExperimentError> {
+    let loaded = load_scenario(path, budget)?;
+    let mut robustness = runs::robustness(&[&loaded], budget.seeds, progress)?;
+    let (runs, wall) = robustness.pop().unwrap_or_default();
+    finish_scenario(loaded, runs, wall, observer)
+}
+
+fn load_scenario(path: &Path, budget: &Budget) -> Result<runs::Loaded, ExperimentError> {
     let exp = capped(LoadedExperiment::load(path, &[])?, budget);
     let (rig, problem) = synth::problem_for(&exp)?;
+    Ok((exp, rig, problem))
+}
+
+/// The seeded run and the paper-design checks of a scenario whose robustness runs are done.
+fn finish_scenario(
+    (exp, rig, problem): runs::Loaded,
+    robustness: Vec<SeedOutcome>,
+    wall_robustness_s: f64,
+    observer: &mut dyn Observer,
+) -> Result<ScenarioOutcome, ExperimentError> {
     let start = Instant::now();
     let seeded = synth::run_with(&exp, &rig, &problem, exp.experiment.seed, observer)?;
     let wall_seeded_s = start.elapsed().as_secs_f64();
-    let start = Instant::now();
-    let reference = exp.experiment.reference();
-    let robustness = (0..budget.seeds)
-        .into_par_iter()
-        .map(|seed| {
-            let outcome = synth::run_with(&exp, &rig, &problem, seed, &mut NoopObserver)
-                .map(|r| seed_outcome(seed, reference, &r.ga));
-            progress.seed_done();
-            outcome
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let wall_robustness_s = start.elapsed().as_secs_f64();
     let paper_response = exp
         .experiment
         .paper
         .as_ref()
         .and_then(|p| problem.response(&[p.l1_mm * 1e-3, p.l2_mm * 1e-3]).ok());
     Ok(ScenarioOutcome {
-        path: path.to_path_buf(),
+        path: exp.path.clone(),
         paper_check: paper_check(&exp.experiment, &problem),
         paper_response,
         experiment: exp.experiment,
@@ -511,11 +518,14 @@ pub fn reproduce(
 ) -> Result<Reproduction, ExperimentError> {
     let start = Instant::now();
     let files = scenario_files(experiments_dir)?;
+    let loaded: Vec<runs::Loaded> = files
+        .iter()
+        .map(|f| load_scenario(f, budget))
+        .collect::<Result<_, _>>()?;
+    let robustness = runs::robustness(&loaded.iter().collect::<Vec<_>>(), budget.seeds, progress)?;
     let mut scenarios = Vec::new();
-    for (i, f) in files.iter().enumerate() {
-        let name = f.file_stem().unwrap_or_default().to_string_lossy();
-        progress.scenario(&name, i, files.len(), budget.seeds);
-        scenarios.push(run_scenario_with(f, budget, &mut NoopObserver, progress)?);
+    for (l, (runs, wall)) in loaded.into_iter().zip(robustness) {
+        scenarios.push(finish_scenario(l, runs, wall, &mut NoopObserver)?);
     }
     progress.landscape();
     let enlarged = scenarios

@@ -16,12 +16,10 @@ use super::claims::{self, ScenarioRuns, Stat, Verdict};
 use super::figures::{Drawing, FigureSpec, Heatmap};
 use super::format::{fraction, num, p_value};
 use super::meta::Kind;
+use super::runs::{self, Loaded};
 use super::study::{self, Reproduction, SeedOutcome};
 use super::{invalid, synth, Experiment, ExperimentError, LoadedExperiment};
-use crate::ga::NoopObserver;
-use crate::problem::LengthIdentification;
 use crate::rig::Rig;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -125,8 +123,6 @@ fn file_error(path: &Path, reason: String) -> ExperimentError {
     }
 }
 
-/// An experiment under a variant, its rig and its identification problem.
-type Loaded = (LoadedExperiment, Rig, LengthIdentification);
 
 /// The paper scenario `files`, loaded under `variant`.
 fn scenarios_under(
@@ -215,23 +211,19 @@ fn run_variant(
         .iter()
         .map(|(exp, rig, _)| known.get(&exp.experiment, rig, n))
         .collect();
-    let todo: Vec<usize> = (0..loaded.len()).filter(|&i| found[i].is_none()).collect();
-    let fresh: Vec<SeedOutcome> = (0..todo.len() * n)
-        .into_par_iter()
-        .map(|k| {
-            let (exp, rig, problem) = &loaded[todo[k / n]];
-            let seed = (k % n) as u64;
-            synth::run_with(exp, rig, problem, seed, &mut NoopObserver)
-                .map(|r| study::seed_outcome(seed, exp.experiment.reference(), &r.ga))
-        })
-        .collect::<Result<_, _>>()?;
-    let mut fresh = fresh.chunks(n.max(1));
+    let todo: Vec<&Loaded> = loaded
+        .iter()
+        .zip(&found)
+        .filter_map(|(l, f)| f.is_none().then_some(l))
+        .collect();
+    let all_known = todo.is_empty();
+    let mut fresh = runs::robustness(&todo, budget.seeds, &study::Silent)?.into_iter();
     let mut out = Vec::new();
-    for ((exp, rig, _), f) in loaded.iter().zip(found.iter()) {
+    for ((exp, rig, _), f) in loaded.iter().zip(found) {
         let runs = match f {
-            Some(runs) => runs.clone(),
+            Some(runs) => runs,
             None => {
-                let runs = fresh.next().unwrap_or_default().to_vec();
+                let runs = fresh.next().map(|r| r.0).unwrap_or_default();
                 known.insert(&exp.experiment, rig, runs.clone());
                 runs
             }
@@ -247,7 +239,7 @@ fn run_variant(
             });
         }
     }
-    Ok((out, todo.is_empty()))
+    Ok((out, all_known))
 }
 
 /// The paper scenario files (kind = paper) of `experiments_dir`, in report order.

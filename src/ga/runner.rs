@@ -292,6 +292,23 @@ fn elites(parents: &[Chromosome], costs: &[f64], count: usize) -> Vec<Chromosome
     order[..count].iter().map(|&i| parents[i].clone()).collect()
 }
 
+impl GaResult {
+    /// The result the same run would have given with `generations` generations
+    /// (`generations <= ` this run's): every random stream is keyed by (purpose,
+    /// generation, index) and nothing depends on the generation count but the stop, so
+    /// a run's first `generations + 1` records are those of the shorter run, its counters
+    /// are the last kept record's. `None` if this run is shorter.
+    pub fn truncated(&self, generations: usize) -> Option<GaResult> {
+        let last = self.history.get(generations)?;
+        let totals = Totals {
+            evaluations: last.evaluations,
+            cache_hits: last.cache_hits,
+            penalised: last.penalised,
+        };
+        Some(summarise(self.history[..=generations].to_vec(), totals))
+    }
+}
+
 fn summarise(history: History, totals: Totals) -> GaResult {
     let mut best = &history[0];
     for record in &history[1..] {
