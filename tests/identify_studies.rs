@@ -347,3 +347,52 @@ fn evaluation_overhead() {
             t1.as_secs_f64() / 400.0 * 1e6, t2.as_secs_f64() / 400.0 * 1e6, t3.as_secs_f64() / 400.0 * 1e6);
     }
 }
+
+/// Wall time of the report's identification study and of its figures' data (issue 12
+/// items 4 and 5c), with the valley numbers.
+#[test]
+#[ignore]
+fn report_study_time_and_valleys() {
+    use flexcrank::identify::{figures, report};
+    let rig =
+        flexcrank::rig::Rig::load(std::path::Path::new("experiments/rigs/paper-rig.toml"), &[])
+            .unwrap();
+    let t = std::time::Instant::now();
+    let p = figures::profile_study(&rig).unwrap();
+    println!(
+        "profile study {:.3} s, x {:?}, cost {:e}",
+        t.elapsed().as_secs_f64(),
+        p.x,
+        p.cost
+    );
+    let s = report::study(&rig, std::path::Path::new("golden/peer")).unwrap();
+    println!("whole study {:.3} s", t.elapsed().as_secs_f64());
+    for v in &s.valleys {
+        println!(
+            "{}: threshold {:e} span {:?}",
+            v.design.key, v.threshold, v.span
+        );
+        for f in &v.floor {
+            println!(
+                "  l2 {:.4} mm l1 {:.6} mm p3 {:e} cost {:e}",
+                f[0] * 1e3,
+                f[1] * 1e3,
+                f[2],
+                f[3]
+            );
+        }
+    }
+    for x in &s.sentences {
+        println!("{x}");
+    }
+    let t = std::time::Instant::now();
+    for v in &s.valleys {
+        figures::valley_map(&rig, v.design.clone()).unwrap();
+    }
+    println!("valley maps alone {:.3} s", t.elapsed().as_secs_f64());
+    let dir = std::path::Path::new("/tmp/ident-figs");
+    std::fs::create_dir_all(dir).unwrap();
+    for f in flexcrank::report::figures::write_figures(dir, &report::figures(&s)).unwrap() {
+        println!("{}: {}", f.name, f.caption);
+    }
+}

@@ -421,7 +421,14 @@ impl ReportModel {
             diagnostics: super::model_diag::diagnostics(rep),
             inconsistencies: super::model_diag::inconsistencies(rep, &claims),
             claims,
-            figures: figures::figures(rep),
+            figures: figures::figures(rep)
+                .into_iter()
+                .chain(
+                    rep.identification
+                        .iter()
+                        .flat_map(crate::identify::report::figures),
+                )
+                .collect(),
             variants: None,
             identification: rep.identification.clone(),
             optimisers: super::model_compare::section(rep),

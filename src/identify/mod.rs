@@ -19,6 +19,7 @@
 //! - [`synth`]: `flexcrank synth` on an experiment with `[[design]]`/`[target]`/`[optimizer]`.
 
 pub mod design;
+pub mod figures;
 pub mod lsq;
 pub mod optimizer;
 pub mod problem;

@@ -7,9 +7,11 @@
 //! ratio), from the noise-free and the 30 dB target (noise seed [`MORE_SEED`]).
 //! Least squares ([`super::lsq`], no budget: it stops on its own rule) everywhere.
 
+use super::figures::{self, ProfileStudy, ValleyMap};
 use super::lsq::{levenberg_marquardt, LmOptions};
 use super::studies::{self, ModelFormRow, NoiseRow};
 use super::{invalid, uncertainty, Design, Identification, IdentifyError, NoiseSpec};
+use crate::experiment::format::{error_m, fixed};
 use crate::problem::Bound;
 use crate::rig::Rig;
 use serde::Serialize;
@@ -48,8 +50,32 @@ pub struct IdentificationStudy {
     pub model_form: Vec<ModelFormRow>,
     pub noise: Vec<NoiseRow>,
     pub more: Vec<MoreRow>,
-    /// Generated sentences: (a), (b), (c).
+    /// Cost slices of one scenario (figure [`figures::PROFILE_FIGURE`]).
+    pub profile: ProfileStudy,
+    /// The (l2, p3) valleys of the three-parameter problems, one figure each.
+    pub valleys: Vec<ValleyMap>,
+    /// File names of the section's figures (profile, then the valleys).
+    pub figure_files: Vec<String>,
+    /// Generated sentences: (a), (b), (c), (c) valleys.
     pub sentences: Vec<String>,
+}
+
+/// The section's figures, in the order of [`IdentificationStudy::figure_files`].
+pub fn figures(s: &IdentificationStudy) -> Vec<crate::experiment::figures::FigureSpec> {
+    let mut out = vec![figures::profile_figure(&s.profile)];
+    out.extend(s.valleys.iter().map(figures::valley_figure));
+    out
+}
+
+/// A third design variable of study (c), shown in SI units.
+fn third(key: &str, bound: [f64; 2], reference: f64, unit: Option<(&str, f64)>) -> Design {
+    Design {
+        key: key.into(),
+        bound: Bound::new(bound[0], bound[1]),
+        reference: Some(reference),
+        display_unit: unit.map(|u| u.0.to_string()),
+        display_scale: unit.map_or(1.0, |u| u.1),
+    }
 }
 
 /// Run the three studies; `rig` is the paper rig, `peer_dir` holds the peer CSVs.
@@ -75,20 +101,38 @@ pub fn study(rig: &Rig, peer_dir: &Path) -> Result<IdentificationStudy, Identify
         .map(|&s| studies::noise_row(rig, s, NOISE_SEEDS))
         .collect::<Result<Vec<_>, _>>()?;
     let mut more = Vec::new();
-    for (key, bound, reference, start) in [
+    let mut valleys = Vec::new();
+    for (design, start) in [
         // E of steel, paper Table I; bounds +-20 %.
-        ("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11, 1.8e11),
+        (
+            third(
+                "rod.youngs_modulus",
+                [1.6e11, 2.4e11],
+                2.0e11,
+                Some(("GPa", 1e-9)),
+            ),
+            1.8e11,
+        ),
         // Slider mass = 0.5 rod mass (paper Table I); bounds [0.3, 0.7].
-        ("slider.mass_ratio", [0.3, 0.7], 0.5, 0.45),
+        (third("slider.mass_ratio", [0.3, 0.7], 0.5, None), 0.45),
     ] {
         for snr in [None, Some(30.0)] {
-            more.push(more_row(rig, key, bound, reference, start, snr)?);
+            more.push(more_row(rig, &design, start, snr)?);
         }
+        valleys.push(figures::valley_map(rig, design)?);
     }
+    let profile = figures::profile_study(rig)?;
+    let mut figure_files = vec![figures::PROFILE_FIGURE.to_string()];
+    figure_files.extend(
+        valleys
+            .iter()
+            .map(|v| figures::valley_figure_name(&v.design.key)),
+    );
     let sentences = vec![
         model_form_sentence(&model_form),
         noise_sentence(&noise),
         more_sentence(&more),
+        valley_sentence(&valleys),
     ];
     Ok(IdentificationStudy {
         noise_seeds: NOISE_SEEDS,
@@ -96,26 +140,54 @@ pub fn study(rig: &Rig, peer_dir: &Path) -> Result<IdentificationStudy, Identify
         model_form,
         noise,
         more,
+        profile,
+        valleys,
+        figure_files,
         sentences,
     })
 }
 
+fn valley_sentence(valleys: &[ValleyMap]) -> String {
+    let words: Vec<String> = valleys
+        .iter()
+        .map(|v| {
+            let step = fixed((v.l2[1] - v.l2[0]) * 1e3, 2);
+            let along = match (v.span, v.exponent) {
+                (Some([a, b]), Some(k)) if b > a => format!(
+                    "over {} mm of the {} mm l2 interval, along {} ~ l2^{}",
+                    fixed((b - a) * 1e3, 2),
+                    fixed((v.l2[v.l2.len() - 1] - v.l2[0]) * 1e3, 1),
+                    v.design.key,
+                    fixed(k, 2)
+                ),
+                (Some([a, _]), _) => format!(
+                    "only at l2 = {} mm (grid step {step} mm)",
+                    fixed(a * 1e3, 2)
+                ),
+                (None, _) => format!("at no l2 of the grid (step {step} mm)"),
+            };
+            format!(
+                "with {} free, the floor stays below it {along}",
+                v.design.key
+            )
+        })
+        .collect();
+    format!(
+        "The valleys of the noise-free cost (figures below; threshold of a 30 dB measurement {} m): {}.",
+        valleys.first().map_or_else(String::new, |v| error_m(v.threshold)),
+        words.join("; ")
+    )
+}
+
 fn more_row(
     rig: &Rig,
-    key: &str,
-    bound: [f64; 2],
-    reference: f64,
+    third: &Design,
     start: f64,
     snr: Option<f64>,
 ) -> Result<MoreRow, IdentifyError> {
+    let (key, reference) = (third.key.as_str(), third.reference.unwrap_or(f64::NAN));
     let mut designs = studies::paper_designs();
-    designs.push(Design {
-        key: key.into(),
-        bound: Bound::new(bound[0], bound[1]),
-        reference: Some(reference),
-        display_unit: None,
-        display_scale: 1.0,
-    });
+    designs.push(third.clone());
     let truth = [0.050, 0.350, reference];
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
     let mut target = clean.target().clone();

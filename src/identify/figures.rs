@@ -1,0 +1,312 @@
+//! The figures of the identification section (issue 12 items 4 and 5c), as data computed
+//! once in [`super::report::study`] and as [`FigureSpec`]s drawn by `report::plot`:
+//!
+//! - [`ProfileStudy`]: cost slices along each parameter, the others at the optimum
+//!   ([`super::uncertainty::profiles`]), for the paper problem at 30 dB (the scenario of
+//!   `experiments/identify/lengths-30db.toml`), on the normalised axis (p - p*) / (hi - lo);
+//! - [`ValleyMap`]: the noise-free cost over (l2, p3) with l1 at the truth, for p3 = the
+//!   rod's Young modulus and the slider mass ratio, with its valley floor (for every l2 of
+//!   the grid, (l1, p3) re-fitted: the profile of Raue et al., Bioinformatics 25, 2009,
+//!   "Structural and practical identifiability analysis ... exploiting the profile
+//!   likelihood"). A floor below the 95 % threshold of a 30 dB measurement,
+//!   sigma sqrt(chi2_{0.95,1} / n) (the RSS increase n cost^2 / sigma^2 of a design that
+//!   the noise cannot reject), means that l2 cannot be told apart there.
+
+use super::lsq::{levenberg_marquardt, LmOptions};
+use super::studies::{self, START};
+use super::uncertainty::{self, Profile};
+use super::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
+use crate::experiment::figures::{
+    Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
+};
+use crate::experiment::format::{error_m, fixed};
+use crate::problem::{Bound, CostError};
+use crate::rig::Rig;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// File of the profile figure (stable: REPORT.md links it).
+pub const PROFILE_FIGURE: &str = "fig_identify_profiles.png";
+/// Noise seed of the profile scenario (`experiments/identify/lengths-30db.toml`).
+pub const PROFILE_SEED: u64 = 7;
+/// SNR of the profile scenario and of the valley threshold (issue 12 item 5c), dB.
+pub const SNR_DB: f64 = 30.0;
+/// Points per profile, across the bounds.
+pub const PROFILE_POINTS: usize = 41;
+/// Grid of a valley map (l2 x p3 cells); the l2 grid holds the truth 350 mm.
+pub const MAP_CELLS: (usize, usize) = (33, 33);
+/// chi2 95 % quantile with 1 degree of freedom, 1.959964^2 (Abramowitz and Stegun,
+/// Table 26.8).
+pub const CHI2_95_1: f64 = 3.841_458_820_694_124;
+
+/// Cost slices of one scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProfileStudy {
+    pub scenario: String,
+    pub designs: Vec<Design>,
+    /// The optimum and its cost (m).
+    pub x: Vec<f64>,
+    pub cost: f64,
+    pub profiles: Vec<Profile>,
+}
+
+/// Noise-free cost over (l2, p3), l1 at the truth, with its valley floor.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValleyMap {
+    /// The third design variable.
+    pub design: Design,
+    /// Grid centres: l2 (m) and p3 (SI).
+    pub l2: Vec<f64>,
+    pub p3: Vec<f64>,
+    /// Row-major cost (m), `cost[iy * l2.len() + ix]`; NaN where a design fails.
+    pub cost: Vec<f64>,
+    /// For every l2 of the grid: (l1, p3) re-fitted and the cost there (m).
+    pub floor: Vec<[f64; 4]>,
+    /// The 95 % threshold of a 30 dB measurement (m).
+    pub threshold: f64,
+    /// The l2 values of the grid whose floor is below the threshold: lowest, highest (m).
+    pub span: Option<[f64; 2]>,
+    /// Slope k of ln p3 against ln l2 along the floor within the span (least squares,
+    /// at least 3 points): the valley follows p3 ~ l2^k.
+    pub exponent: Option<f64>,
+}
+
+/// The profile scenario: the paper problem at [`SNR_DB`], noise seed [`PROFILE_SEED`].
+pub fn profile_study(rig: &Rig) -> Result<ProfileStudy, IdentifyError> {
+    let clean = Identification::simulated(
+        rig,
+        studies::paper_designs(),
+        &[0.050, 0.350],
+        &["w_mid".into()],
+    )?;
+    let mut target = clean.target().clone();
+    target.add_noise(&noise(PROFILE_SEED));
+    let p = Identification::new(rig, studies::paper_designs(), target, None)?;
+    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(failed)?;
+    let profiles = uncertainty::profiles(&p, p.designs(), &fit.x, PROFILE_POINTS);
+    Ok(ProfileStudy {
+        scenario: format!(
+            "paper problem (l1, l2), simulated target at (50, 350) mm with {SNR_DB} dB noise (seed {PROFILE_SEED})"
+        ),
+        designs: p.designs().to_vec(),
+        x: fit.x,
+        cost: fit.cost,
+        profiles,
+    })
+}
+
+fn noise(seed: u64) -> NoiseSpec {
+    NoiseSpec {
+        sigma_m: None,
+        snr_db: Some(SNR_DB),
+        seed,
+    }
+}
+
+fn failed(e: CostError) -> IdentifyError {
+    invalid("identification figure", "fit", &e.to_string())
+}
+
+fn grid(b: Bound, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| b.lower + b.width() * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// The valley map of (l1, l2, `third`) with the truth (50 mm, 350 mm, reference).
+pub fn valley_map(rig: &Rig, third: Design) -> Result<ValleyMap, IdentifyError> {
+    let p3_ref = third.reference.unwrap_or(third.bound.lower);
+    let mut designs = studies::paper_designs();
+    designs.push(third.clone());
+    let truth = [0.050, 0.350, p3_ref];
+    let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
+    let (l2, p3) = (
+        grid(designs[1].bound, MAP_CELLS.0),
+        grid(third.bound, MAP_CELLS.1),
+    );
+    let cells: Vec<[f64; 3]> = p3
+        .iter()
+        .flat_map(|&e| l2.iter().map(move |&l| [truth[0], l, e]))
+        .collect();
+    let cost = cells
+        .par_iter()
+        .map(|x| {
+            clean
+                .residuals(x)
+                .map_or(f64::NAN, |r| super::problem::rms_of(&r))
+        })
+        .collect();
+    let target = clean.target();
+    let floor = l2
+        .par_iter()
+        .map(|&l| floor_point(rig, target, &designs, l, [truth[0], p3_ref]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut probe = target.clone();
+    probe.add_noise(&noise(0));
+    let threshold = probe.noise_sigma[0] * (CHI2_95_1 / target.len() as f64).sqrt();
+    let inside: Vec<f64> = floor
+        .iter()
+        .filter(|f| f[3] <= threshold)
+        .map(|f| f[0])
+        .collect();
+    let span = inside.first().zip(inside.last()).map(|(a, b)| [*a, *b]);
+    let along: Vec<(f64, f64)> = floor
+        .iter()
+        .filter(|f| f[3] <= threshold)
+        .map(|f| (f[0].ln(), f[2].ln()))
+        .collect();
+    Ok(ValleyMap {
+        exponent: slope(&along),
+        design: third,
+        l2,
+        p3,
+        cost,
+        floor,
+        threshold,
+        span,
+    })
+}
+
+/// Least-squares slope of y on x; None below 3 points.
+fn slope(points: &[(f64, f64)]) -> Option<f64> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let sxy: f64 = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = points.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
+    Some(sxy / sxx)
+}
+
+/// (l1, p3) fitted to `target` with l2 held at `l2`: [l2, l1, p3, cost].
+fn floor_point(
+    rig: &Rig,
+    target: &Target,
+    designs: &[Design],
+    l2: f64,
+    start: [f64; 2],
+) -> Result<[f64; 4], IdentifyError> {
+    let mut r = rig.clone();
+    r.rod.length = l2;
+    let free = vec![designs[0].clone(), designs[2].clone()];
+    let p = Identification::new(&r, free, target.clone(), None)?;
+    let fit = levenberg_marquardt(&p, &start, &LmOptions::default()).map_err(failed)?;
+    Ok([l2, fit.x[0], fit.x[1], fit.cost])
+}
+
+fn display(d: &Design, v: f64) -> f64 {
+    v * d.display_scale
+}
+
+fn unit(d: &Design) -> String {
+    d.display_unit.clone().unwrap_or_else(|| "-".into())
+}
+
+/// The profile figure.
+pub fn profile_figure(s: &ProfileStudy) -> FigureSpec {
+    let mut c = LineChart {
+        title: "Cost along each parameter, the others at the optimum".into(),
+        x_label: "Normalised deviation (p - p*) / (hi - lo)".into(),
+        y_label: "Cost, eq. 7 (m)".into(),
+        y_log: true,
+        ..LineChart::default()
+    };
+    let mut words = Vec::new();
+    for (k, (p, d)) in s.profiles.iter().zip(&s.designs).enumerate() {
+        let pts: Vec<(f64, f64)> = p
+            .values
+            .iter()
+            .zip(&p.cost)
+            .filter_map(|(v, c)| c.map(|c| ((v - s.x[k]) / d.bound.width(), c)))
+            .collect();
+        let at = |i: usize| p.cost.get(i).copied().flatten().map_or(f64::NAN, |c| c);
+        words.push(format!(
+            "{} (optimum {} {}, bounds [{}, {}] {}): {} m at the lower bound, {} m at the upper",
+            d.key,
+            fixed(display(d, s.x[k]), 4),
+            unit(d),
+            fixed(display(d, d.bound.lower), 1),
+            fixed(display(d, d.bound.upper), 1),
+            unit(d),
+            error_m(at(0)),
+            error_m(at(p.cost.len().saturating_sub(1)))
+        ));
+        let style = SeriesStyle::solid(k).with_marker(MarkerShape::Circle);
+        c.series.push(Series::new(d.key.as_str(), pts, style));
+    }
+    FigureSpec {
+        name: PROFILE_FIGURE.into(),
+        caption: format!(
+            "New (issue 12): cost (eq. 7, m, log scale) along each parameter with the other at the optimum, {}; {} points per parameter across its bounds. Cost at the optimum {} m (the noise level). {}.",
+            s.scenario,
+            PROFILE_POINTS,
+            error_m(s.cost),
+            words.join("; ")
+        ),
+        drawing: Drawing::Line(c),
+    }
+}
+
+/// File of a valley map, from the last part of its key (`fig_identify_valley_<name>.png`).
+pub fn valley_figure_name(key: &str) -> String {
+    format!(
+        "fig_identify_valley_{}.png",
+        key.rsplit('.').next().unwrap_or(key)
+    )
+}
+
+/// A valley map's figure.
+pub fn valley_figure(v: &ValleyMap) -> FigureSpec {
+    let d = &v.design;
+    let mm = |l: f64| l * 1e3;
+    let floor_path: Vec<(f64, f64)> = v
+        .floor
+        .iter()
+        .map(|f| (mm(f[0]), display(d, f[2])))
+        .collect();
+    let map = Heatmap {
+        title: format!("Noise-free cost over (l2, {}), l1 = 50 mm", d.key),
+        x_label: "Rod length l2 (mm)".into(),
+        y_label: format!("{} ({})", d.key, unit(d)),
+        x: v.l2.iter().map(|&l| mm(l)).collect(),
+        y: v.p3.iter().map(|&p| display(d, p)).collect(),
+        values: v.cost.iter().map(|c| c.max(v.threshold)).collect(),
+        log_color: true,
+        color_label: "Cost, eq. 7 (m)".into(),
+        paths: vec![Series::new(
+            "valley floor",
+            floor_path,
+            SeriesStyle::dashed(0),
+        )],
+        markers: vec![Marker {
+            x: 350.0,
+            y: display(d, d.reference.unwrap_or(f64::NAN)),
+            label: "truth".into(),
+        }],
+        ..Heatmap::default()
+    };
+    let span = match v.span {
+        Some([a, b]) => format!(
+            "l2 from {} to {} mm (grid step {} mm)",
+            fixed(mm(a), 2),
+            fixed(mm(b), 2),
+            fixed(mm(v.l2[1] - v.l2[0]), 2)
+        ),
+        None => "no l2 of the grid".into(),
+    };
+    FigureSpec {
+        name: valley_figure_name(&d.key),
+        caption: format!(
+            "New (issue 12): noise-free cost (eq. 7, m, log colour) over l2 and {} with l1 at 50 mm, {} x {} cells over the bounds; cells below {} m, the 95 % threshold of a 30 dB measurement (sigma sqrt(chi2_0.95,1 / n)), get the lowest colour. Dashed: the valley floor, (l1, {}) re-fitted at every l2; its cost stays below the threshold for {span}.",
+            d.key,
+            MAP_CELLS.0,
+            MAP_CELLS.1,
+            error_m(v.threshold),
+            d.key
+        ),
+        drawing: Drawing::Map(map),
+    }
+}
