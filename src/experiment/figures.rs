@@ -911,14 +911,18 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
     c.width = TALL_CHART_SIZE.0;
     c.height = TALL_CHART_SIZE.1;
     let mut words = Vec::new();
+    let mut references: Vec<[f64; 2]> = Vec::new();
     let paper = paper_family(rep, None);
     for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
         let name = &s.experiment.name;
         let r = s.experiment.reference_mm;
+        if !references.contains(&r) {
+            references.push(r);
+        }
         let dev: Vec<f64> = s
             .robustness
             .iter()
-            .map(|o| (o.best_l1_mm - r[0]).abs().max((o.best_l2_mm - r[1]).abs()))
+            .map(|o| super::study::deviation_mm([o.best_l1_mm, o.best_l2_mm], r))
             .collect();
         let worst = dev.iter().copied().fold(f64::NAN, f64::max);
         let pts = sorted_curve(dev);
@@ -936,11 +940,16 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
         vec![(0.0, SUCCESS_MM), (100.0, SUCCESS_MM)],
         SeriesStyle::solid(6),
     ));
+    let reference = references
+        .iter()
+        .map(|r| format!("({}, {}) mm", mm(r[0]), mm(r[1])))
+        .collect::<Vec<_>>()
+        .join(" or ");
     Some(FigureSpec {
         name: "fig18_robustness_deviation.png".into(),
         drawing: Drawing::Line(c),
         caption: format!(
-            "New: largest deviation max(|l1 - 50|, |l2 - 350|) (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {SUCCESS_MM} mm are successes; the success fraction of the robustness table is where a curve crosses it. Worst runs: {}.",
+            "New: largest deviation max(|l1 - l1_ref|, |l2 - l2_ref|) from the reference {reference} (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {SUCCESS_MM} mm are successes (the success test of the robustness table: deviation at most {SUCCESS_MM} mm); the success fraction is where a curve crosses the line. Worst runs: {}.",
             words.join(", ")
         ),
     })

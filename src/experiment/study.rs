@@ -62,11 +62,24 @@ impl Default for Budget {
 /// Distance (mm) within which an identified design counts as the reference (issue 4).
 pub const SUCCESS_MM: f64 = 1.0;
 
+/// Largest length deviation max(|l1 - l1_ref|, |l2 - l2_ref|) (mm) of a design from the
+/// reference (mm); NaN if either length is NaN.
+pub fn deviation_mm(l_mm: [f64; 2], reference_mm: [f64; 2]) -> f64 {
+    let d = [
+        (l_mm[0] - reference_mm[0]).abs(),
+        (l_mm[1] - reference_mm[1]).abs(),
+    ];
+    if d[0].is_nan() || d[1].is_nan() {
+        f64::NAN
+    } else {
+        d[0].max(d[1])
+    }
+}
+
 /// The success test (issue 4), the only one: both lengths (mm) within [`SUCCESS_MM`] of
-/// the reference (mm).
+/// the reference (mm), i.e. [`deviation_mm`] <= [`SUCCESS_MM`].
 pub fn is_success(l_mm: [f64; 2], reference_mm: [f64; 2]) -> bool {
-    (l_mm[0] - reference_mm[0]).abs() <= SUCCESS_MM
-        && (l_mm[1] - reference_mm[1]).abs() <= SUCCESS_MM
+    deviation_mm(l_mm, reference_mm) <= SUCCESS_MM
 }
 
 /// Fraction of runs that succeed ([`is_success`]); 0 for no runs.

@@ -10,8 +10,8 @@
 //!   the noise model and the output columns of `flexcrank simulate`;
 //! - [`problem`]: [`Identification`], the generalisation of the paper's eq. 7 problem
 //!   ([`crate::problem::LengthIdentification`]) to any design vector and responses;
-//! - [`lsq`]: a small bounded Levenberg-Marquardt fit (Marquardt 1963) used until the
-//!   optimiser registry of issue 11 provides one;
+//! - [`lsq`]: the bounded Levenberg-Marquardt fit, a loop over the crate's one LM
+//!   iteration ([`crate::solve::lm::Descent`]) with central differences and no restarts;
 //! - [`uncertainty`]: covariance s^2 (J^T J)^-1, standard errors, Student-t 95 %
 //!   intervals, correlations, the bound-scaled condition number and cost profiles;
 //! - [`optimizer`]: the `[optimizer]` table and the one-match seam to the methods;

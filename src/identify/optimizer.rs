@@ -1,9 +1,9 @@
 //! The `[optimizer]` table of an experiment (issue 12 item 3) and the seam to the methods
 //! of the optimiser registry of issue 11 ([`crate::solve::METHODS`]): [`solve`] runs
 //! `ga-paper` through [`Ga`] (bit-identical to the paper path, with its generation
-//! history), `levenberg-marquardt` through the bounded fit of [`super::lsq`] (acceptance
-//! by sum (r - r')(r + r'), a final Gauss-Newton polish and an active set at the bounds;
-//! compared with the registry's LM in /work/notes/ident.md and tests/identify_synth.rs),
+//! history), `levenberg-marquardt` through the bounded fit of [`super::lsq`] (the same
+//! iteration as the registry's method, [`crate::solve::lm::Descent`], but with central
+//! differences, no restarts and its own stopping rule),
 //! and every other method through [`crate::solve::run_method`] with the experiment's
 //! budget (default: the GA's, `ga.population_size` x `ga.generations`).
 //!

@@ -25,6 +25,7 @@ pub mod plots;
 pub mod population;
 pub mod pso;
 pub mod random;
+pub mod restart;
 pub mod runner;
 pub mod starts;
 pub mod stats;

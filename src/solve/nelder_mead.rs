@@ -3,18 +3,18 @@
 //! (Lagarias, Reeds, Wright and Wright, SIAM J. Optim. 9, 1998, eq. 2.1), in unit
 //! coordinates, bounded by projecting every trial point onto the box.
 //!
-//! Restarts: when the simplex is smaller than [`MIN_DIAMETER`] or its costs agree to
-//! [`REL_SPREAD`], the next start is taken: the experiment's initial chromosomes in
-//! order of their error (all evaluated first, as one batch), then uniform points. The
+//! Restarts ([`super::restart`]): when the simplex is smaller than [`MIN_DIAMETER`] or
+//! its costs agree to [`REL_SPREAD`], the next start is taken: the experiment's initial
+//! chromosomes in order of their error (all evaluated first, as one batch), then uniform
+//! points. The
 //! initial simplex is the start plus [`STEP`] along each axis (away from the nearer
 //! bound), the usual axis-aligned simplex (e.g. MATLAB fminsearch uses 5 %).
 
-use crate::ga::rng::Streams;
 use crate::problem::Bound;
 
-use super::starts::Starts;
+use super::restart::{LocalRun, Restarting};
 use super::unit::from_unit;
-use super::{Setup, Solver, Told};
+use super::{Evaluated, Setup, Solver};
 
 /// Edge of the initial simplex, as a fraction of each bound's width.
 pub const STEP: f64 = 0.1;
@@ -25,7 +25,6 @@ pub const REL_SPREAD: f64 = 1e-14;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
-    Initial,
     Simplex,
     Reflect,
     Expand { fr: f64 },
@@ -34,66 +33,71 @@ enum Phase {
     Shrink,
 }
 
-/// Bounded Nelder-Mead with restarts.
-pub struct NelderMead {
+/// One simplex run from a start (unit coordinates).
+pub struct Simplex {
     bounds: Vec<Bound>,
-    initial: Vec<Vec<f64>>,
-    streams: Streams,
-    starts: Option<Starts>,
     vertices: Vec<(Vec<f64>, f64)>,
     /// Vertex indices (or the trial) awaiting costs, in unit coordinates.
     pending: Vec<Vec<f64>>,
     slots: Vec<usize>,
     reflected: Vec<f64>,
     phase: Phase,
+    /// A restart rule fired: the run has ended.
+    ended: bool,
 }
+
+/// Bounded Nelder-Mead with restarts.
+pub type NelderMead = Restarting<Simplex>;
 
 /// The registry builder.
 pub fn build(setup: &Setup) -> Box<dyn Solver> {
-    let mut nm = NelderMead {
-        bounds: setup.bounds.clone(),
-        initial: setup.initial.clone(),
-        streams: Streams::new(setup.seed),
-        starts: None,
-        vertices: Vec::new(),
-        pending: Vec::new(),
-        slots: Vec::new(),
-        reflected: Vec::new(),
-        phase: Phase::Initial,
-    };
-    if nm.initial.is_empty() {
-        nm.starts = Some(Starts::new(&[], &[], &nm.bounds, nm.streams.clone()));
-        nm.restart();
-    }
-    Box::new(nm)
+    Box::new(NelderMead::new(setup))
 }
 
-impl Solver for NelderMead {
-    fn ask(&mut self) -> Option<Vec<Vec<f64>>> {
-        if self.phase == Phase::Initial {
-            return Some(self.initial.clone());
+impl LocalRun for Simplex {
+    /// The simplex around `u0`; its unknown vertices are asked for.
+    fn begin(bounds: &[Bound], u0: Vec<f64>, known: Option<Evaluated>) -> Option<Self> {
+        let n = u0.len();
+        let mut vertices = vec![(u0.clone(), f64::NAN)];
+        for i in 0..n {
+            let mut v = u0.clone();
+            v[i] = if u0[i] + STEP <= 1.0 {
+                u0[i] + STEP
+            } else {
+                u0[i] - STEP
+            };
+            vertices.push((v, f64::NAN));
         }
-        Some(
-            self.pending
-                .iter()
-                .map(|u| from_unit(u, &self.bounds))
-                .collect(),
-        )
+        let first = match known {
+            Some(e) => {
+                vertices[0].1 = e.cost;
+                1
+            }
+            None => 0,
+        };
+        let slots: Vec<usize> = (first..=n).collect();
+        let pending = slots.iter().map(|&i| vertices[i].0.clone()).collect();
+        Some(Self {
+            bounds: bounds.to_vec(),
+            vertices,
+            pending,
+            slots,
+            reflected: Vec::new(),
+            phase: Phase::Simplex,
+            ended: false,
+        })
     }
 
-    fn tell(&mut self, told: &Told<'_>) {
-        let f: Vec<f64> = told.results.iter().map(|r| r.cost).collect();
+    fn ask(&self) -> Vec<Vec<f64>> {
+        self.pending
+            .iter()
+            .map(|u| from_unit(u, &self.bounds))
+            .collect()
+    }
+
+    fn tell(&mut self, results: &[Evaluated]) -> bool {
+        let f: Vec<f64> = results.iter().map(|r| r.cost).collect();
         match self.phase {
-            Phase::Initial => {
-                let starts = Starts::new(
-                    &self.initial,
-                    told.results,
-                    &self.bounds,
-                    self.streams.clone(),
-                );
-                self.starts = Some(starts);
-                self.restart();
-            }
             Phase::Simplex | Phase::Shrink => {
                 for (&slot, &c) in self.slots.iter().zip(&f) {
                     self.vertices[slot].1 = c;
@@ -124,41 +128,11 @@ impl Solver for NelderMead {
                 }
             }
         }
+        !self.ended
     }
 }
 
-impl NelderMead {
-    /// Build the simplex around the next start and ask for its unknown vertices.
-    fn restart(&mut self) {
-        let starts = self.starts.as_mut().expect("starts");
-        let (u0, known) = starts.next(&self.bounds);
-        let n = u0.len();
-        self.vertices = vec![(u0.clone(), f64::NAN)];
-        for i in 0..n {
-            let mut v = u0.clone();
-            v[i] = if u0[i] + STEP <= 1.0 {
-                u0[i] + STEP
-            } else {
-                u0[i] - STEP
-            };
-            self.vertices.push((v, f64::NAN));
-        }
-        let first = match known {
-            Some(e) => {
-                self.vertices[0].1 = e.cost;
-                1
-            }
-            None => 0,
-        };
-        self.slots = (first..=n).collect();
-        self.pending = self
-            .slots
-            .iter()
-            .map(|&i| self.vertices[i].0.clone())
-            .collect();
-        self.phase = Phase::Simplex;
-    }
-
+impl Simplex {
     /// Sort, test the restart rules, then reflect the worst vertex.
     fn iterate(&mut self) {
         self.vertices.sort_by(|a, b| a.1.total_cmp(&b.1));
@@ -170,7 +144,7 @@ impl NelderMead {
             .flat_map(|(v, _)| v.iter().zip(&b0).map(|(a, b)| (a - b).abs()))
             .fold(0.0, f64::max);
         if diameter < MIN_DIAMETER || worst - best <= REL_SPREAD * best.abs() {
-            self.restart();
+            self.ended = true;
             return;
         }
         let xr = self.towards(1.0);
