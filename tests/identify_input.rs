@@ -284,26 +284,48 @@ fn bad_targets_are_rejected_with_field_value_and_rule() {
     );
 }
 
-/// `flexcrank synth` stops on bad identification input: exit 2, one line, nothing written.
+/// `flexcrank synth` stops on every bad input of issue 12 item 6: exit 2, one line
+/// naming the field, the value and the rule, nothing written.
 #[test]
 fn synth_rejects_bad_identification_input_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
+    let csv_target =
+        |name: &str| format!("{LENGTHS}\n[target]\nkind = \"csv\"\npath = \"{name}\"\n");
+    write_engine_csv(&dir.path().join("short.csv"), 0..1000, 0.0, None);
+    write_engine_csv(&dir.path().join("shifted.csv"), 0..1001, 2e-9, None);
+    write_engine_csv(&dir.path().join("nan.csv"), 0..1001, 0.0, Some(500));
     for (i, (extra, expect)) in [
         (
             one_design("rod.colour", "[0.1, 0.2]", "0.15"),
-            "design[0].key = rod.colour",
+            &["design[0].key = rod.colour", "is not a rig field"][..],
+        ),
+        (
+            one_design("rod.lateral_modes", "[1.0, 4.0]", "2.0"),
+            &["design[0].key = rod.lateral_modes", "real-valued"],
         ),
         (
             one_design("crank.length", "[0.045, 0.055]", "0.06"),
-            "design[0].reference (crank.length) = 0.06",
+            &["design[0].reference (crank.length) = 0.06", "within bounds"],
         ),
         (
-            format!("{LENGTHS}\n[target]\nkind = \"csv\"\npath = \"missing.csv\"\n"),
-            "cannot be read",
+            csv_target("missing.csv"),
+            &["target.path", "missing.csv", "cannot be read"],
+        ),
+        (
+            csv_target("short.csv"),
+            &["target.path", "1000 data rows", "1001 sample times"],
+        ),
+        (
+            csv_target("shifted.csv"),
+            &["line 2, column t", "0.000000002", "within 1e-9 s"],
+        ),
+        (
+            csv_target("nan.csv"),
+            &["line 502, column w_mid", "NaN", "finite"],
         ),
         (
             format!("{LENGTHS}\n[target]\n[target.noise]\nsigma_m = -1.0\nseed = 1\n"),
-            "target.noise.sigma_m = -1",
+            &["target.noise.sigma_m = -1", "zero or positive"],
         ),
     ]
     .iter()
@@ -323,8 +345,12 @@ fn synth_rejects_bad_identification_input_with_exit_2() {
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(err.contains(expect), "{err:?} lacks {expect:?}");
+        assert_one_line(err.trim_end(), expect);
         assert!(!out.exists());
+        assert!(
+            o.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
     }
 }

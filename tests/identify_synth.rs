@@ -355,3 +355,64 @@ fn compare_the_two_levenberg_marquardt_fits() {
         );
     }
 }
+
+/// summary.json of `flexcrank synth` on the identification path, numbers to 6
+/// significant digits, long arrays by their length, without `flexcrank_version`, `settings` and
+/// `rig` (pinned elsewhere).
+fn summary_snapshot_text(dir: &Path) -> String {
+    fn tidy(v: serde_json::Value) -> serde_json::Value {
+        use serde_json::Value;
+        match v {
+            Value::Number(n) if !n.is_i64() && !n.is_u64() => {
+                Value::String(format!("{:.5e}", n.as_f64().unwrap_or(f64::NAN)))
+            }
+            Value::Array(a) if a.len() > 16 => Value::String(format!("[{} values]", a.len())),
+            Value::Array(a) => Value::Array(a.into_iter().map(tidy).collect()),
+            Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, tidy(v))).collect()),
+            other => other,
+        }
+    }
+    let mut s = summary(dir);
+    let o = s.as_object_mut().unwrap();
+    for k in ["flexcrank_version", "settings", "rig"] {
+        assert!(o.remove(k).is_some(), "summary.json has {k}");
+    }
+    serde_json::to_string_pretty(&tidy(s)).unwrap()
+}
+
+/// Snapshots of the new summaries at a small budget (issue 12, "Tests that can fail"):
+/// least squares on the 30 dB paper problem, and the paper GA (4 chromosomes, 3
+/// generations) on (l1, l2, slider.mass_ratio).
+#[test]
+fn synth_summary_snapshots_at_a_small_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let lm = format!(
+        "{LENGTHS}\n[target]\nkind = \"simulated\"\n[target.noise]\nsnr_db = 30.0\nseed = 7\n[optimizer]\nmethod = \"levenberg-marquardt\"\nbudget = 60\n"
+    );
+    let ga = r#"
+[[design]]
+key = "crank.length"
+bounds = [0.045, 0.055]
+reference = 0.050
+initial = [0.046, 0.049, 0.052, 0.054]
+[[design]]
+key = "rod.length"
+bounds = [0.345, 0.355]
+reference = 0.350
+initial = [0.346, 0.351, 0.354, 0.349]
+[[design]]
+key = "slider.mass_ratio"
+bounds = [0.3, 0.7]
+reference = 0.5
+initial = [0.35, 0.45, 0.55, 0.65]
+[ga]
+generations = 3
+"#;
+    for (name, body) in [("lm-30db", lm.as_str()), ("ga-mass-ratio", ga)] {
+        let exp = write(dir.path(), name, body);
+        let out = dir.path().join(name);
+        app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
+        let text = summary_snapshot_text(&out);
+        golden!(format!("identify_synth_{name}_summary"), text);
+    }
+}
