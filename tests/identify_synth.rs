@@ -121,10 +121,8 @@ fn least_squares_synth_recovers_the_reference_and_writes_the_uncertainty() {
     assert!(response.starts_with("t,target_w_mid,best_w_mid\n"));
 }
 
-#[test]
-fn ga_synth_takes_an_explicit_initial_population_in_si_and_three_variables() {
-    let dir = tempfile::tempdir().unwrap();
-    let body = r#"
+/// (l1, l2, slider.mass_ratio) with an explicit SI population of 4, 3 generations.
+const GA_MASS_RATIO: &str = r#"
 [[design]]
 key = "crank.length"
 bounds = [0.045, 0.055]
@@ -143,6 +141,11 @@ initial = [0.35, 0.45, 0.55, 0.65]
 [ga]
 generations = 3
 "#;
+
+#[test]
+fn ga_synth_takes_an_explicit_initial_population_in_si_and_three_variables() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = GA_MASS_RATIO;
     let exp = write(dir.path(), "ga3", body);
     let out = dir.path().join("out");
     app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
@@ -389,26 +392,7 @@ fn synth_summary_snapshots_at_a_small_budget() {
     let lm = format!(
         "{LENGTHS}\n[target]\nkind = \"simulated\"\n[target.noise]\nsnr_db = 30.0\nseed = 7\n[optimizer]\nmethod = \"levenberg-marquardt\"\nbudget = 60\n"
     );
-    let ga = r#"
-[[design]]
-key = "crank.length"
-bounds = [0.045, 0.055]
-reference = 0.050
-initial = [0.046, 0.049, 0.052, 0.054]
-[[design]]
-key = "rod.length"
-bounds = [0.345, 0.355]
-reference = 0.350
-initial = [0.346, 0.351, 0.354, 0.349]
-[[design]]
-key = "slider.mass_ratio"
-bounds = [0.3, 0.7]
-reference = 0.5
-initial = [0.35, 0.45, 0.55, 0.65]
-[ga]
-generations = 3
-"#;
-    for (name, body) in [("lm-30db", lm.as_str()), ("ga-mass-ratio", ga)] {
+    for (name, body) in [("lm-30db", lm.as_str()), ("ga-mass-ratio", GA_MASS_RATIO)] {
         let exp = write(dir.path(), name, body);
         let out = dir.path().join(name);
         app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
