@@ -370,3 +370,48 @@ fn least_squares_stops_on_an_active_bound() {
     assert_eq!(fit.x[1], 1.5);
     assert!((fit.x[0] - (ybar - 1.5 * tbar)).abs() < 1e-9, "{fit:?}");
 }
+
+/// Study (c)'s valley maps (issue 12 item 5c): with E free the noise-free cost has a
+/// valley along E ~ l2^4 (constant first bending frequency of the rod, omega1 =
+/// (pi / l2)^2 sqrt(E I / rho A)) that stays below the 30 dB threshold over most of the
+/// l2 interval; with the slider mass ratio free only the grid point at the truth does.
+#[test]
+fn valley_maps_tell_the_identifiable_third_parameter_from_the_other() {
+    use flexcrank::identify::figures::{valley_figure, valley_map, MAP_CELLS};
+    let rig = common::rig("paper-rig.toml", &[]);
+    let third = |key: &str, b: [f64; 2], r: f64| Design {
+        key: key.into(),
+        bound: Bound::new(b[0], b[1]),
+        reference: Some(r),
+        display_unit: None,
+        display_scale: 1.0,
+    };
+    let e = valley_map(&rig, third("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11)).unwrap();
+    assert_eq!(e.cost.len(), MAP_CELLS.0 * MAP_CELLS.1);
+    let [lo, hi] = e
+        .span
+        .expect("the E valley is below the threshold somewhere");
+    assert!(hi - lo > 0.005, "E valley spans {lo}..{hi} m");
+    let k = e.exponent.expect("at least 3 points");
+    assert!((3.8..4.2).contains(&k), "E ~ l2^{k}");
+    let floor_at_truth = e.floor[MAP_CELLS.0 / 2];
+    assert!((floor_at_truth[0] - 0.350).abs() < 1e-12);
+    assert!(
+        (floor_at_truth[2] / 2.0e11 - 1.0).abs() < 1e-6,
+        "{floor_at_truth:?}"
+    );
+    let m = valley_map(&rig, third("slider.mass_ratio", [0.3, 0.7], 0.5)).unwrap();
+    let [lo, hi] = m.span.expect("the truth is on the grid");
+    assert!(
+        (lo - 0.350).abs() < 1e-12 && (hi - 0.350).abs() < 1e-12,
+        "{lo}..{hi}"
+    );
+    assert!(m.exponent.is_none());
+    let spec = valley_figure(&m);
+    assert_eq!(spec.name, "fig_identify_valley_mass_ratio.png");
+    assert!(
+        spec.caption.contains("350.00 to 350.00 mm"),
+        "{}",
+        spec.caption
+    );
+}

@@ -324,11 +324,12 @@ fn every_registry_method_runs_through_synth_at_a_small_budget() {
     }
 }
 
-/// issue 12's bounded LM (identify::lsq) against the registry's `levenberg-marquardt`
-/// (solve::lm) on the 30 dB paper problem from the same start: prints both (notes).
+/// The one LM iteration (solve::lm::Descent) driven two ways on the 30 dB paper problem
+/// from the same start: the identification fit (central differences, own stopping rule)
+/// and the registry method (forward differences, restarts, a budget) reach the same
+/// optimum to 1e-9 m (the standard errors are ~5e-5 and 1e-5 m; measured: 1e-10 m).
 #[test]
-#[ignore]
-fn compare_the_two_levenberg_marquardt_fits() {
+fn registry_and_identification_lm_reach_the_same_optimum() {
     use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
     use flexcrank::solve::{self, Setup, Silent};
     let exp = LoadedExperiment::load(&root().join("experiments/identify/lengths-30db.toml"), &[])
@@ -336,11 +337,8 @@ fn compare_the_two_levenberg_marquardt_fits() {
     let (_, p) = flexcrank::identify::spec::build(&exp).unwrap();
     let start = vec![0.0485, 0.3519];
     let a = levenberg_marquardt(&p, &start, &LmOptions::default()).unwrap();
-    println!(
-        "identify::lsq  x = {:?} cost = {:e} evals = {} converged = {}",
-        a.x, a.cost, a.evaluations, a.converged
-    );
-    for budget in [20, 40, 100, 400] {
+    assert!(a.converged && a.evaluations < 40, "{a:?}");
+    for budget in [20, 100] {
         let setup = Setup {
             bounds: flexcrank::problem::Problem::bounds(&p).to_vec(),
             initial: vec![start.clone()],
@@ -349,13 +347,16 @@ fn compare_the_two_levenberg_marquardt_fits() {
         };
         let m = solve::method("levenberg-marquardt").unwrap();
         let out = solve::run_method(m, &p, &setup, budget, &mut Silent);
+        assert_eq!(out.totals.evaluations, budget, "restarts spend the budget");
         let (x, c) = out.best.unwrap();
-        println!(
-            "solve::lm b={budget:4} x = {x:?} cost = {c:e} evals = {} dx = {:e}, {:e}",
-            out.totals.evaluations,
-            x[0] - a.x[0],
-            x[1] - a.x[1]
-        );
+        for k in 0..2 {
+            assert!(
+                (x[k] - a.x[k]).abs() < 1e-9,
+                "budget {budget}: {x:?} vs {:?}",
+                a.x
+            );
+        }
+        assert!((c / a.cost - 1.0).abs() < 1e-12, "{c:e} vs {:e}", a.cost);
     }
 }
 
