@@ -392,7 +392,10 @@ fn report_study_time_and_valleys() {
     println!("valley maps alone {:.3} s", t.elapsed().as_secs_f64());
     let dir = std::path::Path::new("/tmp/ident-figs");
     std::fs::create_dir_all(dir).unwrap();
-    for f in flexcrank::report::figures::write_figures(dir, &report::figures(&s)).unwrap() {
+    let t = std::time::Instant::now();
+    let files = flexcrank::report::figures::write_figures(dir, &report::figures(&s)).unwrap();
+    println!("drawing the figures {:.3} s", t.elapsed().as_secs_f64());
+    for f in files {
         println!("{}: {}", f.name, f.caption);
     }
 }
