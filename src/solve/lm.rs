@@ -220,8 +220,8 @@ impl Descent {
         self.phase = Phase::Jacobian;
     }
 
-    /// The designs (SI) to evaluate next: the Jacobian's points (column by column, lo
-    /// then hi, x itself left out) or the one trial point.
+    /// The designs (SI) to evaluate next: the Jacobian's points column by column
+    /// (central: lo then hi; forward: the abscissa that is not x) or the one trial point.
     pub fn ask(&self) -> Vec<Vec<f64>> {
         if self.phase == Phase::Trial {
             return vec![self.trial.clone()];
