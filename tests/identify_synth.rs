@@ -121,10 +121,8 @@ fn least_squares_synth_recovers_the_reference_and_writes_the_uncertainty() {
     assert!(response.starts_with("t,target_w_mid,best_w_mid\n"));
 }
 
-#[test]
-fn ga_synth_takes_an_explicit_initial_population_in_si_and_three_variables() {
-    let dir = tempfile::tempdir().unwrap();
-    let body = r#"
+/// (l1, l2, slider.mass_ratio) with an explicit SI population of 4, 3 generations.
+const GA_MASS_RATIO: &str = r#"
 [[design]]
 key = "crank.length"
 bounds = [0.045, 0.055]
@@ -143,6 +141,11 @@ initial = [0.35, 0.45, 0.55, 0.65]
 [ga]
 generations = 3
 "#;
+
+#[test]
+fn ga_synth_takes_an_explicit_initial_population_in_si_and_three_variables() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = GA_MASS_RATIO;
     let exp = write(dir.path(), "ga3", body);
     let out = dir.path().join("out");
     app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
@@ -321,11 +324,12 @@ fn every_registry_method_runs_through_synth_at_a_small_budget() {
     }
 }
 
-/// issue 12's bounded LM (identify::lsq) against the registry's `levenberg-marquardt`
-/// (solve::lm) on the 30 dB paper problem from the same start: prints both (notes).
+/// The one LM iteration (solve::lm::Descent) driven two ways on the 30 dB paper problem
+/// from the same start: the identification fit (central differences, own stopping rule)
+/// and the registry method (forward differences, restarts, a budget) reach the same
+/// optimum to 1e-9 m (the standard errors are ~5e-5 and 1e-5 m; measured: 1e-10 m).
 #[test]
-#[ignore]
-fn compare_the_two_levenberg_marquardt_fits() {
+fn registry_and_identification_lm_reach_the_same_optimum() {
     use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
     use flexcrank::solve::{self, Setup, Silent};
     let exp = LoadedExperiment::load(&root().join("experiments/identify/lengths-30db.toml"), &[])
@@ -333,11 +337,8 @@ fn compare_the_two_levenberg_marquardt_fits() {
     let (_, p) = flexcrank::identify::spec::build(&exp).unwrap();
     let start = vec![0.0485, 0.3519];
     let a = levenberg_marquardt(&p, &start, &LmOptions::default()).unwrap();
-    println!(
-        "identify::lsq  x = {:?} cost = {:e} evals = {} converged = {}",
-        a.x, a.cost, a.evaluations, a.converged
-    );
-    for budget in [20, 40, 100, 400] {
+    assert!(a.converged && a.evaluations < 40, "{a:?}");
+    for budget in [20, 100] {
         let setup = Setup {
             bounds: flexcrank::problem::Problem::bounds(&p).to_vec(),
             initial: vec![start.clone()],
@@ -346,12 +347,57 @@ fn compare_the_two_levenberg_marquardt_fits() {
         };
         let m = solve::method("levenberg-marquardt").unwrap();
         let out = solve::run_method(m, &p, &setup, budget, &mut Silent);
+        assert_eq!(out.totals.evaluations, budget, "restarts spend the budget");
         let (x, c) = out.best.unwrap();
-        println!(
-            "solve::lm b={budget:4} x = {x:?} cost = {c:e} evals = {} dx = {:e}, {:e}",
-            out.totals.evaluations,
-            x[0] - a.x[0],
-            x[1] - a.x[1]
-        );
+        for k in 0..2 {
+            assert!(
+                (x[k] - a.x[k]).abs() < 1e-9,
+                "budget {budget}: {x:?} vs {:?}",
+                a.x
+            );
+        }
+        assert!((c / a.cost - 1.0).abs() < 1e-12, "{c:e} vs {:e}", a.cost);
+    }
+}
+
+/// summary.json of `flexcrank synth` on the identification path, numbers to 6
+/// significant digits, long arrays by their length, without `flexcrank_version`, `settings` and
+/// `rig` (pinned elsewhere).
+fn summary_snapshot_text(dir: &Path) -> String {
+    fn tidy(v: serde_json::Value) -> serde_json::Value {
+        use serde_json::Value;
+        match v {
+            Value::Number(n) if !n.is_i64() && !n.is_u64() => {
+                Value::String(format!("{:.5e}", n.as_f64().unwrap_or(f64::NAN)))
+            }
+            Value::Array(a) if a.len() > 16 => Value::String(format!("[{} values]", a.len())),
+            Value::Array(a) => Value::Array(a.into_iter().map(tidy).collect()),
+            Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, tidy(v))).collect()),
+            other => other,
+        }
+    }
+    let mut s = summary(dir);
+    let o = s.as_object_mut().unwrap();
+    for k in ["flexcrank_version", "settings", "rig"] {
+        assert!(o.remove(k).is_some(), "summary.json has {k}");
+    }
+    serde_json::to_string_pretty(&tidy(s)).unwrap()
+}
+
+/// Snapshots of the new summaries at a small budget (issue 12, "Tests that can fail"):
+/// least squares on the 30 dB paper problem, and the paper GA (4 chromosomes, 3
+/// generations) on (l1, l2, slider.mass_ratio).
+#[test]
+fn synth_summary_snapshots_at_a_small_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let lm = format!(
+        "{LENGTHS}\n[target]\nkind = \"simulated\"\n[target.noise]\nsnr_db = 30.0\nseed = 7\n[optimizer]\nmethod = \"levenberg-marquardt\"\nbudget = 60\n"
+    );
+    for (name, body) in [("lm-30db", lm.as_str()), ("ga-mass-ratio", GA_MASS_RATIO)] {
+        let exp = write(dir.path(), name, body);
+        let out = dir.path().join(name);
+        app::synth_command(&exp, Some(2), &[], Some(&out), false).unwrap();
+        let text = summary_snapshot_text(&out);
+        golden!(format!("identify_synth_{name}_summary"), text);
     }
 }
