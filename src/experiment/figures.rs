@@ -158,6 +158,26 @@ pub struct Heatmap {
     pub markers: Vec<Marker>,
     pub width: u32,
     pub height: u32,
+    /// Names of the x grid points (a categorical axis); empty: a numbered axis.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub x_names: Vec<String>,
+    /// Names of the y grid points (a categorical axis); empty: a numbered axis.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub y_names: Vec<String>,
+    /// Categorical colours: every value must be one category's `value` and is drawn in
+    /// its colour, with a legend naming the categories instead of a colour bar. Empty: a
+    /// continuous viridis colour bar over the data range.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub categories: Vec<Category>,
+}
+
+/// One category of a categorical heat map: the value that stands for it, its name and
+/// its colour (sRGB).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Category {
+    pub value: f64,
+    pub label: String,
+    pub color: (u8, u8, u8),
 }
 
 impl Default for Heatmap {
@@ -175,6 +195,9 @@ impl Default for Heatmap {
             markers: Vec::new(),
             width: 1000,
             height: 750,
+            x_names: Vec::new(),
+            y_names: Vec::new(),
+            categories: Vec::new(),
         }
     }
 }
@@ -850,6 +873,7 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
         markers: map_markers(rep, &enlarged),
         width: MAP_SIZE.0,
         height: MAP_SIZE.1,
+        ..Heatmap::default()
     };
     Some(FigureSpec {
         name: match zoom {

@@ -13,7 +13,7 @@
 //! [`CLAIMS`]: super::claims::CLAIMS
 
 use super::claims::{self, ScenarioRuns, Stat, Verdict};
-use super::figures::{Drawing, FigureSpec, Heatmap};
+use super::figures::{Category, Drawing, FigureSpec, Heatmap};
 use super::format::{fraction, num, p_value};
 use super::meta::Kind;
 use super::study::{self, SeedOutcome};
@@ -333,58 +333,67 @@ pub fn sentence(id: &str, variants: &[RigVariant], cells: &[VariantCell]) -> Str
     format!("{}.", parts.join("; "))
 }
 
-/// Colour value of a verdict on the matrix figure.
+/// The verdicts as categories of the matrix figure: a fixed value, name and colour per
+/// verdict, so that a colour means the same verdict in every run. Colours from the
+/// Okabe-Ito colour-blind-safe palette (Okabe and Ito 2008): bluish green, orange,
+/// vermillion; light grey for "not tested".
+const VERDICT_CATEGORIES: [(Verdict, (u8, u8, u8)); 4] = [
+    (Verdict::NotTested, (210, 210, 210)),
+    (Verdict::DoesNotHold, (213, 94, 0)),
+    (Verdict::Partially, (230, 159, 0)),
+    (Verdict::Holds, (0, 158, 115)),
+];
+
+/// Colour value of a verdict on the matrix figure (its index in [`VERDICT_CATEGORIES`]).
 fn verdict_value(v: Verdict) -> f64 {
-    match v {
-        Verdict::NotTested => 0.0,
-        Verdict::DoesNotHold => 1.0,
-        Verdict::Partially => 2.0,
-        Verdict::Holds => 3.0,
-    }
+    VERDICT_CATEGORIES
+        .iter()
+        .position(|(c, _)| *c == v)
+        .unwrap_or(0) as f64
 }
 
 /// Pixel size of the verdict-matrix figure.
 pub const MATRIX_FIGURE_SIZE: (u32, u32) = (1100, 700);
 
-/// The verdict matrix as a heat grid: variant (x, numbered as the table's columns)
-/// against claim row (y, numbered as the table's rows).
+/// The verdict matrix as a categorical grid: claims (x, the table's rows) against rig
+/// variants (y, the table's columns, the first at the top), one colour per verdict.
 pub fn figure(study: &VariantStudy) -> FigureSpec {
-    let nx = study.variants.len();
-    let ny = study.rows.len();
-    let values = study
-        .rows
-        .iter()
-        .flat_map(|r| r.cells.iter().map(|c| verdict_value(c.verdict)))
+    let nx = study.rows.len();
+    let ny = study.variants.len();
+    let values = (0..ny)
+        .rev()
+        .flat_map(|v| study.rows.iter().map(move |r| (r, v)))
+        .map(|(r, v)| r.cells.get(v).map_or(0.0, |c| verdict_value(c.verdict)))
         .collect();
-    let columns: Vec<String> = study
-        .variants
+    let categories = VERDICT_CATEGORIES
         .iter()
         .enumerate()
-        .map(|(i, v)| format!("{} = {}", i + 1, v.name))
-        .collect();
-    let rows: Vec<String> = study
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| format!("{} = {} ({})", i + 1, r.id, r.family))
+        .map(|(i, (v, color))| Category {
+            value: i as f64,
+            label: v.label().into(),
+            color: *color,
+        })
         .collect();
     FigureSpec {
         name: "fig_variants_verdicts.png".into(),
         caption: format!(
-            "Verdicts of the claims (rows: {}) under each rig variant (columns: {}), {} seeds per scenario. Colour: 3 holds, 2 holds partially, 1 does not hold, 0 not tested.",
-            rows.join(", "),
-            columns.join(", "),
+            "Verdicts of the claims (columns, with the family of scenarios each is tested on) under each rig variant (rows; the preset at the top), {} seeds per scenario; one colour per verdict, named in the legend.",
             study.seeds
         ),
         drawing: Drawing::Map(Heatmap {
             title: "Claim verdicts across rig assumptions".into(),
-            x_label: "rig variant (column of the matrix)".into(),
-            y_label: "claim (row of the matrix)".into(),
+            x_label: "claim".into(),
+            y_label: "rig variant".into(),
             x: (1..=nx).map(|i| i as f64).collect(),
             y: (1..=ny).map(|i| i as f64).collect(),
             values,
-            log_color: false,
-            color_label: "verdict (0 not tested ... 3 holds)".into(),
+            x_names: study
+                .rows
+                .iter()
+                .map(|r| format!("{} {}", r.id, r.family.split(' ').next().unwrap_or("")))
+                .collect(),
+            y_names: study.variants.iter().rev().map(|v| v.name.clone()).collect(),
+            categories,
             width: MATRIX_FIGURE_SIZE.0,
             height: MATRIX_FIGURE_SIZE.1,
             ..Heatmap::default()

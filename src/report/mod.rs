@@ -7,14 +7,15 @@
 //! Every file is written atomically with [`write_atomic`].
 
 pub mod figures;
+mod heatmap;
 pub mod markdown;
 pub mod plot;
 mod style;
 mod ticks;
 
 pub use plot::{
-    draw_heatmap, draw_line_chart, Heatmap, LineChart, LineStyle, Marker, MarkerShape, Series,
-    SeriesStyle,
+    draw_heatmap, draw_line_chart, Category, Heatmap, LineChart, LineStyle, Marker, MarkerShape,
+    Series, SeriesStyle,
 };
 pub use style::{palette_color, viridis, PALETTE};
 

@@ -1,0 +1,507 @@
+//! Heat maps: coloured cells on a rectilinear grid (continuous viridis with a colour bar,
+//! or categorical with a legend), with paths, markers and labelled points drawn on top.
+//! Built on the pieces of [`super::plot`].
+
+use plotters::coord::combinators::LogCoord;
+use plotters::coord::ranged1d::DefaultFormatting;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::plot::*;
+use super::style::viridis;
+use super::ticks::log_label;
+
+fn check_grid(name: &str, g: &[f64], names: &[String]) -> Result<(), Fail> {
+    if g.len() < 2 {
+        return data_err(format!(
+            "heatmap {name} grid needs at least 2 points, got {}",
+            g.len()
+        ));
+    }
+    if let Some(i) = g.iter().position(|v| !v.is_finite()) {
+        return data_err(format!("heatmap {name}[{i}] is not finite ({})", g[i]));
+    }
+    if let Some(i) = g.windows(2).position(|w| w[1] <= w[0]) {
+        return data_err(format!(
+            "heatmap {name} grid must be strictly ascending: {name}[{i}] = {} >= {name}[{}] = {}",
+            g[i],
+            i + 1,
+            g[i + 1]
+        ));
+    }
+    if !names.is_empty() && names.len() != g.len() {
+        return data_err(format!(
+            "heatmap {name}_names has {} entries, expected {name}.len() = {}",
+            names.len(),
+            g.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Reject heatmap data that cannot be drawn.
+fn check_heatmap(m: &Heatmap) -> Result<(), Fail> {
+    check_size("heatmap", m.width, m.height)?;
+    check_grid("x", &m.x, &m.x_names)?;
+    check_grid("y", &m.y, &m.y_names)?;
+    let (nx, ny) = (m.x.len(), m.y.len());
+    if Some(m.values.len()) != nx.checked_mul(ny) {
+        return data_err(format!(
+            "heatmap values has {} entries, expected x.len() * y.len() = {nx} * {ny}",
+            m.values.len()
+        ));
+    }
+    let bad = |v: &f64| {
+        !v.is_finite() || (!m.categories.is_empty() && !m.categories.iter().any(|c| c.value == *v))
+    };
+    if let Some(i) = m.values.iter().position(bad) {
+        let rule = if m.categories.is_empty() {
+            "not finite"
+        } else {
+            "not a category's value"
+        };
+        return data_err(format!(
+            "heatmap value at ix = {}, iy = {} is {rule} ({})",
+            i % nx,
+            i / nx,
+            m.values[i]
+        ));
+    }
+    for (i, s) in m.paths.iter().enumerate() {
+        check_series("path", i, s)?;
+    }
+    if let Some((i, mk)) = m
+        .markers
+        .iter()
+        .enumerate()
+        .find(|(_, k)| !k.x.is_finite() || !k.y.is_finite())
+    {
+        return data_err(format!(
+            "marker {i} ('{}') is not finite ({}, {})",
+            mk.label, mk.x, mk.y
+        ));
+    }
+    Ok(())
+}
+
+/// Cell edges around ascending centres (midpoints, ends mirrored).
+fn edges(c: &[f64]) -> Vec<f64> {
+    let n = c.len();
+    let mut e = vec![c[0] - 0.5 * (c[1] - c[0])];
+    e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    e.push(c[n - 1] + 0.5 * (c[n - 1] - c[n - 2]));
+    e
+}
+
+/// The colour scale of a continuous map: the values the colours stand for (log10 on a
+/// log scale) and their range.
+fn color_scale(m: &Heatmap) -> Result<(Vec<f64>, (f64, f64)), Fail> {
+    let v = if m.log_color {
+        let Some(floor) = m
+            .values
+            .iter()
+            .copied()
+            .filter(|v| *v > 0.0)
+            .min_by(f64::total_cmp)
+        else {
+            return data_err("log colour scale: heatmap has no positive values");
+        };
+        m.values.iter().map(|v| v.max(floor).log10()).collect()
+    } else {
+        m.values.clone()
+    };
+    let (lo, hi) = min_max(v.iter().copied()).unwrap_or((0.0, 1.0));
+    let (lo, hi) = if hi - lo <= lo.abs().max(hi.abs()) * 1e-9 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    };
+    check_span("colour", lo, hi)?;
+    Ok((v, (lo, hi)))
+}
+
+/// The cells' colours: their category's, or viridis over the data range.
+fn cell_colors(m: &Heatmap) -> Result<(Vec<RGBColor>, (f64, f64)), Fail> {
+    if !m.categories.is_empty() {
+        let of = |v: &f64| {
+            m.categories
+                .iter()
+                .find(|c| c.value == *v)
+                .map_or(WHITE, |c| rgb(c.color))
+        };
+        return Ok((m.values.iter().map(of).collect(), (0.0, 1.0)));
+    }
+    let (v, (lo, hi)) = color_scale(m)?;
+    Ok((
+        v.iter()
+            .map(|v| rgb(viridis((v - lo) / (hi - lo))))
+            .collect(),
+        (lo, hi),
+    ))
+}
+
+/// An axis over the cell edges: named at the centres, or plotters' key points.
+fn grid_axis(c: &[f64], e: &[f64], names: &[String], n: usize) -> Keyed {
+    let (lo, hi) = (e[0], e[e.len() - 1]);
+    if names.is_empty() {
+        Keyed::linear(lo, hi, n)
+    } else {
+        Keyed::named(lo, hi, c)
+    }
+}
+
+pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
+    check_heatmap(m)?;
+    let (colors, crange) = cell_colors(m)?;
+    let (ex, ey) = (edges(&m.x), edges(&m.y));
+    check_span("x", ex[0], ex[m.x.len()])?;
+    check_span("y", ey[0], ey[m.y.len()])?;
+    render(m.width, m.height, |root| {
+        let body = titled(root, &m.title)?;
+        let (bw, bh) = body.dim_in_pixel();
+        let bar = ColorBar::new(&body, m, crange)?;
+        let (main, side) = body.split_horizontally(bw as i32 - bar.width);
+        let x = grid_axis(&m.x, &ex, &m.x_names, (f64::from(bw) / rp(110.0)) as usize);
+        let y = grid_axis(&m.y, &ey, &m.y_names, (f64::from(bh) / rp(70.0)) as usize);
+        let xf = |v: &f64| key_label(&x, &m.x_names, *v);
+        let yf = |v: &f64| key_label(&y, &m.y_names, *v);
+        let left = label_area(&main, labels_width(&main, &y, 0, &yf)?, &m.y_label)?;
+        let tick_h = main.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32;
+        let bottom = label_area(&main, tick_h, &m.x_label)?;
+        let mut chart = build(&main, (x.clone(), y.clone()), (left, bottom, rpi(12.0)))?;
+        let nx = m.x.len();
+        chart.draw_series(colors.iter().enumerate().map(|(i, c)| {
+            let (ix, iy) = (i % nx, i / nx);
+            Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], c.filled())
+        }))?;
+        let t = MeshText {
+            x_desc: &m.x_label,
+            y_desc: &m.y_label,
+            x_fmt: &xf,
+            y_fmt: &yf,
+            y_labels: 10,
+        };
+        mesh(&mut chart, &t, false)?;
+        if !m.categories.is_empty() {
+            cell_borders(&mut chart, (&ex, &ey))?;
+        }
+        overlays(&mut chart, &main, m, (&ex, &ey))?;
+        if m.categories.is_empty() {
+            bar.draw(&side, m, bottom)
+        } else {
+            category_legend(&side, m)
+        }
+    })
+}
+
+/// White lines between the cells of a categorical map.
+fn cell_borders<Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<Y>,
+    (ex, ey): (&[f64], &[f64]),
+) -> Result<(), Fail> {
+    let (x0, x1, y0, y1) = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
+    let st = stroke(WHITE, 2.0);
+    let inner = |e: &[f64]| e[1..e.len() - 1].to_vec();
+    chart.draw_series(
+        inner(ex)
+            .into_iter()
+            .map(|x| PathElement::new(vec![(x, y0), (x, y1)], st)),
+    )?;
+    chart.draw_series(
+        inner(ey)
+            .into_iter()
+            .map(|y| PathElement::new(vec![(x0, y), (x1, y)], st)),
+    )?;
+    Ok(())
+}
+
+/// The legend naming the categories of a categorical map, beside it (on an empty chart:
+/// plotters draws legends inside a chart's plotting area).
+fn category_legend(side: &Area, m: &Heatmap) -> Result<(), Fail> {
+    let mut host = ChartBuilder::on(side)
+        .margin_top(rpi(12.0))
+        .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), Keyed::named(0.0, 1.0, &[]))?;
+    for c in &m.categories {
+        let fill = rgb(c.color).filled();
+        let (w, h) = (rpi(32.0), rpi(9.0));
+        host.draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+            .label(c.label.as_str())
+            .legend(move |(x, y)| Rectangle::new([(x, y - h), (x + w, y + h)], fill));
+    }
+    draw_legend(&mut host, (rpi(BAR_GAP), 0))
+}
+
+/// The part of the polyline `pts` inside `[x0, x1] x [y0, y1]`, as runs (Liang-Barsky;
+/// plotters does not clip series to the plotting area).
+pub(super) fn clip(
+    pts: &[(f64, f64)],
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    for s in pts.windows(2) {
+        let (a, b) = (s[0], s[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let inside = [
+            (-dx, a.0 - x0),
+            (dx, x1 - a.0),
+            (-dy, a.1 - y0),
+            (dy, y1 - a.1),
+        ]
+        .iter()
+        .all(|&(p, q)| {
+            if p == 0.0 {
+                return q >= 0.0;
+            }
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r)
+            } else {
+                t1 = t1.min(r)
+            }
+            t0 <= t1
+        });
+        if !inside {
+            continue;
+        }
+        let (p, q) = (
+            (a.0 + t0 * dx, a.1 + t0 * dy),
+            (a.0 + t1 * dx, a.1 + t1 * dy),
+        );
+        match out.last_mut() {
+            Some(run) if t0 == 0.0 && run.last() == Some(&p) => run.push(q),
+            _ => out.push(vec![p, q]),
+        }
+    }
+    if pts.len() == 1 {
+        let p = pts[0];
+        if p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1 {
+            out.push(vec![p]);
+        }
+    }
+    out
+}
+
+/// Paths (clipped, with a white casing), labelled points and the paths' legend.
+fn overlays<'a, 'b: 'a, Y>(
+    chart: &mut Chart<'a, 'b, Y>,
+    area: &Area,
+    m: &Heatmap,
+    (ex, ey): (&[f64], &[f64]),
+) -> Result<(), Fail>
+where
+    Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
+{
+    let win = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
+    let inside = |p: &&(f64, f64)| p.0 >= win.0 && p.0 <= win.1 && p.1 >= win.2 && p.1 <= win.3;
+    let mut taken = Vec::new();
+    for p in &m.paths {
+        let runs = clip(&p.points, win);
+        let marks: Vec<(f64, f64)> = p.points.iter().filter(inside).copied().collect();
+        draw_series(chart, p, &runs, &marks, true)?;
+        taken.extend(pixels(chart, &runs, p.style.line != LineStyle::None));
+        taken.extend(pixels(chart, &[marks], false));
+    }
+    for mk in m.markers.iter().filter(|k| inside(&&(k.x, k.y))) {
+        point_marker(chart, mk, &mut taken)?;
+    }
+    let names: Vec<&str> = m
+        .paths
+        .iter()
+        .map(|s| s.name.as_str())
+        .filter(|n| !n.is_empty())
+        .collect();
+    if let (Some(size), true) = (legend_size(area, &names)?, m.categories.is_empty()) {
+        let (w, h) = chart.plotting_area().dim_in_pixel();
+        let (at, _) = legend_corner((w as i32, h as i32), size, &taken);
+        draw_legend(chart, at)?;
+    }
+    Ok(())
+}
+
+/// A labelled point: a black and white target with its label in a box, upper right of
+/// the point unless that leaves the plot (label placement is not in plotters).
+fn point_marker<Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<Y>,
+    mk: &Marker,
+    taken: &mut Vec<(i32, i32)>,
+) -> Result<(), Fail> {
+    let target = EmptyElement::at((mk.x, mk.y))
+        + Circle::new((0, 0), rpu(8.0), INK.filled())
+        + Circle::new((0, 0), rpu(5.5), WHITE.filled())
+        + Circle::new((0, 0), rpu(2.0), INK.filled());
+    chart.draw_series(std::iter::once(target))?;
+    let area = chart.plotting_area().strip_coord_spec();
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let c = chart.backend_coord(&(mk.x, mk.y));
+    let (x, y) = (c.0 - px.start, c.1 - py.start);
+    taken.push((x, y));
+    if mk.label.is_empty() {
+        return Ok(());
+    }
+    let style = font(TICK_LABEL_PX, false);
+    let (tw, th) = area.estimate_text_size(&mk.label, &style)?;
+    let (pad, off) = (rpi(4.0), rpi(11.0));
+    let (bw, bh) = (tw as i32 + 2 * pad, th as i32 + 2 * pad);
+    let (w, h) = area.dim_in_pixel();
+    let bx = if x + off + bw > w as i32 {
+        x - off - bw
+    } else {
+        x + off
+    }
+    .max(0);
+    let by = if y - off - bh < 0 {
+        y + off
+    } else {
+        y - off - bh
+    }
+    .min(h as i32 - bh);
+    area.draw(&Rectangle::new(
+        [(bx, by), (bx + bw, by + bh)],
+        WHITE.mix(0.85).filled(),
+    ))?;
+    let anchor = style.pos(Pos::new(HPos::Left, VPos::Center));
+    area.draw_text(
+        &mk.label,
+        &anchor,
+        (bx + pad, by + bh / 2 + center_fix(&style)),
+    )?;
+    for i in 0..=4 {
+        for j in 0..=2 {
+            taken.push((bx + bw * i / 4, by + bh * j / 2));
+        }
+    }
+    Ok(())
+}
+
+/// The colour bar beside a continuous map (or the room for a categorical map's legend).
+struct ColorBar {
+    width: i32,
+    range: (f64, f64),
+    label_w: i32,
+}
+
+const BAR_GAP: f64 = 22.0;
+const BAR_W: f64 = 24.0;
+
+impl ColorBar {
+    fn new(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<Self, Fail> {
+        if !m.categories.is_empty() {
+            let names: Vec<&str> = m.categories.iter().map(|c| c.label.as_str()).collect();
+            let (w, _) = legend_size(area, &names)?.unwrap_or((0, 0));
+            return Ok(Self {
+                width: w + rpi(BAR_GAP + 10.0),
+                range,
+                label_w: 0,
+            });
+        }
+        let label_w = if m.log_color {
+            labels_width(area, &log_axis(range), 10, &|v: &f64| log_label(*v))?
+        } else {
+            let k = Keyed::linear(range.0, range.1, 8);
+            labels_width(area, &k, 0, &|v: &f64| key_label(&k, &[], *v))?
+        };
+        let right = label_area(area, label_w, &m.color_label)?;
+        let width = rpi(BAR_GAP + BAR_W + 10.0) + right;
+        Ok(Self {
+            width,
+            range,
+            label_w,
+        })
+    }
+
+    fn draw(&self, side: &Area, m: &Heatmap, bottom: i32) -> Result<(), Fail> {
+        let (lo, hi) = self.range;
+        if m.log_color {
+            self.draw_on(
+                side,
+                m,
+                bottom,
+                log_axis(self.range),
+                &|v| log_label(*v),
+                &|c| 10f64.powf(c),
+            )
+        } else {
+            let k = Keyed::linear(lo, hi, 8);
+            self.draw_on(
+                side,
+                m,
+                bottom,
+                k.clone(),
+                &|v| key_label(&k, &[], *v),
+                &|c| c,
+            )
+        }
+    }
+
+    /// The bar on `side` over the y axis `y`; `to_axis` maps a colour value to it.
+    fn draw_on<Y>(
+        &self,
+        side: &Area,
+        m: &Heatmap,
+        bottom: i32,
+        y: Y,
+        fmt: &dyn Fn(&f64) -> String,
+        to_axis: &dyn Fn(f64) -> f64,
+    ) -> Result<(), Fail>
+    where
+        Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
+    {
+        let (lo, hi) = self.range;
+        let right = label_area(side, self.label_w, &m.color_label)?;
+        let mut cb = ChartBuilder::on(side)
+            .margin_top(rpi(12.0))
+            .margin_left(rpi(BAR_GAP))
+            .margin_right(rpi(10.0))
+            .margin_bottom(rpi(4.0))
+            .x_label_area_size(bottom)
+            .set_label_area_size(LabelAreaPosition::Right, right)
+            .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), y)?;
+        let steps = 256;
+        cb.draw_series((0..steps).map(|i| {
+            let v = |i: usize| to_axis(lo + (hi - lo) * i as f64 / steps as f64);
+            let t = (i as f64 + 0.5) / steps as f64;
+            Rectangle::new([(0.0, v(i)), (1.0, v(i + 1))], rgb(viridis(t)).filled())
+        }))?;
+        let none = |_: &f64| String::new();
+        let t = MeshText {
+            x_desc: "",
+            y_desc: &m.color_label,
+            x_fmt: &none,
+            y_fmt: fmt,
+            y_labels: 10,
+        };
+        mesh(&mut cb, &t, false)
+    }
+}
+
+fn log_axis((lo, hi): (f64, f64)) -> LogCoord<f64> {
+    (10f64.powf(lo)..10f64.powf(hi)).log_scale().into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edges_are_midpoints() {
+        assert_eq!(edges(&[0.0, 1.0, 3.0]), vec![-0.5, 0.5, 2.0, 4.0]);
+    }
+
+    #[test]
+    fn clip_cuts_at_the_window_and_splits_runs() {
+        let w = (0.0, 10.0, 0.0, 10.0);
+        let r = clip(
+            &[(5.0, 5.0), (15.0, 5.0), (15.0, 6.0), (5.0, 6.0), (6.0, 6.0)],
+            w,
+        );
+        assert_eq!(
+            r,
+            vec![
+                vec![(5.0, 5.0), (10.0, 5.0)],
+                vec![(10.0, 6.0), (5.0, 6.0), (6.0, 6.0)]
+            ]
+        );
+        assert!(clip(&[(11.0, 0.0), (12.0, 1.0)], w).is_empty());
+    }
+}
