@@ -377,7 +377,7 @@ pub fn figure(study: &VariantStudy) -> FigureSpec {
     FigureSpec {
         name: "fig_variants_verdicts.png".into(),
         caption: format!(
-            "Verdicts of the claims (columns, with the family of scenarios each is tested on) under each rig variant (rows; the preset at the top), {} seeds per scenario; one colour per verdict, named in the legend.",
+            "Verdicts of the claims (columns, as in the table \"Verdicts across rig assumptions\") under each rig variant (rows; the preset at the top), {} seeds per scenario; one colour per verdict, named in the legend.",
             study.seeds
         ),
         drawing: Drawing::Map(Heatmap {
@@ -390,7 +390,7 @@ pub fn figure(study: &VariantStudy) -> FigureSpec {
             x_names: study
                 .rows
                 .iter()
-                .map(|r| format!("{} {}", r.id, r.family.split(' ').next().unwrap_or("")))
+                .map(|r| r.id.clone())
                 .collect(),
             y_names: study.variants.iter().rev().map(|v| v.name.clone()).collect(),
             categories,

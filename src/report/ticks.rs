@@ -7,9 +7,9 @@
 pub(crate) fn number_label(v: f64, step: f64) -> String {
     let step = step.abs().max(f64::MIN_POSITIVE);
     let e_step = (step.log10() + 1e-9).floor() as i32;
-    let d = (-e_step).max(0) as usize;
     if v.abs() < step * 1e-6 {
         // Zero as its neighbours are written (no decimals beside m×10ⁿ labels).
+        let d = decimals(step);
         return if e_step < -3 {
             "0".into()
         } else {
@@ -18,11 +18,21 @@ pub(crate) fn number_label(v: f64, step: f64) -> String {
     }
     let e = v.abs().log10().floor() as i32;
     if !(-3..5).contains(&e) {
-        let m = v / 10f64.powi(e);
-        let d = (e - e_step).max(0) as usize;
+        let (m, d) = (v / 10f64.powi(e), decimals(step / 10f64.powi(e)));
         return minus(&format!("{m:.d$}×10{}", superscript(e)));
     }
+    let d = decimals(step);
     minus(&format!("{v:.d$}"))
+}
+
+/// The fewest decimals (at most 9) that write multiples of `step` exactly.
+fn decimals(step: f64) -> usize {
+    (0..9)
+        .find(|&d| {
+            let x = step * 10f64.powi(d as i32);
+            (x - x.round()).abs() < 1e-6 * x.max(1.0)
+        })
+        .unwrap_or(9)
 }
 
 /// A key point of a log axis: `10ⁿ`, or `m×10ⁿ` (plain below 10³ and from 10⁻²).
