@@ -8,8 +8,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use flexcrank::report::{
-    draw_heatmap, draw_line_chart, Heatmap, LineChart, LineStyle, Marker, MarkerShape, ReportError,
-    Series, SeriesStyle,
+    draw_heatmap, draw_line_chart, Category, Heatmap, LineChart, LineStyle, Marker, MarkerShape,
+    ReportError, Series, SeriesStyle,
 };
 
 /// Decode a PNG: (width, height, RGB(A) bytes).
@@ -388,4 +388,56 @@ fn overwrites_atomically_and_in_parallel() {
     let err = draw_line_chart(&missing, &displacement_chart()).unwrap_err();
     assert!(matches!(err, ReportError::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("fig.png"));
+}
+
+/// A 3 x 2 categorical grid (values 1 and 3 of the categories 0..3) with named axes.
+fn verdicts() -> Heatmap {
+    let colors = [(210, 210, 210), (213, 94, 0), (230, 159, 0), (0, 158, 115)];
+    Heatmap {
+        title: "Verdicts".into(),
+        x: vec![1.0, 2.0, 3.0],
+        y: vec![1.0, 2.0],
+        values: vec![3.0, 1.0, 3.0, 3.0, 3.0, 1.0],
+        x_names: vec!["C1".into(), "C2".into(), "C3".into()],
+        y_names: vec!["variant b".into(), "variant a".into()],
+        categories: (0..4)
+            .map(|i| Category {
+                value: i as f64,
+                label: format!("verdict {i}"),
+                color: colors[i],
+            })
+            .collect(),
+        width: 800,
+        height: 500,
+        ..Heatmap::default()
+    }
+}
+
+#[test]
+fn categorical_heatmap_uses_the_category_colours_whatever_the_data_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("verdicts.png");
+    draw_heatmap(&path, &verdicts()).unwrap();
+    assert_png(&path, 800, 500);
+    keep(&path);
+    let (_, _, px) = decode(&path);
+    let count = |c: [u8; 3]| px.chunks(3).filter(|p| *p == c).count();
+    // Cells of value 3 and 1 in their categories' colours (not viridis over 1..3); the
+    // unused categories still appear in the legend's swatches.
+    assert!(count([0, 158, 115]) > 10_000, "holds colour");
+    assert!(count([213, 94, 0]) > 5_000, "does-not-hold colour");
+    assert!(count([230, 159, 0]) > 50, "legend swatch");
+    assert_eq!(count([253, 231, 37]), 0, "no viridis yellow");
+
+    let mut m = verdicts();
+    m.values[4] = 2.5;
+    let msg = draw_heatmap(&path, &m).unwrap_err().to_string();
+    assert!(
+        msg.contains("ix = 1, iy = 1") && msg.contains("category"),
+        "{msg}"
+    );
+    let mut m = verdicts();
+    m.y_names.pop();
+    let msg = draw_heatmap(&path, &m).unwrap_err().to_string();
+    assert!(msg.contains("y_names has 1 entries"), "{msg}");
 }
