@@ -159,8 +159,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
     render(m.width, m.height, |root| {
         let body = titled(root, &m.title)?;
         let (bw, bh) = body.dim_in_pixel();
-        let bar = ColorBar::new(&body, m, crange)?;
-        let (main, side) = body.split_horizontally(bw as i32 - bar.width);
+        let (main, side) = body.split_horizontally(bw as i32 - side_width(&body, m, crange)?);
         let x = grid_axis(&m.x, &ex, &m.x_names, (f64::from(bw) / rp(110.0)) as usize);
         let y = grid_axis(&m.y, &ey, &m.y_names, (f64::from(bh) / rp(70.0)) as usize);
         let xf = |v: &f64| key_label(&x, &m.x_names, *v);
@@ -187,7 +186,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         }
         overlays(&mut chart, &main, m, (&ex, &ey))?;
         if m.categories.is_empty() {
-            bar.draw(&side, m, bottom)
+            color_bar(&side, m, bottom, crange)
         } else {
             category_legend(&side, m)
         }
@@ -374,105 +373,74 @@ fn point_marker<Y: Ranged<ValueType = f64>>(
     Ok(())
 }
 
-/// The colour bar beside a continuous map (or the room for a categorical map's legend).
-struct ColorBar {
-    width: i32,
-    range: (f64, f64),
-    label_w: i32,
-}
-
 const BAR_GAP: f64 = 22.0;
 const BAR_W: f64 = 24.0;
 
-impl ColorBar {
-    fn new(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<Self, Fail> {
-        if !m.categories.is_empty() {
-            let names: Vec<&str> = m.categories.iter().map(|c| c.label.as_str()).collect();
-            let (w, _) = legend_size(area, &names)?.unwrap_or((0, 0));
-            return Ok(Self {
-                width: w + rpi(BAR_GAP + 10.0),
-                range,
-                label_w: 0,
-            });
-        }
-        let label_w = if m.log_color {
-            labels_width(area, &log_axis(range), 10, &|v: &f64| log_label(*v))?
-        } else {
-            let k = Keyed::linear(range.0, range.1, 8);
-            labels_width(area, &k, 0, &|v: &f64| key_label(&k, &[], *v))?
-        };
-        let right = label_area(area, label_w, &m.color_label)?;
-        let width = rpi(BAR_GAP + BAR_W + 10.0) + right;
-        Ok(Self {
-            width,
-            range,
-            label_w,
-        })
+/// Width (render px) of the colour bar with its labels, or of a categorical map's legend.
+fn side_width(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<i32, Fail> {
+    if !m.categories.is_empty() {
+        let names: Vec<&str> = m.categories.iter().map(|c| c.label.as_str()).collect();
+        let (w, _) = legend_size(area, &names)?.unwrap_or((0, 0));
+        return Ok(w + rpi(BAR_GAP + 10.0));
     }
+    let right = label_area(area, bar_labels_width(area, m, range)?, &m.color_label)?;
+    Ok(rpi(BAR_GAP + BAR_W + 10.0) + right)
+}
 
-    fn draw(&self, side: &Area, m: &Heatmap, bottom: i32) -> Result<(), Fail> {
-        let (lo, hi) = self.range;
-        if m.log_color {
-            self.draw_on(
-                side,
-                m,
-                bottom,
-                log_axis(self.range),
-                &|v| log_label(*v),
-                &|c| 10f64.powf(c),
-            )
-        } else {
-            let k = Keyed::linear(lo, hi, 8);
-            self.draw_on(
-                side,
-                m,
-                bottom,
-                k.clone(),
-                &|v| key_label(&k, &[], *v),
-                &|c| c,
-            )
-        }
+fn bar_labels_width(area: &Area, m: &Heatmap, (lo, hi): (f64, f64)) -> Result<i32, Fail> {
+    if m.log_color {
+        labels_width(area, &log_axis((lo, hi)), 10, &|v: &f64| log_label(*v))
+    } else {
+        let k = Keyed::linear(lo, hi, 8);
+        labels_width(area, &k, 0, &|v: &f64| key_label(&k, &[], *v))
     }
+}
 
-    /// The bar on `side` over the y axis `y`; `to_axis` maps a colour value to it.
-    fn draw_on<Y>(
-        &self,
-        side: &Area,
-        m: &Heatmap,
-        bottom: i32,
-        y: Y,
-        fmt: &dyn Fn(&f64) -> String,
-        to_axis: &dyn Fn(f64) -> f64,
-    ) -> Result<(), Fail>
-    where
-        Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
-    {
-        let (lo, hi) = self.range;
-        let right = label_area(side, self.label_w, &m.color_label)?;
-        let mut cb = ChartBuilder::on(side)
-            .margin_top(rpi(12.0))
-            .margin_left(rpi(BAR_GAP))
-            .margin_right(rpi(10.0))
-            .margin_bottom(rpi(4.0))
-            .x_label_area_size(bottom)
-            .set_label_area_size(LabelAreaPosition::Right, right)
-            .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), y)?;
-        let steps = 256;
-        cb.draw_series((0..steps).map(|i| {
-            let v = |i: usize| to_axis(lo + (hi - lo) * i as f64 / steps as f64);
-            let t = (i as f64 + 0.5) / steps as f64;
-            Rectangle::new([(0.0, v(i)), (1.0, v(i + 1))], rgb(viridis(t)).filled())
-        }))?;
-        let none = |_: &f64| String::new();
-        let t = MeshText {
-            x_desc: "",
-            y_desc: &m.color_label,
-            x_fmt: &none,
-            y_fmt: fmt,
-            y_labels: 10,
-        };
-        mesh(&mut cb, &t, false)
+/// The colour bar of a continuous map on `side`, its axis linear or logarithmic.
+fn color_bar(side: &Area, m: &Heatmap, bottom: i32, range: (f64, f64)) -> Result<(), Fail> {
+    let right = label_area(side, bar_labels_width(side, m, range)?, &m.color_label)?;
+    let on = (side, m, bottom, right, range);
+    if m.log_color {
+        bar_on(on, log_axis(range), &|v| log_label(*v), &|c| 10f64.powf(c))
+    } else {
+        let k = Keyed::linear(range.0, range.1, 8);
+        bar_on(on, k.clone(), &|v| key_label(&k, &[], *v), &|c| c)
     }
+}
+
+/// 256 steps of viridis over the y axis `y`; `to_axis` maps a colour value to it.
+fn bar_on<Y>(
+    (side, m, bottom, right, (lo, hi)): (&Area, &Heatmap, i32, i32, (f64, f64)),
+    y: Y,
+    fmt: &dyn Fn(&f64) -> String,
+    to_axis: &dyn Fn(f64) -> f64,
+) -> Result<(), Fail>
+where
+    Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
+{
+    let mut cb = ChartBuilder::on(side)
+        .margin_top(rpi(12.0))
+        .margin_left(rpi(BAR_GAP))
+        .margin_right(rpi(10.0))
+        .margin_bottom(rpi(4.0))
+        .x_label_area_size(bottom)
+        .set_label_area_size(LabelAreaPosition::Right, right)
+        .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), y)?;
+    let steps = 256;
+    cb.draw_series((0..steps).map(|i| {
+        let v = |i: usize| to_axis(lo + (hi - lo) * i as f64 / steps as f64);
+        let t = (i as f64 + 0.5) / steps as f64;
+        Rectangle::new([(0.0, v(i)), (1.0, v(i + 1))], rgb(viridis(t)).filled())
+    }))?;
+    let none = |_: &f64| String::new();
+    let t = MeshText {
+        x_desc: "",
+        y_desc: &m.color_label,
+        x_fmt: &none,
+        y_fmt: fmt,
+        y_labels: 10,
+    };
+    mesh(&mut cb, &t, false)
 }
 
 fn log_axis((lo, hi): (f64, f64)) -> LogCoord<f64> {
