@@ -111,7 +111,11 @@ fn color_scale(m: &Heatmap) -> Result<(Vec<f64>, (f64, f64)), Fail> {
         m.values.clone()
     };
     let (lo, hi) = min_max(v.iter().copied()).unwrap_or((0.0, 1.0));
-    let (lo, hi) = if hi - lo <= lo.abs().max(hi.abs()) * 1e-9 {
+    let (lo, hi) = if m.log_color {
+        // Whole decades when fewer than two powers of ten are in range (the bar's labels).
+        let (a, b) = log_range(10f64.powf(lo), 10f64.powf(hi), 0.0);
+        (a.log10(), b.log10())
+    } else if hi - lo <= lo.abs().max(hi.abs()) * 1e-9 {
         (lo - 0.5, hi + 0.5)
     } else {
         (lo, hi)
@@ -184,7 +188,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         if !m.categories.is_empty() {
             cell_borders(&mut chart, (&ex, &ey))?;
         }
-        overlays(&mut chart, &main, m, (&ex, &ey))?;
+        overlays(&mut chart, m, (&ex, &ey))?;
         if m.categories.is_empty() {
             color_bar(&side, m, bottom, crange)
         } else {
@@ -284,7 +288,6 @@ pub(super) fn clip(
 /// Paths (clipped, with a white casing), labelled points and the paths' legend.
 fn overlays<'a, 'b: 'a, Y>(
     chart: &mut Chart<'a, 'b, Y>,
-    area: &Area,
     m: &Heatmap,
     (ex, ey): (&[f64], &[f64]),
 ) -> Result<(), Fail>
@@ -310,7 +313,7 @@ where
         .map(|s| s.name.as_str())
         .filter(|n| !n.is_empty())
         .collect();
-    if let (Some(size), true) = (legend_size(area, &names)?, m.categories.is_empty()) {
+    if let (Some(size), true) = (legend_size(&names)?, m.categories.is_empty()) {
         let (w, h) = chart.plotting_area().dim_in_pixel();
         let (at, _) = legend_corner((w as i32, h as i32), size, &taken);
         draw_legend(chart, at)?;
@@ -380,7 +383,7 @@ const BAR_W: f64 = 24.0;
 fn side_width(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<i32, Fail> {
     if !m.categories.is_empty() {
         let names: Vec<&str> = m.categories.iter().map(|c| c.label.as_str()).collect();
-        let (w, _) = legend_size(area, &names)?.unwrap_or((0, 0));
+        let (w, _) = legend_size(&names)?.unwrap_or((0, 0));
         return Ok(w + rpi(BAR_GAP + 10.0));
     }
     let right = label_area(area, bar_labels_width(area, m, range)?, &m.color_label)?;

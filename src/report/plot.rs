@@ -559,7 +559,7 @@ pub(super) fn draw_series<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
 }
 
 /// Size (render px) of the legend plotters draws for `names`.
-pub(super) fn legend_size(area: &Area, names: &[&str]) -> Result<Option<(i32, i32)>, Fail> {
+pub(super) fn legend_size(names: &[&str]) -> Result<Option<(i32, i32)>, Fail> {
     if names.is_empty() {
         return Ok(None);
     }
@@ -569,7 +569,6 @@ pub(super) fn legend_size(area: &Area, names: &[&str]) -> Result<Option<(i32, i3
     let (w, h) = text
         .estimate_dimension()
         .map_err(|e| Fail::Render(format!("{e:?}")))?;
-    let _ = area;
     let margin = rpi(9.0);
     Ok(Some((w + legend_area() + 2 * margin, h + 2 * margin)))
 }
@@ -736,14 +735,12 @@ impl LineFig<'_> {
     {
         let c = self.c;
         let x_fmt = |v: &f64| key_label(&self.x, &[], *v);
-        let names: Vec<&str> = c.series.iter().map(|s| s.name.as_str()).collect();
-        let legend = legend_size(
-            body,
-            &names
-                .into_iter()
-                .filter(|n| !n.is_empty())
-                .collect::<Vec<_>>(),
-        )?;
+        let named = c
+            .series
+            .iter()
+            .map(|s| s.name.as_str())
+            .filter(|n| !n.is_empty());
+        let legend = legend_size(&named.collect::<Vec<_>>())?;
         let y_axis: Y = make(0.0).into();
         let y_w = labels_width(body, &y_axis, n, y_fmt)?;
         let left = label_area(body, y_w, &c.y_label)?;
