@@ -1,14 +1,17 @@
 //! flexcrank: a deterministic reproduction harness for Ben Abdallah, Khemili and
 //! Aifaoui, *Dynamic Synthesis of a Flexible Multibody System*.
 //!
-//! Layers (arrows run one way):
+//! Layers (arrows run one way, with two pairs of siblings noted below):
 //! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
 //! `ga` and `solve` know only the `problem::Problem` trait (`solve` owns the ask/tell
-//! seam and its runner, the paper GA is one of its solvers) ; `experiment` uses `problem`,
-//! `ga` and `solve` ;
-//! `identify` (design variables, targets, uncertainty) uses `problem` and `mechanism` ;
-//! `report` reads experiment outputs ; `app` (the command layer of the binary) uses
-//! them all.
+//! seam and its runner; the paper GA's `GaSolver` lives in `ga` and is one line of
+//! `solve`'s registry, so these two are siblings that name each other) ;
+//! `experiment` uses `problem`, `ga` and `solve` ; `identify` (design variables, targets,
+//! uncertainty) uses `problem`, `mechanism` and `solve`, and is `experiment`'s sibling:
+//! its experiment files, synth command and report section use `experiment`'s types and
+//! formatters, and `experiment` calls it for `[[design]]` experiments and the
+//! identification studies ; `report` renders `experiment`'s model and imports nothing
+//! below it ; `app` (the command layer of the binary) uses them all.
 
 pub mod app;
 pub mod experiment;

@@ -123,7 +123,6 @@ fn file_error(path: &Path, reason: String) -> ExperimentError {
     }
 }
 
-
 /// The paper scenario `files`, loaded under `variant`.
 fn scenarios_under(
     files: &[PathBuf],
