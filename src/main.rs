@@ -181,18 +181,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 shard.as_deref(),
                 out_dir.as_deref(),
             )?;
-            if let Some(t) = &o.timing {
-                eprintln!(
-                    "{}: {} runs in {:.2} s ({:.2} s simulating on {} threads, overhead {:.1} %) -> {}",
-                    o.comparison.manifest.experiment,
-                    o.comparison.runs.len(),
-                    t.wall_s,
-                    t.simulation_s,
-                    t.threads,
-                    100.0 * t.overhead_fraction,
-                    o.dir.display()
-                );
-            }
+            report_compare(&o);
             Ok(())
         }
         Command::Merge { dirs, out_dir } => {
@@ -205,6 +194,22 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             );
             Ok(())
         }
+    }
+}
+
+/// One line on stderr about a finished `compare`.
+fn report_compare(o: &app::CompareOutcome) {
+    if let Some(t) = &o.timing {
+        eprintln!(
+            "{}: {} runs in {:.2} s ({:.2} s simulating on {} threads, overhead {:.1} %) -> {}",
+            o.comparison.manifest.experiment,
+            o.comparison.runs.len(),
+            t.wall_s,
+            t.simulation_s,
+            t.threads,
+            100.0 * t.overhead_fraction,
+            o.dir.display()
+        );
     }
 }
 
