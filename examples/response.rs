@@ -1,7 +1,9 @@
-//! Runs the paper-rig response N times (for profilers: `valgrind --tool=callgrind`).
+//! Runs the paper-rig response N times (for profilers: `valgrind --tool=callgrind`) and
+//! prints the best of 5 rounds' mean wall time per response on stderr.
 //! Usage: `response [N] [KEY=VALUE]...` (rig overrides as with `--set`).
 use flexcrank::mechanism::Simulator;
 use flexcrank::rig::Rig;
+use std::time::Instant;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -14,8 +16,14 @@ fn main() {
     .expect("preset");
     let sim = Simulator::new(&rig);
     let mut acc = 0.0;
-    for _ in 0..n {
-        acc += sim.response().expect("simulates").w_mid[500];
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        for _ in 0..n.div_ceil(5) {
+            acc += sim.response().expect("simulates").w_mid[500];
+        }
+        best = best.min(start.elapsed().as_secs_f64() / n.div_ceil(5) as f64);
     }
     println!("{acc:e}");
+    eprintln!("{:.2} us per response (best of 5 rounds)", best * 1e6);
 }

@@ -128,26 +128,36 @@ fn solve_step<const N: usize>(
         }
     }
     let mut x: [f64; N] = r.into();
+    // triangular loops over 0..N with guards, so that they unroll completely for a
+    // constant N; one division per pivot
+    let mut inv = [0.0; N];
     for j in 0..N {
         let pivot = m[j][j];
         if pivot == 0.0 || !pivot.is_finite() {
             return None;
         }
-        let inv = 1.0 / pivot;
-        for i in j + 1..N {
-            let f = m[i][j] * inv;
-            for k in j + 1..N {
-                m[i][k] -= f * m[j][k];
+        inv[j] = 1.0 / pivot;
+        for i in 0..N {
+            if i <= j {
+                continue;
+            }
+            let f = m[i][j] * inv[j];
+            for k in 0..N {
+                if k > j {
+                    m[i][k] -= f * m[j][k];
+                }
             }
             x[i] -= f * x[j];
         }
     }
     for i in (0..N).rev() {
         let mut v = x[i];
-        for k in i + 1..N {
-            v -= m[i][k] * x[k];
+        for k in 0..N {
+            if k > i {
+                v -= m[i][k] * x[k];
+            }
         }
-        x[i] = v / m[i][i];
+        x[i] = v * inv[i];
     }
     Some(SVector::from(x))
 }
@@ -155,42 +165,47 @@ fn solve_step<const N: usize>(
 /// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
 pub const START: usize = 4;
 
-/// The perturbation g of [`integrate_perturbed`] at grid point k given q, q' and the
-/// linear acceleration a_lin = f_k - S_k q (a trait rather than a closure, so that an
-/// implementation marked `#[inline(always)]` is compiled with its caller's target
-/// features).
-pub trait Perturbation<const N: usize> {
-    fn at(
+/// The system of [`integrate_perturbed`]: its linear coefficients on the grid, generated
+/// in order (so that nothing need be tabulated), and the perturbation g at the grid point
+/// of the last coefficients, given q, q' and the linear acceleration a_lin = f_k - S_k q
+/// (a trait rather than closures, so that an implementation marked `#[inline(always)]` is
+/// compiled with its caller's target features).
+pub trait Perturbed<const N: usize> {
+    /// Coefficients at grid point k; called for k = 0, 1, 2, ... in order, once each.
+    fn coefficients(&mut self, k: usize) -> Linear2<N>;
+    /// g(t_k, q, q') at the grid point k of the last [`Perturbed::coefficients`] call.
+    fn perturbation(
         &self,
-        k: usize,
         q: &SVector<f64, N>,
         v: &SVector<f64, N>,
         lin: &SVector<f64, N>,
     ) -> SVector<f64, N>;
 }
 
-/// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid of `table`
-/// (spacing `h`) with the fitted weights `b` ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start` (q_k, q'_k, k = 0..START, e.g. by a
-/// fine RK4 run), calling `out(k, q_k)` at every grid point (the start ones included).
-/// `g` is the perturbation ([`Perturbation`]). Returns false if a step matrix I + h^2/12 S is singular.
+/// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid t_k = k h,
+/// k = 0..=count, of the system `sys` ([`Perturbed`]) with the fitted weights `b`
+/// ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start`
+/// (q_k, q'_k, k = 0..START, e.g. by a fine RK4 run), calling `out(k, q_k)` at every grid
+/// point (the start ones included). Returns false if a step matrix I + h^2 b S is
+/// singular.
 #[inline(always)]
 pub fn integrate_perturbed<const N: usize>(
-    table: &[Linear2<N>],
+    count: usize,
     h: f64,
     b: &SVector<f64, N>,
     start: &[(SVector<f64, N>, SVector<f64, N>); START],
-    g: &impl Perturbation<N>,
+    sys: &mut impl Perturbed<N>,
     mut out: impl FnMut(usize, &SVector<f64, N>),
 ) -> bool {
-    let n_start = START.min(table.len());
+    let n_start = START.min(count + 1);
     // history (oldest first): q_{n-3}..q_n, g_{n-3}..g_n, a_{n-1}, a_n (full accelerations)
     let mut qs = [SVector::<f64, N>::zeros(); START];
     let mut gs = [SVector::<f64, N>::zeros(); START];
     let mut acc = [SVector::<f64, N>::zeros(); 2];
     for (k, (q, v)) in start.iter().enumerate().take(n_start) {
         out(k, q);
-        let lin = table[k].accel(q);
-        let gk = g.at(k, q, v, &lin);
+        let lin = sys.coefficients(k).accel(q);
+        let gk = sys.perturbation(q, v, &lin);
         qs = [qs[1], qs[2], qs[3], *q];
         gs = [gs[1], gs[2], gs[3], gk];
         acc = [acc[1], lin + gk];
@@ -199,7 +214,8 @@ pub fn integrate_perturbed<const N: usize>(
     let outer = b * h2;
     let centre = b.map(|bi| (1.0 - 2.0 * bi) * h2);
     let w = 1.0 / (12.0 * h);
-    for (k, next) in table.iter().enumerate().skip(START) {
+    for k in START..=count {
+        let next = sys.coefficients(k);
         let [q3, q2, q1, q0] = qs;
         let g_pred = (gs[3] + gs[1]) * 4.0 - gs[2] * 6.0 - gs[0];
         let rhs = q0 * 2.0 - q1
@@ -210,7 +226,7 @@ pub fn integrate_perturbed<const N: usize>(
         };
         let v = (q * 25.0 - q0 * 48.0 + q1 * 36.0 - q2 * 16.0 + q3 * 3.0) * w;
         let lin = next.accel(&q);
-        let gk = g.at(k, &q, &v, &lin);
+        let gk = sys.perturbation(&q, &v, &lin);
         qs = [q2, q1, q0, q];
         gs = [gs[1], gs[2], gs[3], gk];
         acc = [acc[1], lin + gk];

@@ -318,7 +318,8 @@ impl<const N: usize> Tensors<N> {
 /// mode counts in use the loops unroll and the column updates vectorise.
 #[derive(Debug, Clone)]
 pub struct SecondOrder<const N: usize> {
-    l2: f64,
+    /// 1 / l2.
+    inv_l2: f64,
     j2: f64,
     m3: f64,
     /// Diagonal of the (diagonal) lateral mass matrix Me.
@@ -349,7 +350,7 @@ impl<const N: usize> SecondOrder<N> {
         let (ra, e_scale, g_scale) = (mech.rho_a, mech.ei / l.powi(5), mech.rho_a / l);
         let g0 = chord_diagonal(mech);
         Self {
-            l2: l,
+            inv_l2: 1.0 / l,
             j2: mech.j2,
             m3: mech.m3,
             me: std::array::from_fn(|i| mech.shape.mass[(i, i)]),
@@ -377,14 +378,14 @@ impl<const N: usize> SecondOrder<N> {
         // A_1: crank-pin acceleration plus gravity along the chord
         let a1 = ax * k.cos2 + (ay + g) * k.sin2;
         // tan th2, sec th2 and their time derivatives
-        let tan = k.sin2 / k.cos2;
         let sec = 1.0 / k.cos2;
+        let tan = k.sin2 * sec;
         let sec2 = sec * sec;
         let dtan = k.dth2 * sec2;
         let ddtan = (k.ddth2 + 2.0 * k.dth2 * k.dth2 * tan) * sec2;
         let dsec = sec * tan * k.dth2;
         let ddsec = dsec * tan * k.dth2 + sec * (dtan * k.dth2 + tan * k.ddth2);
-        let inv_l = 1.0 / self.l2;
+        let inv_l = self.inv_l2;
         let t = tan * inv_l;
         // d_th = t c; d_x = -sec c
         let (th_c, th_cd) = (ddtan * inv_l, 2.0 * dtan * inv_l);
@@ -476,7 +477,14 @@ impl<const N: usize> SecondOrder<N> {
                         continue;
                     }
                     for i in 0..N {
-                        inner[i] -= q[n] * self.e[j][m][n][i];
+                        // E^ij_mn vanishes for odd i + j + m + n (integrals of products
+                        // of sines and cosines of integer multiples of pi s / l2 over
+                        // [0, l2]): skipped below 4 modes, a compile-time condition once
+                        // unrolled (from 4 modes on the whole columns vectorise, which
+                        // is faster: measured, scripts/perf/README.md)
+                        if N >= 4 || (i + j + m + n) % 2 == 0 {
+                            inner[i] -= q[n] * self.e[j][m][n][i];
+                        }
                     }
                 }
                 for i in 0..N {
@@ -523,6 +531,8 @@ impl<const N: usize> SecondOrder<N> {
         }
         // LDL^T in place: m[i][j] (j < i) holds L, m[i][i] holds D. The triangular loops
         // run over 0..N with guards, so that they unroll completely for a constant N.
+        // one division per pivot: inv[j] = 1 / D_j
+        let mut inv = [0.0; N];
         for j in 0..N {
             for k in 0..N {
                 if k < j {
@@ -530,6 +540,7 @@ impl<const N: usize> SecondOrder<N> {
                     m[j][j] -= ljk * ljk * m[k][k];
                 }
             }
+            inv[j] = 1.0 / m[j][j];
             for i in 0..N {
                 if i > j {
                     let mut v = m[i][j];
@@ -538,7 +549,7 @@ impl<const N: usize> SecondOrder<N> {
                             v -= m[i][k] * m[j][k] * m[k][k];
                         }
                     }
-                    m[i][j] = v / m[j][j];
+                    m[i][j] = v * inv[j];
                 }
             }
         }
@@ -550,7 +561,7 @@ impl<const N: usize> SecondOrder<N> {
             }
         }
         for i in (0..N).rev() {
-            x[i] /= m[i][i];
+            x[i] *= inv[i];
             for k in 0..N {
                 if k > i {
                     x[i] -= m[k][i] * x[k];

@@ -181,23 +181,56 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         dt: f64,
         count: usize,
     ) -> (Vec<Coefficients<N>>, Vec<Frame>) {
-        let (sd, cd) = (self.omega * dt).sin_cos();
         let mut out = Vec::with_capacity(count + 1);
         let mut frames = Vec::with_capacity(if FRAMES { count + 1 } else { 0 });
-        let (mut s1, mut c1) = (0.0, 1.0);
-        for k in 0..=count {
-            let th1 = self.theta0 + self.omega * (k as f64 * dt);
-            if k % 64 == 0 {
-                (s1, c1) = th1.sin_cos();
-            }
-            let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
+        let mut grid = self.grid(dt);
+        for _ in 0..=count {
+            let kin = grid.next_state();
             out.push(self.coefficients(&kin));
             if FRAMES {
                 frames.push(self.frame(&kin));
             }
-            (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
         }
         (out, frames)
+    }
+
+    /// The rigid states on the grid t_k = k dt, k = 0, 1, ... ([`Grid`]).
+    #[inline(always)]
+    pub(crate) fn grid(&self, dt: f64) -> Grid {
+        let (sd, cd) = (self.omega * dt).sin_cos();
+        Grid {
+            sc: self.sc,
+            theta0: self.theta0,
+            omega: self.omega,
+            dt,
+            sd,
+            cd,
+            s1: 0.0,
+            c1: 1.0,
+            k: 0,
+        }
+    }
+
+    /// Mean of the diagonal of the stiffness coefficients over the grid t_k = k dt,
+    /// k = 0..=count, estimated from every `stride`-th point (the rigid motion is smooth:
+    /// the estimate is for fitting the Numerov weights, `numerov::fitted_weight`).
+    pub(crate) fn mean_stiffness_diagonal(
+        &self,
+        dt: f64,
+        count: usize,
+        stride: usize,
+    ) -> SVector<f64, N> {
+        let stride = stride.max(1);
+        let n = (count / stride + 1) as f64;
+        (0..=count)
+            .step_by(stride)
+            .fold(SVector::<f64, N>::zeros(), |m, k| {
+                m + self
+                    .coefficients(&self.rigid(k as f64 * dt))
+                    .stiffness
+                    .diagonal()
+            })
+            / n
     }
 
     /// Whether the equations are linear in q and undamped (what plain Numerov needs).
@@ -221,6 +254,39 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
             y.fixed_rows::<N>(0).into_owned(),
             y.fixed_rows::<N>(N).into_owned(),
         )
+    }
+}
+
+/// Rigid states on the uniform grid t_k = k dt, k = 0, 1, ..., with the crank angle's
+/// sine and cosine advanced by exact rotation (angle addition) and re-synchronised with
+/// `sin_cos` every 64 points (rounding drift below 1e-14).
+#[derive(Debug, Clone)]
+pub(crate) struct Grid {
+    sc: SliderCrank,
+    theta0: f64,
+    omega: f64,
+    dt: f64,
+    sd: f64,
+    cd: f64,
+    s1: f64,
+    c1: f64,
+    k: usize,
+}
+
+impl Grid {
+    /// The state at the next grid point (t_0 first).
+    #[inline(always)]
+    pub(crate) fn next_state(&mut self) -> RigidState {
+        let k = self.k;
+        let th1 = self.theta0 + self.omega * (k as f64 * self.dt);
+        if k % 64 == 0 {
+            (self.s1, self.c1) = th1.sin_cos();
+        }
+        let (s1, c1) = (self.s1, self.c1);
+        let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
+        (self.s1, self.c1) = (s1 * self.cd + c1 * self.sd, c1 * self.cd - s1 * self.sd);
+        self.k = k + 1;
+        kin
     }
 }
 

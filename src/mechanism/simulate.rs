@@ -6,9 +6,11 @@
 
 use super::augmented::Augmented;
 use super::nonlinear::{Frame, SecondOrder};
-use super::reduced::{Reduced, Tabulated};
+use super::reduced::{Grid, Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{dopri5, numerov, rk4, IntegrateError, OdeSystem, Stats};
+use crate::integrate::{
+    dopri5, numerov, rk4, IntegrateError, LinearCoefficients, OdeSystem, Stats,
+};
 use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError};
 use nalgebra::SVector;
 use thiserror::Error;
@@ -353,8 +355,13 @@ unsafe fn perturbed_grid_avx2<const N: usize, const S: usize>(
     perturbed_grid(model, h, count)
 }
 
+/// Grid points whose stiffness the fitted Numerov weights are averaged over: every
+/// `MEAN_STRIDE`-th (the full grid gives the same errors to 1e-11 m, scripts/perf/README.md).
+const MEAN_STRIDE: usize = 16;
+
 /// The nonlinear model on the grid: fitted IMEX Numerov (`numerov::integrate_perturbed`)
-/// with the second-order terms as the perturbation, from start values by RK4.
+/// with the second-order terms as the perturbation, from start values by RK4. The
+/// coefficients and frames are generated inside the step loop (nothing tabulated).
 #[inline(always)]
 fn perturbed_grid<const N: usize, const S: usize>(
     model: &Reduced<N, S>,
@@ -362,12 +369,11 @@ fn perturbed_grid<const N: usize, const S: usize>(
     count: usize,
 ) -> Vec<SVector<f64, N>> {
     let nl = model.nonlinear().expect("nonlinear model");
-    let (table, frames) = model.fill_table::<true>(h, count);
     let mut q = Vec::with_capacity(count + 1);
     let zero = SVector::<f64, N>::zeros();
     // start: RK4 on the model itself, START_SUBSTEPS steps per grid interval
     let mut start = [(zero, zero); numerov::START];
-    let times: Vec<f64> = (0..numerov::START).map(|k| k as f64 * h).collect();
+    let times: [f64; numerov::START] = std::array::from_fn(|k| k as f64 * h);
     let fine = rk4::integrate(
         model,
         SVector::<f64, S>::zeros(),
@@ -380,34 +386,45 @@ fn perturbed_grid<const N: usize, const S: usize>(
     if fine.is_err() {
         return q;
     }
-    let g = SecondOrderTerms {
-        nl,
-        frames: &frames,
-    };
     // weights fitted to the mean of each mode's diagonal stiffness over the run
-    let mean = table.iter().fold(zero, |m, c| m + c.stiffness.diagonal()) / table.len() as f64;
+    let mean = model.mean_stiffness_diagonal(h, count, MEAN_STRIDE);
     let b = mean.map(|w2| numerov::fitted_weight(w2, h));
-    numerov::integrate_perturbed(&table, h, &b, &start, &g, |_, qk| q.push(*qk));
+    let mut sys = SecondOrderSystem {
+        model,
+        nl,
+        grid: model.grid(h),
+        frame: Frame::default(),
+    };
+    numerov::integrate_perturbed(count, h, &b, &start, &mut sys, |_, qk| q.push(*qk));
     q
 }
 
-/// The second-order terms as the perturbation of the Numerov scheme: the nonlinear
-/// acceleration minus the linear one, at the tabulated frames.
-struct SecondOrderTerms<'a, const N: usize> {
+/// The nonlinear model as the perturbed system of the Numerov scheme: linear
+/// coefficients and frames generated along the grid, and the second-order terms (the
+/// nonlinear acceleration minus the linear one) at the current frame.
+struct SecondOrderSystem<'a, const N: usize, const S: usize> {
+    model: &'a Reduced<N, S>,
     nl: &'a SecondOrder<N>,
-    frames: &'a [Frame],
+    grid: Grid,
+    frame: Frame,
 }
 
-impl<const N: usize> numerov::Perturbation<N> for SecondOrderTerms<'_, N> {
+impl<const N: usize, const S: usize> numerov::Perturbed<N> for SecondOrderSystem<'_, N, S> {
     #[inline(always)]
-    fn at(
+    fn coefficients(&mut self, _k: usize) -> LinearCoefficients<N> {
+        let kin = self.grid.next_state();
+        self.frame = self.model.frame(&kin);
+        self.model.coefficients(&kin)
+    }
+
+    #[inline(always)]
+    fn perturbation(
         &self,
-        k: usize,
         q: &SVector<f64, N>,
         v: &SVector<f64, N>,
         lin: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        self.nl.acceleration(&self.frames[k], q, v, lin) - lin
+        self.nl.acceleration(&self.frame, q, v, lin) - lin
     }
 }
 
