@@ -145,6 +145,124 @@ fn initial_step<const S: usize, F: OdeSystem<S>>(
     (100.0 * h).min(h1).min(span)
 }
 
+/// The state after an accepted step to `t_new` (finite, projected) and its derivative
+/// (FSAL `k7` unless the projection moved the state).
+#[inline(always)]
+fn accepted<const S: usize, F: OdeSystem<S>>(
+    sys: &F,
+    t_new: f64,
+    y_new: SVector<f64, S>,
+    k7: SVector<f64, S>,
+    stats: &mut Stats,
+) -> Result<(SVector<f64, S>, SVector<f64, S>), IntegrateError> {
+    if !y_new.iter().all(|v| v.is_finite()) {
+        return Err(IntegrateError::NonFinite { t: t_new });
+    }
+    let mut y = y_new;
+    if sys.project(t_new, &mut y) {
+        stats.projections += 1;
+        stats.rhs_evaluations += 1;
+        Ok((y, sys.rhs(t_new, &y)))
+    } else {
+        Ok((y, k7))
+    }
+}
+
+/// The step budget and the step-size floor.
+fn check_step(stats: &Stats, opts: &Options, t: f64, h: f64) -> Result<(), IntegrateError> {
+    if stats.accepted + stats.rejected >= opts.max_steps {
+        return Err(IntegrateError::TooManySteps {
+            max_steps: opts.max_steps,
+            t,
+        });
+    }
+    if h.abs() < 1e-14 * t.abs().max(1.0) {
+        return Err(IntegrateError::StepUnderflow { t, h });
+    }
+    Ok(())
+}
+
+impl<const S: usize> Dense<S> {
+    /// The dense output of the accepted step of size h from (t, y) to y_new with stages `k`.
+    #[inline(always)]
+    fn new(
+        t: f64,
+        h: f64,
+        y: &SVector<f64, S>,
+        y_new: &SVector<f64, S>,
+        k: &[SVector<f64, S>; 7],
+    ) -> Self {
+        let [k1, _, k3, k4, k5, k6, k7] = *k;
+        let dy = y_new - y;
+        Dense {
+            t,
+            h,
+            r: [
+                *y,
+                dy,
+                k1 * h - dy,
+                dy - k7 * h - (k1 * h - dy),
+                (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h,
+            ],
+        }
+    }
+}
+
+/// The stages k1..k7 of one Dormand-Prince step of size h from (t, y), k1 = f(t, y)
+/// given, and the 5th-order solution y_new (k7 = f(t + h, y_new), FSAL).
+#[inline(always)]
+fn trial<const S: usize, F: OdeSystem<S>>(
+    sys: &F,
+    t: f64,
+    y: &SVector<f64, S>,
+    k1: SVector<f64, S>,
+    h: f64,
+) -> (SVector<f64, S>, [SVector<f64, S>; 7]) {
+    let y = *y;
+    let k2 = sys.rhs(t + C2 * h, &(y + k1 * (A21 * h)));
+    let k3 = sys.rhs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
+    let k4 = sys.rhs(t + C4 * h, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h));
+    let k5 = sys.rhs(
+        t + C5 * h,
+        &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+    );
+    let k6 = sys.rhs(
+        t + h,
+        &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
+    );
+    let y_new = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+    let k7 = sys.rhs(t + h, &y_new);
+    (y_new, [k1, k2, k3, k4, k5, k6, k7])
+}
+
+/// Write the outputs times[next_out..] that the accepted step ending at `t_new` (state
+/// `y_new`, projected) covers, from the dense output (projected too); returns the index
+/// of the next output.
+#[inline(always)]
+fn emit<const S: usize, F: OdeSystem<S>>(
+    sys: &F,
+    times: &[f64],
+    mut next_out: usize,
+    t_new: f64,
+    y_new: &SVector<f64, S>,
+    dense: &Dense<S>,
+    out: &mut impl FnMut(usize, f64, &SVector<f64, S>),
+) -> usize {
+    while next_out < times.len() && times[next_out] <= t_new {
+        let ti = times[next_out];
+        let yi = if ti == t_new {
+            *y_new
+        } else {
+            let mut yi = dense.eval(ti);
+            sys.project(ti, &mut yi);
+            yi
+        };
+        out(next_out, ti, &yi);
+        next_out += 1;
+    }
+    next_out
+}
+
 /// Integrate from `times[0]` to `times.last()`, calling `out(i, t_i, y_i)` at every
 /// output time. `times` must be ascending and start at the initial time.
 pub fn integrate<const S: usize, F: OdeSystem<S>>(
@@ -168,46 +286,25 @@ pub fn integrate<const S: usize, F: OdeSystem<S>>(
     let mut t = t0;
     let mut y = y0;
     let mut k1 = sys.rhs(t, &y);
-    stats.rhs_evaluations += 1;
+    stats.rhs_evaluations += if opts.h0 > 0.0 { 1 } else { 2 };
     let mut h = if opts.h0 > 0.0 {
         opts.h0
     } else {
-        stats.rhs_evaluations += 1;
         initial_step(sys, t, &y, &k1, span, opts)
     }
     .min(h_max);
     let mut fac_old: f64 = 1e-4;
     let expo1 = 0.2 - opts.beta * 0.75;
     let mut last_rejected = false;
-
     while next_out < times.len() {
-        if stats.accepted + stats.rejected >= opts.max_steps {
-            return Err(IntegrateError::TooManySteps {
-                max_steps: opts.max_steps,
-                t,
-            });
-        }
-        if h.abs() < 1e-14 * t.abs().max(1.0) {
-            return Err(IntegrateError::StepUnderflow { t, h });
-        }
+        check_step(&stats, opts, t, h)?;
         let last = t + h >= t_end - 1e-14 * span;
         if last {
             h = t_end - t;
         }
-        let k2 = sys.rhs(t + C2 * h, &(y + k1 * (A21 * h)));
-        let k3 = sys.rhs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
-        let k4 = sys.rhs(t + C4 * h, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h));
-        let k5 = sys.rhs(
-            t + C5 * h,
-            &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
-        );
-        let k6 = sys.rhs(
-            t + h,
-            &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
-        );
-        let y_new = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
-        let k7 = sys.rhs(t + h, &y_new);
+        let (y_new, ks) = trial(sys, t, &y, k1, h);
         stats.rhs_evaluations += 6;
+        let [_, _, k3, k4, k5, k6, k7] = ks;
         let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let err = error_norm(&e, &y, &y_new, opts);
         if !err.is_finite() {
@@ -226,45 +323,11 @@ pub fn integrate<const S: usize, F: OdeSystem<S>>(
         if err <= 1.0 {
             fac_old = err.max(1e-4);
             stats.accepted += 1;
-            let dy = y_new - y;
-            let dense = Dense {
-                t,
-                h,
-                r: [
-                    y,
-                    dy,
-                    k1 * h - dy,
-                    dy - k7 * h - (k1 * h - dy),
-                    (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h,
-                ],
-            };
+            let dense = Dense::new(t, h, &y, &y_new, &ks);
             let t_new = if last { t_end } else { t + h };
-            if !y_new.iter().all(|v| v.is_finite()) {
-                return Err(IntegrateError::NonFinite { t: t_new });
-            }
-            let mut y_proj = y_new;
-            let projected = sys.project(t_new, &mut y_proj);
-            while next_out < times.len() && times[next_out] <= t_new {
-                let ti = times[next_out];
-                let yi = if ti == t_new {
-                    y_proj
-                } else {
-                    let mut yi = dense.eval(ti);
-                    sys.project(ti, &mut yi);
-                    yi
-                };
-                out(next_out, ti, &yi);
-                next_out += 1;
-            }
+            (y, k1) = accepted(sys, t_new, y_new, k7, &mut stats)?;
+            next_out = emit(sys, times, next_out, t_new, &y, &dense, &mut out);
             t = t_new;
-            y = y_proj;
-            if projected {
-                stats.projections += 1;
-                stats.rhs_evaluations += 1;
-                k1 = sys.rhs(t, &y);
-            } else {
-                k1 = k7;
-            }
             h_new = h_new.min(h_max);
             if last_rejected {
                 h_new = h_new.min(h);

@@ -226,6 +226,19 @@ impl<const N: usize> Tensors<N> {
 
     /// Gauss quadrature of the unit-rod integrals and their assembly (module docs).
     fn unit(pi: f64) -> Self {
+        let (h, c4, g4) = Self::integrals(pi);
+        Self::assemble(&h, &c4, &g4)
+    }
+
+    /// The unit-rod integrals H, C, G4 (module docs) by composite Gauss quadrature.
+    #[allow(clippy::type_complexity)]
+    fn integrals(
+        pi: f64,
+    ) -> (
+        [[[f64; N]; N]; N],
+        [[[[f64; N]; N]; N]; N],
+        [[[[f64; N]; N]; N]; N],
+    ) {
         let k: Vec<f64> = (1..=N).map(|i| i as f64 * pi).collect();
         let l = 1.0;
         // H_ijm = int phi_i' phi_j' Phi_m, C_ijmn = int phi_i'' phi_j'' phi_m' phi_n',
@@ -251,6 +264,15 @@ impl<const N: usize> Tensors<N> {
                 }
             }
         }
+        (h, c4, g4)
+    }
+
+    /// The tensors of [`SecondOrder`] from the unit-rod integrals.
+    fn assemble(
+        h: &[[[f64; N]; N]; N],
+        c4: &[[[[f64; N]; N]; N]; N],
+        g4: &[[[[f64; N]; N]; N]; N],
+    ) -> Self {
         let ra = 1.0;
         // full tensors: f_i -= th2'' A^i_jm q_j q_m + th2' B^i_jm q_j q'_m
         //   + E^ij_mn q_j q_m q_n + Q^ij_mn q_j q'_m q'_n
@@ -437,6 +459,26 @@ impl<const N: usize> SecondOrder<N> {
                 dm[i][n] = f.t * (self.sv[i] * gq[n] + gq[i] * self.sv[n]) + f.gg * gq[i] * gq[n];
             }
         }
+        self.polynomial(f, q, qd, &mut force, &mut dm);
+        for i in 0..N {
+            for n in 0..i {
+                dm[i][n] = dm[n][i];
+            }
+        }
+        (force, dm)
+    }
+
+    /// The polynomial parts of [`SecondOrder::terms`] (the tensors A, B, E, Q and the
+    /// q-quadratic part of dM, upper triangle), added to `force` and `dm`.
+    #[inline(always)]
+    fn polynomial(
+        &self,
+        f: &Frame,
+        q: &[f64; N],
+        qd: &[f64; N],
+        force: &mut [f64; N],
+        dm: &mut [[f64; N]; N],
+    ) {
         let mut vv = [[0.0; N]; N];
         for m in 0..N {
             for n in 0..N {
@@ -504,12 +546,6 @@ impl<const N: usize> SecondOrder<N> {
                 force[i] += q[j] * col[i];
             }
         }
-        for i in 0..N {
-            for n in 0..i {
-                dm[i][n] = dm[n][i];
-            }
-        }
-        (force, dm)
     }
 
     /// Elastic accelerations of the nonlinear model from those of the stiffened linear
