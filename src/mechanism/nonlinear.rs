@@ -208,20 +208,35 @@ const CACHED_MODES: usize = 8;
 // The index loops follow the tensor notation of the module docs.
 #[allow(clippy::needless_range_loop)]
 impl<const N: usize> Tensors<N> {
-    /// The unit-rod tensors for the value `pi` of pi, cached for pi = PI.
-    fn cached(pi: f64) -> Self {
+    /// The unit-rod tensors for the value `pi` of pi (cached for pi = PI) scaled to a
+    /// rod: A, B by rho A = `ra`, E by EI / l2^5 = `es`, Q and dM by rho A / l2 = `gs`.
+    fn scaled(pi: f64, ra: f64, es: f64, gs: f64) -> Self {
         use std::any::Any;
         use std::sync::OnceLock;
         type Slot = OnceLock<Box<dyn Any + Send + Sync>>;
         static CACHE: [Slot; CACHED_MODES + 1] = [const { OnceLock::new() }; CACHED_MODES + 1];
-        if pi.to_bits() != std::f64::consts::PI.to_bits() || N > CACHED_MODES {
-            return Self::unit(pi);
-        }
-        CACHE[N]
-            .get_or_init(|| Box::new(Self::unit(pi)))
-            .downcast_ref::<Self>()
-            .expect("one tensor type per mode count")
-            .clone()
+        let mut t = if pi.to_bits() != std::f64::consts::PI.to_bits() || N > CACHED_MODES {
+            Self::unit(pi)
+        } else {
+            CACHE[N]
+                .get_or_init(|| Box::new(Self::unit(pi)))
+                .downcast_ref::<Self>()
+                .expect("one tensor type per mode count")
+                .clone()
+        };
+        let scale = |x: &mut [f64], s: f64| x.iter_mut().for_each(|v| *v *= s);
+        scale(t.a.as_flattened_mut().as_flattened_mut(), ra);
+        scale(t.bt.as_flattened_mut().as_flattened_mut(), ra);
+        let quartic = |x: &mut [[[[f64; N]; N]; N]; N], s: f64| {
+            scale(
+                x.as_flattened_mut().as_flattened_mut().as_flattened_mut(),
+                s,
+            )
+        };
+        quartic(&mut t.e, es);
+        quartic(&mut t.q4, gs);
+        quartic(&mut t.r4, gs);
+        t
     }
 
     /// Gauss quadrature of the unit-rod integrals and their assembly (module docs).
@@ -367,9 +382,9 @@ impl<const N: usize> SecondOrder<N> {
         assert_eq!(mech.shape.lateral, N, "mode count");
         assert!(!mech.shape.axial, "the nonlinear model has no axial field");
         let l = mech.l2;
-        let unit = Tensors::<N>::cached(mech.pi);
         // scaling of the unit-rod integrals (module docs of `Tensors`)
         let (ra, e_scale, g_scale) = (mech.rho_a, mech.ei / l.powi(5), mech.rho_a / l);
+        let t = Tensors::<N>::scaled(mech.pi, ra, e_scale, g_scale);
         let g0 = chord_diagonal(mech);
         Self {
             inv_l2: 1.0 / l,
@@ -379,15 +394,11 @@ impl<const N: usize> SecondOrder<N> {
             g0: std::array::from_fn(|i| g0[i]),
             b: std::array::from_fn(|i| mech.shape.b[i]),
             sv: std::array::from_fn(|i| mech.shape.sv[i]),
-            a: unit.a.map(|x| x.map(|y| y.map(|z| ra * z))),
-            bt: unit.bt.map(|x| x.map(|y| y.map(|z| ra * z))),
-            e: unit.e.map(|x| x.map(|y| y.map(|z| z.map(|w| e_scale * w)))),
-            q4: unit
-                .q4
-                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
-            r4: unit
-                .r4
-                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
+            a: t.a,
+            bt: t.bt,
+            e: t.e,
+            q4: t.q4,
+            r4: t.r4,
         }
     }
 

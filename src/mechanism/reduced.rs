@@ -221,16 +221,11 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         stride: usize,
     ) -> SVector<f64, N> {
         let stride = stride.max(1);
-        let n = (count / stride + 1) as f64;
-        (0..=count)
-            .step_by(stride)
-            .fold(SVector::<f64, N>::zeros(), |m, k| {
-                m + self
-                    .coefficients(&self.rigid(k as f64 * dt))
-                    .stiffness
-                    .diagonal()
-            })
-            / n
+        let points = count / stride + 1;
+        let mut grid = self.grid(dt * stride as f64);
+        (0..points).fold(SVector::<f64, N>::zeros(), |m, _| {
+            m + self.coefficients(&grid.next_state()).stiffness.diagonal()
+        }) / points as f64
     }
 
     /// Whether the equations are linear in q and undamped (what plain Numerov needs).

@@ -315,7 +315,9 @@ fn integrate_numerov<const N: usize, const S: usize>(
     })
 }
 
-/// RK4 steps per grid interval for the start values of the perturbed Numerov scheme.
+/// RK4 steps per grid interval for the start values of the perturbed Numerov scheme (1
+/// step: max error 7.1e-9 m with 3 and 4 modes instead of 1.8e-9 m, for 1.3 % fewer
+/// instructions; measured, scripts/perf/README.md).
 const START_SUBSTEPS: usize = 2;
 
 /// Elastic coordinates on the grid t_k = k h, k = 0..=count, by Numerov from rest
