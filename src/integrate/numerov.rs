@@ -214,7 +214,7 @@ pub fn integrate_perturbed<const N: usize>(
     let outer = b * h2;
     let centre = b.map(|bi| (1.0 - 2.0 * bi) * h2);
     let w = 1.0 / (12.0 * h);
-    for k in START..=count {
+    for k in START..count + 1 {
         let next = sys.coefficients(k);
         let [q3, q2, q1, q0] = qs;
         let g_pred = (gs[3] + gs[1]) * 4.0 - gs[2] * 6.0 - gs[0];
