@@ -358,7 +358,8 @@ unsafe fn perturbed_grid_avx2<const N: usize, const S: usize>(
 }
 
 /// Grid points whose stiffness the fitted Numerov weights are averaged over: every
-/// `MEAN_STRIDE`-th (the full grid gives the same errors to 1e-11 m, scripts/perf/README.md).
+/// `MEAN_STRIDE`-th (against the full grid the max error moves by at most 6e-11 m,
+/// measured with 2, 3 and 4 modes, scripts/perf/README.md).
 const MEAN_STRIDE: usize = 16;
 
 /// The nonlinear model on the grid: fitted IMEX Numerov (`numerov::integrate_perturbed`)
