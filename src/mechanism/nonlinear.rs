@@ -208,24 +208,52 @@ const CACHED_MODES: usize = 8;
 // The index loops follow the tensor notation of the module docs.
 #[allow(clippy::needless_range_loop)]
 impl<const N: usize> Tensors<N> {
-    /// The unit-rod tensors for the value `pi` of pi, cached for pi = PI.
-    fn cached(pi: f64) -> Self {
+    /// The unit-rod tensors for the value `pi` of pi (cached for pi = PI) scaled to a
+    /// rod: A, B by rho A = `ra`, E by EI / l2^5 = `es`, Q and dM by rho A / l2 = `gs`.
+    fn scaled(pi: f64, ra: f64, es: f64, gs: f64) -> Self {
         use std::any::Any;
         use std::sync::OnceLock;
         type Slot = OnceLock<Box<dyn Any + Send + Sync>>;
         static CACHE: [Slot; CACHED_MODES + 1] = [const { OnceLock::new() }; CACHED_MODES + 1];
-        if pi.to_bits() != std::f64::consts::PI.to_bits() || N > CACHED_MODES {
-            return Self::unit(pi);
-        }
-        CACHE[N]
-            .get_or_init(|| Box::new(Self::unit(pi)))
-            .downcast_ref::<Self>()
-            .expect("one tensor type per mode count")
-            .clone()
+        let mut t = if pi.to_bits() != std::f64::consts::PI.to_bits() || N > CACHED_MODES {
+            Self::unit(pi)
+        } else {
+            CACHE[N]
+                .get_or_init(|| Box::new(Self::unit(pi)))
+                .downcast_ref::<Self>()
+                .expect("one tensor type per mode count")
+                .clone()
+        };
+        let scale = |x: &mut [f64], s: f64| x.iter_mut().for_each(|v| *v *= s);
+        scale(t.a.as_flattened_mut().as_flattened_mut(), ra);
+        scale(t.bt.as_flattened_mut().as_flattened_mut(), ra);
+        let quartic = |x: &mut [[[[f64; N]; N]; N]; N], s: f64| {
+            scale(
+                x.as_flattened_mut().as_flattened_mut().as_flattened_mut(),
+                s,
+            )
+        };
+        quartic(&mut t.e, es);
+        quartic(&mut t.q4, gs);
+        quartic(&mut t.r4, gs);
+        t
     }
 
     /// Gauss quadrature of the unit-rod integrals and their assembly (module docs).
     fn unit(pi: f64) -> Self {
+        let (h, c4, g4) = Self::integrals(pi);
+        Self::assemble(&h, &c4, &g4)
+    }
+
+    /// The unit-rod integrals H, C, G4 (module docs) by composite Gauss quadrature.
+    #[allow(clippy::type_complexity)]
+    fn integrals(
+        pi: f64,
+    ) -> (
+        [[[f64; N]; N]; N],
+        [[[[f64; N]; N]; N]; N],
+        [[[[f64; N]; N]; N]; N],
+    ) {
         let k: Vec<f64> = (1..=N).map(|i| i as f64 * pi).collect();
         let l = 1.0;
         // H_ijm = int phi_i' phi_j' Phi_m, C_ijmn = int phi_i'' phi_j'' phi_m' phi_n',
@@ -251,6 +279,15 @@ impl<const N: usize> Tensors<N> {
                 }
             }
         }
+        (h, c4, g4)
+    }
+
+    /// The tensors of [`SecondOrder`] from the unit-rod integrals.
+    fn assemble(
+        h: &[[[f64; N]; N]; N],
+        c4: &[[[[f64; N]; N]; N]; N],
+        g4: &[[[[f64; N]; N]; N]; N],
+    ) -> Self {
         let ra = 1.0;
         // full tensors: f_i -= th2'' A^i_jm q_j q_m + th2' B^i_jm q_j q'_m
         //   + E^ij_mn q_j q_m q_n + Q^ij_mn q_j q'_m q'_n
@@ -318,7 +355,8 @@ impl<const N: usize> Tensors<N> {
 /// mode counts in use the loops unroll and the column updates vectorise.
 #[derive(Debug, Clone)]
 pub struct SecondOrder<const N: usize> {
-    l2: f64,
+    /// 1 / l2.
+    inv_l2: f64,
     j2: f64,
     m3: f64,
     /// Diagonal of the (diagonal) lateral mass matrix Me.
@@ -344,27 +382,23 @@ impl<const N: usize> SecondOrder<N> {
         assert_eq!(mech.shape.lateral, N, "mode count");
         assert!(!mech.shape.axial, "the nonlinear model has no axial field");
         let l = mech.l2;
-        let unit = Tensors::<N>::cached(mech.pi);
         // scaling of the unit-rod integrals (module docs of `Tensors`)
         let (ra, e_scale, g_scale) = (mech.rho_a, mech.ei / l.powi(5), mech.rho_a / l);
+        let t = Tensors::<N>::scaled(mech.pi, ra, e_scale, g_scale);
         let g0 = chord_diagonal(mech);
         Self {
-            l2: l,
+            inv_l2: 1.0 / l,
             j2: mech.j2,
             m3: mech.m3,
             me: std::array::from_fn(|i| mech.shape.mass[(i, i)]),
             g0: std::array::from_fn(|i| g0[i]),
             b: std::array::from_fn(|i| mech.shape.b[i]),
             sv: std::array::from_fn(|i| mech.shape.sv[i]),
-            a: unit.a.map(|x| x.map(|y| y.map(|z| ra * z))),
-            bt: unit.bt.map(|x| x.map(|y| y.map(|z| ra * z))),
-            e: unit.e.map(|x| x.map(|y| y.map(|z| z.map(|w| e_scale * w)))),
-            q4: unit
-                .q4
-                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
-            r4: unit
-                .r4
-                .map(|x| x.map(|y| y.map(|z| z.map(|w| g_scale * w)))),
+            a: t.a,
+            bt: t.bt,
+            e: t.e,
+            q4: t.q4,
+            r4: t.r4,
         }
     }
 
@@ -377,14 +411,14 @@ impl<const N: usize> SecondOrder<N> {
         // A_1: crank-pin acceleration plus gravity along the chord
         let a1 = ax * k.cos2 + (ay + g) * k.sin2;
         // tan th2, sec th2 and their time derivatives
-        let tan = k.sin2 / k.cos2;
         let sec = 1.0 / k.cos2;
+        let tan = k.sin2 * sec;
         let sec2 = sec * sec;
         let dtan = k.dth2 * sec2;
         let ddtan = (k.ddth2 + 2.0 * k.dth2 * k.dth2 * tan) * sec2;
         let dsec = sec * tan * k.dth2;
         let ddsec = dsec * tan * k.dth2 + sec * (dtan * k.dth2 + tan * k.ddth2);
-        let inv_l = 1.0 / self.l2;
+        let inv_l = self.inv_l2;
         let t = tan * inv_l;
         // d_th = t c; d_x = -sec c
         let (th_c, th_cd) = (ddtan * inv_l, 2.0 * dtan * inv_l);
@@ -436,6 +470,26 @@ impl<const N: usize> SecondOrder<N> {
                 dm[i][n] = f.t * (self.sv[i] * gq[n] + gq[i] * self.sv[n]) + f.gg * gq[i] * gq[n];
             }
         }
+        self.polynomial(f, q, qd, &mut force, &mut dm);
+        for i in 0..N {
+            for n in 0..i {
+                dm[i][n] = dm[n][i];
+            }
+        }
+        (force, dm)
+    }
+
+    /// The polynomial parts of [`SecondOrder::terms`] (the tensors A, B, E, Q and the
+    /// q-quadratic part of dM, upper triangle), added to `force` and `dm`.
+    #[inline(always)]
+    fn polynomial(
+        &self,
+        f: &Frame,
+        q: &[f64; N],
+        qd: &[f64; N],
+        force: &mut [f64; N],
+        dm: &mut [[f64; N]; N],
+    ) {
         let mut vv = [[0.0; N]; N];
         for m in 0..N {
             for n in 0..N {
@@ -476,7 +530,14 @@ impl<const N: usize> SecondOrder<N> {
                         continue;
                     }
                     for i in 0..N {
-                        inner[i] -= q[n] * self.e[j][m][n][i];
+                        // E^ij_mn vanishes for odd i + j + m + n (integrals of products
+                        // of sines and cosines of integer multiples of pi s / l2 over
+                        // [0, l2]): skipped below 4 modes, a compile-time condition once
+                        // unrolled (from 4 modes on the whole columns vectorise, which
+                        // is faster: measured, scripts/perf/README.md)
+                        if N >= 4 || (i + j + m + n) % 2 == 0 {
+                            inner[i] -= q[n] * self.e[j][m][n][i];
+                        }
                     }
                 }
                 for i in 0..N {
@@ -496,12 +557,6 @@ impl<const N: usize> SecondOrder<N> {
                 force[i] += q[j] * col[i];
             }
         }
-        for i in 0..N {
-            for n in 0..i {
-                dm[i][n] = dm[n][i];
-            }
-        }
-        (force, dm)
     }
 
     /// Elastic accelerations of the nonlinear model from those of the stiffened linear
@@ -523,6 +578,8 @@ impl<const N: usize> SecondOrder<N> {
         }
         // LDL^T in place: m[i][j] (j < i) holds L, m[i][i] holds D. The triangular loops
         // run over 0..N with guards, so that they unroll completely for a constant N.
+        // one division per pivot: inv[j] = 1 / D_j
+        let mut inv = [0.0; N];
         for j in 0..N {
             for k in 0..N {
                 if k < j {
@@ -530,6 +587,7 @@ impl<const N: usize> SecondOrder<N> {
                     m[j][j] -= ljk * ljk * m[k][k];
                 }
             }
+            inv[j] = 1.0 / m[j][j];
             for i in 0..N {
                 if i > j {
                     let mut v = m[i][j];
@@ -538,7 +596,7 @@ impl<const N: usize> SecondOrder<N> {
                             v -= m[i][k] * m[j][k] * m[k][k];
                         }
                     }
-                    m[i][j] = v / m[j][j];
+                    m[i][j] = v * inv[j];
                 }
             }
         }
@@ -550,7 +608,7 @@ impl<const N: usize> SecondOrder<N> {
             }
         }
         for i in (0..N).rev() {
-            x[i] /= m[i][i];
+            x[i] *= inv[i];
             for k in 0..N {
                 if k > i {
                     x[i] -= m[k][i] * x[k];
