@@ -90,7 +90,7 @@ fn report_markdown_snapshot_and_integrator_line() {
         .find(|l| l.starts_with("| Simulation |"))
         .expect("rig table has a Simulation row");
     assert!(
-        sim.contains("integrator numerov (") && sim.contains("steps per sample"),
+        sim.contains("integrator numerov (") && sim.contains("step per sample"),
         "{sim}"
     );
     assert!(!sim.contains("rtol"), "Numerov ignores tolerances: {sim}");

@@ -187,6 +187,15 @@ fn ser<T: Serialize>(v: &T) -> String {
 /// The integrator and what controls its accuracy: substeps and step for the fixed-step
 /// integrators, tolerances for the adaptive one (issue 8: the tolerances were shown for
 /// Numerov, which ignores them).
+/// "no", or the stiffening model: "yes (nonlinear)".
+fn stiffening_words(r: &crate::rig::Rod) -> String {
+    if r.geometric_stiffening {
+        format!("yes ({})", ser(&r.stiffening))
+    } else {
+        "no".into()
+    }
+}
+
 fn integrator_words(rig: &Rig) -> String {
     let sim = &rig.simulation;
     let kind = ser(&sim.integrator);
@@ -194,8 +203,9 @@ fn integrator_words(rig: &Rig) -> String {
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
             let intervals = sim.samples.saturating_sub(1).max(1) as f64;
             let h = sim.t_end / intervals / sim.substeps.max(1) as f64;
+            let per = if sim.substeps == 1 { "step" } else { "steps" };
             format!(
-                "{kind} ({} steps per sample, step {} s)",
+                "{kind} ({} {per} per sample, step {} s)",
                 sim.substeps,
                 seconds(h)
             )
@@ -250,7 +260,7 @@ fn rig_rows(rig: &Rig, reference_mm: [f64; 2]) -> Vec<[String; 2]> {
                 "{} lateral mode(s), axial coordinates: {}, geometric stiffening: {}, damping ratio {}",
                 r.lateral_modes,
                 yes_no(r.axial),
-                yes_no(r.geometric_stiffening),
+                stiffening_words(r),
                 num(r.damping_ratio)
             ),
         ),
