@@ -290,21 +290,31 @@ fn paper_rig_preset_is_within_1e_8_of_converged() {
         let mut set = vec![format!("simulation.integrator=\"{integrator}\"")];
         set.extend(substeps.map(|n| format!("simulation.substeps={n}")));
         let set: Vec<&str> = set.iter().map(String::as_str).collect();
-        let r = rig("paper-rig.toml", &set);
-        let fast = Simulator::new(&r).response().unwrap().w_mid;
-        let err = max_abs_diff(&fast, &converged.w_mid());
-        let traj = simulate(&r).unwrap();
-        let rate_err = traj
-            .samples
-            .iter()
-            .zip(&converged.samples)
-            .flat_map(|(a, b)| a.v[3..].iter().zip(&b.v[3..]).map(|(x, y)| (x - y).abs()))
-            .fold(0.0, f64::max);
-        eprintln!("{integrator}: max |w - w_converged| = {err:.2e} m, max |dq - dq_converged| = {rate_err:.2e} m/s");
-        assert!(err <= 1e-8, "{integrator}: {err:e}");
-        assert!(rate_err <= 1e-3, "{integrator}: {rate_err:e}");
-        assert_eq!(traj.w_mid(), fast, "{integrator}: run and response differ");
+        check_against_converged(&rig("paper-rig.toml", &set), &converged, integrator);
     }
+}
+
+/// A fixed-step run of `r` is within 1e-8 m (w_mid) and 1e-3 m/s (elastic rates) of
+/// `converged`, and `run()` and `response()` give the same w_mid.
+fn check_against_converged(
+    r: &flexcrank::rig::Rig,
+    converged: &flexcrank::mechanism::Trajectory,
+    label: &str,
+) -> flexcrank::mechanism::Trajectory {
+    let fast = Simulator::new(r).response().unwrap().w_mid;
+    let err = max_abs_diff(&fast, &converged.w_mid());
+    let traj = simulate(r).unwrap();
+    let rate_err = traj
+        .samples
+        .iter()
+        .zip(&converged.samples)
+        .flat_map(|(a, b)| a.v[3..].iter().zip(&b.v[3..]).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    eprintln!("{label}: max |w - w_converged| = {err:.2e} m, max |dq - dq_converged| = {rate_err:.2e} m/s");
+    assert!(err <= 1e-8, "{label}: {err:e}");
+    assert!(rate_err <= 1e-3, "{label}: {rate_err:e}");
+    assert_eq!(traj.w_mid(), fast, "{label}: run and response differ");
+    traj
 }
 
 /// The nonlinear model's fast path (`integrator = "numerov"`: fitted IMEX Numerov with
@@ -333,19 +343,8 @@ fn nonlinear_fast_path_is_within_1e_8_of_converged() {
         ]))
         .unwrap();
         let r = with(&["simulation.integrator=\"numerov\"", "simulation.substeps=1"]);
-        let fast = Simulator::new(&r).response().unwrap().w_mid;
-        let err = max_abs_diff(&fast, &converged.w_mid());
-        let traj = simulate(&r).unwrap();
-        let rate_err = traj
-            .samples
-            .iter()
-            .zip(&converged.samples)
-            .flat_map(|(a, b)| a.v[3..].iter().zip(&b.v[3..]).map(|(x, y)| (x - y).abs()))
-            .fold(0.0, f64::max);
-        eprintln!("nonlinear, {modes} modes, h = 1e-4 s: max |w - w_converged| = {err:.2e} m, max rate error {rate_err:.2e} m/s");
-        assert!(err <= 1e-8, "{modes} modes: {err:e}");
-        assert!(rate_err <= 1e-3, "{modes} modes: {rate_err:e}");
-        assert_eq!(traj.w_mid(), fast, "{modes} modes: run and response differ");
+        let label = format!("nonlinear, {modes} modes, h = 1e-4 s");
+        let traj = check_against_converged(&r, &converged, &label);
         assert!(traj.max_position_residual < 1e-12);
     }
 }

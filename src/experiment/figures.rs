@@ -307,6 +307,15 @@ fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) -> LineChart 
     }
 }
 
+/// A log-y robustness chart ([`TALL_CHART_SIZE`]) over the sorted seeds.
+fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
+    LineChart {
+        width: TALL_CHART_SIZE.0,
+        height: TALL_CHART_SIZE.1,
+        ..chart(title.into(), x_label, y_label, true)
+    }
+}
+
 const TIME_LABEL: &str = "Time t (s)";
 const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
 const ERROR_LABEL: &str = "Error, eq. 7 (m)";
@@ -929,14 +938,11 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
 }
 
 fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
-    let mut c = chart(
-        "Robustness: distance of the final design from the reference".into(),
+    let mut c = tall_chart(
+        "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
         "Largest length deviation (mm)",
-        true,
     );
-    c.width = TALL_CHART_SIZE.0;
-    c.height = TALL_CHART_SIZE.1;
     let mut words = Vec::new();
     let mut references: Vec<[f64; 2]> = Vec::new();
     let paper = paper_family(rep, None);
@@ -969,7 +975,7 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
     ));
     let reference = references
         .iter()
-        .map(|r| format!("({}, {}) mm", mm(r[0]), mm(r[1])))
+        .map(|r| format!("{} mm", super::format::mm_pair(*r)))
         .collect::<Vec<_>>()
         .join(" or ");
     Some(FigureSpec {
@@ -983,14 +989,11 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
 }
 
 fn fig17(rep: &Reproduction) -> Option<FigureSpec> {
-    let mut c = chart(
-        "Robustness: final error over the seeds".into(),
+    let mut c = tall_chart(
+        "Robustness: final error over the seeds",
         "Seeds, sorted by final error (%)",
         "Final error, eq. 7 (m)",
-        true,
     );
-    c.width = TALL_CHART_SIZE.0;
-    c.height = TALL_CHART_SIZE.1;
     let mut n_seeds = 0;
     let paper = paper_family(rep, None);
     for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
