@@ -3,31 +3,15 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+use common::flexcrank as run;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn run(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 fn check_rejected(args: &[&str], out: &std::path::Path, expect: &str) {
-    let (code, err) = run(args);
-    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {err}"
-    );
-    assert!(err.contains(expect), "{args:?}: {err:?} lacks {expect:?}");
+    common::assert_rejected(args, &[expect]);
     assert!(!out.exists(), "{args:?}: output written");
 }
 

@@ -3,13 +3,12 @@
 //! written; the summary at a small budget as a golden snapshot.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use flexcrank::experiment::compare::{self, Comparison, Plan};
 use flexcrank::experiment::LoadedExperiment;
 
 mod common;
-use common::sig;
+use common::{flexcrank as cli, sig};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -85,29 +84,8 @@ fn every_run_spends_its_budget_exactly() {
     }
 }
 
-fn cli(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 fn rejected(args: &[&str], out: &Path, expect: &[&str]) {
-    let (code, err) = cli(args);
-    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {err}"
-    );
-    for e in expect {
-        assert!(err.contains(e), "{args:?}: {err:?} lacks {e:?}");
-    }
+    common::assert_rejected(args, expect);
     assert!(!out.exists(), "{args:?}: output written");
 }
 

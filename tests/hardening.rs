@@ -4,20 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::flexcrank as run;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_flexcrank"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 const RIG: &str = "experiments/rigs/paper-rig.toml";
@@ -26,16 +17,7 @@ const EXP: &str = "experiments/paper/enlarged-10x50.toml";
 
 /// Exit 2, one line containing every `expect`, nothing in `dir`.
 fn rejected(args: &[&str], dir: &Path, expect: &[&str]) {
-    let (code, err) = run(args);
-    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {err}"
-    );
-    for e in expect {
-        assert!(err.contains(e), "{args:?}: {err:?} lacks {e:?}");
-    }
+    common::assert_rejected(args, expect);
     let left: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .flatten()

@@ -33,18 +33,7 @@ seed = 1
     )
 }
 
-const LENGTHS: &str = r#"
-[[design]]
-key = "crank.length"
-bounds = [0.045, 0.055]
-reference = 0.050
-display_unit = "mm"
-display_scale = 1000.0
-[[design]]
-key = "rod.length"
-bounds = [0.345, 0.355]
-reference = 0.350
-"#;
+use common::LENGTHS_DESIGN as LENGTHS;
 
 fn write_experiment(dir: &Path, extra: &str) -> LoadedExperiment {
     let path = dir.join("exp.toml");

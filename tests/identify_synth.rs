@@ -59,18 +59,7 @@ fn ga_paper_on_the_identification_path_matches_the_paper_path_bit_for_bit() {
     );
 }
 
-const LENGTHS: &str = r#"
-[[design]]
-key = "crank.length"
-bounds = [0.045, 0.055]
-reference = 0.050
-display_unit = "mm"
-display_scale = 1000.0
-[[design]]
-key = "rod.length"
-bounds = [0.345, 0.355]
-reference = 0.350
-"#;
+use common::LENGTHS_DESIGN as LENGTHS;
 
 fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
     let text = format!(
@@ -226,20 +215,14 @@ fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
     for (i, (body, expect)) in cases.iter().enumerate() {
         let exp = write(dir.path(), &format!("bad{i}"), body);
         let out = dir.path().join(format!("out{i}"));
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
-            .args([
-                "synth",
-                exp.to_str().unwrap(),
-                "--out-dir",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "case {i}: {err}");
-        assert!(err.contains(expect), "case {i}: {err:?} lacks {expect:?}");
-        assert!(!out.exists());
+        let args = [
+            "synth",
+            exp.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+        ];
+        common::assert_rejected(&args, &[expect]);
+        assert!(!out.exists(), "case {i}: output written");
     }
 }
 

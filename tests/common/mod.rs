@@ -77,3 +77,45 @@ macro_rules! golden {
         })
     };
 }
+
+/// Run the flexcrank binary from the repository root: (exit code, standard error).
+pub fn flexcrank(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// `flexcrank args` exits 2 with one line on standard error that contains every
+/// `expect` (the bad-input contract); the caller checks that nothing was written.
+pub fn assert_rejected(args: &[&str], expect: &[&str]) {
+    let (code, err) = flexcrank(args);
+    assert_eq!(code, 2, "{args:?}: exit {code}, stderr {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    for e in expect {
+        assert!(err.contains(e), "{args:?}: {err:?} lacks {e:?}");
+    }
+}
+
+/// The paper's (l1, l2) as `[[design]]` tables (issue 12), Table I's reduced interval.
+pub const LENGTHS_DESIGN: &str = r#"
+[[design]]
+key = "crank.length"
+bounds = [0.045, 0.055]
+reference = 0.050
+display_unit = "mm"
+display_scale = 1000.0
+[[design]]
+key = "rod.length"
+bounds = [0.345, 0.355]
+reference = 0.350
+"#;
