@@ -113,11 +113,20 @@ pub fn synth(
     out_dir: Option<&Path>,
     progress: bool,
 ) -> Result<SynthOutcome, CommandError> {
+    let exp = load_for_synth(experiment, set, out_dir)?;
+    synth_paper(&exp, seed, out_dir, progress)
+}
+
+/// The output folder checked, then the experiment loaded with its overrides.
+fn load_for_synth(
+    experiment: &Path,
+    set: &[String],
+    out_dir: Option<&Path>,
+) -> Result<LoadedExperiment, CommandError> {
     if let Some(dir) = out_dir {
         io::check_output_dir(dir).map_err(input)?;
     }
-    let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
-    synth_paper(&exp, seed, out_dir, progress)
+    LoadedExperiment::load(experiment, set).map_err(input)
 }
 
 /// `flexcrank synth` as the binary runs it: the identification path for an experiment
@@ -130,10 +139,7 @@ pub fn synth_command(
     out_dir: Option<&Path>,
     progress: bool,
 ) -> Result<String, CommandError> {
-    if let Some(dir) = out_dir {
-        io::check_output_dir(dir).map_err(input)?;
-    }
-    let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
+    let exp = load_for_synth(experiment, set, out_dir)?;
     if crate::identify::synth::applies(&exp.experiment) {
         let (run, dir, wall_s) = synth_identify(&exp, seed, out_dir, progress)?;
         return Ok(format!(
