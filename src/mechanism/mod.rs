@@ -22,7 +22,7 @@ pub mod reduced;
 pub mod shape;
 pub mod simulate;
 
-pub use simulate::{simulate, Response, Sample, SimError, Simulator, Trajectory};
+pub use simulate::{responses, simulate, Response, Sample, SimError, Simulator, Trajectory, BATCH};
 
 use crate::rig::{DriveMode, Rig, Stiffening};
 use axial_force::AxialLoad;

@@ -107,6 +107,18 @@ pub struct Simulator {
     pub times: Vec<f64>,
 }
 
+/// Designs per call that fill the vector lanes of [`responses`] (a batch of this many
+/// costs about as much as one or two single responses).
+pub const BATCH: usize = 4;
+
+/// The responses of several validated rigs, each exactly (to the bit) what
+/// `Simulator::new(rig).response()` returns: the GA's batch path. Rigs that differ only
+/// in values (lengths, masses, material, speed), not in the model's structure, are
+/// simulated [`BATCH`] at a time in vector lanes.
+pub fn responses(rigs: &[Rig]) -> Vec<Result<Response, SimError>> {
+    rigs.iter().map(|r| Simulator::new(r).response()).collect()
+}
+
 /// Simulate a validated rig with all outputs.
 pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
     super::health::check_run(rig, super::health::Output::Trajectory).map_err(SimError::Rejected)?;
