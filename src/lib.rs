@@ -19,6 +19,7 @@ pub mod ga;
 pub mod identify;
 pub mod integrate;
 pub mod io;
+pub mod lanes;
 pub mod linalg;
 pub mod mechanism;
 pub mod problem;

@@ -12,6 +12,7 @@ pub mod dopri5;
 pub mod numerov;
 pub mod rk4;
 
+use crate::lanes::Real;
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -42,6 +43,41 @@ impl<const N: usize> LinearCoefficients<N> {
     #[inline]
     pub fn accel(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
         self.force - self.stiffness * q
+    }
+}
+
+/// [`LinearCoefficients`] on plain arrays and generic over the number type, so that one
+/// code runs one system (`f64`) or several in lanes (`crate::lanes`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linear<const N: usize, R = f64> {
+    pub force: [R; N],
+    /// Row-major: `stiffness[i][j]`.
+    pub stiffness: [[R; N]; N],
+}
+
+impl<const N: usize, R: Real> Linear<N, R> {
+    /// Acceleration force - stiffness q, each row summed over j = 0, 1, ... (the order
+    /// of nalgebra's matrix-vector product: the same bits as [`LinearCoefficients::accel`]).
+    #[inline(always)]
+    pub fn accel(&self, q: &[R; N]) -> [R; N] {
+        std::array::from_fn(|i| {
+            let row = &self.stiffness[i];
+            let mut sq = row[0] * q[0];
+            for j in 1..N {
+                sq += row[j] * q[j];
+            }
+            self.force[i] - sq
+        })
+    }
+}
+
+impl<const N: usize> From<Linear<N>> for LinearCoefficients<N> {
+    #[inline(always)]
+    fn from(c: Linear<N>) -> Self {
+        LinearCoefficients {
+            force: SVector::from(c.force),
+            stiffness: nalgebra::SMatrix::from_fn(|i, j| c.stiffness[i][j]),
+        }
     }
 }
 

@@ -28,7 +28,8 @@
 //! The scheme is an implicit-explicit (IMEX) Stormer-Cowell method in the sense of
 //! Hairer, Norsett & Wanner, sec. III.10, with an explicit part of Adams-Bashforth type.
 
-use super::LinearCoefficients as Linear2;
+use super::{Linear, LinearCoefficients as Linear2};
+use crate::lanes::Real;
 use nalgebra::{SMatrix, SVector};
 
 /// One RK4 step of q'' = f - S q (first-order form) over [t, t + h] given coefficients
@@ -112,31 +113,23 @@ pub fn fitted_weight(w2: f64, h: f64) -> f64 {
 
 /// Solve (I + diag(c) S) x = r by Gaussian elimination without pivoting: the step
 /// matrix is the identity plus h^2 b S, whose entries are below 1 in magnitude for the
-/// steps in use (h^2 b w_max^2 ~ 0.2), so it is diagonally dominant. `None` on a zero
-/// or non-finite pivot.
+/// steps in use (h^2 b w_max^2 ~ 0.2), so it is diagonally dominant. A zero or
+/// non-finite pivot gives a non-finite x (the caller checks the grid values).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // the elimination's index notation
-fn solve_step<const N: usize>(
-    c: &SVector<f64, N>,
-    s: &SMatrix<f64, N, N>,
-    r: SVector<f64, N>,
-) -> Option<SVector<f64, N>> {
-    let mut m = [[0.0; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            m[i][j] = c[i] * s[(i, j)] + if i == j { 1.0 } else { 0.0 };
-        }
-    }
-    let mut x: [f64; N] = r.into();
+fn solve_step<const N: usize, R: Real>(c: &[R; N], s: &[[R; N]; N], r: [R; N]) -> [R; N] {
+    // the identity added to every entry (+ 0.0 off the diagonal, as written: the same
+    // signed zeros as the scalar code had)
+    let m: [[R; N]; N] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| c[i] * s[i][j] + if i == j { 1.0 } else { 0.0 })
+    });
+    let mut m = m;
+    let mut x = r;
     // triangular loops over 0..N with guards, so that they unroll completely for a
     // constant N; one division per pivot
-    let mut inv = [0.0; N];
+    let mut inv = [R::splat(0.0); N];
     for j in 0..N {
-        let pivot = m[j][j];
-        if pivot == 0.0 || !pivot.is_finite() {
-            return None;
-        }
-        inv[j] = 1.0 / pivot;
+        inv[j] = R::splat(1.0) / m[j][j];
         for i in 0..N {
             if i <= j {
                 continue;
@@ -144,10 +137,12 @@ fn solve_step<const N: usize>(
             let f = m[i][j] * inv[j];
             for k in 0..N {
                 if k > j {
-                    m[i][k] -= f * m[j][k];
+                    let mjk = m[j][k];
+                    m[i][k] -= f * mjk;
                 }
             }
-            x[i] -= f * x[j];
+            let xj = x[j];
+            x[i] -= f * xj;
         }
     }
     for i in (0..N).rev() {
@@ -159,80 +154,82 @@ fn solve_step<const N: usize>(
         }
         x[i] = v * inv[i];
     }
-    Some(SVector::from(x))
+    x
 }
 
 /// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
 pub const START: usize = 4;
 
+/// Start values of [`integrate_perturbed`]: (q_k, q'_k), k = 0..START.
+pub type Start<const N: usize, R> = [([R; N], [R; N]); START];
+
 /// The system of [`integrate_perturbed`]: its linear coefficients on the grid, generated
 /// in order (so that nothing need be tabulated), and the perturbation g at the grid point
 /// of the last coefficients, given q, q' and the linear acceleration a_lin = f_k - S_k q
 /// (a trait rather than closures, so that an implementation marked `#[inline(always)]` is
-/// compiled with its caller's target features).
-pub trait Perturbed<const N: usize> {
+/// compiled with its caller's target features). Generic over the number type, so that
+/// one implementation runs one system or several in lanes (`crate::lanes`).
+pub trait Perturbed<const N: usize, R: Real> {
     /// Coefficients at grid point k; called for k = 0, 1, 2, ... in order, once each.
-    fn coefficients(&mut self, k: usize) -> Linear2<N>;
+    fn coefficients(&mut self, k: usize) -> Linear<N, R>;
     /// g(t_k, q, q') at the grid point k of the last [`Perturbed::coefficients`] call.
-    fn perturbation(
-        &self,
-        q: &SVector<f64, N>,
-        v: &SVector<f64, N>,
-        lin: &SVector<f64, N>,
-    ) -> SVector<f64, N>;
+    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N];
 }
 
 /// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid t_k = k h,
 /// k = 0..=count, of the system `sys` ([`Perturbed`]) with the fitted weights `b`
 /// ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start`
 /// (q_k, q'_k, k = 0..START, e.g. by a fine RK4 run), calling `out(k, q_k)` at every grid
-/// point (the start ones included). Returns false if a step matrix I + h^2 b S is
-/// singular.
+/// point (the start ones included). A singular step matrix I + h^2 b S makes the
+/// values from there on non-finite.
 #[inline(always)]
-pub fn integrate_perturbed<const N: usize>(
+pub fn integrate_perturbed<const N: usize, R: Real>(
     count: usize,
     h: f64,
-    b: &SVector<f64, N>,
-    start: &[(SVector<f64, N>, SVector<f64, N>); START],
-    sys: &mut impl Perturbed<N>,
-    mut out: impl FnMut(usize, &SVector<f64, N>),
-) -> bool {
+    b: &[R; N],
+    start: &Start<N, R>,
+    sys: &mut impl Perturbed<N, R>,
+    mut out: impl FnMut(usize, &[R; N]),
+) {
     let n_start = START.min(count + 1);
+    let zero = [R::splat(0.0); N];
     // history (oldest first): q_{n-3}..q_n, g_{n-3}..g_n, a_{n-1}, a_n (full accelerations)
-    let mut qs = [SVector::<f64, N>::zeros(); START];
-    let mut gs = [SVector::<f64, N>::zeros(); START];
-    let mut acc = [SVector::<f64, N>::zeros(); 2];
+    let mut qs = [zero; START];
+    let mut gs = [zero; START];
+    let mut acc = [zero; 2];
+    let add = |a: &[R; N], b: &[R; N]| -> [R; N] { std::array::from_fn(|i| a[i] + b[i]) };
     for (k, (q, v)) in start.iter().enumerate().take(n_start) {
         out(k, q);
         let lin = sys.coefficients(k).accel(q);
         let gk = sys.perturbation(q, v, &lin);
         qs = [qs[1], qs[2], qs[3], *q];
         gs = [gs[1], gs[2], gs[3], gk];
-        acc = [acc[1], lin + gk];
+        acc = [acc[1], add(&lin, &gk)];
     }
     let h2 = h * h;
-    let outer = b * h2;
-    let centre = b.map(|bi| (1.0 - 2.0 * bi) * h2);
+    let outer: [R; N] = b.map(|bi| bi * h2);
+    let centre: [R; N] = b.map(|bi| (R::splat(1.0) - bi * 2.0) * h2);
     let w = 1.0 / (12.0 * h);
     for k in START..count + 1 {
         let next = sys.coefficients(k);
         let [q3, q2, q1, q0] = qs;
-        let g_pred = (gs[3] + gs[1]) * 4.0 - gs[2] * 6.0 - gs[0];
-        let rhs = q0 * 2.0 - q1
-            + (next.force + g_pred + acc[0]).component_mul(&outer)
-            + acc[1].component_mul(&centre);
-        let Some(q) = solve_step(&outer, &next.stiffness, rhs) else {
-            return false;
-        };
-        let v = (q * 25.0 - q0 * 48.0 + q1 * 36.0 - q2 * 16.0 + q3 * 3.0) * w;
+        let rhs: [R; N] = std::array::from_fn(|i| {
+            let g_pred = (gs[3][i] + gs[1][i]) * 4.0 - gs[2][i] * 6.0 - gs[0][i];
+            q0[i] * 2.0 - q1[i]
+                + (next.force[i] + g_pred + acc[0][i]) * outer[i]
+                + acc[1][i] * centre[i]
+        });
+        let q = solve_step(&outer, &next.stiffness, rhs);
+        let v: [R; N] = std::array::from_fn(|i| {
+            (q[i] * 25.0 - q0[i] * 48.0 + q1[i] * 36.0 - q2[i] * 16.0 + q3[i] * 3.0) * w
+        });
         let lin = next.accel(&q);
         let gk = sys.perturbation(&q, &v, &lin);
         qs = [q2, q1, q0, q];
         gs = [gs[1], gs[2], gs[3], gk];
-        acc = [acc[1], lin + gk];
+        acc = [acc[1], add(&lin, &gk)];
         out(k, &q);
     }
-    true
 }
 
 #[cfg(test)]

@@ -19,28 +19,42 @@
 //! fed back as a stiffness on the lateral modes.
 
 use super::kinematics::RigidState;
+use crate::lanes::{gather, Real};
 
-/// Data the axial-force polynomial needs.
+/// Data the axial-force polynomial needs (of one design, or of several in lanes).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AxialLoad {
-    pub l1: f64,
-    pub l2: f64,
+pub struct AxialLoad<R = f64> {
+    pub l1: R,
+    pub l2: R,
     /// rho A of the rod (kg/m).
-    pub rho_a: f64,
+    pub rho_a: R,
     /// Rod inertia about the crank-pin end (kg m^2).
-    pub j2: f64,
+    pub j2: R,
     /// First moment of the rod mass about the crank pin, m2 l2 / 2 (kg m).
-    pub s2: f64,
+    pub s2: R,
     /// Slider mass (kg).
-    pub m3: f64,
+    pub m3: R,
     /// Gravity along -y (m/s^2).
-    pub g: f64,
+    pub g: R,
 }
 
-impl AxialLoad {
+impl<R: Real> AxialLoad<R> {
+    /// The designs `parts` in lanes.
+    pub fn gather(parts: &[&AxialLoad]) -> Self {
+        AxialLoad {
+            l1: gather(parts, |p| p.l1),
+            l2: gather(parts, |p| p.l2),
+            rho_a: gather(parts, |p| p.rho_a),
+            j2: gather(parts, |p| p.j2),
+            s2: gather(parts, |p| p.s2),
+            m3: gather(parts, |p| p.m3),
+            g: gather(parts, |p| p.g),
+        }
+    }
+
     /// Coefficients [n0, n1, n2] of N(s) = n0 + n1 s + n2 s^2 (N, N/m, N/m^2).
-    #[inline]
-    pub fn coefficients(&self, k: &RigidState) -> [f64; 3] {
+    #[inline(always)]
+    pub fn coefficients(&self, k: &RigidState<R>) -> [R; 3] {
         // crank-pin acceleration a_A = l1 (th1'' e_perp - th1'^2 e_crank)
         let w2 = k.dth1 * k.dth1;
         let ax = -self.l1 * (w2 * k.cos1 + k.ddth1 * k.sin1);
@@ -50,7 +64,7 @@ impl AxialLoad {
         let shear = (self.j2 * k.ddth2 + self.s2 * cross + self.s2 * self.g * k.cos2) / self.l2;
         let n_end = (shear * k.sin2 - self.m3 * k.ddx) / k.cos2;
         let lin = self.rho_a * (a_axial + self.g * k.sin2);
-        let quad = -0.5 * self.rho_a * k.dth2 * k.dth2;
+        let quad = self.rho_a * -0.5 * k.dth2 * k.dth2;
         // N(s) = N(l2) - int_s^l2 rho A (a_ax + g sin th2)
         let n0 = n_end - lin * self.l2 - quad * self.l2 * self.l2;
         [n0, lin, quad]

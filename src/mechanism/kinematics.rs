@@ -2,21 +2,24 @@
 //! theta1 = theta0 + omega t (paper eq. 5 with the rod's far end on the x-axis):
 //! l1 sin th1 + l2 sin th2 = 0, x = l1 cos th1 + l2 cos th2 (assembly with x > 0).
 
-/// Rigid-mechanism state at one instant.
+use crate::lanes::Real;
+
+/// Rigid-mechanism state at one instant (of one design, or of several in lanes:
+/// `crate::lanes`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigidState {
-    pub th1: f64,
-    pub dth1: f64,
-    pub ddth1: f64,
-    pub dth2: f64,
-    pub ddth2: f64,
-    pub x: f64,
-    pub dx: f64,
-    pub ddx: f64,
-    pub sin1: f64,
-    pub cos1: f64,
-    pub sin2: f64,
-    pub cos2: f64,
+pub struct RigidState<R = f64> {
+    pub th1: R,
+    pub dth1: R,
+    pub ddth1: R,
+    pub dth2: R,
+    pub ddth2: R,
+    pub x: R,
+    pub dx: R,
+    pub ddx: R,
+    pub sin1: R,
+    pub cos1: R,
+    pub sin2: R,
+    pub cos2: R,
 }
 
 impl RigidState {
@@ -28,9 +31,9 @@ impl RigidState {
 
 /// Slider-crank with crank length `l1` and rod length `l2` (l1 < l2).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SliderCrank {
-    pub l1: f64,
-    pub l2: f64,
+pub struct SliderCrank<R = f64> {
+    pub l1: R,
+    pub l2: R,
 }
 
 impl SliderCrank {
@@ -41,12 +44,20 @@ impl SliderCrank {
         self.state_from(th1, sin1, cos1, dth1, ddth1)
     }
 
-    /// As [`SliderCrank::state`], with sin and cos of the crank angle given.
+    /// Driven crank at constant speed.
     #[inline]
-    pub fn state_from(&self, th1: f64, sin1: f64, cos1: f64, dth1: f64, ddth1: f64) -> RigidState {
+    pub fn driven(&self, theta0: f64, omega: f64, t: f64) -> RigidState {
+        self.state(theta0 + omega * t, omega, 0.0)
+    }
+}
+
+impl<R: Real> SliderCrank<R> {
+    /// As [`SliderCrank::state`], with sin and cos of the crank angle given.
+    #[inline(always)]
+    pub fn state_from(&self, th1: R, sin1: R, cos1: R, dth1: R, ddth1: R) -> RigidState<R> {
         let r = self.l1 / self.l2;
         let sin2 = -r * sin1;
-        let cos2 = (1.0 - sin2 * sin2).sqrt();
+        let cos2 = (R::splat(1.0) - sin2 * sin2).sqrt();
         // d/dt (l1 sin th1 + l2 sin th2) = 0
         let dth2 = -r * cos1 * dth1 / cos2;
         // d2/dt2: l1 (c1 dd1 - s1 d1^2) + l2 (c2 dd2 - s2 d2^2) = 0
@@ -69,12 +80,6 @@ impl SliderCrank {
             sin2,
             cos2,
         }
-    }
-
-    /// Driven crank at constant speed.
-    #[inline]
-    pub fn driven(&self, theta0: f64, omega: f64, t: f64) -> RigidState {
-        self.state(theta0 + omega * t, omega, 0.0)
     }
 }
 

@@ -81,6 +81,7 @@
 
 use super::kinematics::RigidState;
 use super::Mechanism;
+use crate::lanes::{gather, gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence).
@@ -172,19 +173,19 @@ fn curvature_grid(mech: &Mechanism) -> Vec<(f64, f64)> {
 /// d_th'' = th_c c + th_cd c' + t c'', A_1 d_th = b_c c and
 /// N_end = n_c c + n_cd c' + gg c'' + n_bq b.q (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Frame {
-    pub dth2: f64,
-    pub ddth2: f64,
-    pub th_c: f64,
-    pub th_cd: f64,
+pub struct Frame<R = f64> {
+    pub dth2: R,
+    pub ddth2: R,
+    pub th_c: R,
+    pub th_cd: R,
     /// tan(th2) / l2.
-    pub t: f64,
-    pub b_c: f64,
-    pub n_c: f64,
-    pub n_cd: f64,
+    pub t: R,
+    pub b_c: R,
+    pub n_c: R,
+    pub n_cd: R,
     /// J2 t^2 + m3 / cos(th2)^2.
-    pub gg: f64,
-    pub n_bq: f64,
+    pub gg: R,
+    pub n_bq: R,
 }
 
 /// The tensors of [`SecondOrder`] for the unit rod (l2 = 1, rho A = 1, EI = 1, modes
@@ -353,30 +354,63 @@ impl<const N: usize> Tensors<N> {
 /// the monomials with non-decreasing indices only (q_j q_m with j <= m, q_j q_m q_n
 /// with j <= m <= n, q_j q'_m q'_n with m <= n), in plain nested arrays: for the small
 /// mode counts in use the loops unroll and the column updates vectorise.
+///
+/// Generic over the number type (`crate::lanes`): `SecondOrder<N>` is one design,
+/// `SecondOrder<N, F64x4>` four designs in lanes ([`SecondOrder::gather`]).
 #[derive(Debug, Clone)]
-pub struct SecondOrder<const N: usize> {
+pub struct SecondOrder<const N: usize, R = f64> {
     /// 1 / l2.
-    inv_l2: f64,
-    j2: f64,
-    m3: f64,
+    inv_l2: R,
+    j2: R,
+    m3: R,
     /// Diagonal of the (diagonal) lateral mass matrix Me.
-    me: [f64; N],
-    g0: [f64; N],
-    b: [f64; N],
-    sv: [f64; N],
+    me: [R; N],
+    g0: [R; N],
+    b: [R; N],
+    sv: [R; N],
     /// [j][m][i]: A^i_jm (j <= m, the pair counted once) and B^i_jm.
-    a: [[[f64; N]; N]; N],
-    bt: [[[f64; N]; N]; N],
+    a: [[[R; N]; N]; N],
+    bt: [[[R; N]; N]; N],
     /// [j][m][n][i]: E^ij_mn summed over the distinct orderings of (j, m, n), j <= m <= n.
-    e: [[[[f64; N]; N]; N]; N],
+    e: [[[[R; N]; N]; N]; N],
     /// [j][m][n][i]: Q^ij_mn for m <= n (the pair counted once).
-    q4: [[[[f64; N]; N]; N]; N],
+    q4: [[[[R; N]; N]; N]; N],
     /// [j][m][i][n]: coefficient of q_j q_m (j <= m) in dM_in = sum_jm Q^ij_mn q_j q_m.
-    r4: [[[[f64; N]; N]; N]; N],
+    r4: [[[[R; N]; N]; N]; N],
 }
 
-// The index loops follow the tensor notation of the module docs.
-#[allow(clippy::needless_range_loop)]
+/// `from_fn` over a nested array of lanes: `lanes3(|j, m, i| f(j, m, i))`.
+fn lanes3<R: Real, const N: usize>(f: impl Fn(usize, usize, usize) -> R) -> [[[R; N]; N]; N] {
+    std::array::from_fn(|a| std::array::from_fn(|b| std::array::from_fn(|c| f(a, b, c))))
+}
+
+/// [`lanes3`] with four indices.
+fn lanes4<R: Real, const N: usize>(
+    f: impl Fn(usize, usize, usize, usize) -> R,
+) -> [[[[R; N]; N]; N]; N] {
+    std::array::from_fn(|a| lanes3(|b, c, d| f(a, b, c, d)))
+}
+
+impl<const N: usize, R: Real> SecondOrder<N, R> {
+    /// The designs `parts` (`R::LANES` of them) in lanes.
+    pub fn gather(parts: &[&SecondOrder<N>]) -> Self {
+        Self {
+            inv_l2: gather(parts, |p| p.inv_l2),
+            j2: gather(parts, |p| p.j2),
+            m3: gather(parts, |p| p.m3),
+            me: gather_array(parts, |p| p.me),
+            g0: gather_array(parts, |p| p.g0),
+            b: gather_array(parts, |p| p.b),
+            sv: gather_array(parts, |p| p.sv),
+            a: lanes3(|j, m, i| gather(parts, |p| p.a[j][m][i])),
+            bt: lanes3(|j, m, i| gather(parts, |p| p.bt[j][m][i])),
+            e: lanes4(|j, m, n, i| gather(parts, |p| p.e[j][m][n][i])),
+            q4: lanes4(|j, m, n, i| gather(parts, |p| p.q4[j][m][n][i])),
+            r4: lanes4(|j, m, i, n| gather(parts, |p| p.r4[j][m][i][n])),
+        }
+    }
+}
+
 impl<const N: usize> SecondOrder<N> {
     pub fn new(mech: &Mechanism) -> Self {
         assert_eq!(mech.shape.lateral, N, "mode count");
@@ -402,26 +436,53 @@ impl<const N: usize> SecondOrder<N> {
         }
     }
 
+    /// Elastic accelerations of the nonlinear model from those of the stiffened linear
+    /// model ([`SecondOrder::accelerate`] on nalgebra vectors).
+    #[inline(always)]
+    pub fn acceleration(
+        &self,
+        f: &Frame,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        acc_lin: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        SVector::from(self.accelerate(f, &(*q).into(), &(*qd).into(), &(*acc_lin).into()))
+    }
+
+    /// Chord shortening c = 1/2 q^T G0 q and its rate.
+    pub fn chord_shortening(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> (f64, f64) {
+        let (mut c, mut cd) = (0.0, 0.0);
+        for i in 0..N {
+            c += 0.5 * self.g0[i] * q[i] * q[i];
+            cd += self.g0[i] * q[i] * qd[i];
+        }
+        (c, cd)
+    }
+}
+
+// The index loops follow the tensor notation of the module docs.
+#[allow(clippy::needless_range_loop)]
+impl<const N: usize, R: Real> SecondOrder<N, R> {
     /// Time-dependent scalars at the rigid state `k` (crank length `l1`, gravity `g`).
-    #[inline]
-    pub fn frame(&self, k: &RigidState, l1: f64, g: f64) -> Frame {
+    #[inline(always)]
+    pub fn frame(&self, k: &RigidState<R>, l1: R, g: R) -> Frame<R> {
         let w2 = k.dth1 * k.dth1;
         let ax = -l1 * (w2 * k.cos1 + k.ddth1 * k.sin1);
         let ay = -l1 * (w2 * k.sin1 - k.ddth1 * k.cos1);
         // A_1: crank-pin acceleration plus gravity along the chord
         let a1 = ax * k.cos2 + (ay + g) * k.sin2;
         // tan th2, sec th2 and their time derivatives
-        let sec = 1.0 / k.cos2;
+        let sec = R::splat(1.0) / k.cos2;
         let tan = k.sin2 * sec;
         let sec2 = sec * sec;
         let dtan = k.dth2 * sec2;
-        let ddtan = (k.ddth2 + 2.0 * k.dth2 * k.dth2 * tan) * sec2;
+        let ddtan = (k.ddth2 + k.dth2 * 2.0 * k.dth2 * tan) * sec2;
         let dsec = sec * tan * k.dth2;
         let ddsec = dsec * tan * k.dth2 + sec * (dtan * k.dth2 + tan * k.ddth2);
         let inv_l = self.inv_l2;
         let t = tan * inv_l;
         // d_th = t c; d_x = -sec c
-        let (th_c, th_cd) = (ddtan * inv_l, 2.0 * dtan * inv_l);
+        let (th_c, th_cd) = (ddtan * inv_l, dtan * 2.0 * inv_l);
         // N_end = t (J2 d_th'' - A_1 b.q) - m3 sec d_x''
         let j = self.j2 * t;
         Frame {
@@ -432,7 +493,7 @@ impl<const N: usize> SecondOrder<N> {
             t,
             b_c: a1 * t,
             n_c: j * th_c + self.m3 * sec * ddsec,
-            n_cd: j * th_cd + 2.0 * self.m3 * sec * dsec,
+            n_cd: j * th_cd + self.m3 * 2.0 * sec * dsec,
             gg: j * t + self.m3 * sec2,
             n_bq: -a1 * t,
         }
@@ -442,11 +503,12 @@ impl<const N: usize> SecondOrder<N> {
     /// the force f_2 without its part in q'', and the mass correction dM with
     /// f_2 = f - dM q'' (module docs).
     #[inline(always)]
-    pub fn terms(&self, f: &Frame, q: &[f64; N], qd: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
-        let gq: [f64; N] = std::array::from_fn(|i| self.g0[i] * q[i]);
-        let (mut c, mut cd, mut cdd, mut bq) = (0.0, 0.0, 0.0, 0.0);
+    pub fn terms(&self, f: &Frame<R>, q: &[R; N], qd: &[R; N]) -> ([R; N], [[R; N]; N]) {
+        let gq: [R; N] = std::array::from_fn(|i| self.g0[i] * q[i]);
+        let zero = R::splat(0.0);
+        let (mut c, mut cd, mut cdd, mut bq) = (zero, zero, zero, zero);
         for i in 0..N {
-            c += 0.5 * gq[i] * q[i];
+            c += gq[i] * 0.5 * q[i];
             cd += gq[i] * qd[i];
             // c'' = q'^T G0 q' + (G0 q) . q''; the q'' part goes into dM
             cdd += self.g0[i] * qd[i] * qd[i];
@@ -455,13 +517,13 @@ impl<const N: usize> SecondOrder<N> {
         let d_thdd = f.th_c * c + f.th_cd * cd + f.t * cdd;
         let n_end = f.n_c * c + f.n_cd * cd + f.gg * cdd + f.n_bq * bq;
         let sb = f.b_c * c;
-        let mut force: [f64; N] =
+        let mut force: [R; N] =
             std::array::from_fn(|i| self.b[i] * sb - self.sv[i] * d_thdd - gq[i] * n_end);
         // sv.q'' in the shear and (G0 q).q'' in d_th'', d_x'': symmetric rank-2 terms,
         // upper triangle (n >= i) only, mirrored below. Triangular loops run over 0..N
         // with guards (`continue`), so that they unroll completely for a constant N
         // (4 modes: -8 % instructions).
-        let mut dm = [[0.0; N]; N];
+        let mut dm = [[zero; N]; N];
         for i in 0..N {
             for n in 0..N {
                 if n < i {
@@ -484,13 +546,14 @@ impl<const N: usize> SecondOrder<N> {
     #[inline(always)]
     fn polynomial(
         &self,
-        f: &Frame,
-        q: &[f64; N],
-        qd: &[f64; N],
-        force: &mut [f64; N],
-        dm: &mut [[f64; N]; N],
+        f: &Frame<R>,
+        q: &[R; N],
+        qd: &[R; N],
+        force: &mut [R; N],
+        dm: &mut [[R; N]; N],
     ) {
-        let mut vv = [[0.0; N]; N];
+        let zero = R::splat(0.0);
+        let mut vv = [[zero; N]; N];
         for m in 0..N {
             for n in 0..N {
                 if n < m {
@@ -501,7 +564,7 @@ impl<const N: usize> SecondOrder<N> {
         }
         for j in 0..N {
             // f_i += q_j col_i, col summing the columns over the remaining indices
-            let mut col = [0.0; N];
+            let mut col = [zero; N];
             for m in 0..N {
                 let w = -f.dth2 * qd[m];
                 for i in 0..N {
@@ -521,7 +584,7 @@ impl<const N: usize> SecondOrder<N> {
                 if m < j {
                     continue;
                 }
-                let mut inner = [0.0; N];
+                let mut inner = [zero; N];
                 for i in 0..N {
                     inner[i] = -f.ddth2 * self.a[j][m][i];
                 }
@@ -564,22 +627,16 @@ impl<const N: usize> SecondOrder<N> {
     /// q'' = (Me + dM)^-1 (Me acc_lin + f), by an LDL^T factorisation (Me + dM is the
     /// positive definite elastic mass matrix of the second-order kinetic energy).
     #[inline(always)]
-    pub fn acceleration(
-        &self,
-        f: &Frame,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        acc_lin: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
-        let (force, mut m) = self.terms(f, &(*q).into(), &(*qd).into());
-        let mut x: [f64; N] = std::array::from_fn(|i| self.me[i] * acc_lin[i] + force[i]);
+    pub fn accelerate(&self, f: &Frame<R>, q: &[R; N], qd: &[R; N], acc_lin: &[R; N]) -> [R; N] {
+        let (force, mut m) = self.terms(f, q, qd);
+        let mut x: [R; N] = std::array::from_fn(|i| self.me[i] * acc_lin[i] + force[i]);
         for i in 0..N {
             m[i][i] += self.me[i];
         }
         // LDL^T in place: m[i][j] (j < i) holds L, m[i][i] holds D. The triangular loops
         // run over 0..N with guards, so that they unroll completely for a constant N.
         // one division per pivot: inv[j] = 1 / D_j
-        let mut inv = [0.0; N];
+        let mut inv = [R::splat(0.0); N];
         for j in 0..N {
             for k in 0..N {
                 if k < j {
@@ -587,7 +644,7 @@ impl<const N: usize> SecondOrder<N> {
                     m[j][j] -= ljk * ljk * m[k][k];
                 }
             }
-            inv[j] = 1.0 / m[j][j];
+            inv[j] = R::splat(1.0) / m[j][j];
             for i in 0..N {
                 if i > j {
                     let mut v = m[i][j];
@@ -615,17 +672,7 @@ impl<const N: usize> SecondOrder<N> {
                 }
             }
         }
-        SVector::from(x)
-    }
-
-    /// Chord shortening c = 1/2 q^T G0 q and its rate.
-    pub fn chord_shortening(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> (f64, f64) {
-        let (mut c, mut cd) = (0.0, 0.0);
-        for i in 0..N {
-            c += 0.5 * self.g0[i] * q[i] * q[i];
-            cd += self.g0[i] * q[i] * qd[i];
-        }
-        (c, cd)
+        x
     }
 }
 

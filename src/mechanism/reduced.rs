@@ -19,26 +19,148 @@ use super::axial_force::AxialLoad;
 use super::kinematics::{RigidState, SliderCrank};
 use super::nonlinear::{Frame, SecondOrder};
 use super::Mechanism;
-use crate::integrate::{LinearCoefficients, OdeSystem};
+use crate::integrate::{Linear, LinearCoefficients, OdeSystem};
+use crate::lanes::{gather, gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
 /// Reduced model with N lateral modes and state size S = 2 N.
 #[derive(Debug, Clone)]
 pub struct Reduced<const N: usize, const S: usize> {
-    sc: SliderCrank,
-    omega: f64,
-    theta0: f64,
-    gravity: f64,
-    /// Everything below is pre-multiplied by Me^-1 (the accelerations need nothing else).
-    k: SMatrix<f64, N, N>,
+    /// The time-dependent coefficients (undamped part).
+    rod: Driven<N>,
     /// Me^-1 D, `None` without damping.
     damp: Option<SMatrix<f64, N, N>>,
-    b: SVector<f64, N>,
-    sv: SVector<f64, N>,
-    geometric: Option<([SMatrix<f64, N, N>; 3], AxialLoad)>,
-    /// Second-order terms of the nonlinear stiffening model.
-    nonlinear: Option<SecondOrder<N>>,
     mid: SVector<f64, N>,
+}
+
+/// What the undamped reduced equations need at a time: the driven slider-crank and the
+/// rod's coefficients, everything pre-multiplied by Me^-1 (the accelerations need
+/// nothing else). Generic over the number type (`crate::lanes`): `Driven<N>` is one
+/// design, `Driven<N, F64x4>` four in lanes ([`Driven::gather`]), computed by the same
+/// code to the same bits.
+#[derive(Debug, Clone)]
+pub struct Driven<const N: usize, R = f64> {
+    sc: SliderCrank<R>,
+    omega: R,
+    theta0: R,
+    gravity: R,
+    /// Me^-1 K, row-major.
+    k: [[R; N]; N],
+    b: [R; N],
+    sv: [R; N],
+    /// Me^-1 G^j (row-major) and the axial load, with geometric stiffening.
+    geometric: Option<([[[R; N]; N]; 3], AxialLoad<R>)>,
+    /// Second-order terms of the nonlinear stiffening model.
+    nonlinear: Option<SecondOrder<N, R>>,
+}
+
+/// A nalgebra matrix as row-major arrays.
+fn rows<const N: usize>(m: &SMatrix<f64, N, N>) -> [[f64; N]; N] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+impl<const N: usize, R: Real> Driven<N, R> {
+    /// The designs `parts` (`R::LANES` of them, of one structure: all with or all
+    /// without geometric stiffening and the nonlinear terms) in lanes; `None` if their
+    /// structures differ.
+    pub fn gather(parts: &[&Driven<N>]) -> Option<Self> {
+        let geometric = parts[0].geometric.is_some();
+        let nonlinear = parts[0].nonlinear.is_some();
+        let same = |p: &&Driven<N>| {
+            p.geometric.is_some() == geometric && p.nonlinear.is_some() == nonlinear
+        };
+        if !parts.iter().all(same) {
+            return None;
+        }
+        fn geo<const N: usize>(p: &Driven<N>) -> &([[[f64; N]; N]; 3], AxialLoad) {
+            p.geometric.as_ref().expect("same structure")
+        }
+        fn nl<'a, const N: usize>(p: &&'a Driven<N>) -> &'a SecondOrder<N> {
+            p.nonlinear.as_ref().expect("same structure")
+        }
+        Some(Self {
+            sc: SliderCrank {
+                l1: gather(parts, |p| p.sc.l1),
+                l2: gather(parts, |p| p.sc.l2),
+            },
+            omega: gather(parts, |p| p.omega),
+            theta0: gather(parts, |p| p.theta0),
+            gravity: gather(parts, |p| p.gravity),
+            k: std::array::from_fn(|i| gather_array(parts, |p| p.k[i])),
+            b: gather_array(parts, |p| p.b),
+            sv: gather_array(parts, |p| p.sv),
+            geometric: geometric.then(|| {
+                let g = std::array::from_fn(|j| {
+                    std::array::from_fn(|i| gather_array(parts, |p| geo(p).0[j][i]))
+                });
+                let loads: Vec<&AxialLoad> = parts.iter().map(|p| &geo(p).1).collect();
+                (g, AxialLoad::gather(&loads))
+            }),
+            nonlinear: nonlinear.then(|| {
+                let nls: Vec<&SecondOrder<N>> = parts.iter().map(nl).collect();
+                SecondOrder::gather(&nls)
+            }),
+        })
+    }
+
+    /// The second-order terms, if the nonlinear stiffening model is active.
+    pub fn nonlinear(&self) -> Option<&SecondOrder<N, R>> {
+        self.nonlinear.as_ref()
+    }
+
+    /// Time-dependent coefficients of q'' = force - stiffness q - damping q' for the
+    /// rigid state `kin` (Me^-1 applied). The same operations as nalgebra's
+    /// `K - diag(th2'^2) + (G0 n0 + G1 n1) + G2 n2` entry by entry (an off-diagonal
+    /// entry minus 0 is itself, signed zeros included).
+    #[inline(always)]
+    pub fn coefficients(&self, kin: &RigidState<R>) -> Linear<N, R> {
+        // sin(th1 - th2) = s1 c2 - c1 s2
+        let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
+        let mut k = self.k;
+        let d = kin.dth2 * kin.dth2;
+        for (i, row) in k.iter_mut().enumerate() {
+            row[i] -= d;
+        }
+        if let Some((g, load)) = &self.geometric {
+            let [n0, n1, n2] = load.coefficients(kin);
+            for (i, row) in k.iter_mut().enumerate() {
+                for (j, kij) in row.iter_mut().enumerate() {
+                    *kij += g[0][i][j] * n0 + g[1][i][j] * n1 + g[2][i][j] * n2;
+                }
+            }
+        }
+        let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
+        Linear {
+            force: std::array::from_fn(|i| self.b[i] * drive - self.sv[i] * kin.ddth2),
+            stiffness: k,
+        }
+    }
+
+    /// Time-dependent scalars of the second-order terms for the rigid state `kin`
+    /// (zeros without the nonlinear model).
+    #[inline(always)]
+    pub fn frame(&self, kin: &RigidState<R>) -> Frame<R> {
+        self.nonlinear
+            .as_ref()
+            .map_or_else(Frame::default, |nl| nl.frame(kin, self.sc.l1, self.gravity))
+    }
+
+    /// The rigid states on the grid t_k = k dt, k = 0, 1, ... ([`Grid`]).
+    #[inline(always)]
+    pub(crate) fn grid(&self, dt: f64) -> Grid<R> {
+        let (sd, cd) = (self.omega * dt).sin_cos();
+        Grid {
+            sc: self.sc,
+            theta0: self.theta0,
+            omega: self.omega,
+            dt,
+            sd,
+            cd,
+            s1: R::splat(0.0),
+            c1: R::splat(1.0),
+            k: 0,
+        }
+    }
 }
 
 fn fixed<const N: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, N, N> {
@@ -68,33 +190,39 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         });
         let nonlinear = mech.nonlinear().then(|| SecondOrder::new(mech));
         let damp = me_inv * fixed::<N>(&mech.damping);
-        Self {
+        let rod = Driven {
             sc: mech.slider_crank(),
             omega: mech.omega,
             theta0: mech.theta0,
             gravity: mech.gravity,
-            k: me_inv * fixed::<N>(&sh.stiffness),
-            damp: (damp.amax() > 0.0).then_some(damp),
-            b: me_inv * fixed_vec::<N>(&sh.b),
-            sv: me_inv * fixed_vec::<N>(&sh.sv),
-            geometric,
+            k: rows(&(me_inv * fixed::<N>(&sh.stiffness))),
+            b: (me_inv * fixed_vec::<N>(&sh.b)).into(),
+            sv: (me_inv * fixed_vec::<N>(&sh.sv)).into(),
+            geometric: geometric.map(|(g, load)| (g.map(|m| rows(&m)), load)),
             nonlinear,
+        };
+        Self {
+            rod,
+            damp: (damp.amax() > 0.0).then_some(damp),
             mid: fixed_vec::<N>(&sh.mid_weights),
         }
     }
 
+    /// The undamped coefficients of the model (one design).
+    pub fn driven(&self) -> &Driven<N> {
+        &self.rod
+    }
+
     /// The second-order terms, if the nonlinear stiffening model is active.
     pub fn nonlinear(&self) -> Option<&SecondOrder<N>> {
-        self.nonlinear.as_ref()
+        self.rod.nonlinear()
     }
 
     /// Time-dependent scalars of the second-order terms for the rigid state `kin`
     /// (zeros without the nonlinear model).
     #[inline]
     pub fn frame(&self, kin: &RigidState) -> Frame {
-        self.nonlinear
-            .as_ref()
-            .map_or_else(Frame::default, |nl| nl.frame(kin, self.sc.l1, self.gravity))
+        self.rod.frame(kin)
     }
 
     /// Rigid coordinates (theta1, theta2, x) and their rates for the elastic state
@@ -107,43 +235,34 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         qd: &SVector<f64, N>,
     ) -> ([f64; 3], [f64; 3]) {
         let k = self.rigid(t);
-        let Some(nl) = &self.nonlinear else {
+        let sc = &self.rod.sc;
+        let Some(nl) = &self.rod.nonlinear else {
             return ([k.th1, k.th2(), k.x], [k.dth1, k.dth2, k.dx]);
         };
         let (c, cd) = nl.chord_shortening(q, qd);
-        let (len, dlen) = (self.sc.l2 - c, -cd);
+        let (len, dlen) = (sc.l2 - c, -cd);
         let (s1, c1) = (k.sin1, k.cos1);
-        let s2 = -self.sc.l1 * s1 / len;
+        let s2 = -sc.l1 * s1 / len;
         let c2 = (1.0 - s2 * s2).sqrt();
         // d/dt: l1 c1 th1' + len' s2 + len c2 th2' = 0
-        let dth2 = -(self.sc.l1 * c1 * k.dth1 + dlen * s2) / (len * c2);
-        let x = self.sc.l1 * c1 + len * c2;
-        let dx = -self.sc.l1 * s1 * k.dth1 + dlen * c2 - len * s2 * dth2;
+        let dth2 = -(sc.l1 * c1 * k.dth1 + dlen * s2) / (len * c2);
+        let x = sc.l1 * c1 + len * c2;
+        let dx = -sc.l1 * s1 * k.dth1 + dlen * c2 - len * s2 * dth2;
         ([k.th1, s2.atan2(c2), x], [k.dth1, dth2, dx])
     }
 
     /// Closed-form rigid motion at time t.
     #[inline]
     pub fn rigid(&self, t: f64) -> RigidState {
-        self.sc.driven(self.theta0, self.omega, t)
+        let r = &self.rod;
+        r.sc.driven(r.theta0, r.omega, t)
     }
 
     /// Time-dependent coefficients of q'' = force - stiffness q - damping q' for the
     /// rigid state `kin` (Me^-1 applied).
     #[inline(always)]
     pub fn coefficients(&self, kin: &RigidState) -> Coefficients<N> {
-        // sin(th1 - th2) = s1 c2 - c1 s2
-        let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
-        let mut k = self.k - SMatrix::<f64, N, N>::from_diagonal_element(kin.dth2 * kin.dth2);
-        if let Some((g, load)) = &self.geometric {
-            let [n0, n1, n2] = load.coefficients(kin);
-            k += g[0] * n0 + g[1] * n1 + g[2] * n2;
-        }
-        let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
-        Coefficients {
-            force: self.b * drive - self.sv * kin.ddth2,
-            stiffness: k,
-        }
+        self.rod.coefficients(kin).into()
     }
 
     /// Elastic accelerations for coefficients `c` and elastic state (q, q').
@@ -166,7 +285,7 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     /// The frames of the second-order terms are tabulated alongside when the nonlinear
     /// stiffening model is active (empty otherwise).
     pub fn table(&self, dt: f64, count: usize) -> (Vec<Coefficients<N>>, Vec<Frame>) {
-        if self.nonlinear.is_some() {
+        if self.rod.nonlinear.is_some() {
             self.fill_table::<true>(dt, count)
         } else {
             self.fill_table::<false>(dt, count)
@@ -197,18 +316,7 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     /// The rigid states on the grid t_k = k dt, k = 0, 1, ... ([`Grid`]).
     #[inline(always)]
     pub(crate) fn grid(&self, dt: f64) -> Grid {
-        let (sd, cd) = (self.omega * dt).sin_cos();
-        Grid {
-            sc: self.sc,
-            theta0: self.theta0,
-            omega: self.omega,
-            dt,
-            sd,
-            cd,
-            s1: 0.0,
-            c1: 1.0,
-            k: 0,
-        }
+        self.rod.grid(dt)
     }
 
     /// Mean of the diagonal of the stiffness coefficients over the grid t_k = k dt,
@@ -230,7 +338,7 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
 
     /// Whether the equations are linear in q and undamped (what plain Numerov needs).
     pub fn linear_undamped(&self) -> bool {
-        self.damp.is_none() && self.nonlinear.is_none()
+        self.damp.is_none() && self.rod.nonlinear.is_none()
     }
 
     /// Whether the equations are undamped (linear, or with the second-order terms that
@@ -256,29 +364,29 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
 /// sine and cosine advanced by exact rotation (angle addition) and re-synchronised with
 /// `sin_cos` every 64 points (rounding drift below 1e-14).
 #[derive(Debug, Clone)]
-pub(crate) struct Grid {
-    sc: SliderCrank,
-    theta0: f64,
-    omega: f64,
+pub(crate) struct Grid<R = f64> {
+    sc: SliderCrank<R>,
+    theta0: R,
+    omega: R,
     dt: f64,
-    sd: f64,
-    cd: f64,
-    s1: f64,
-    c1: f64,
+    sd: R,
+    cd: R,
+    s1: R,
+    c1: R,
     k: usize,
 }
 
-impl Grid {
+impl<R: Real> Grid<R> {
     /// The state at the next grid point (t_0 first).
     #[inline(always)]
-    pub(crate) fn next_state(&mut self) -> RigidState {
+    pub(crate) fn next_state(&mut self) -> RigidState<R> {
         let k = self.k;
         let th1 = self.theta0 + self.omega * (k as f64 * self.dt);
         if k % 64 == 0 {
             (self.s1, self.c1) = th1.sin_cos();
         }
         let (s1, c1) = (self.s1, self.c1);
-        let kin = self.sc.state_from(th1, s1, c1, self.omega, 0.0);
+        let kin = self.sc.state_from(th1, s1, c1, self.omega, R::splat(0.0));
         (self.s1, self.c1) = (s1 * self.cd + c1 * self.sd, c1 * self.cd - s1 * self.sd);
         self.k = k + 1;
         kin
@@ -290,7 +398,7 @@ impl<const N: usize, const S: usize> OdeSystem<S> for Reduced<N, S> {
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
         let kin = self.rigid(t);
         let c = self.coefficients(&kin);
-        let frame = self.nonlinear.is_some().then(|| self.frame(&kin));
+        let frame = self.rod.nonlinear.is_some().then(|| self.frame(&kin));
         derivative(self, &c, frame.as_ref(), y)
     }
 }
@@ -307,7 +415,7 @@ fn derivative<const N: usize, const S: usize>(
 ) -> SVector<f64, S> {
     let (q, qd) = Reduced::<N, S>::split(y);
     let mut acc = m.acceleration(c, &q, &qd);
-    if let (Some(nl), Some(f)) = (&m.nonlinear, frame) {
+    if let (Some(nl), Some(f)) = (&m.rod.nonlinear, frame) {
         acc = nonlinear_acceleration(nl, f, &q, &qd, &acc);
     }
     let mut dy = SVector::<f64, S>::zeros();

@@ -6,11 +6,10 @@
 
 use super::augmented::Augmented;
 use super::nonlinear::{Frame, SecondOrder};
-use super::reduced::{Grid, Reduced, Tabulated};
+use super::reduced::{Driven, Grid, Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{
-    dopri5, numerov, rk4, IntegrateError, LinearCoefficients, OdeSystem, Stats,
-};
+use crate::integrate::{dopri5, numerov, rk4, IntegrateError, Linear, OdeSystem, Stats};
+use crate::lanes::Real;
 use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError};
 use nalgebra::SVector;
 use thiserror::Error;
@@ -296,13 +295,34 @@ fn integrate_numerov<const N: usize, const S: usize>(
     sim: &Simulator,
     model: &Reduced<N, S>,
     rates: bool,
+    out: impl FnMut(usize, f64, &SVector<f64, S>),
+) -> Result<Stats, IntegrateError> {
+    let (h, count) = numerov_step(sim);
+    let q = numerov_grid(model, h, count);
+    emit_grid(sim, &q, rates, out)
+}
+
+/// Step and step count of the Numerov grid: `substeps` steps per sample interval.
+fn numerov_step(sim: &Simulator) -> (f64, usize) {
+    let s = &sim.rig.simulation;
+    let sub = s.substeps;
+    (
+        s.t_end / ((s.samples - 1) * sub) as f64,
+        (s.samples - 1) * sub,
+    )
+}
+
+/// The samples of the grid values `q` (every `substeps`-th), checked finite, with rates
+/// from finite differences if `rates`.
+fn emit_grid<const N: usize, const S: usize>(
+    sim: &Simulator,
+    q: &[SVector<f64, N>],
+    rates: bool,
     mut out: impl FnMut(usize, f64, &SVector<f64, S>),
 ) -> Result<Stats, IntegrateError> {
     let s = &sim.rig.simulation;
     let sub = s.substeps;
-    let h = s.t_end / ((s.samples - 1) * sub) as f64;
-    let count = (s.samples - 1) * sub;
-    let q = numerov_grid(model, h, count);
+    let (h, count) = numerov_step(sim);
     let zero = SVector::<f64, N>::zeros();
     if q.len() != count + 1 || q.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
         return Err(IntegrateError::NonFinite { t: s.t_end });
@@ -312,7 +332,7 @@ fn integrate_numerov<const N: usize, const S: usize>(
         let rate = if k == 0 || !rates {
             zero
         } else {
-            finite_difference_rate(&q, k, h)
+            finite_difference_rate(q, k, h)
         };
         let mut y = SVector::<f64, S>::zeros();
         y.fixed_rows_mut::<N>(0).copy_from(&q[k]);
@@ -333,7 +353,7 @@ fn integrate_numerov<const N: usize, const S: usize>(
 const START_SUBSTEPS: usize = 2;
 
 /// Elastic coordinates on the grid t_k = k h, k = 0..=count, by Numerov from rest
-/// (shorter than count + 1 if a step matrix was singular).
+/// (shorter than count + 1 if the start failed; non-finite from a singular step on).
 fn numerov_grid<const N: usize, const S: usize>(
     model: &Reduced<N, S>,
     h: f64,
@@ -374,6 +394,34 @@ unsafe fn perturbed_grid_avx2<const N: usize, const S: usize>(
 /// measured with 2, 3 and 4 modes, scripts/perf/README.md).
 const MEAN_STRIDE: usize = 16;
 
+/// The start values of the perturbed scheme (RK4 on the model itself, `START_SUBSTEPS`
+/// steps per grid interval) and the Numerov weights fitted to the mean of each mode's
+/// diagonal stiffness over the run; `None` if the start failed.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn perturbed_setup<const N: usize, const S: usize>(
+    model: &Reduced<N, S>,
+    h: f64,
+    count: usize,
+) -> Option<(numerov::Start<N, f64>, [f64; N])> {
+    let zero = [0.0; N];
+    let mut start = [(zero, zero); numerov::START];
+    let times: [f64; numerov::START] = std::array::from_fn(|k| k as f64 * h);
+    rk4::integrate(
+        model,
+        SVector::<f64, S>::zeros(),
+        &times,
+        START_SUBSTEPS,
+        |k, _, y| {
+            let (q, v) = Reduced::<N, S>::split(y);
+            start[k] = (q.into(), v.into());
+        },
+    )
+    .ok()?;
+    let mean = model.mean_stiffness_diagonal(h, count, MEAN_STRIDE);
+    Some((start, mean.map(|w2| numerov::fitted_weight(w2, h)).into()))
+}
+
 /// The nonlinear model on the grid: fitted IMEX Numerov (`numerov::integrate_perturbed`)
 /// with the second-order terms as the perturbation, from start values by RK4. The
 /// coefficients and frames are generated inside the step loop (nothing tabulated).
@@ -383,63 +431,58 @@ fn perturbed_grid<const N: usize, const S: usize>(
     h: f64,
     count: usize,
 ) -> Vec<SVector<f64, N>> {
-    let nl = model.nonlinear().expect("nonlinear model");
     let mut q = Vec::with_capacity(count + 1);
-    let zero = SVector::<f64, N>::zeros();
-    // start: RK4 on the model itself, START_SUBSTEPS steps per grid interval
-    let mut start = [(zero, zero); numerov::START];
-    let times: [f64; numerov::START] = std::array::from_fn(|k| k as f64 * h);
-    let fine = rk4::integrate(
-        model,
-        SVector::<f64, S>::zeros(),
-        &times,
-        START_SUBSTEPS,
-        |k, _, y| {
-            start[k] = Reduced::<N, S>::split(y);
-        },
-    );
-    if fine.is_err() {
+    let Some((start, b)) = perturbed_setup(model, h, count) else {
         return q;
-    }
-    // weights fitted to the mean of each mode's diagonal stiffness over the run
-    let mean = model.mean_stiffness_diagonal(h, count, MEAN_STRIDE);
-    let b = mean.map(|w2| numerov::fitted_weight(w2, h));
+    };
+    run_perturbed(model.driven(), h, count, &b, &start, |_, qk| {
+        q.push(SVector::from(*qk))
+    });
+    q
+}
+
+/// The perturbed Numerov run of `rod` (one design, or several in lanes).
+#[inline(always)]
+fn run_perturbed<const N: usize, R: Real>(
+    rod: &Driven<N, R>,
+    h: f64,
+    count: usize,
+    b: &[R; N],
+    start: &numerov::Start<N, R>,
+    out: impl FnMut(usize, &[R; N]),
+) {
+    let nl = rod.nonlinear().expect("nonlinear model");
     let mut sys = SecondOrderSystem {
-        model,
+        rod,
         nl,
-        grid: model.grid(h),
+        grid: rod.grid(h),
         frame: Frame::default(),
     };
-    numerov::integrate_perturbed(count, h, &b, &start, &mut sys, |_, qk| q.push(*qk));
-    q
+    numerov::integrate_perturbed(count, h, b, start, &mut sys, out);
 }
 
 /// The nonlinear model as the perturbed system of the Numerov scheme: linear
 /// coefficients and frames generated along the grid, and the second-order terms (the
 /// nonlinear acceleration minus the linear one) at the current frame.
-struct SecondOrderSystem<'a, const N: usize, const S: usize> {
-    model: &'a Reduced<N, S>,
-    nl: &'a SecondOrder<N>,
-    grid: Grid,
-    frame: Frame,
+struct SecondOrderSystem<'a, const N: usize, R> {
+    rod: &'a Driven<N, R>,
+    nl: &'a SecondOrder<N, R>,
+    grid: Grid<R>,
+    frame: Frame<R>,
 }
 
-impl<const N: usize, const S: usize> numerov::Perturbed<N> for SecondOrderSystem<'_, N, S> {
+impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_, N, R> {
     #[inline(always)]
-    fn coefficients(&mut self, _k: usize) -> LinearCoefficients<N> {
+    fn coefficients(&mut self, _k: usize) -> Linear<N, R> {
         let kin = self.grid.next_state();
-        self.frame = self.model.frame(&kin);
-        self.model.coefficients(&kin)
+        self.frame = self.rod.frame(&kin);
+        self.rod.coefficients(&kin)
     }
 
     #[inline(always)]
-    fn perturbation(
-        &self,
-        q: &SVector<f64, N>,
-        v: &SVector<f64, N>,
-        lin: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
-        self.nl.acceleration(&self.frame, q, v, lin) - lin
+    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
+        let acc = self.nl.accelerate(&self.frame, q, v, lin);
+        std::array::from_fn(|i| acc[i] - lin[i])
     }
 }
 
