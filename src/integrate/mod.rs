@@ -60,14 +60,16 @@ impl<const N: usize, R: Real> Linear<N, R> {
     /// of nalgebra's matrix-vector product: the same bits as [`LinearCoefficients::accel`]).
     #[inline(always)]
     pub fn accel(&self, q: &[R; N]) -> [R; N] {
-        std::array::from_fn(|i| {
+        let mut a = self.force;
+        for (i, ai) in a.iter_mut().enumerate() {
             let row = &self.stiffness[i];
             let mut sq = row[0] * q[0];
             for j in 1..N {
                 sq += row[j] * q[j];
             }
-            self.force[i] - sq
-        })
+            *ai -= sq;
+        }
+        a
     }
 }
 

@@ -120,10 +120,12 @@ pub fn fitted_weight(w2: f64, h: f64) -> f64 {
 fn solve_step<const N: usize, R: Real>(c: &[R; N], s: &[[R; N]; N], r: [R; N]) -> [R; N] {
     // the identity added to every entry (+ 0.0 off the diagonal, as written: the same
     // signed zeros as the scalar code had)
-    let m: [[R; N]; N] = std::array::from_fn(|i| {
-        std::array::from_fn(|j| c[i] * s[i][j] + if i == j { 1.0 } else { 0.0 })
-    });
-    let mut m = m;
+    let mut m = *s;
+    for i in 0..N {
+        for j in 0..N {
+            m[i][j] = c[i] * s[i][j] + if i == j { 1.0 } else { 0.0 };
+        }
+    }
     let mut x = r;
     // triangular loops over 0..N with guards, so that they unroll completely for a
     // constant N; one division per pivot
@@ -155,6 +157,16 @@ fn solve_step<const N: usize, R: Real>(c: &[R; N], s: &[[R; N]; N], r: [R; N]) -
         x[i] = v * inv[i];
     }
     x
+}
+
+/// a + b, element by element.
+#[inline(always)]
+fn sum<const N: usize, R: Real>(a: &[R; N], b: &[R; N]) -> [R; N] {
+    let mut s = *a;
+    for i in 0..N {
+        s[i] += b[i];
+    }
+    s
 }
 
 /// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
@@ -197,14 +209,13 @@ pub fn integrate_perturbed<const N: usize, R: Real>(
     let mut qs = [zero; START];
     let mut gs = [zero; START];
     let mut acc = [zero; 2];
-    let add = |a: &[R; N], b: &[R; N]| -> [R; N] { std::array::from_fn(|i| a[i] + b[i]) };
     for (k, (q, v)) in start.iter().enumerate().take(n_start) {
         out(k, q);
         let lin = sys.coefficients(k).accel(q);
         let gk = sys.perturbation(q, v, &lin);
         qs = [qs[1], qs[2], qs[3], *q];
         gs = [gs[1], gs[2], gs[3], gk];
-        acc = [acc[1], add(&lin, &gk)];
+        acc = [acc[1], sum(&lin, &gk)];
     }
     let h2 = h * h;
     let outer: [R; N] = b.map(|bi| bi * h2);
@@ -213,21 +224,24 @@ pub fn integrate_perturbed<const N: usize, R: Real>(
     for k in START..count + 1 {
         let next = sys.coefficients(k);
         let [q3, q2, q1, q0] = qs;
-        let rhs: [R; N] = std::array::from_fn(|i| {
+        // plain loops, not closures: they stay inlined (and compiled for AVX2)
+        let mut rhs = zero;
+        for i in 0..N {
             let g_pred = (gs[3][i] + gs[1][i]) * 4.0 - gs[2][i] * 6.0 - gs[0][i];
-            q0[i] * 2.0 - q1[i]
+            rhs[i] = q0[i] * 2.0 - q1[i]
                 + (next.force[i] + g_pred + acc[0][i]) * outer[i]
-                + acc[1][i] * centre[i]
-        });
+                + acc[1][i] * centre[i];
+        }
         let q = solve_step(&outer, &next.stiffness, rhs);
-        let v: [R; N] = std::array::from_fn(|i| {
-            (q[i] * 25.0 - q0[i] * 48.0 + q1[i] * 36.0 - q2[i] * 16.0 + q3[i] * 3.0) * w
-        });
+        let mut v = zero;
+        for i in 0..N {
+            v[i] = (q[i] * 25.0 - q0[i] * 48.0 + q1[i] * 36.0 - q2[i] * 16.0 + q3[i] * 3.0) * w;
+        }
         let lin = next.accel(&q);
         let gk = sys.perturbation(&q, &v, &lin);
         qs = [q2, q1, q0, q];
         gs = [gs[1], gs[2], gs[3], gk];
-        acc = [acc[1], add(&lin, &gk)];
+        acc = [acc[1], sum(&lin, &gk)];
         out(k, &q);
     }
 }

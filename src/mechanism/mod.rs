@@ -22,7 +22,10 @@ pub mod reduced;
 pub mod shape;
 pub mod simulate;
 
-pub use simulate::{responses, simulate, Response, Sample, SimError, Simulator, Trajectory, BATCH};
+pub use simulate::{
+    in_lanes, responses, responses_of, simulate, Response, Sample, SimError, Simulator, Trajectory,
+    BATCH,
+};
 
 use crate::rig::{DriveMode, Rig, Stiffening};
 use axial_force::AxialLoad;

@@ -504,7 +504,10 @@ impl<const N: usize, R: Real> SecondOrder<N, R> {
     /// f_2 = f - dM q'' (module docs).
     #[inline(always)]
     pub fn terms(&self, f: &Frame<R>, q: &[R; N], qd: &[R; N]) -> ([R; N], [[R; N]; N]) {
-        let gq: [R; N] = std::array::from_fn(|i| self.g0[i] * q[i]);
+        let mut gq = *q;
+        for i in 0..N {
+            gq[i] = self.g0[i] * q[i];
+        }
         let zero = R::splat(0.0);
         let (mut c, mut cd, mut cdd, mut bq) = (zero, zero, zero, zero);
         for i in 0..N {
@@ -517,8 +520,10 @@ impl<const N: usize, R: Real> SecondOrder<N, R> {
         let d_thdd = f.th_c * c + f.th_cd * cd + f.t * cdd;
         let n_end = f.n_c * c + f.n_cd * cd + f.gg * cdd + f.n_bq * bq;
         let sb = f.b_c * c;
-        let mut force: [R; N] =
-            std::array::from_fn(|i| self.b[i] * sb - self.sv[i] * d_thdd - gq[i] * n_end);
+        let mut force = gq;
+        for i in 0..N {
+            force[i] = self.b[i] * sb - self.sv[i] * d_thdd - gq[i] * n_end;
+        }
         // sv.q'' in the shear and (G0 q).q'' in d_th'', d_x'': symmetric rank-2 terms,
         // upper triangle (n >= i) only, mirrored below. Triangular loops run over 0..N
         // with guards (`continue`), so that they unroll completely for a constant N
@@ -629,7 +634,10 @@ impl<const N: usize, R: Real> SecondOrder<N, R> {
     #[inline(always)]
     pub fn accelerate(&self, f: &Frame<R>, q: &[R; N], qd: &[R; N], acc_lin: &[R; N]) -> [R; N] {
         let (force, mut m) = self.terms(f, q, qd);
-        let mut x: [R; N] = std::array::from_fn(|i| self.me[i] * acc_lin[i] + force[i]);
+        let mut x = force;
+        for i in 0..N {
+            x[i] = self.me[i] * acc_lin[i] + force[i];
+        }
         for i in 0..N {
             m[i][i] += self.me[i];
         }

@@ -48,11 +48,15 @@ pub struct Driven<const N: usize, R = f64> {
     k: [[R; N]; N],
     b: [R; N],
     sv: [R; N],
-    /// Me^-1 G^j (row-major) and the axial load, with geometric stiffening.
-    geometric: Option<([[[R; N]; N]; 3], AxialLoad<R>)>,
+    /// With geometric stiffening.
+    geometric: Option<Geometric<N, R>>,
     /// Second-order terms of the nonlinear stiffening model.
     nonlinear: Option<SecondOrder<N, R>>,
 }
+
+/// Me^-1 G^j, j = 0, 1, 2 (row-major), and the axial load N(s) = n0 + n1 s + n2 s^2
+/// they multiply (geometric stiffening).
+type Geometric<const N: usize, R> = ([[[R; N]; N]; 3], AxialLoad<R>);
 
 /// A nalgebra matrix as row-major arrays.
 fn rows<const N: usize>(m: &SMatrix<f64, N, N>) -> [[f64; N]; N] {
@@ -72,7 +76,7 @@ impl<const N: usize, R: Real> Driven<N, R> {
         if !parts.iter().all(same) {
             return None;
         }
-        fn geo<const N: usize>(p: &Driven<N>) -> &([[[f64; N]; N]; 3], AxialLoad) {
+        fn geo<const N: usize>(p: &Driven<N>) -> &Geometric<N, f64> {
             p.geometric.as_ref().expect("same structure")
         }
         fn nl<'a, const N: usize>(p: &&'a Driven<N>) -> &'a SecondOrder<N> {
@@ -130,8 +134,12 @@ impl<const N: usize, R: Real> Driven<N, R> {
             }
         }
         let drive = self.sc.l1 * kin.dth1 * kin.dth1 * s12 - self.gravity * kin.cos2;
+        let mut force = self.b;
+        for (f, sv) in force.iter_mut().zip(&self.sv) {
+            *f = *f * drive - *sv * kin.ddth2;
+        }
         Linear {
-            force: std::array::from_fn(|i| self.b[i] * drive - self.sv[i] * kin.ddth2),
+            force,
             stiffness: k,
         }
     }
@@ -140,9 +148,13 @@ impl<const N: usize, R: Real> Driven<N, R> {
     /// (zeros without the nonlinear model).
     #[inline(always)]
     pub fn frame(&self, kin: &RigidState<R>) -> Frame<R> {
-        self.nonlinear
-            .as_ref()
-            .map_or_else(Frame::default, |nl| nl.frame(kin, self.sc.l1, self.gravity))
+        // `if let`, not `map_or_else`: the combinator can stay out of line, where it
+        // misses the caller's AVX2
+        if let Some(nl) = &self.nonlinear {
+            nl.frame(kin, self.sc.l1, self.gravity)
+        } else {
+            Frame::default()
+        }
     }
 
     /// The rigid states on the grid t_k = k dt, k = 0, 1, ... ([`Grid`]).

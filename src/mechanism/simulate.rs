@@ -9,10 +9,21 @@ use super::nonlinear::{Frame, SecondOrder};
 use super::reduced::{Driven, Grid, Reduced, Tabulated};
 use super::Mechanism;
 use crate::integrate::{dopri5, numerov, rk4, IntegrateError, Linear, OdeSystem, Stats};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F64x4;
 use crate::lanes::Real;
 use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError};
 use nalgebra::SVector;
 use thiserror::Error;
+
+macro_rules! by_size {
+    ($n:expr, $f:ident ($arg:expr); $($k:literal => $s:literal $(, $d:literal, $s2:literal)?);+ $(;)?) => {
+        match $n {
+            $($k => $f::<$k, $s $(, $d, $s2)?>($arg),)+
+            other => unreachable!("size {other} is excluded by Rig::validate"),
+        }
+    };
+}
 
 /// Why a simulation produced no result. Every message names its cause once (no
 /// repeated source text) and, where one exists, the rig field to change.
@@ -115,22 +126,156 @@ pub const BATCH: usize = 4;
 /// in values (lengths, masses, material, speed), not in the model's structure, are
 /// simulated [`BATCH`] at a time in vector lanes.
 pub fn responses(rigs: &[Rig]) -> Vec<Result<Response, SimError>> {
-    rigs.iter().map(|r| Simulator::new(r).response()).collect()
+    let sims: Vec<Simulator> = rigs.iter().map(Simulator::new).collect();
+    responses_of(&sims)
+}
+
+/// [`responses`] of simulators already built.
+pub fn responses_of(sims: &[Simulator]) -> Vec<Result<Response, SimError>> {
+    let mut out = Vec::with_capacity(sims.len());
+    for chunk in sims.chunks(BATCH) {
+        match lane_responses(chunk) {
+            Some(r) => out.extend(r),
+            None => out.extend(chunk.iter().map(Simulator::response)),
+        }
+    }
+    out
+}
+
+/// Whether [`responses`] simulates these rigs (2 to [`BATCH`] of them) in lanes, as
+/// far as their settings tell (a failed start still falls back to one by one).
+pub fn in_lanes(rigs: &[Rig]) -> bool {
+    let sims: Vec<Simulator> = rigs.iter().map(Simulator::new).collect();
+    lane_key(&sims).is_some()
+}
+
+/// The shared mode count of `chunk` if its simulators can run in lanes: 2 to [`BATCH`]
+/// of them, all on the reduced nonlinear model under Numerov with the same mode count
+/// and sample grid.
+fn lane_key(chunk: &[Simulator]) -> Option<usize> {
+    let first = chunk.first()?;
+    let key = |s: &Simulator| {
+        let sim = &s.rig.simulation;
+        (
+            s.formulation(),
+            sim.integrator,
+            s.mech.shape.dofs(),
+            s.mech.nonlinear(),
+            sim.samples,
+            sim.substeps,
+            sim.t_end.to_bits(),
+        )
+    };
+    let ready = first.formulation() == Formulation::Reduced
+        && first.rig.simulation.integrator == IntegratorKind::Numerov
+        && first.mech.nonlinear();
+    let same = chunk.iter().all(|s| key(s) == key(first));
+    (ready && same && (2..=BATCH).contains(&chunk.len())).then(|| first.mech.shape.dofs())
+}
+
+/// The responses of `chunk` (2 to [`BATCH`] simulators) in lanes, or `None` where
+/// lanes do not apply: another model than the reduced undamped nonlinear one under
+/// Numerov, different mode counts, sample grids or model structures, a failed start.
+#[cfg(target_arch = "x86_64")]
+fn lane_responses(chunk: &[Simulator]) -> Option<Vec<Result<Response, SimError>>> {
+    // F64x4 needs AVX2 (its safety contract): everything below runs after this check
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        return None;
+    }
+    by_size!(lane_key(chunk)?, lane_responses_reduced(chunk);
+        1 => 2; 2 => 4; 3 => 6; 4 => 8; 5 => 10; 6 => 12; 7 => 14; 8 => 16)
+}
+
+/// Without x86_64 there are no lanes: one design at a time.
+#[cfg(not(target_arch = "x86_64"))]
+fn lane_responses(_chunk: &[Simulator]) -> Option<Vec<Result<Response, SimError>>> {
+    None
+}
+
+/// [`lane_responses`] for N modes: each response as `response_reduced` and
+/// [`Simulator::response`] make it, from grid values computed in lanes.
+#[cfg(target_arch = "x86_64")]
+fn lane_responses_reduced<const N: usize, const S: usize>(
+    chunk: &[Simulator],
+) -> Option<Vec<Result<Response, SimError>>> {
+    let models: Vec<Reduced<N, S>> = chunk.iter().map(|s| Reduced::new(&s.mech)).collect();
+    if !models
+        .iter()
+        .all(|m| m.undamped() && m.nonlinear().is_some())
+    {
+        return None;
+    }
+    let (h, count) = numerov_step(&chunk[0]);
+    let grids = lane_grids(&models, h, count)?;
+    let respond = |((sim, model), q): ((&Simulator, &Reduced<N, S>), Vec<SVector<f64, N>>)| {
+        let mut w_mid = Vec::with_capacity(sim.times.len());
+        let stats = emit_grid(sim, &q, false, |_, _, y: &SVector<f64, S>| {
+            w_mid.push(model.w_mid(&y.fixed_rows::<N>(0).into_owned()));
+        })?;
+        check_response(&w_mid, &sim.times, sim.mech.l2)?;
+        Ok(Response { w_mid, stats })
+    };
+    Some(chunk.iter().zip(&models).zip(grids).map(respond).collect())
+}
+
+/// The grid values of up to 4 nonlinear models in the lanes of [`F64x4`] (a short
+/// batch padded with copies of its last model): start values and fitted weights per
+/// model as in [`perturbed_grid`], then one run of [`run_perturbed`] for all. `None` if
+/// a start failed or the models' structures differ.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::type_complexity)]
+fn lane_grids<const N: usize, const S: usize>(
+    models: &[Reduced<N, S>],
+    h: f64,
+    count: usize,
+) -> Option<Vec<Vec<SVector<f64, N>>>> {
+    let setups: Vec<_> = models
+        .iter()
+        .map(|m| perturbed_setup(m, h, count))
+        .collect::<Option<_>>()?;
+    let lane: [usize; 4] = std::array::from_fn(|l| l.min(models.len() - 1));
+    let rods = lane.map(|l| models[l].driven());
+    let rod = Driven::<N, F64x4>::gather(&rods)?;
+    let b = std::array::from_fn(|j| F64x4::from_lanes(|l| setups[lane[l]].1[j]));
+    let start: numerov::Start<N, F64x4> = std::array::from_fn(|k| {
+        let at = |part: fn(&([f64; N], [f64; N])) -> [f64; N]| {
+            std::array::from_fn(|j| F64x4::from_lanes(|l| part(&setups[lane[l]].0[k])[j]))
+        };
+        (at(|p| p.0), at(|p| p.1))
+    });
+    let mut q: Vec<Vec<SVector<f64, N>>> = models
+        .iter()
+        .map(|_| Vec::with_capacity(count + 1))
+        .collect();
+    let out = |_: usize, qk: &[F64x4; N]| {
+        for (l, ql) in q.iter_mut().enumerate() {
+            ql.push(SVector::from_fn(|j, _| qk[j].lane(l)));
+        }
+    };
+    // SAFETY: the processor supports AVX2 (checked in `lane_responses`).
+    unsafe { run_perturbed_avx2(&rod, h, count, &b, &start, out) };
+    Some(q)
+}
+
+/// [`run_perturbed`] compiled for AVX2: a lane operation of [`F64x4`] is one 256-bit
+/// instruction (the same IEEE operations, lane by lane, as the scalar code).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_perturbed_avx2<const N: usize>(
+    rod: &Driven<N, F64x4>,
+    h: f64,
+    count: usize,
+    b: &[F64x4; N],
+    start: &numerov::Start<N, F64x4>,
+    out: impl FnMut(usize, &[F64x4; N]),
+) {
+    run_perturbed(rod, h, count, b, start, out)
 }
 
 /// Simulate a validated rig with all outputs.
 pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
     super::health::check_run(rig, super::health::Output::Trajectory).map_err(SimError::Rejected)?;
     Simulator::new(rig).run()
-}
-
-macro_rules! by_size {
-    ($n:expr, $f:ident ($arg:expr); $($k:literal => $s:literal $(, $d:literal, $s2:literal)?);+ $(;)?) => {
-        match $n {
-            $($k => $f::<$k, $s $(, $d, $s2)?>($arg),)+
-            other => unreachable!("size {other} is excluded by Rig::validate"),
-        }
-    };
 }
 
 impl Simulator {
@@ -481,8 +626,11 @@ impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_,
 
     #[inline(always)]
     fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
-        let acc = self.nl.accelerate(&self.frame, q, v, lin);
-        std::array::from_fn(|i| acc[i] - lin[i])
+        let mut acc = self.nl.accelerate(&self.frame, q, v, lin);
+        for (a, l) in acc.iter_mut().zip(lin) {
+            *a -= *l;
+        }
+        acc
     }
 }
 
