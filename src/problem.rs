@@ -6,7 +6,16 @@
 //! ([`Problem::evaluate`]: for eq. 7, w(x) - w_target, whose RMS is the cost). Solvers
 //! (see `crate::ga`, `crate::solve`) are generic over [`Problem`] and never see the
 //! simulator.
+//!
+//! Batches: a problem whose model simulates several designs at once (in vector lanes,
+//! [`crate::mechanism::responses`]) says how many with [`Problem::batch_width`] and
+//! evaluates them with [`Problem::evaluate_batch`]; callers that have many designs go
+//! through [`evaluate_all`], which cuts them into batches of that width, runs the
+//! batches in parallel and returns the outcomes in order. Every outcome is, to the bit,
+//! what the one-design methods return, so results do not depend on the batching or on
+//! the thread count.
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Closed interval `[lower, upper]` for one design variable (paper eq. 8).
@@ -39,6 +48,27 @@ pub enum CostError {
     Failed(String),
 }
 
+impl CostError {
+    /// [`CostError::Infeasible`] with the message of `e` (a rig that does not validate).
+    pub fn infeasible(e: impl std::fmt::Display) -> Self {
+        CostError::Infeasible(e.to_string())
+    }
+    /// [`CostError::Failed`] for a design a batch returned no outcome for (a batch
+    /// implementation that broke its one-outcome-per-design contract).
+    pub fn no_outcome() -> Self {
+        CostError::Failed("the batch returned no outcome for this design".into())
+    }
+}
+
+/// What an evaluation must produce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Want {
+    /// The cost alone ([`Problem::cost`]; no residual vector is built).
+    Cost,
+    /// The cost and, where the problem has them, the residuals ([`Problem::evaluate`]).
+    Residuals,
+}
+
 /// A box-constrained minimisation problem.
 pub trait Problem: Sync {
     /// Box bounds, one per design variable; `bounds().len()` is the dimension.
@@ -57,6 +87,107 @@ pub trait Problem: Sync {
             residuals: None,
         })
     }
+    /// How many designs [`Problem::evaluate_batch`] evaluates together at best (the
+    /// model's vector lanes); callers send batches of at most this many. Default 1.
+    fn batch_width(&self) -> usize {
+        1
+    }
+    /// One outcome per design of `xs`, in order, each exactly (to the bit, and in its
+    /// error) what [`Problem::cost`] (`Want::Cost`, with no residuals) or
+    /// [`Problem::evaluate`] (`Want::Residuals`) returns for that design. The default
+    /// evaluates the designs one after the other; problems with a batch model override
+    /// it. Callers do not run it in parallel inside itself: see [`evaluate_all`].
+    fn evaluate_batch(&self, xs: &[&[f64]], want: Want) -> Vec<Result<Evaluation, CostError>> {
+        xs.iter().map(|x| evaluate_as(self, x, want)).collect()
+    }
+}
+
+/// One design through the one-design methods: `cost` or `evaluate` as `want` says.
+fn evaluate_as<P: Problem + ?Sized>(
+    problem: &P,
+    x: &[f64],
+    want: Want,
+) -> Result<Evaluation, CostError> {
+    match want {
+        Want::Cost => problem.cost(x).map(|cost| Evaluation {
+            cost,
+            residuals: None,
+        }),
+        Want::Residuals => problem.evaluate(x),
+    }
+}
+
+/// `items` cut into chunks of `width` (at least 1), `f` applied to each chunk, chunks in
+/// parallel (rayon, order preserving; a single chunk runs on the caller's thread, and no
+/// items means no call of `f`), the outputs flattened in order. Each chunk gives exactly
+/// one output per item: outputs `f` did not return are `missing()`, extra ones are
+/// dropped.
+pub fn par_batches<T, R, F, M>(items: &[T], width: usize, f: F, missing: M) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&[T]) -> Vec<R> + Sync,
+    M: Fn() -> R + Sync,
+{
+    let exact = |chunk: &[T]| {
+        let mut out = f(chunk);
+        out.resize_with(chunk.len(), &missing);
+        out
+    };
+    let width = width.max(1);
+    if items.is_empty() {
+        return Vec::new();
+    }
+    if items.len() <= width {
+        return exact(items);
+    }
+    let chunks: Vec<Vec<R>> = items.par_chunks(width).map(exact).collect();
+    chunks.into_iter().flatten().collect()
+}
+
+/// Every design of `xs` evaluated with [`Problem::evaluate_batch`] in batches of
+/// [`Problem::batch_width`], batches in parallel: one outcome per design, in order, the
+/// same for any thread count. Outcomes a batch did not return are
+/// [`CostError::no_outcome`].
+pub fn evaluate_all<P: Problem + ?Sized>(
+    problem: &P,
+    xs: &[&[f64]],
+    want: Want,
+) -> Vec<Result<Evaluation, CostError>> {
+    par_batches(
+        xs,
+        problem.batch_width(),
+        |chunk| problem.evaluate_batch(chunk, want),
+        || Err(CostError::no_outcome()),
+    )
+}
+
+/// The batch shape of a simulating problem: each design is built into a model input
+/// by `build` (an error is that design's outcome, and it is not simulated), the inputs
+/// are simulated together by `simulate` (one result per input, in order) and each
+/// result is scored by `score`. Designs `simulate` gives no result for fail.
+pub fn simulate_batch<I, S, O>(
+    xs: &[&[f64]],
+    build: impl Fn(&[f64]) -> Result<I, CostError>,
+    simulate: impl FnOnce(&[I]) -> Vec<S>,
+    score: impl Fn(S) -> Result<O, CostError>,
+) -> Vec<Result<O, CostError>> {
+    let mut out = Vec::with_capacity(xs.len());
+    let (mut inputs, mut slots) = (Vec::new(), Vec::new());
+    for x in xs {
+        match build(x) {
+            Ok(input) => {
+                slots.push(out.len());
+                inputs.push(input);
+                out.push(Err(CostError::no_outcome()));
+            }
+            Err(e) => out.push(Err(e)),
+        }
+    }
+    for (slot, result) in slots.into_iter().zip(simulate(&inputs)) {
+        out[slot] = score(result);
+    }
+    out
 }
 
 /// Outcome of one evaluation: the cost and, where the problem offers them, the residuals.
@@ -67,7 +198,7 @@ pub struct Evaluation {
     pub residuals: Option<Vec<f64>>,
 }
 
-use crate::mechanism::Simulator;
+use crate::mechanism::{self, SimError, Simulator};
 use crate::rig::{Rig, RigError};
 
 /// The paper's synthesis problem (sec. III-IV, eqs. 6-8): find X = [l1, l2] (m) whose
@@ -126,20 +257,47 @@ impl LengthIdentification {
 
     /// Residual vector w(x) - w_target (m) at the sample times; its RMS is the cost (eq. 7).
     pub fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
-        let w = self.response(x)?;
-        Ok(w.iter().zip(&self.target).map(|(a, b)| a - b).collect())
+        Ok(self.misfit(&self.response(x)?))
+    }
+
+    /// w - w_target, sample by sample.
+    fn misfit(&self, w: &[f64]) -> Vec<f64> {
+        w.iter().zip(&self.target).map(|(a, b)| a - b).collect()
     }
 
     /// Response of design `x`.
     pub fn response(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
-        let rig = self
-            .rig_for(x)
-            .map_err(|e| CostError::Infeasible(e.to_string()))?;
-        Simulator::new(&rig)
-            .response()
-            .map(|r| r.w_mid)
-            .map_err(|e| CostError::Failed(e.to_string()))
+        sim_response(Simulator::new(&self.feasible_rig(x)?).response())
     }
+
+    /// [`Self::rig_for`] with its error as the cost error of an infeasible design.
+    fn feasible_rig(&self, x: &[f64]) -> Result<Rig, CostError> {
+        self.rig_for(x).map_err(CostError::infeasible)
+    }
+
+    /// The evaluation of a response w(x): the cost as [`Problem::cost`] computes it,
+    /// or the residuals and their RMS as [`Problem::evaluate`] does.
+    fn score(&self, w: &[f64], want: Want) -> Evaluation {
+        match want {
+            Want::Cost => Evaluation {
+                cost: rms_error(w, &self.target),
+                residuals: None,
+            },
+            Want::Residuals => {
+                let r = self.misfit(w);
+                Evaluation {
+                    cost: rms(&r),
+                    residuals: Some(r),
+                }
+            }
+        }
+    }
+}
+
+/// A simulation's w_mid, or its error as the cost error of a failed design.
+fn sim_response(r: Result<mechanism::Response, SimError>) -> Result<Vec<f64>, CostError> {
+    r.map(|r| r.w_mid)
+        .map_err(|e| CostError::Failed(e.to_string()))
 }
 
 /// RMS of a residual vector, summed in order exactly as [`rms_error`] does (same bits).
@@ -160,14 +318,27 @@ impl Problem for LengthIdentification {
     }
 
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
-        Ok(rms_error(&self.response(x)?, &self.target))
+        Ok(self.score(&self.response(x)?, Want::Cost).cost)
     }
 
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
-        let r = self.residuals(x)?;
-        Ok(Evaluation {
-            cost: rms(&r),
-            residuals: Some(r),
-        })
+        Ok(self.score(&self.response(x)?, Want::Residuals))
+    }
+
+    /// [`mechanism::BATCH`]: the designs [`mechanism::responses`] simulates together.
+    fn batch_width(&self) -> usize {
+        mechanism::BATCH
+    }
+
+    /// The feasible designs' rigs simulated by one call of [`mechanism::responses`]
+    /// (infeasible designs are not simulated), each response scored as `cost` /
+    /// `evaluate` score it.
+    fn evaluate_batch(&self, xs: &[&[f64]], want: Want) -> Vec<Result<Evaluation, CostError>> {
+        simulate_batch(
+            xs,
+            |x| self.feasible_rig(x),
+            mechanism::responses,
+            |r| Ok(self.score(&sim_response(r)?, want)),
+        )
     }
 }

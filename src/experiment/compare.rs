@@ -22,7 +22,7 @@ use super::{invalid, synth, ExperimentError, LoadedExperiment};
 use crate::ga::population::random_population;
 use crate::ga::rng::Streams;
 use crate::io::atomic_write;
-use crate::problem::{Bound, CostError, Evaluation, Problem};
+use crate::problem::{Bound, CostError, Evaluation, Problem, Want};
 use crate::solve::plots::{self, Series};
 use crate::solve::stats::{self, BudgetStat, RunRecord, TargetStat};
 use crate::solve::{self, method, method_names, Method, Setup, Silent, TracePoint, METHODS};
@@ -160,7 +160,8 @@ pub struct CompareTiming {
     pub overhead_fraction: f64,
 }
 
-/// The problem with its simulation time summed (for the overhead figure).
+/// The problem with its simulation time summed (for the overhead figure); batches are
+/// passed through (and timed) whole.
 struct Timed<'p, P: Problem> {
     inner: &'p P,
     nanos: AtomicU64,
@@ -171,15 +172,24 @@ impl<P: Problem> Problem for Timed<'_, P> {
         self.inner.bounds()
     }
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
-        let start = Instant::now();
-        let out = self.inner.cost(x);
-        self.nanos
-            .fetch_add(start.elapsed().as_nanos() as u64, Ordering::Relaxed);
-        out
+        self.timed(|| self.inner.cost(x))
     }
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
+        self.timed(|| self.inner.evaluate(x))
+    }
+    fn batch_width(&self) -> usize {
+        self.inner.batch_width()
+    }
+    fn evaluate_batch(&self, xs: &[&[f64]], want: Want) -> Vec<Result<Evaluation, CostError>> {
+        self.timed(|| self.inner.evaluate_batch(xs, want))
+    }
+}
+
+impl<P: Problem> Timed<'_, P> {
+    /// `f()`, its wall time added to the simulation time.
+    fn timed<T>(&self, f: impl FnOnce() -> T) -> T {
         let start = Instant::now();
-        let out = self.inner.evaluate(x);
+        let out = f();
         self.nanos
             .fetch_add(start.elapsed().as_nanos() as u64, Ordering::Relaxed);
         out

@@ -9,7 +9,7 @@ use super::runs;
 use super::synth::{self, SynthResult};
 use super::{Experiment, ExperimentError, LoadedExperiment};
 use crate::ga::{GaResult, NoopObserver, Observer};
-use crate::problem::{Bound, LengthIdentification, Problem};
+use crate::problem::{evaluate_all, Bound, LengthIdentification, Problem, Want};
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -179,9 +179,10 @@ pub fn paper_check(exp: &Experiment, problem: &LengthIdentification) -> Option<P
                 (0, f64::INFINITY),
                 |a, (i, d)| if d < a.1 { (i, d) } else { a },
             );
-    let errors: Vec<f64> = initial
-        .par_iter()
-        .map(|c| problem.cost(c).unwrap_or(f64::INFINITY))
+    let xs: Vec<&[f64]> = initial.iter().map(Vec::as_slice).collect();
+    let errors: Vec<f64> = evaluate_all(problem, &xs, Want::Cost)
+        .into_iter()
+        .map(|e| e.map_or(f64::INFINITY, |e| e.cost))
         .collect();
     let (best_initial, best_initial_error_m) =
         errors
@@ -286,12 +287,13 @@ pub fn landscape(
             .collect()
     };
     let (l1_mm, l2_mm) = (axis(&bounds[0], n1), axis(&bounds[1], n2));
-    let error_m = (0..n1 * n2)
-        .into_par_iter()
-        .map(|k| {
-            let x = [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3];
-            problem.cost(&x).unwrap_or(f64::NAN)
-        })
+    let cells: Vec<[f64; 2]> = (0..n1 * n2)
+        .map(|k| [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3])
+        .collect();
+    let xs: Vec<&[f64]> = cells.iter().map(|x| x.as_slice()).collect();
+    let error_m = evaluate_all(&problem, &xs, Want::Cost)
+        .into_iter()
+        .map(|e| e.map_or(f64::NAN, |e| e.cost))
         .collect();
     Ok(Landscape {
         l1_mm,

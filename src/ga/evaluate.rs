@@ -4,9 +4,10 @@
 //! chromosome met again (an elite, a copy made without crossover, a repeated
 //! explicit chromosome) is evaluated only once per run. Deduplication is
 //! done sequentially **before** the parallel evaluation, so the counts of
-//! evaluations and cache hits do not depend on thread scheduling. The
-//! parallel map (`rayon` `par_iter().map().collect()`) preserves order and
-//! the cache is filled sequentially afterwards.
+//! evaluations and cache hits do not depend on thread scheduling. The new
+//! chromosomes are evaluated in batches of `Problem::batch_width`, batches in
+//! parallel ([`crate::problem::evaluate_all`], order preserving), and the
+//! cache is filled sequentially afterwards.
 //!
 //! [`crate::ga::Ga::run`] now evaluates through the generic [`crate::solve::Runner`],
 //! which applies exactly these rules (same counts, same penalties); `Evaluator` stays
@@ -14,17 +15,17 @@
 
 use std::collections::HashMap;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::problem::Problem;
+use crate::problem::{evaluate_all, CostError, Evaluation, Problem, Want};
 
 use super::population::Chromosome;
 
 /// Run-wide evaluation counters.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Totals {
-    /// Real calls of `Problem::cost`.
+    /// Designs actually simulated (`Problem::cost`, or one design of a
+    /// `Problem::evaluate_batch`).
     pub evaluations: u64,
     /// Chromosomes whose cost came from the cache (or from an identical
     /// chromosome earlier in the same generation).
@@ -67,11 +68,10 @@ impl<'p, P: Problem + ?Sized> Evaluator<'p, P> {
     pub fn evaluate(&mut self, population: &[Chromosome]) -> Vec<f64> {
         let keys: Vec<Vec<u64>> = population.iter().map(|x| key(x)).collect();
         let pending = self.pending(&keys);
-        let problem = self.problem;
-        let outcomes: Vec<Option<f64>> = pending
-            .par_iter()
-            .map(|&i| cost_or_none(problem, &population[i]))
-            .collect();
+        let xs: Vec<&[f64]> = pending.iter().map(|&i| population[i].as_slice()).collect();
+        let outcomes = evaluate_all(self.problem, &xs, Want::Cost)
+            .into_iter()
+            .map(cost_or_none);
         for (&i, outcome) in pending.iter().zip(outcomes) {
             self.record(keys[i].clone(), outcome);
         }
@@ -97,7 +97,7 @@ impl<'p, P: Problem + ?Sized> Evaluator<'p, P> {
     }
 }
 
-/// The problem's cost, or `None` if it failed or is not finite.
-fn cost_or_none<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> Option<f64> {
-    problem.cost(x).ok().filter(|c| c.is_finite())
+/// The cost, or `None` if the evaluation failed or is not finite.
+fn cost_or_none(outcome: Result<Evaluation, CostError>) -> Option<f64> {
+    outcome.ok().map(|e| e.cost).filter(|c| c.is_finite())
 }

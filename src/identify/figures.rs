@@ -20,7 +20,7 @@ use crate::experiment::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
 use crate::experiment::format::{error_m, fixed};
-use crate::problem::{Bound, CostError};
+use crate::problem::{evaluate_all, Bound, CostError, Want};
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -128,13 +128,10 @@ pub fn valley_map(rig: &Rig, third: Design) -> Result<ValleyMap, IdentifyError> 
         .iter()
         .flat_map(|&e| l2.iter().map(move |&l| [truth[0], l, e]))
         .collect();
-    let cost = cells
-        .par_iter()
-        .map(|x| {
-            clean
-                .residuals(x)
-                .map_or(f64::NAN, |r| super::problem::rms_of(&r))
-        })
+    let xs: Vec<&[f64]> = cells.iter().map(|x| x.as_slice()).collect();
+    let cost = evaluate_all(&clean, &xs, Want::Cost)
+        .into_iter()
+        .map(|e| e.map_or(f64::NAN, |e| e.cost))
         .collect();
     let target = clean.target();
     let floor = l2

@@ -2,28 +2,48 @@
 //! over the crate's one LM iteration, [`crate::solve::lm::Descent`] (Marquardt 1963,
 //! Nielsen's damping update, acceptance by sum (r - r')(r + r'), a final Gauss-Newton
 //! polish, an active set at the bounds; see that module), with central differences
-//! ([`jacobian`], its 2 p evaluations in parallel with rayon, order preserving, so that
-//! the result does not depend on the thread count) and no restarts: it stops on its own
-//! rule, an iteration limit or a budget of simulations.
+//! ([`jacobian`], its 2 p evaluations in batches of [`Problem::batch_width`], batches in
+//! parallel with rayon, order preserving, so that the result does not depend on the
+//! thread count) and no restarts: it stops on its own rule, an iteration limit or a
+//! budget of simulations.
 
-use crate::problem::{CostError, Problem};
+use crate::problem::{par_batches, CostError, Problem};
 use crate::solve::lm::{central_plan, jacobian_from, Descent, Differences, Rules, Status};
 use nalgebra::DMatrix;
-use rayon::prelude::*;
 
 /// A problem with a residual vector r(x); its cost is taken as sqrt(|r|^2 / n).
 pub trait LeastSquares: Problem {
     fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError>;
+    /// [`LeastSquares::residuals`] of every design of `xs`, in order and to the bit; at
+    /// most [`Problem::batch_width`] designs per call (see [`residuals_all`]). The
+    /// default evaluates them one after the other.
+    fn residuals_batch(&self, xs: &[&[f64]]) -> Vec<Result<Vec<f64>, CostError>> {
+        xs.iter().map(|x| self.residuals(x)).collect()
+    }
 }
 
-/// Residuals of `points`, evaluated in parallel; the first error in order.
+/// Residuals of every design of `xs`, in order: batches of [`Problem::batch_width`]
+/// through [`LeastSquares::residuals_batch`], batches in parallel (the same for any
+/// thread count). A batch's missing outcomes are reported as [`CostError::Failed`].
+pub fn residuals_all<P: LeastSquares + ?Sized>(
+    p: &P,
+    xs: &[&[f64]],
+) -> Vec<Result<Vec<f64>, CostError>> {
+    par_batches(
+        xs,
+        p.batch_width(),
+        |chunk| p.residuals_batch(chunk),
+        || Err(CostError::no_outcome()),
+    )
+}
+
+/// Residuals of `points` ([`residuals_all`]); the first error in order.
 fn residuals_of<P: LeastSquares + ?Sized>(
     p: &P,
     points: &[Vec<f64>],
 ) -> Result<Vec<Vec<f64>>, CostError> {
-    let evals: Vec<Result<Vec<f64>, CostError>> =
-        points.par_iter().map(|y| p.residuals(y)).collect();
-    evals.into_iter().collect()
+    let xs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+    residuals_all(p, &xs).into_iter().collect()
 }
 
 /// Jacobian dr/dx (n x p) at `x` by central differences

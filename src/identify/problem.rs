@@ -12,7 +12,7 @@
 use super::design::{Design, RigTemplate};
 use super::target::{self, Target};
 use super::{invalid, IdentifyError, LeastSquares};
-use crate::problem::{Bound, CostError, Evaluation, Problem};
+use crate::problem::{simulate_batch, Bound, CostError, Evaluation, Problem, Want};
 use crate::rig::Rig;
 
 /// A general identification problem over `designs`.
@@ -111,20 +111,46 @@ impl Identification {
 
     /// Responses of design `x`, one series per target column.
     pub fn response(&self, x: &[f64]) -> Result<Vec<Vec<f64>>, CostError> {
-        let rig = self
-            .rig_for(x)
-            .map_err(|e| CostError::Infeasible(e.to_string()))?;
-        target::responses(&rig, &self.target.columns).map_err(CostError::Failed)
+        target::responses(&self.feasible_rig(x)?, &self.target.columns).map_err(CostError::Failed)
     }
 
     /// Weighted residuals w_c (y_c(x) - target_c), column after column.
     pub fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
-        let y = self.response(x)?;
+        Ok(self.misfit(&self.response(x)?))
+    }
+
+    /// [`Self::residuals`] of every design of `xs`, in order, to the bit: the feasible
+    /// designs' rigs are simulated together ([`target::responses_batch`]), infeasible
+    /// ones are not simulated.
+    pub fn residuals_batch(&self, xs: &[&[f64]]) -> Vec<Result<Vec<f64>, CostError>> {
+        simulate_batch(
+            xs,
+            |x| self.feasible_rig(x),
+            |rigs| target::responses_batch(rigs, &self.target.columns),
+            |y| Ok(self.misfit(&y.map_err(CostError::Failed)?)),
+        )
+    }
+
+    /// [`Self::rig_for`] with its error as the cost error of an infeasible design.
+    fn feasible_rig(&self, x: &[f64]) -> Result<Rig, CostError> {
+        self.rig_for(x).map_err(CostError::infeasible)
+    }
+
+    /// The weighted residuals of responses `y` (one series per target column).
+    fn misfit(&self, y: &[Vec<f64>]) -> Vec<f64> {
         let mut r = Vec::with_capacity(self.target.len() * y.len());
         for ((yc, tc), &w) in y.iter().zip(&self.target.values).zip(&self.weights) {
             r.extend(yc.iter().zip(tc).map(|(a, b)| w * (a - b)));
         }
-        Ok(r)
+        r
+    }
+}
+
+/// The evaluation of weighted residuals `r`: their RMS, and `r` itself if wanted.
+fn scored(r: Vec<f64>, want: Want) -> Evaluation {
+    Evaluation {
+        cost: rms_of(&r),
+        residuals: (want == Want::Residuals).then_some(r),
     }
 }
 
@@ -147,16 +173,33 @@ impl Problem for Identification {
     /// One simulation: the weighted residuals and their RMS (the least-squares
     /// methods of the registry, issue 11, read them).
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
-        let r = self.residuals(x)?;
-        Ok(Evaluation {
-            cost: rms_of(&r),
-            residuals: Some(r),
-        })
+        Ok(scored(self.residuals(x)?, Want::Residuals))
+    }
+
+    /// [`crate::mechanism::BATCH`] when the target is `w_mid` alone (the batch
+    /// simulator's path), else 1 (full trajectories are simulated one by one).
+    fn batch_width(&self) -> usize {
+        if target::w_mid_only(&self.target.columns) {
+            crate::mechanism::BATCH
+        } else {
+            1
+        }
+    }
+
+    /// [`Identification::residuals_batch`], each scored as `cost` / `evaluate` score it.
+    fn evaluate_batch(&self, xs: &[&[f64]], want: Want) -> Vec<Result<Evaluation, CostError>> {
+        self.residuals_batch(xs)
+            .into_iter()
+            .map(|r| Ok(scored(r?, want)))
+            .collect()
     }
 }
 
 impl LeastSquares for Identification {
     fn residuals(&self, x: &[f64]) -> Result<Vec<f64>, CostError> {
         Identification::residuals(self, x)
+    }
+    fn residuals_batch(&self, xs: &[&[f64]]) -> Vec<Result<Vec<f64>, CostError>> {
+        Identification::residuals_batch(self, xs)
     }
 }

@@ -11,7 +11,7 @@
 use super::design::{Design, RigTemplate};
 use super::{invalid, IdentifyError, NoiseSpec};
 use crate::io::trajectory_header;
-use crate::mechanism::{Simulator, Trajectory};
+use crate::mechanism::{self, Response, SimError, Simulator, Trajectory};
 use crate::rig::Rig;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -81,14 +81,33 @@ pub fn trajectory_columns(rig: &Rig, traj: &Trajectory, columns: &[String]) -> V
 /// one the paper problem uses), anything else the full trajectory.
 pub fn responses(rig: &Rig, columns: &[String]) -> Result<Vec<Vec<f64>>, String> {
     let sim = Simulator::new(rig);
-    if columns.len() == 1 && columns[0] == "w_mid" {
-        return sim
-            .response()
-            .map(|r| vec![r.w_mid])
-            .map_err(|e| e.to_string());
+    if w_mid_only(columns) {
+        return w_mid_column(sim.response());
     }
     let traj = sim.run().map_err(|e| e.to_string())?;
     Ok(trajectory_columns(rig, &traj, columns))
+}
+
+/// [`responses`] of several validated rigs, in order, each to the bit what [`responses`]
+/// returns for it: `w_mid` alone goes through the batch simulator
+/// ([`crate::mechanism::responses`]), anything else rig by rig.
+pub fn responses_batch(rigs: &[Rig], columns: &[String]) -> Vec<Result<Vec<Vec<f64>>, String>> {
+    if w_mid_only(columns) {
+        return mechanism::responses(rigs)
+            .into_iter()
+            .map(w_mid_column)
+            .collect();
+    }
+    rigs.iter().map(|rig| responses(rig, columns)).collect()
+}
+
+/// The columns are `w_mid` alone (the simulator's fast path and its batch path).
+pub fn w_mid_only(columns: &[String]) -> bool {
+    columns.len() == 1 && columns[0] == "w_mid"
+}
+
+fn w_mid_column(r: Result<Response, SimError>) -> Result<Vec<Vec<f64>>, String> {
+    r.map(|r| vec![r.w_mid]).map_err(|e| e.to_string())
 }
 
 impl Target {

@@ -11,13 +11,12 @@
 //!   J_s = J diag(hi - lo) (the bound-scaled problem, so that units do not enter);
 //! - cost slices ([`Profile`]) along each parameter with the others at the optimum.
 
-use super::lsq::{jacobian, LeastSquares};
+use super::lsq::{jacobian, residuals_all, LeastSquares};
 use super::problem::rms_of;
 use super::stats::t_quantile_two_sided;
 use super::Design;
 use crate::problem::CostError;
 use nalgebra::DMatrix;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// One identified parameter.
@@ -144,7 +143,8 @@ fn scaled_condition(designs: &[Design], j: &DMatrix<f64>) -> Option<f64> {
 }
 
 /// Cost slices along each parameter: `points` equally spaced values across its bounds
-/// (plus the optimum itself), the others at `x`. Evaluated in parallel, order kept.
+/// (plus the optimum itself), the others at `x`. Evaluated in batches, in parallel,
+/// order kept ([`residuals_all`]).
 pub fn profiles<P: LeastSquares + ?Sized>(
     problem: &P,
     designs: &[Design],
@@ -162,13 +162,18 @@ pub fn profiles<P: LeastSquares + ?Sized>(
             values.push(x[k]);
             values.sort_by(f64::total_cmp);
             values.dedup();
-            let cost = values
-                .par_iter()
+            let points: Vec<Vec<f64>> = values
+                .iter()
                 .map(|&v| {
                     let mut y = x.to_vec();
                     y[k] = v;
-                    problem.residuals(&y).ok().map(|r| rms_of(&r))
+                    y
                 })
+                .collect();
+            let xs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+            let cost = residuals_all(problem, &xs)
+                .into_iter()
+                .map(|r| r.ok().map(|r| rms_of(&r)))
                 .collect();
             Profile {
                 key: d.key.clone(),

@@ -9,16 +9,17 @@
 //!
 //! Determinism: keys, deduplication, truncation, counters, the best-so-far and the
 //! trace are computed sequentially in batch order; only the simulations of a batch run
-//! in parallel (rayon, order preserving), so results are identical for any thread count.
+//! in parallel (the new designs cut into batches of `Problem::batch_width`, batches in
+//! parallel, rayon, order preserving, [`crate::problem::evaluate_all`]), so results are
+//! identical for any thread count and any batch width.
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ga::Totals;
-use crate::problem::{Bound, Evaluation, Problem};
+use crate::problem::{evaluate_all, Bound, CostError, Evaluation, Problem, Want};
 
 use super::{Solver, Told};
 
@@ -179,7 +180,7 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         }
     }
 
-    /// Evaluate `batch` in order (new designs in parallel). Returns the outcomes and
+    /// Evaluate `batch` in order (new designs in batches, in parallel). Returns the outcomes and
     /// whether the whole batch fitted in the budget (if not, only a prefix ran and the
     /// outcomes are empty).
     pub fn evaluate(
@@ -193,17 +194,17 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         }
         let keys: Vec<Vec<u64>> = batch.iter().map(|x| key(x)).collect();
         let (pending, complete) = self.pending(&keys);
-        let problem = self.problem;
-        let keep = self.keep_residuals;
-        // A single design (the local methods' usual batch) skips rayon's fork/join.
-        let outcomes: Vec<Evaluated> = if pending.len() == 1 {
-            vec![evaluate_one(problem, &batch[pending[0]], keep)]
+        let want = if self.keep_residuals {
+            Want::Residuals
         } else {
-            pending
-                .par_iter()
-                .map(|&i| evaluate_one(problem, &batch[i], keep))
-                .collect()
+            Want::Cost
         };
+        // Batches of the problem's width, in parallel; a single batch (the local
+        // methods' usual single design) runs here without rayon's fork/join.
+        let xs: Vec<&[f64]> = pending.iter().map(|&i| batch[i].as_slice()).collect();
+        let outcomes = evaluate_all(self.problem, &xs, want)
+            .into_iter()
+            .map(evaluated);
         for (&i, outcome) in pending.iter().zip(outcomes) {
             self.record(&batch[i], outcome, keys[i].clone(), observer);
         }
@@ -278,17 +279,10 @@ fn project(x: &mut [f64], bounds: &[Bound]) -> bool {
     moved
 }
 
-/// One simulation: `Problem::evaluate` for solvers that read residuals, else
-/// `Problem::cost` (no residual vector is built on the GA's path).
-fn evaluate_one<P: Problem + ?Sized>(problem: &P, x: &[f64], keep: bool) -> Evaluated {
-    let outcome = if keep {
-        problem.evaluate(x)
-    } else {
-        problem.cost(x).map(|cost| Evaluation {
-            cost,
-            residuals: None,
-        })
-    };
+/// One simulation's outcome as the solver sees it: the residuals are those of
+/// `Problem::evaluate` for solvers that read them (`Want::Residuals`); on the GA's path
+/// (`Want::Cost`, `Problem::cost`) no residual vector is built.
+fn evaluated(outcome: Result<Evaluation, CostError>) -> Evaluated {
     match outcome {
         Ok(e) if e.cost.is_finite() => Evaluated {
             cost: e.cost,
