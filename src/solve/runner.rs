@@ -1,7 +1,8 @@
 //! The runner: owns the loop, the budget, the evaluation cache and the observers.
 //!
-//! A budget is the number of simulations actually run (`Problem::cost` or, for
-//! solvers that read residuals, `Problem::evaluate` calls):
+//! A budget is the number of simulations actually run (designs sent to
+//! `Problem::evaluate_batch`, each counted as one `Problem::cost` or, for solvers that
+//! read residuals, one `Problem::evaluate`):
 //! a design met again (exact bit pattern, earlier in the run or earlier in the same
 //! batch) is a free cache hit; each finite-difference column a solver asks for is one
 //! design and costs one. A batch that would overrun the budget is cut after the last
