@@ -181,9 +181,9 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         }
     }
 
-    /// Evaluate `batch` in order (new designs in batches, in parallel). Returns the outcomes and
-    /// whether the whole batch fitted in the budget (if not, only a prefix ran and the
-    /// outcomes are empty).
+    /// Evaluate `batch` in order (new designs in batches of the problem's width, in
+    /// parallel). Returns the outcomes and whether the whole batch fitted in the budget
+    /// (if not, only a prefix ran and the outcomes are empty).
     pub fn evaluate(
         &mut self,
         mut batch: Vec<Vec<f64>>,
