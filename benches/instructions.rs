@@ -59,6 +59,14 @@ fn response(f: common::SimFixture) -> (f64, impl Sized) {
 }
 
 #[library_benchmark]
+#[bench::nonlinear_2_x4(common::paper_rig_lanes(2))]
+#[bench::nonlinear_3_x4(common::paper_rig_lanes(3))]
+#[bench::nonlinear_4_x4(common::paper_rig_lanes(4))]
+fn responses(f: common::LanesFixture) -> (f64, impl Sized) {
+    (black_box(f.responses()), f)
+}
+
+#[library_benchmark]
 #[bench::simeon_to_0_1(common::simeon())]
 fn run(f: common::SimFixture) -> (f64, impl Sized) {
     (black_box(f.run()), f)
@@ -71,9 +79,9 @@ fn generation_fixture(name: &str, model: &[impl AsRef<str>]) -> common::Generati
     common::ga_generation(name, model)
 }
 
-fn scenario_fixture(name: &str) -> common::ScenarioFixture {
+fn scenario_fixture(name: &str, model: &[impl AsRef<str>]) -> common::ScenarioFixture {
     common::single_thread_rayon();
-    let keys = common::rig_keys(&common::RIGID_2);
+    let keys = common::rig_keys(model);
     let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
     common::scenario(name, &keys)
 }
@@ -86,8 +94,9 @@ fn ga(f: common::GenerationFixture) -> (Vec<f64>, impl Sized) {
 }
 
 #[library_benchmark]
-#[bench::reduced_10x50(scenario_fixture("reduced-10x50.toml"))]
-#[bench::reduced_20x250(scenario_fixture("reduced-20x250.toml"))]
+#[bench::reduced_10x50(scenario_fixture("reduced-10x50.toml", &common::RIGID_2))]
+#[bench::reduced_20x250(scenario_fixture("reduced-20x250.toml", &common::RIGID_2))]
+#[bench::reduced_10x50_nonlinear_3(scenario_fixture("reduced-10x50.toml", &common::nonlinear_set(3)))]
 fn scenario(f: common::ScenarioFixture) -> (f64, impl Sized) {
     (black_box(f.run()), f)
 }
@@ -100,6 +109,7 @@ library_benchmark_group!(
         rhs_reduced_paper,
         rhs_tabulated_paper,
         response,
+        responses,
         run,
         ga,
         scenario

@@ -11,6 +11,9 @@
 //!   issue 10 (`rigid_2`: rigid-body stiffening, 2 modes, Numerov h = 5e-5 s) and with the
 //!   nonlinear model on its fast path (`nonlinear_N`, N modes, fitted IMEX Numerov
 //!   h = 1e-4 s);
+//! - `paper_rig_lanes/nonlinear_N_x4`: `mechanism::responses_of` of four designs of the
+//!   paper rig on the nonlinear model in vector lanes (throughput: designs per second;
+//!   the time per design is the time per iteration / 4);
 //! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1.
 mod common;
 
@@ -54,6 +57,16 @@ fn paper_rig(c: &mut Criterion) {
         let f = common::paper_rig_nonlinear(modes);
         g.bench_function(format!("nonlinear_{modes}"), |b| {
             b.iter(|| black_box(f.response()))
+        });
+    }
+    g.finish();
+    // four designs per call in vector lanes: criterion's throughput is designs per second
+    let mut g = c.benchmark_group("paper_rig_lanes");
+    g.throughput(Throughput::Elements(4));
+    for modes in [2, 3, 4] {
+        let f = common::paper_rig_lanes(modes);
+        g.bench_function(format!("nonlinear_{modes}_x4"), |b| {
+            b.iter(|| black_box(f.responses()))
         });
     }
     g.finish();

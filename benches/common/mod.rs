@@ -28,8 +28,8 @@ use flexcrank::ga::{Chromosome, NoopObserver};
 use flexcrank::integrate::OdeSystem;
 use flexcrank::mechanism::augmented::Augmented;
 use flexcrank::mechanism::reduced::{Reduced, Tabulated};
-use flexcrank::mechanism::{Mechanism, Simulator};
-use flexcrank::problem::{Bound, CostError, LengthIdentification, Problem};
+use flexcrank::mechanism::{responses_of, Mechanism, Simulator};
+use flexcrank::problem::{Bound, CostError, Evaluation, LengthIdentification, Problem, Want};
 use flexcrank::rig::Rig;
 use nalgebra::SVector;
 use std::hint::black_box;
@@ -277,6 +277,58 @@ pub fn simeon_mescd10() -> SimFixture {
     ))
 }
 
+/// Four designs of the paper rig (lengths about the reference) on the nonlinear model
+/// with `modes` modes ([`nonlinear_set`]), simulated together in vector lanes
+/// (`mechanism::responses_of`, what a GA generation does per batch), with the slow-down's
+/// shortened twins.
+pub struct LanesFixture {
+    pub sims: Vec<Simulator>,
+    pub extra: Option<Vec<Simulator>>,
+}
+
+pub fn paper_rig_lanes(modes: usize) -> LanesFixture {
+    let set = nonlinear_set(modes);
+    let rigs: Vec<Rig> = [(50.0, 350.0), (45.0, 345.0), (55.0, 355.0), (48.0, 352.0)]
+        .iter()
+        .map(|(l1, l2): &(f64, f64)| {
+            let lengths = [
+                format!("crank.length={}", l1 * 1e-3),
+                format!("rod.length={}", l2 * 1e-3),
+            ];
+            let all: Vec<&str> = set.iter().chain(&lengths).map(String::as_str).collect();
+            preset("paper-rig.toml", &all)
+        })
+        .collect();
+    assert!(
+        flexcrank::mechanism::in_lanes(&rigs),
+        "the fixture runs in lanes"
+    );
+    let fixture = LanesFixture {
+        sims: rigs.iter().map(Simulator::new).collect(),
+        extra: slowdown_enabled()
+            .then(|| rigs.iter().map(|r| Simulator::new(&shortened(r))).collect()),
+    };
+    black_box(fixture.responses());
+    fixture
+}
+
+impl LanesFixture {
+    /// `mechanism::responses_of` of the four designs.
+    #[inline(never)]
+    pub fn responses(&self) -> f64 {
+        let r = responses_of(&self.sims);
+        if let Some(extra) = &self.extra {
+            black_box(responses_of(extra));
+        }
+        r.iter()
+            .map(|r| {
+                let w = &r.as_ref().expect("simulates").w_mid;
+                w[w.len() / 2]
+            })
+            .sum()
+    }
+}
+
 impl SimFixture {
     /// `Simulator::response()`: only w_mid (the GA's fast path).
     #[inline(never)]
@@ -315,12 +367,31 @@ impl Problem for Slowed {
     }
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
         let c = self.inner.cost(x);
-        if self.slowed {
-            if let Ok(rig) = self.inner.rig_for(x) {
-                black_box(Simulator::new(&shortened(&rig)).response().ok());
-            }
-        }
+        self.slow(&[x]);
         c
+    }
+    fn batch_width(&self) -> usize {
+        self.inner.batch_width()
+    }
+    /// The inner problem's batch (designs in lanes), then the slow-down's shortened runs.
+    fn evaluate_batch(&self, xs: &[&[f64]], want: Want) -> Vec<Result<Evaluation, CostError>> {
+        let r = self.inner.evaluate_batch(xs, want);
+        self.slow(xs);
+        r
+    }
+}
+
+impl Slowed {
+    /// When slowed: the designs `xs` over the shortened interval, in one batch.
+    fn slow(&self, xs: &[&[f64]]) {
+        if self.slowed {
+            let rigs: Vec<Rig> = xs
+                .iter()
+                .filter_map(|x| self.inner.rig_for(x).ok())
+                .map(|r| shortened(&r))
+                .collect();
+            black_box(flexcrank::mechanism::responses(&rigs));
+        }
     }
 }
 
