@@ -11,7 +11,9 @@
 //! its experiment files, synth command and report section use `experiment`'s types and
 //! formatters, and `experiment` calls it for `[[design]]` experiments and the
 //! identification studies ; `report` renders `experiment`'s model and imports nothing
-//! below it ; `app` (the command layer of the binary) uses them all.
+//! below it ; `app` (the command layer of the binary) uses them all. `lanes` (the number
+//! types of code that runs one design or four in vector lanes) and `linalg` are leaves
+//! that `mechanism` and `integrate` use.
 
 pub mod app;
 pub mod experiment;

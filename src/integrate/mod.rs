@@ -4,7 +4,9 @@
 //! and the integrators sample the solution at given output times.
 //! - [`rk4`]: classical fixed-step Runge-Kutta of order 4.
 //! - [`numerov`]: Numerov's 4th-order two-step method for undamped linear second-order
-//!   systems with tabulated coefficients (the GA's fast path).
+//!   systems with tabulated coefficients, and its IMEX form with an explicit
+//!   perturbation, generic over the number type (`crate::lanes`: one system, or several
+//!   in vector lanes; the GA's fast path).
 //! - [`dopri5`]: Dormand-Prince 5(4) embedded pair with PI step-size control and the
 //!   4th-order dense output of Hairer, Norsett & Wanner, *Solving ODEs I*, sec. II.5-II.6.
 
