@@ -214,12 +214,15 @@ pub struct LengthIdentification {
     base: Rig,
     bounds: [Bound; 2],
     target: Vec<f64>,
+    /// Designs per batch: `mechanism::lane_width` of the base rig.
+    width: usize,
 }
 
 impl LengthIdentification {
     /// Target = response of `base` with lengths `reference` (m), computed once.
     pub fn new(base: Rig, bounds: [Bound; 2], reference: [f64; 2]) -> Result<Self, RigError> {
         let mut problem = Self {
+            width: mechanism::lane_width(&base),
             base,
             bounds,
             target: Vec::new(),
@@ -327,7 +330,7 @@ impl Problem for LengthIdentification {
 
     /// [`mechanism::BATCH`]: the designs [`mechanism::responses`] simulates together.
     fn batch_width(&self) -> usize {
-        mechanism::BATCH
+        self.width
     }
 
     /// The feasible designs' rigs simulated by one call of [`mechanism::responses`]

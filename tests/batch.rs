@@ -101,6 +101,16 @@ fn check_batches_match<P: Problem>(p: &P, designs: &[[f64; 2]]) {
     }
 }
 
+/// The batch width of the preset (nonlinear model): the lanes' width where the processor
+/// has AVX2 (as CI's machines have), else one design at a time.
+fn preset_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return BATCH;
+    }
+    1
+}
+
 fn length_identification() -> LengthIdentification {
     let rig = common::rig("paper-rig.toml", &[]);
     LengthIdentification::new(rig, enlarged_bounds(), [0.050, 0.350]).unwrap()
@@ -109,7 +119,7 @@ fn length_identification() -> LengthIdentification {
 #[test]
 fn length_identification_batches_equal_one_by_one_to_the_bit() {
     let p = length_identification();
-    assert_eq!(p.batch_width(), BATCH);
+    assert_eq!(p.batch_width(), preset_width());
     let designs = mixed_designs();
     check_batches_match(&p, &designs);
     // Not trivial: the mix has infeasible designs, feasible ones, and a zero cost.
@@ -149,7 +159,7 @@ fn identification(columns: &[&str]) -> Identification {
 #[test]
 fn identification_batches_equal_one_by_one_to_the_bit() {
     let p = identification(&["w_mid"]);
-    assert_eq!(p.batch_width(), BATCH);
+    assert_eq!(p.batch_width(), preset_width());
     let designs = mixed_designs();
     check_batches_match(&p, &designs);
     for batch in batches(&designs) {
@@ -163,6 +173,23 @@ fn identification_batches_equal_one_by_one_to_the_bit() {
             .collect();
         assert_eq!(batched, one_by_one, "{batch:?}");
     }
+}
+
+/// A model without lanes (rigid stiffening, linear Numerov) keeps width 1, so that its
+/// designs stay in parallel; its batches are still the one-by-one results.
+#[test]
+fn models_without_lanes_have_width_one() {
+    let rig = common::rig(
+        "paper-rig.toml",
+        &[
+            "rod.stiffening=\"rigid\"",
+            "rod.lateral_modes=2",
+            "simulation.substeps=2",
+        ],
+    );
+    let p = LengthIdentification::new(rig, enlarged_bounds(), [0.050, 0.350]).unwrap();
+    assert_eq!(p.batch_width(), 1);
+    check_batches_match(&p, &mixed_designs()[..6]);
 }
 
 #[test]

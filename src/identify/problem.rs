@@ -25,6 +25,8 @@ pub struct Identification {
     target: Target,
     weights: Vec<f64>,
     times: Vec<f64>,
+    /// Designs per batch (`batch_width`).
+    width: usize,
 }
 
 impl Identification {
@@ -66,7 +68,13 @@ impl Identification {
                 &format!("the weight of column {c} must be positive and finite (a column with zero RMS needs an explicit weight)"),
             ));
         }
+        let width = if target::w_mid_only(&target.columns) {
+            crate::mechanism::lane_width(base)
+        } else {
+            1
+        };
         Ok(Self {
+            width,
             keys: target::key_parts(&designs),
             bounds: designs.iter().map(|d| d.bound).collect(),
             template,
@@ -176,14 +184,10 @@ impl Problem for Identification {
         Ok(scored(self.residuals(x)?, Want::Residuals))
     }
 
-    /// [`crate::mechanism::BATCH`] when the target is `w_mid` alone (the batch
-    /// simulator's path), else 1 (full trajectories are simulated one by one).
+    /// [`crate::mechanism::lane_width`] of the base rig when the target is `w_mid` alone
+    /// (the batch simulator's path), else 1 (full trajectories are simulated one by one).
     fn batch_width(&self) -> usize {
-        if target::w_mid_only(&self.target.columns) {
-            crate::mechanism::BATCH
-        } else {
-            1
-        }
+        self.width
     }
 
     /// [`Identification::residuals_batch`], each scored as `cost` / `evaluate` score it.

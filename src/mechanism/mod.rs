@@ -23,8 +23,8 @@ pub mod shape;
 pub mod simulate;
 
 pub use simulate::{
-    in_lanes, responses, responses_of, simulate, Response, Sample, SimError, Simulator, Trajectory,
-    BATCH,
+    in_lanes, lane_width, responses, responses_of, simulate, Response, Sample, SimError, Simulator,
+    Trajectory, BATCH,
 };
 
 use crate::rig::{DriveMode, Rig, Stiffening};

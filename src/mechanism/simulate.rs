@@ -149,6 +149,20 @@ pub fn in_lanes(rigs: &[Rig]) -> bool {
     lane_key(&sims).is_some()
 }
 
+/// Designs per [`responses`] call for rigs like `rig`: [`BATCH`] where its model runs in
+/// vector lanes on this processor (AVX2), else 1, so that callers keep such designs in
+/// parallel instead. The results do not depend on it (lanes give the same bits).
+pub fn lane_width(rig: &Rig) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        let sim = Simulator::new(rig);
+        if lane_key(&[sim.clone(), sim]).is_some() {
+            return BATCH;
+        }
+    }
+    1
+}
+
 /// The shared mode count of `chunk` if its simulators can run in lanes: 2 to [`BATCH`]
 /// of them, all on the reduced nonlinear model under Numerov with the same mode count
 /// and sample grid.
