@@ -72,11 +72,12 @@ enum Command {
         landscape: Vec<usize>,
         #[command(flatten)]
         variants: VariantArgs,
-        /// Optimiser comparison: seeds 0..N per method (full study: 100).
-        #[arg(long, default_value_t = 10)]
+        /// Optimiser comparison: seeds 0..N per method (full study: 100; the default is
+        /// `CompareBudget::default`'s).
+        #[arg(long, default_value_t = flexcrank::experiment::study::CompareBudget::default().seeds)]
         compare_seeds: u64,
         /// Optimiser comparison: simulations per run (full study: 2000).
-        #[arg(long, default_value_t = 500)]
+        #[arg(long, default_value_t = flexcrank::experiment::study::CompareBudget::default().budget)]
         compare_budget: u64,
     },
     /// Compare the optimisers at an equal budget of simulations (issue 11).

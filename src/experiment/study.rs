@@ -38,12 +38,13 @@ pub struct CompareBudget {
 }
 
 impl Default for CompareBudget {
-    /// 10 seeds x 500 simulations: measured to add about 15 s to `make reproduce` on 2
-    /// cores (notes of issue 11 part 5); the full study is `--compare-seeds 100
-    /// --compare-budget 2000`.
+    /// 30 seeds x 500 simulations (the paper GA's budget on the 10 x 50 scenarios):
+    /// about 12 s of `make reproduce` on 2 cores with the designs in vector lanes (10
+    /// seeds before them, issue 11 part 5); the full study is `--compare-seeds 100
+    /// --compare-budget 2000`. Keep equal to the CLI default (`src/main.rs`).
     fn default() -> Self {
         Self {
-            seeds: 10,
+            seeds: 30,
             budget: 500,
         }
     }
