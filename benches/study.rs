@@ -17,7 +17,7 @@
 mod common;
 
 use flexcrank::experiment::synth;
-use flexcrank::ga::NoopObserver;
+use flexcrank::solve::ga::NoopObserver;
 use rayon::prelude::*;
 use std::time::Instant;
 

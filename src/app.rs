@@ -10,11 +10,11 @@
 
 use crate::experiment::model::ReportModel;
 use crate::experiment::{output, study, synth, variants, LoadedExperiment};
-use crate::ga::{GenerationRecord, NoopObserver, Observer};
 use crate::io::{self, Staging};
 use crate::mechanism::health::{self, fmt_seconds, Output};
 use crate::mechanism::Simulator;
 use crate::rig::Rig;
+use crate::solve::ga::{GenerationRecord, NoopObserver, Observer};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 

@@ -1,12 +1,11 @@
 //! flexcrank: a deterministic reproduction harness for Ben Abdallah, Khemili and
 //! Aifaoui, *Dynamic Synthesis of a Flexible Multibody System*.
 //!
-//! Layers (arrows run one way, with two pairs of siblings noted below):
+//! Layers (arrows run one way, with one pair of siblings noted below):
 //! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
-//! `ga` and `solve` know only the `problem::Problem` trait (`solve` owns the ask/tell
-//! seam and its runner; the paper GA's `GaSolver` lives in `ga` and is one line of
-//! `solve`'s registry, so these two are siblings that name each other) ;
-//! `experiment` uses `problem`, `ga` and `solve` ; `identify` (design variables, targets,
+//! `solve` (the optimisers: the ask/tell seam, its runner, the registry and the paper GA
+//! as one room of it, `solve::ga`) knows only the `problem::Problem` trait and `rng` (the
+//! seeded streams, a leaf) ; `experiment` uses `problem` and `solve` ; `identify` (design variables, targets,
 //! uncertainty) uses `problem`, `mechanism` and `solve`, and is `experiment`'s sibling:
 //! its experiment files, synth command and report section use `experiment`'s types and
 //! formatters, and `experiment` calls it for `[[design]]` experiments and the
@@ -17,7 +16,6 @@
 
 pub mod app;
 pub mod experiment;
-pub mod ga;
 pub mod identify;
 pub mod integrate;
 pub mod io;
@@ -27,4 +25,5 @@ pub mod mechanism;
 pub mod problem;
 pub mod report;
 pub mod rig;
+pub mod rng;
 pub mod solve;

@@ -4,7 +4,7 @@
 //! (paper eq. 8) and evaluates a scalar cost (paper eq. 7 for the length
 //! identification); least-squares problems also offer the residual vector
 //! ([`Problem::evaluate`]: for eq. 7, w(x) - w_target, whose RMS is the cost). Solvers
-//! (see `crate::ga`, `crate::solve`) are generic over [`Problem`] and never see the
+//! (see `crate::solve::ga`, `crate::solve`) are generic over [`Problem`] and never see the
 //! simulator.
 //!
 //! Batches: a problem whose model simulates several designs at once (in vector lanes,

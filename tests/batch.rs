@@ -7,14 +7,14 @@ mod common;
 
 use std::sync::Mutex;
 
-use flexcrank::ga::evaluate::Evaluator;
-use flexcrank::ga::{Ga, GaOptions, Initial, NoopObserver};
 use flexcrank::identify::lsq::{self, LeastSquares, LmOptions};
 use flexcrank::identify::{Design, Identification};
 use flexcrank::mechanism::BATCH;
 use flexcrank::problem::{
     evaluate_all, rms, Bound, CostError, Evaluation, LengthIdentification, Problem, Want,
 };
+use flexcrank::solve::ga::evaluate::Evaluator;
+use flexcrank::solve::ga::{Ga, GaOptions, Initial, NoopObserver};
 use flexcrank::solve::{self, EvaluationRecord, RunObserver, Setup, METHODS};
 
 // ---------------------------------------------------------------------------------------
@@ -427,7 +427,7 @@ fn ga_runs_are_identical_for_any_width_and_thread_count() {
             "width {width}, {threads} threads"
         );
     }
-    let r: flexcrank::ga::GaResult = serde_json::from_slice(&reference).unwrap();
+    let r: flexcrank::solve::ga::GaResult = serde_json::from_slice(&reference).unwrap();
     assert!(
         r.totals.penalised > 0 && r.totals.cache_hits > 0,
         "{:?}",

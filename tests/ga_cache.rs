@@ -4,8 +4,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use flexcrank::ga::{Ga, GaOptions, GenerationRecord, Initial, NoopObserver, Observer};
 use flexcrank::problem::{Bound, CostError, Problem};
+use flexcrank::solve::ga::{Ga, GaOptions, GenerationRecord, Initial, NoopObserver, Observer};
 
 /// Counts its real evaluations; fails for `x[0] > 0.5`, returns NaN for
 /// `x[1] > 0.9`.

@@ -15,8 +15,8 @@
 //! tested. It cannot be made much tighter without a local (e.g. Gaussian)
 //! mutation.
 
-use flexcrank::ga::{Ga, GaOptions, Initial, NoopObserver};
 use flexcrank::problem::{Bound, CostError, Problem};
+use flexcrank::solve::ga::{Ga, GaOptions, Initial, NoopObserver};
 
 /// Distance to `(1.3, -0.7)` on `[-5, 5]^2`: an RMS-like error (paper
 /// eq. 7) with minimum 0 inside the bounds.

@@ -1,8 +1,8 @@
 //! Determinism: the same seed gives byte-identical results for any rayon
 //! thread count and across consecutive runs; another seed differs.
 
-use flexcrank::ga::{Ga, GaOptions, GaResult, Initial, NoopObserver};
 use flexcrank::problem::{Bound, CostError, Problem};
+use flexcrank::solve::ga::{Ga, GaOptions, GaResult, Initial, NoopObserver};
 
 /// A smooth cost with an infeasible region (l1 >= 0.9 * l2 is rejected,
 /// like a crank longer than its rod), so penalties are exercised too.

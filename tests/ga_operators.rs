@@ -1,13 +1,13 @@
 //! Operator tests: roulette frequencies (chi-square), crossover and mutation
 //! invariants, bounds kept during a whole run.
 
-use flexcrank::ga::crossover::{Crossover, OnePoint};
-use flexcrank::ga::fitness::fitness;
-use flexcrank::ga::mutation::{Mutation, UniformReset};
-use flexcrank::ga::rng::{GaRng, Purpose, Streams};
-use flexcrank::ga::selection::{Roulette, RouletteWheel, Selection, Selector};
-use flexcrank::ga::{FitnessTransform, Ga, GaOptions, Initial, NoopObserver};
 use flexcrank::problem::{Bound, CostError, Problem};
+use flexcrank::rng::{GaRng, Purpose, Streams};
+use flexcrank::solve::ga::crossover::{Crossover, OnePoint};
+use flexcrank::solve::ga::fitness::fitness;
+use flexcrank::solve::ga::mutation::{Mutation, UniformReset};
+use flexcrank::solve::ga::selection::{Roulette, RouletteWheel, Selection, Selector};
+use flexcrank::solve::ga::{FitnessTransform, Ga, GaOptions, Initial, NoopObserver};
 
 /// 0.999 quantile of the chi-square distribution with 4 degrees of freedom.
 const CHI2_4DOF_999: f64 = 18.467;

@@ -1,8 +1,8 @@
 //! Validation errors name the field, the value and the rule; options
 //! deserialize with documented defaults and reject unknown fields.
 
-use flexcrank::ga::{FitnessTransform, Ga, GaError, GaOptions, Initial, NoopObserver};
 use flexcrank::problem::{Bound, CostError, Problem};
+use flexcrank::solve::ga::{FitnessTransform, Ga, GaError, GaOptions, Initial, NoopObserver};
 
 struct Flat(Vec<Bound>);
 

@@ -8,7 +8,7 @@ use flexcrank::experiment::study::{
     self, Budget, RobustnessSummary, PAPER_SCENARIOS, VARIANT_SCENARIOS,
 };
 use flexcrank::experiment::{runs, synth, LoadedExperiment};
-use flexcrank::ga::NoopObserver;
+use flexcrank::solve::ga::NoopObserver;
 use std::path::PathBuf;
 
 mod common;

@@ -115,7 +115,7 @@ fn summary_snapshot_lengths_30db() {
 #[test]
 fn paper_ga_on_the_general_problem_is_the_synth_run() {
     use flexcrank::experiment::synth;
-    use flexcrank::ga::{Ga, Initial, NoopObserver};
+    use flexcrank::solve::ga::{Ga, Initial, NoopObserver};
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/paper/reduced-10x50.toml");
     let exp = LoadedExperiment::load(&path, &[]).unwrap();
@@ -136,7 +136,7 @@ fn paper_ga_on_the_general_problem_is_the_synth_run() {
 /// The GA runs unchanged on three design variables (random initial population).
 #[test]
 fn ga_runs_on_three_design_variables() {
-    use flexcrank::ga::{Ga, Initial, NoopObserver};
+    use flexcrank::solve::ga::{Ga, Initial, NoopObserver};
     let exp = example("lengths-mass-ratio");
     let (_, problem) = flexcrank::identify::spec::build(&exp).unwrap();
     let mut opts = exp.experiment.ga.clone();

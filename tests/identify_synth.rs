@@ -5,8 +5,8 @@
 mod common;
 use flexcrank::app;
 use flexcrank::experiment::{LoadedExperiment, Population};
-use flexcrank::ga::NoopObserver;
 use flexcrank::identify::DesignSpec;
+use flexcrank::solve::ga::NoopObserver;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

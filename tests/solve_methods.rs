@@ -5,8 +5,8 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use flexcrank::ga::GaOptions;
 use flexcrank::problem::{rms, Bound, CostError, Evaluation, Problem};
+use flexcrank::solve::ga::GaOptions;
 use flexcrank::solve::{self, Ending, Runner, Setup, Silent, Solver, Told, METHODS};
 
 /// A least-squares test problem r(x) in a box; cost = RMS of r. Counts its calls and

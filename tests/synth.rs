@@ -1,8 +1,8 @@
 //! Acceptance of the identification problem and `flexcrank synth` (issue 3, tests 3-5).
 mod common;
 use flexcrank::experiment::{synth, LoadedExperiment};
-use flexcrank::ga::NoopObserver;
 use flexcrank::problem::{Bound, LengthIdentification, Problem};
+use flexcrank::solve::ga::NoopObserver;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

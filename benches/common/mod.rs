@@ -23,14 +23,14 @@
 #![allow(dead_code)] // each bench target uses a different subset
 
 use flexcrank::experiment::LoadedExperiment;
-use flexcrank::ga::evaluate::Evaluator;
-use flexcrank::ga::{Chromosome, NoopObserver};
 use flexcrank::integrate::OdeSystem;
 use flexcrank::mechanism::augmented::Augmented;
 use flexcrank::mechanism::reduced::{Reduced, Tabulated};
 use flexcrank::mechanism::{responses_of, Mechanism, Simulator};
 use flexcrank::problem::{Bound, CostError, Evaluation, LengthIdentification, Problem, Want};
 use flexcrank::rig::Rig;
+use flexcrank::solve::ga::evaluate::Evaluator;
+use flexcrank::solve::ga::{Chromosome, NoopObserver};
 use nalgebra::SVector;
 use std::hint::black_box;
 use std::path::PathBuf;

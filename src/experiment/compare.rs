@@ -19,10 +19,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{invalid, synth, ExperimentError, LoadedExperiment};
-use crate::ga::population::random_population;
-use crate::ga::rng::Streams;
 use crate::io::atomic_write;
 use crate::problem::{Bound, CostError, Evaluation, Problem, Want};
+use crate::rng::Streams;
+use crate::solve::ga::population::random_population;
 use crate::solve::plots::{self, Series};
 use crate::solve::stats::{self, BudgetStat, RunRecord, TargetStat};
 use crate::solve::{self, method, method_names, Method, Setup, Silent, TracePoint, METHODS};

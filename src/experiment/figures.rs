@@ -407,7 +407,7 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
         ERROR_LABEL,
         true,
     );
-    let g = |f: &dyn Fn(&crate::ga::GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+    let g = |f: &dyn Fn(&crate::solve::ga::GenerationRecord) -> f64| -> Vec<(f64, f64)> {
         h.iter()
             .map(|r| (r.generation as f64, f(r)))
             .filter(|p| p.1.is_finite())

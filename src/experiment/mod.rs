@@ -21,9 +21,9 @@ pub mod study;
 pub mod synth;
 pub mod variants;
 
-use crate::ga::{GaError, GaOptions};
 use crate::problem::Bound;
 use crate::rig::{apply_override, fmt_num, RigError};
+use crate::solve::ga::{GaError, GaOptions};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;

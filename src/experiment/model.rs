@@ -12,8 +12,8 @@ use super::format::{num, seconds};
 use super::meta::{Family, Kind, Meta};
 use super::study::{is_success, Reproduction, RobustnessSummary, ScenarioOutcome, SUCCESS_MM};
 use super::{Experiment, PaperResult, Population};
-use crate::ga::options::FitnessTransform;
 use crate::rig::{IntegratorKind, Rig};
+use crate::solve::ga::options::FitnessTransform;
 use serde::Serialize;
 
 /// Designs closer than this (mm) to an initial chromosome are called "that chromosome".

@@ -10,9 +10,9 @@
 
 use super::study::{seed_outcome, SeedOutcome, StudyProgress};
 use super::{invalid, synth, Experiment, ExperimentError, LoadedExperiment};
-use crate::ga::{GaResult, NoopObserver};
 use crate::problem::LengthIdentification;
 use crate::rig::Rig;
+use crate::solve::ga::{GaResult, NoopObserver};
 use rayon::prelude::*;
 use std::time::Instant;
 

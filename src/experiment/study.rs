@@ -8,9 +8,9 @@
 use super::runs;
 use super::synth::{self, SynthResult};
 use super::{Experiment, ExperimentError, LoadedExperiment};
-use crate::ga::{GaResult, NoopObserver, Observer};
 use crate::problem::{evaluate_all, Bound, LengthIdentification, Problem, Want};
 use crate::rig::Rig;
+use crate::solve::ga::{GaResult, NoopObserver, Observer};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -1,10 +1,10 @@
 //! One synthesis run: experiment -> rig -> length identification -> GA -> results.
 
 use super::{Experiment, ExperimentError, LoadedExperiment};
-use crate::ga::{Ga, GaResult, Initial, Observer};
 use crate::mechanism::health::{self, Estimate, Output};
 use crate::problem::{LengthIdentification, Problem};
 use crate::rig::{fmt_num, Rig, RigError};
+use crate::solve::ga::{Ga, GaResult, Initial, Observer};
 
 /// The identification problem of an experiment (rig loaded, target computed once).
 /// Before any simulation: the reference design and the corners of the bounds must pass

@@ -16,10 +16,10 @@
 use super::lsq::{levenberg_marquardt, LmOptions};
 use super::{invalid, Identification, IdentifyError};
 use crate::experiment::{Experiment, ExperimentError};
-use crate::ga::population::random_population;
-use crate::ga::rng::Streams;
-use crate::ga::{Ga, GaResult, Initial, Observer};
 use crate::problem::Problem;
+use crate::rng::Streams;
+use crate::solve::ga::population::random_population;
+use crate::solve::ga::{Ga, GaResult, Initial, Observer};
 use crate::solve::{self, Ending, Setup, Silent};
 use serde::{Deserialize, Serialize};
 

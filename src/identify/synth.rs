@@ -13,10 +13,10 @@ use super::optimizer::{self, Solution};
 use super::uncertainty::{self, Uncertainty};
 use super::{spec, Identification};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment, PAPER_ONLY_FIELDS};
-use crate::ga::Observer;
 use crate::io::atomic_write;
 use crate::problem::Problem;
 use crate::rig::Rig;
+use crate::solve::ga::Observer;
 use serde::Serialize;
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 //!
 //! Response columns are any output column of `flexcrank simulate`
 //! ([`crate::io::trajectory_header`]). Noise: a ChaCha8 stream (`rand_chacha`, pinned)
-//! keyed by the noise seed expanded with SplitMix64 ([`crate::ga::rng::key_from_seed`]),
+//! keyed by the noise seed expanded with SplitMix64 ([`crate::rng::key_from_seed`]),
 //! stream id [`NOISE_STREAM`], uniforms from `rand`'s `random::<f64>()` and normal deviates
 //! by Marsaglia's polar method (hand-written; Marsaglia and Bray 1964), drawn column by
 //! column, sample by sample. Same seed, same bits (on one platform: `ln` is libm's).
@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
 /// Stream id of the target noise ("NOISE" in ASCII); GA streams carry a purpose byte
-/// 1..=4 in bits 56..64 (`ga::rng`), this one 0, so they never coincide for one key.
+/// 1..=4 in bits 56..64 (`crate::rng`), this one 0, so they never coincide for one key.
 pub const NOISE_STREAM: u64 = 0x004E_4F49_5345;
 
 /// Tolerance on CSV times against the rig's sample times (s), issue 12.
@@ -203,7 +203,7 @@ impl Target {
     /// Add seeded Gaussian noise once: sigma_m to every column, or per column
     /// sigma = RMS(column) 10^(-snr_db / 20).
     pub fn add_noise(&mut self, noise: &NoiseSpec) {
-        let mut rng = ChaCha8Rng::from_seed(crate::ga::rng::key_from_seed(noise.seed));
+        let mut rng = ChaCha8Rng::from_seed(crate::rng::key_from_seed(noise.seed));
         rng.set_stream(NOISE_STREAM);
         let mut normal = PolarNormal::default();
         for (col, sigma_out) in self.values.iter_mut().zip(&mut self.noise_sigma) {

@@ -16,8 +16,8 @@
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::unit::{from_unit, ranked, to_unit, uniform};
 use super::{Setup, Solver, Told};

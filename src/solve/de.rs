@@ -9,8 +9,8 @@
 //! Price, Storn and Lampinen, *Differential Evolution*, Springer 2005, sec. 4.3.2).
 //! Generations are synchronous: one batch of NP trials, simulated in parallel.
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::population::{collapsed, fresh, initial, Stagnation};
 use super::unit::ranked;

@@ -8,8 +8,8 @@
 //! eta_c = 20, mutation probability 1/n per variable, eta_m = 20. Population: the
 //! experiment's initial population (its size N, at least 4, padded with uniform points).
 
-use crate::ga::rng::{GaRng, Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{GaRng, Purpose, Streams};
 
 use super::population::{collapsed, fresh, initial, Stagnation};
 use super::unit::ranked;

@@ -1,11 +1,11 @@
 //! `ga-paper`: the paper's GA (sec. III) exactly as the experiment file sets it
-//! ([`crate::ga::GaSolver`]), breeding until the budget is spent instead of stopping
+//! ([`super::ga::GaSolver`]), breeding until the budget is spent instead of stopping
 //! after `ga.generations`.
 
-use crate::ga::population::random_population;
-use crate::ga::rng::Streams;
-use crate::ga::GaSolver;
+use crate::rng::Streams;
 
+use super::ga::population::random_population;
+use super::ga::GaSolver;
 use super::{Setup, Solver};
 
 /// The registry builder.

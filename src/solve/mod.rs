@@ -6,7 +6,7 @@
 //! cache and the observers, and every method shares one evaluation record
 //! ([`EvaluationRecord`]). Every method gets the same [`Setup`]: the problem's bounds,
 //! the experiment's initial population and a seed for its ChaCha streams
-//! ([`crate::ga::rng`]). A new method is one file plus one line in [`METHODS`].
+//! ([`crate::rng`]). A new method is one file plus one line in [`METHODS`].
 //!
 //! Why no crate: argmin 0.11 counts iterations, not cost evaluations, and cannot stop
 //! inside an iteration at an exact budget; its Nelder-Mead has no bounds and its PSO
@@ -17,6 +17,7 @@
 
 pub mod cmaes;
 pub mod de;
+pub mod ga;
 pub mod ga_modern;
 pub mod ga_paper;
 pub mod lm;
@@ -35,8 +36,8 @@ pub use runner::{
     Ending, Evaluated, EvaluationRecord, RunObserver, RunOutcome, Runner, Silent, TracePoint,
 };
 
-use crate::ga::{GaOptions, Totals};
 use crate::problem::Bound;
+use ga::{GaOptions, Totals};
 
 /// What the runner tells a solver after a batch.
 #[derive(Debug, Clone, Copy)]

@@ -2,8 +2,8 @@
 //! padded with uniform points (stream `Restart`, restart 0) up to the method's size,
 //! and the restart rule when a population has collapsed.
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::unit::{spread, to_unit, uniform};
 

@@ -11,8 +11,8 @@
 //! best (spread below [`COLLAPSED`]), it restarts as a fresh uniform
 //! swarm around the best particle kept.
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::population::{fresh, initial};
 use super::unit::{ranked, uniform};

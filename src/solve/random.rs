@@ -1,8 +1,8 @@
 //! `random`: uniform random search in the box, the baseline every method must beat.
 //! It ignores the initial population on purpose (a pure baseline).
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::unit::uniform;
 use super::{Setup, Solver, Told};

@@ -4,8 +4,8 @@
 //! from uniform points ([`super::starts::Starts`]); whenever a run ends on its own rule
 //! the next start is taken, so that the method spends any budget.
 
-use crate::ga::rng::Streams;
 use crate::problem::Bound;
+use crate::rng::Streams;
 
 use super::starts::Starts;
 use super::{Evaluated, Setup, Solver, Told};

@@ -19,9 +19,9 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::ga::Totals;
 use crate::problem::{evaluate_all, Bound, CostError, Evaluation, Problem, Want};
 
+use super::ga::Totals;
 use super::{Solver, Told};
 
 /// Consecutive batches without a single new simulation after which a run is declared

@@ -2,8 +2,8 @@
 //! experiment's initial chromosomes in order of their error (evaluated first, at the
 //! method's cost), then uniform points (stream `Restart`, restart number, 0).
 
-use crate::ga::rng::{Purpose, Streams};
 use crate::problem::Bound;
+use crate::rng::{Purpose, Streams};
 
 use super::unit::{ranked, to_unit, uniform};
 use super::Evaluated;

@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ga::rng::{Purpose, Streams};
+use crate::rng::{Purpose, Streams};
 
 use super::TracePoint;
 

@@ -2,8 +2,8 @@
 //! (methods with step sizes work in [0, 1]^n so that one step size fits every
 //! variable), ranking, and uniform points.
 
-use crate::ga::rng::GaRng;
 use crate::problem::Bound;
+use crate::rng::GaRng;
 
 /// `x` in unit coordinates: (x - lower) / width (0 for a zero-width bound).
 pub fn to_unit(x: &[f64], bounds: &[Bound]) -> Vec<f64> {

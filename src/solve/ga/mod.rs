@@ -4,18 +4,19 @@
 //! and mutation with probability 0.3 (III.E), repeated for a fixed number of
 //! generations.
 //!
-//! The GA is one solver of the ask/tell seam ([`GaSolver`], one batch per generation);
-//! the loop, the cache and the counters are the generic [`crate::solve::Runner`], and
-//! [`Ga::run`] is the thin wrapper that runs it for `generations` generations (the
-//! comparison, `crate::solve`, runs the same solver until a budget is spent).
+//! The GA is one room of [`crate::solve`]: one solver of its ask/tell seam ([`GaSolver`],
+//! one batch per generation); the loop, the cache and the counters are the generic
+//! [`crate::solve::Runner`], and [`Ga::run`] is the thin wrapper that runs it for
+//! `generations` generations (the registry's `ga-paper`, [`crate::solve::ga_paper`], runs
+//! the same solver until a budget is spent).
 //!
-//! The GA knows only the [`crate::problem::Problem`] trait. Runs are
-//! deterministic: for a given seed the history is bit-identical whatever
-//! the rayon thread count (see [`rng`] for the random-stream scheme and
-//! [`runner`] for the generation conventions).
+//! Below `solve`, the GA knows only the [`crate::problem::Problem`] trait and the seeded
+//! streams of [`crate::rng`]. Runs are deterministic: for a given seed the history is
+//! bit-identical whatever the rayon thread count (see [`crate::rng`] for the
+//! random-stream scheme and [`runner`] for the generation conventions).
 //!
 //! ```
-//! use flexcrank::ga::{Ga, GaOptions, Initial, NoopObserver};
+//! use flexcrank::solve::ga::{Ga, GaOptions, Initial, NoopObserver};
 //! use flexcrank::problem::{Bound, CostError, Problem};
 //!
 //! struct Bowl([Bound; 2]);
@@ -40,7 +41,6 @@ pub mod history;
 pub mod mutation;
 pub mod options;
 pub mod population;
-pub mod rng;
 pub mod runner;
 pub mod selection;
 

@@ -6,7 +6,7 @@
 
 use super::fitness::fitness;
 use super::options::{FitnessTransform, SelectionKind};
-use super::rng::GaRng;
+use crate::rng::GaRng;
 
 /// A selection operator.
 pub trait Selection: Sync {

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::problem::Bound;
 
 use super::error::GaError;
-use super::rng::{Purpose, Streams};
+use crate::rng::{Purpose, Streams};
 
 /// A chromosome: one allele per design variable, in SI units.
 pub type Chromosome = Vec<f64>;

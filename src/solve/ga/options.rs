@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::GaError;
-use super::rng::{MAX_GENERATION, MAX_INDEX};
+use crate::rng::{MAX_GENERATION, MAX_INDEX};
 
 /// How costs (errors, lower is better) become roulette-wheel fitness values
 /// (higher is better, non-negative). Paper III.C only says the best

@@ -8,7 +8,7 @@
 use crate::problem::Bound;
 
 use super::options::MutationKind;
-use super::rng::GaRng;
+use crate::rng::GaRng;
 
 /// A mutation operator changing a chromosome in place.
 pub trait Mutation: Sync {

@@ -9,7 +9,7 @@
 //! parallel ([`crate::problem::evaluate_all`], order preserving), and the
 //! cache is filled sequentially afterwards.
 //!
-//! [`crate::ga::Ga::run`] now evaluates through the generic [`crate::solve::Runner`],
+//! [`crate::solve::ga::Ga::run`] now evaluates through the generic [`crate::solve::Runner`],
 //! which applies exactly these rules (same counts, same penalties); `Evaluator` stays
 //! as the one-generation kernel of the benchmarks (`benches/`).
 

@@ -16,7 +16,7 @@
 //!   [`crate::solve::Runner`] (run-wide exact-bits cache, counters);
 //! * evaluation is parallel (rayon, order preserving); every reduction and
 //!   every random draw is sequential and tied to its own stream (see
-//!   [`super::rng`]), so results are identical for any thread count.
+//!   [`crate::rng`]), so results are identical for any thread count.
 
 use serde::{Deserialize, Serialize};
 
@@ -31,8 +31,8 @@ use super::history::{convergence_generation, GenerationRecord, History, Observer
 use super::mutation::{self, Mutation};
 use super::options::GaOptions;
 use super::population::{check_bounds, check_explicit, random_population, Chromosome, Initial};
-use super::rng::{Purpose, Streams, MAX_GENERATION};
 use super::selection::{self, Selection, Selector};
+use crate::rng::{Purpose, Streams, MAX_GENERATION};
 
 /// Outcome of a GA run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -8,7 +8,7 @@
 use crate::problem::Bound;
 
 use super::options::CrossoverKind;
-use super::rng::GaRng;
+use crate::rng::GaRng;
 
 /// A crossover operator producing two children from two parents.
 pub trait Crossover: Sync {

@@ -9,7 +9,7 @@ use thiserror::Error;
 /// Why a GA run could not start.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GaError {
-    /// An option in [`crate::ga::GaOptions`] breaks a rule.
+    /// An option in [`crate::solve::ga::GaOptions`] breaks a rule.
     #[error("ga.{field} = {value}: {rule}")]
     InvalidOption {
         /// Field name, e.g. `crossover_probability`.

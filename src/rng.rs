@@ -1,4 +1,7 @@
-//! Deterministic random streams (reproducibility support for paper section III).
+//! Deterministic random streams (reproducibility support for paper section III): the
+//! seeded ChaCha streams of the paper GA ([`crate::solve::ga`]) and of every other
+//! optimiser ([`crate::solve`]), and the key of the target noise
+//! ([`crate::identify::target`]). A leaf: it imports nothing of the crate.
 //!
 //! # Scheme
 //!
@@ -11,7 +14,7 @@
 //! * the 64-bit ChaCha **stream id** (nonce, set with
 //!   [`ChaCha8Rng::set_stream`]) packs the rest injectively:
 //!   `purpose` in bits 56..64, `generation` in bits 24..56 and `index` in
-//!   bits 0..24. [`crate::ga::GaOptions::validate`] keeps population sizes
+//!   bits 0..24. [`crate::solve::ga::GaOptions::validate`] keeps population sizes
 //!   and generation counts inside these widths, so two different tuples never
 //!   share a stream;
 //! * each stream starts at word position 0.
