@@ -9,7 +9,7 @@
 //! names (files) or a staging folder (result folders), and swapped in at the end.
 
 use crate::experiment::model::ReportModel;
-use crate::experiment::{output, study, synth, variants, LoadedExperiment};
+use crate::experiment::{identify, output, study, synth, variants, LoadedExperiment};
 use crate::io::{self, Staging};
 use crate::mechanism::health::{self, fmt_seconds, Output};
 use crate::mechanism::Simulator;
@@ -140,7 +140,7 @@ pub fn synth_command(
     progress: bool,
 ) -> Result<String, CommandError> {
     let exp = load_for_synth(experiment, set, out_dir)?;
-    if crate::identify::synth::applies(&exp.experiment) {
+    if identify::synth::applies(&exp.experiment) {
         let (run, dir, wall_s) = synth_identify(&exp, seed, out_dir, progress)?;
         return Ok(format!(
             "{}, {:.2} s -> {}",
@@ -163,14 +163,14 @@ pub fn synth_command(
     ))
 }
 
-/// The identification path of `synth` (issue 12, [`crate::identify::synth`]); returns
+/// The identification path of `synth` (issue 12, [`identify::synth`]); returns
 /// the run, its folder and the wall-clock time.
 pub fn synth_identify(
     exp: &LoadedExperiment,
     seed: Option<u64>,
     out_dir: Option<&Path>,
     progress: bool,
-) -> Result<(crate::identify::synth::IdentifyRun, PathBuf, f64), CommandError> {
+) -> Result<(identify::synth::IdentifyRun, PathBuf, f64), CommandError> {
     let e = &exp.experiment;
     let dir = out_dir.map_or_else(
         || PathBuf::from("results/synth").join(&e.name),
@@ -182,7 +182,7 @@ pub fn synth_identify(
         name: e.name.clone(),
         generations: e.ga.generations,
         keys: Some(
-            crate::identify::spec::designs(e)
+            identify::spec::designs(e)
                 .into_iter()
                 .map(|d| d.key)
                 .collect(),
@@ -191,7 +191,7 @@ pub fn synth_identify(
     let mut quiet = NoopObserver;
     let observer: &mut dyn Observer = if progress { &mut lines } else { &mut quiet };
     let seed = seed.unwrap_or(e.seed);
-    let run = crate::identify::synth::run(exp, seed, observer).map_err(input)?;
+    let run = identify::synth::run(exp, seed, observer).map_err(input)?;
     let timing = output::Timing {
         wall_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
@@ -199,7 +199,7 @@ pub fn synth_identify(
     let fail =
         |e: std::io::Error| io_fail(&format!("cannot write results into {}", dir.display()), e);
     let staging = Staging::begin(&dir).map_err(fail)?;
-    crate::identify::synth::write_all(staging.path(), &run, &timing).map_err(fail)?;
+    identify::synth::write_all(staging.path(), &run, &timing).map_err(fail)?;
     staging.commit().map_err(fail)?;
     Ok((run, dir, timing.wall_s))
 }

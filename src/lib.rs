@@ -1,18 +1,25 @@
 //! flexcrank: a deterministic reproduction harness for Ben Abdallah, Khemili and
 //! Aifaoui, *Dynamic Synthesis of a Flexible Multibody System*.
 //!
-//! Layers (arrows run one way, with one pair of siblings noted below):
-//! `rig` -> `mechanism` -> `integrate` ; `problem` uses `mechanism` ;
-//! `solve` (the optimisers: the ask/tell seam, its runner, the registry and the paper GA
-//! as one room of it, `solve::ga`) knows only the `problem::Problem` trait and `rng` (the
-//! seeded streams, a leaf) ; `experiment` uses `problem` and `solve` ; `identify` (design variables, targets,
-//! uncertainty) uses `problem`, `mechanism` and `solve`, and is `experiment`'s sibling:
-//! its experiment files, synth command and report section use `experiment`'s types and
-//! formatters, and `experiment` calls it for `[[design]]` experiments and the
-//! identification studies ; `report` renders `experiment`'s model and imports nothing
-//! below it ; `app` (the command layer of the binary) uses them all. `lanes` (the number
-//! types of code that runs one design or four in vector lanes) and `linalg` are leaves
-//! that `mechanism` and `integrate` use.
+//! Layers, bottom up; each module uses only modules listed before it, none reaches back
+//! up (children of one module may use each other):
+//! - leaves, using nothing of the crate: `lanes` (the number types of code that runs one
+//!   design or four in vector lanes), `linalg`, `rig` (rig files) and `rng` (the seeded
+//!   ChaCha streams of every optimiser and of the target noise);
+//! - `integrate` uses `lanes`; `mechanism` uses `integrate`, `lanes`, `linalg` and `rig`;
+//! - `io` and `problem` (the cost trait, the paper's length identification) use
+//!   `mechanism` and `rig`;
+//! - `solve` (the optimisers: the ask/tell seam, its runner, the registry, and the
+//!   paper GA as one room of it, `solve::ga`) uses `problem` and `rng` only;
+//! - `identify` (the engine side of identification: design variables, targets, problems,
+//!   least squares, uncertainty) uses `solve` (the LM iteration), `problem`, `mechanism`,
+//!   `rig`, `io` and `rng`;
+//! - `experiment` (experiment files, runs, studies, the report model) uses `identify`,
+//!   `solve` and those below; its child `experiment::identify` holds the
+//!   experiment-facing side of identification (the `[[design]]`/`[target]`/`[optimizer]`
+//!   tables, the `synth` path, the report section and its figures);
+//! - `report` renders `experiment`'s model (uses `experiment`, `io`);
+//! - `app` (the command layer of the binary) uses them all.
 
 pub mod app;
 pub mod experiment;

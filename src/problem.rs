@@ -4,8 +4,8 @@
 //! (paper eq. 8) and evaluates a scalar cost (paper eq. 7 for the length
 //! identification); least-squares problems also offer the residual vector
 //! ([`Problem::evaluate`]: for eq. 7, w(x) - w_target, whose RMS is the cost). Solvers
-//! (see `crate::solve::ga`, `crate::solve`) are generic over [`Problem`] and never see the
-//! simulator.
+//! (`solve`, the paper GA `solve::ga` among them) are generic over [`Problem`] and never
+//! see the simulator.
 //!
 //! Batches: a problem whose model simulates several designs at once (in vector lanes,
 //! [`crate::mechanism::responses`]) says how many with [`Problem::batch_width`] and

@@ -1,7 +1,7 @@
 //! Deterministic random streams (reproducibility support for paper section III): the
-//! seeded ChaCha streams of the paper GA ([`crate::solve::ga`]) and of every other
-//! optimiser ([`crate::solve`]), and the key of the target noise
-//! ([`crate::identify::target`]). A leaf: it imports nothing of the crate.
+//! seeded ChaCha streams of the paper GA (`solve::ga`) and of every other optimiser
+//! (`solve`), and the key of the target noise (`identify::target`). A leaf: it imports
+//! nothing of the crate, and the layers above name it.
 //!
 //! # Scheme
 //!
@@ -14,7 +14,7 @@
 //! * the 64-bit ChaCha **stream id** (nonce, set with
 //!   [`ChaCha8Rng::set_stream`]) packs the rest injectively:
 //!   `purpose` in bits 56..64, `generation` in bits 24..56 and `index` in
-//!   bits 0..24. [`crate::solve::ga::GaOptions::validate`] keeps population sizes
+//!   bits 0..24. `solve::ga::GaOptions::validate` keeps population sizes
 //!   and generation counts inside these widths, so two different tuples never
 //!   share a stream;
 //! * each stream starts at word position 0.
@@ -59,7 +59,7 @@ pub enum Purpose {
     Crossover = 3,
     /// Mutation decision, allele and new value of child `index`.
     Mutation = 4,
-    /// Draws of the other optimisers (`crate::solve`): `generation` is the method's
+    /// Draws of the other optimisers (`solve`): `generation` is the method's
     /// iteration (or generation) counter, `index` the individual or the draw within it.
     Method = 5,
     /// Restart decisions and restart points of the other optimisers: `generation` is

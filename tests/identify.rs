@@ -385,7 +385,7 @@ fn least_squares_stops_on_an_active_bound() {
 /// l2 interval; with the slider mass ratio free only the grid point at the truth does.
 #[test]
 fn valley_maps_tell_the_identifiable_third_parameter_from_the_other() {
-    use flexcrank::identify::figures::{valley_figure, valley_map, MAP_CELLS};
+    use flexcrank::experiment::identify::figures::{valley_figure, valley_map, MAP_CELLS};
     let rig = common::rig("paper-rig.toml", &[]);
     let third = |key: &str, b: [f64; 2], r: f64| Design {
         key: key.into(),

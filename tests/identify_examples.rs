@@ -2,9 +2,10 @@
 //! with the test least-squares fit; a snapshot of one summary (noise, 30 dB).
 mod common;
 use common::sig;
+use flexcrank::experiment::identify::spec;
 use flexcrank::experiment::LoadedExperiment;
 use flexcrank::identify::lsq::LmOptions;
-use flexcrank::identify::{run, IdentifySummary};
+use flexcrank::identify::IdentifySummary;
 use std::path::PathBuf;
 
 fn example(name: &str) -> LoadedExperiment {
@@ -15,7 +16,7 @@ fn example(name: &str) -> LoadedExperiment {
 }
 
 fn summary(name: &str) -> IdentifySummary {
-    run::run(&example(name), &LmOptions::default(), 11).unwrap()
+    spec::fit(&example(name), &LmOptions::default(), 11).unwrap()
 }
 
 #[test]
@@ -121,7 +122,7 @@ fn paper_ga_on_the_general_problem_is_the_synth_run() {
     let exp = LoadedExperiment::load(&path, &[]).unwrap();
     let e = &exp.experiment;
     let old = synth::run(&exp, e.seed, &mut NoopObserver).unwrap();
-    let (_, problem) = flexcrank::identify::spec::build(&exp).unwrap();
+    let (_, problem) = flexcrank::experiment::identify::spec::build(&exp).unwrap();
     let initial = Initial::Explicit(e.initial_chromosomes().unwrap());
     let new = Ga::new(e.ga.clone())
         .run(&problem, initial, e.seed, &mut NoopObserver)
@@ -138,7 +139,7 @@ fn paper_ga_on_the_general_problem_is_the_synth_run() {
 fn ga_runs_on_three_design_variables() {
     use flexcrank::solve::ga::{Ga, Initial, NoopObserver};
     let exp = example("lengths-mass-ratio");
-    let (_, problem) = flexcrank::identify::spec::build(&exp).unwrap();
+    let (_, problem) = flexcrank::experiment::identify::spec::build(&exp).unwrap();
     let mut opts = exp.experiment.ga.clone();
     opts.generations = 5;
     opts.population_size = 10;

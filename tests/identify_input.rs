@@ -1,9 +1,9 @@
 //! Issue 12: `[[design]]` and `[target]` in experiment files; CSV targets; bad input
 //! (one line naming the field, the value and the rule).
 mod common;
+use flexcrank::experiment::identify::spec;
 use flexcrank::experiment::{Experiment, LoadedExperiment};
 use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
-use flexcrank::identify::spec;
 use std::path::Path;
 
 /// The paper-only fields, given only without `[[design]]` tables (refused with them).

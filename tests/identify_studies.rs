@@ -353,7 +353,7 @@ fn evaluation_overhead() {
 #[test]
 #[ignore]
 fn report_study_time_and_valleys() {
-    use flexcrank::identify::{figures, report};
+    use flexcrank::experiment::identify::{figures, report};
     let rig =
         flexcrank::rig::Rig::load(std::path::Path::new("experiments/rigs/paper-rig.toml"), &[])
             .unwrap();

@@ -4,8 +4,8 @@
 //! exits 2 with one line and writes nothing.
 mod common;
 use flexcrank::app;
+use flexcrank::experiment::identify::DesignSpec;
 use flexcrank::experiment::{LoadedExperiment, Population};
-use flexcrank::identify::DesignSpec;
 use flexcrank::solve::ga::NoopObserver;
 use std::path::{Path, PathBuf};
 
@@ -42,7 +42,7 @@ fn ga_paper_on_the_identification_path_matches_the_paper_path_bit_for_bit() {
         path,
         experiment: e,
     };
-    let new = flexcrank::identify::synth::run(&ident, 3, &mut NoopObserver).unwrap();
+    let new = flexcrank::experiment::identify::synth::run(&ident, 3, &mut NoopObserver).unwrap();
     let ga = new.solution.ga.as_ref().unwrap();
     assert_eq!(ga.best_cost.to_bits(), old.ga.best_cost.to_bits());
     for k in 0..2 {
@@ -231,7 +231,7 @@ fn bad_optimizer_and_schema_input_exits_2_with_one_line_and_writes_nothing() {
 /// l1 tens of um); a peer row at 300 rad/s, nonlinear, 4 modes has |bias| < 0.1 mm.
 #[test]
 fn studies_are_thread_independent_and_match_the_notes() {
-    use flexcrank::identify::studies;
+    use flexcrank::experiment::identify::studies;
     let rig = common::rig("paper-rig.toml", &[]);
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -317,7 +317,7 @@ fn registry_and_identification_lm_reach_the_same_optimum() {
     use flexcrank::solve::{self, Setup, Silent};
     let exp = LoadedExperiment::load(&root().join("experiments/identify/lengths-30db.toml"), &[])
         .unwrap();
-    let (_, p) = flexcrank::identify::spec::build(&exp).unwrap();
+    let (_, p) = flexcrank::experiment::identify::spec::build(&exp).unwrap();
     let start = vec![0.0485, 0.3519];
     let a = levenberg_marquardt(&p, &start, &LmOptions::default()).unwrap();
     assert!(a.converged && a.evaluations < 40, "{a:?}");

@@ -10,6 +10,7 @@ pub mod claims;
 pub mod compare;
 pub mod figures;
 pub mod format;
+pub mod identify;
 pub mod meta;
 pub mod model;
 pub mod model_compare;
@@ -21,6 +22,7 @@ pub mod study;
 pub mod synth;
 pub mod variants;
 
+use crate::identify::IdentifyError;
 use crate::problem::Bound;
 use crate::rig::{apply_override, fmt_num, RigError};
 use crate::solve::ga::{GaError, GaOptions};
@@ -43,6 +45,18 @@ pub enum ExperimentError {
     Rig(RigError),
     #[error(transparent)]
     Ga(#[from] GaError),
+}
+
+/// Identification input errors keep their field, value and rule (one line).
+impl From<IdentifyError> for ExperimentError {
+    fn from(e: IdentifyError) -> Self {
+        match e {
+            IdentifyError::Invalid { field, value, rule } => {
+                ExperimentError::Invalid { field, value, rule }
+            }
+            IdentifyError::Rig(r) => ExperimentError::Rig(r),
+        }
+    }
 }
 
 // No `#[from]`: that would make the rig error a `source` and print its text twice.
@@ -149,15 +163,15 @@ pub struct Experiment {
     /// by `reproduce`, optional elsewhere; not written to `summary.json`.
     #[serde(default, skip_serializing)]
     pub meta: Option<meta::Meta>,
-    /// Design variables (issue 12, `crate::identify::spec`); none: the paper's (l1, l2).
+    /// Design variables (issue 12, [`identify::spec`]); none: the paper's (l1, l2).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub design: Vec<crate::identify::DesignSpec>,
+    pub design: Vec<identify::DesignSpec>,
     /// Target (issue 12); none: simulated at the references.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub target: Option<crate::identify::TargetSpec>,
-    /// `[optimizer]` (issue 12 item 3; `crate::identify::optimizer`); none: `ga-paper`.
+    pub target: Option<identify::TargetSpec>,
+    /// `[optimizer]` (issue 12 item 3; [`identify::optimizer`]); none: `ga-paper`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub optimizer: Option<crate::identify::OptimizerSpec>,
+    pub optimizer: Option<identify::OptimizerSpec>,
 }
 
 /// The paper's (l1, l2) fields: required without `[[design]]` tables, refused with them
@@ -277,10 +291,10 @@ impl Experiment {
     /// default output folder), `ga.penalty_cost` above every attainable error.
     pub fn validate(&self) -> Result<(), ExperimentError> {
         validate_name(&self.name)?;
-        crate::identify::optimizer::validate(self.optimizer.as_ref())?;
+        identify::optimizer::validate(self.optimizer.as_ref())?;
         if !self.design.is_empty() {
-            crate::identify::spec::validate(&self.design, self.target.as_ref())?;
-            crate::identify::spec::validate_initial(&self.design)?;
+            identify::spec::validate(&self.design, self.target.as_ref())?;
+            identify::spec::validate_initial(&self.design)?;
             return Ok(()); // the GA's checks need the resolved keys: validate_solver
         }
         let mm = (crate::rig::LENGTH.0 * 1e3, crate::rig::LENGTH.1 * 1e3);
@@ -323,7 +337,7 @@ impl Experiment {
         self.validate_penalty()?;
         self.validate_paper()?;
         self.validate_population()?;
-        crate::identify::spec::validate(&self.design, self.target.as_ref())?;
+        identify::spec::validate(&self.design, self.target.as_ref())?;
         let size = match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
             Population::Random => self.ga.population_size,
@@ -340,12 +354,12 @@ impl Experiment {
     /// the size of the initial population. Other methods do not read `[ga]`.
     fn validate_solver(&self) -> Result<(), ExperimentError> {
         if self.design.is_empty()
-            || crate::identify::optimizer::method(self.optimizer.as_ref()) != "ga-paper"
+            || identify::optimizer::method(self.optimizer.as_ref()) != "ga-paper"
         {
             return Ok(());
         }
-        let size = crate::identify::spec::validate_initial(&self.design)?
-            .unwrap_or(self.ga.population_size);
+        let size =
+            identify::spec::validate_initial(&self.design)?.unwrap_or(self.ga.population_size);
         self.ga.validate(self.design.len())?;
         self.ga
             .check_population_size(size, "design[].initial (number of values)")?;
@@ -489,7 +503,7 @@ impl LoadedExperiment {
             path: path.to_path_buf(),
             experiment,
         };
-        crate::identify::spec::check(&loaded)?;
+        identify::spec::check(&loaded)?;
         loaded.experiment.validate_solver()?;
         Ok(loaded)
     }

@@ -55,7 +55,7 @@ pub struct ReportModel {
     /// Verdicts across rig assumptions (issue 10); `None` when the study was not run.
     pub variants: Option<super::variants::VariantStudy>,
     /// Issue 12's identification studies (REPORT.md "Identification beyond the paper").
-    pub identification: Option<crate::identify::report::IdentificationStudy>,
+    pub identification: Option<super::identify::report::IdentificationStudy>,
     /// "Which optimiser?" (issue 11 part 5); `None` without a comparison.
     pub optimisers: Option<super::model_compare::OptimiserSection>,
 }
@@ -441,7 +441,7 @@ impl ReportModel {
                 .chain(
                     rep.identification
                         .iter()
-                        .flat_map(crate::identify::report::figures),
+                        .flat_map(super::identify::report::figures),
                 )
                 .collect(),
             variants: None,

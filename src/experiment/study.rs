@@ -359,7 +359,7 @@ pub struct Reproduction {
     pub wall_total_s: f64,
     /// Issue 12's identification studies (`None` without `../rigs/paper-rig.toml` and
     /// `../../golden/peer` next to the experiments folder).
-    pub identification: Option<crate::identify::report::IdentificationStudy>,
+    pub identification: Option<super::identify::report::IdentificationStudy>,
 }
 
 /// Simulations per local run from one chromosome (small: LM converges in ~10, NM in
@@ -594,12 +594,12 @@ pub fn reproduce(
 /// Issue 12's identification studies on the paper rig next to `experiments_dir`.
 fn identification(
     experiments_dir: &Path,
-) -> Result<Option<crate::identify::report::IdentificationStudy>, ExperimentError> {
+) -> Result<Option<super::identify::report::IdentificationStudy>, ExperimentError> {
     let rig_path = experiments_dir.join("../rigs/paper-rig.toml");
     let peer = experiments_dir.join("../../golden/peer");
     if !rig_path.is_file() || !peer.is_dir() {
         return Ok(None);
     }
     let rig = crate::rig::Rig::load(&rig_path, &[])?;
-    Ok(Some(crate::identify::report::study(&rig, &peer)?))
+    Ok(Some(super::identify::report::study(&rig, &peer)?))
 }

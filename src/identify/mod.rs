@@ -1,44 +1,36 @@
-//! Identification as a user runs it (issue 12): any numeric rig field as a design
+//! Identification, the engine side (issue 12): any numeric rig field as a design
 //! variable, simulated or measured (CSV) targets with optional seeded noise, several
-//! weighted responses, a bounded least-squares fit and Gauss-Newton uncertainty.
+//! weighted responses, a bounded least-squares fit and Gauss-Newton uncertainty. It uses
+//! `problem`, `mechanism`, `rig`, `io`, `rng` and `solve` (the LM iteration) and nothing
+//! above them; what reads experiment files, runs `flexcrank synth` and writes the report
+//! section is `experiment::identify`, one layer up.
 //!
-//! - [`spec`]: the `[[design]]` and `[target]` tables of an experiment file and their
-//!   static checks;
 //! - [`design`]: a design key resolved against a rig (any `f64` field by its dotted
 //!   `--set` name, see [`crate::rig::apply_override`]);
 //! - [`target`]: the target series (the rig at the reference values, or a CSV file),
-//!   the noise model and the output columns of `flexcrank simulate`;
+//!   the noise model ([`NoiseSpec`]) and the output columns of `flexcrank simulate`;
 //! - [`problem`]: [`Identification`], the generalisation of the paper's eq. 7 problem
 //!   ([`crate::problem::LengthIdentification`]) to any design vector and responses;
 //! - [`lsq`]: the bounded Levenberg-Marquardt fit, a loop over the crate's one LM
 //!   iteration ([`crate::solve::lm::Descent`]) with central differences and no restarts;
 //! - [`uncertainty`]: covariance s^2 (J^T J)^-1, standard errors, Student-t 95 %
 //!   intervals, correlations, the bound-scaled condition number and cost profiles;
-//! - [`optimizer`]: the `[optimizer]` table and the one-match seam to the methods;
-//! - [`studies`]: the model-form and noise studies of item 5 (for the report section);
-//! - [`synth`]: `flexcrank synth` on an experiment with `[[design]]`/`[target]`/`[optimizer]`.
+//! - [`run`]: one fit of a built problem with its uncertainty and profiles;
+//! - [`stats`]: the Student-t quantile of the intervals.
 
 pub mod design;
-pub mod figures;
 pub mod lsq;
-pub mod optimizer;
 pub mod problem;
-pub mod report;
 pub mod run;
-pub mod spec;
 pub mod stats;
-pub mod studies;
-pub mod synth;
 pub mod target;
 pub mod uncertainty;
 
 pub use design::Design;
 pub use lsq::{LeastSquares, LmOptions, LmResult};
-pub use optimizer::OptimizerSpec;
 pub use problem::Identification;
 pub use run::IdentifySummary;
-pub use spec::{DesignSpec, NoiseSpec, TargetKind, TargetSpec};
-pub use target::Target;
+pub use target::{NoiseSpec, Target};
 pub use uncertainty::{ParameterEstimate, Profile, Uncertainty};
 
 use crate::rig::RigError;
@@ -62,16 +54,5 @@ pub(crate) fn invalid(field: &str, value: impl std::fmt::Display, rule: &str) ->
         field: field.to_string(),
         value: value.to_string(),
         rule: rule.to_string(),
-    }
-}
-
-impl From<IdentifyError> for crate::experiment::ExperimentError {
-    fn from(e: IdentifyError) -> Self {
-        match e {
-            IdentifyError::Invalid { field, value, rule } => {
-                crate::experiment::ExperimentError::Invalid { field, value, rule }
-            }
-            IdentifyError::Rig(r) => crate::experiment::ExperimentError::Rig(r),
-        }
     }
 }

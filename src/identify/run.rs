@@ -1,12 +1,12 @@
-//! One identification run of an experiment with the test fit ([`super::lsq`]): build
-//! the problem ([`super::spec::build`]), fit from a start point, uncertainty and cost
-//! profiles at the optimum. The serde [`IdentifySummary`] holds what `summary.json`
-//! gains in issue 12 (`parameters`, `correlation`, `condition_number`).
+//! One identification run with the test fit ([`super::lsq`]): fit a built problem from a
+//! start point, uncertainty and cost profiles at the optimum (an experiment file's problem
+//! is built, and fitted from [`default_start`], by `experiment::identify::spec`). The
+//! serde [`IdentifySummary`] holds what `summary.json` gains in issue 12 (`parameters`,
+//! `correlation`, `condition_number`).
 
 use super::lsq::{levenberg_marquardt, LmOptions};
 use super::uncertainty::{self, Profile, Uncertainty};
-use super::{spec, Identification, IdentifyError};
-use crate::experiment::LoadedExperiment;
+use super::{Identification, IdentifyError};
 use serde::{Deserialize, Serialize};
 
 /// Fraction of each bound's width at which the default start lies (lo + 0.3 (hi - lo)):
@@ -72,15 +72,4 @@ pub fn fit(
         uncertainty: u,
         profiles,
     })
-}
-
-/// Build the experiment's problem and fit it from the default start.
-pub fn run(
-    exp: &LoadedExperiment,
-    opts: &LmOptions,
-    profile_points: usize,
-) -> Result<IdentifySummary, IdentifyError> {
-    let (_, problem) = spec::build(exp)?;
-    let start = default_start(&problem);
-    fit(&problem, &start, opts, profile_points)
 }

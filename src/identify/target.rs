@@ -9,12 +9,13 @@
 //! column, sample by sample. Same seed, same bits (on one platform: `ln` is libm's).
 
 use super::design::{Design, RigTemplate};
-use super::{invalid, IdentifyError, NoiseSpec};
+use super::{invalid, IdentifyError};
 use crate::io::trajectory_header;
 use crate::mechanism::{self, Response, SimError, Simulator, Trajectory};
 use crate::rig::Rig;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Stream id of the target noise ("NOISE" in ASCII); GA streams carry a purpose byte
@@ -23,6 +24,20 @@ pub const NOISE_STREAM: u64 = 0x004E_4F49_5345;
 
 /// Tolerance on CSV times against the rig's sample times (s), issue 12.
 pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// `[target.noise]`: seeded Gaussian noise added once to the target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Standard deviation in the columns' SI unit (m for w_mid), >= 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_m: Option<f64>,
+    /// Signal-to-noise ratio in dB: sigma = RMS(column) 10^(-snr_db / 20), per column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snr_db: Option<f64>,
+    /// Seed of the noise stream.
+    pub seed: u64,
+}
 
 /// Target values per response column on the rig's sample times.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,7 @@
 //! [`Descent`] is one descent from a start as an ask/tell state machine, used by the
 //! registry method (through [`super::restart::Restarting`], budget and cache by the
 //! runner) and, driven by a plain loop, by the identification fit
-//! [`crate::identify::lsq::levenberg_marquardt`]:
+//! `identify::lsq::levenberg_marquardt`:
 //!
 //! - variables scaled to the unit box u = (x - lo) / (hi - lo); the step solves
 //!   (J^T J + mu diag(J^T J)) du = -J^T r (Marquardt's scaling) on the variables not held

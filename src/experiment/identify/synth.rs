@@ -1,7 +1,7 @@
 //! `flexcrank synth` on an experiment with `[[design]]`, `[target]` or `[optimizer]`
 //! tables (issue 12): build the [`Identification`] ([`super::spec::build`]), run the
 //! experiment's method ([`super::optimizer::solve`]), then the Gauss-Newton uncertainty at
-//! the optimum ([`super::uncertainty::at_optimum`]). Experiments without those tables
+//! the optimum ([`crate::identify::uncertainty::at_optimum`]). Experiments without those tables
 //! take the paper path (`crate::experiment::synth`) unchanged.
 //!
 //! Files: `summary.json` ([`IdentifySynthSummary`]), `history.csv` (GA only: one row per
@@ -10,9 +10,10 @@
 //! in `evaluations` (the method's count); they are `jacobian_evaluations`.
 
 use super::optimizer::{self, Solution};
-use super::uncertainty::{self, Uncertainty};
-use super::{spec, Identification};
+use super::spec;
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment, PAPER_ONLY_FIELDS};
+use crate::identify::uncertainty::{self, Uncertainty};
+use crate::identify::Identification;
 use crate::io::atomic_write;
 use crate::problem::Problem;
 use crate::rig::Rig;

@@ -2,7 +2,7 @@
 //! once in [`super::report::study`] and as [`FigureSpec`]s drawn by `report::plot`:
 //!
 //! - [`ProfileStudy`]: cost slices along each parameter, the others at the optimum
-//!   ([`super::uncertainty::profiles`]), for the paper problem at 30 dB (the scenario of
+//!   ([`crate::identify::uncertainty::profiles`]), for the paper problem at 30 dB (the scenario of
 //!   `experiments/identify/lengths-30db.toml`), on the normalised axis (p - p*) / (hi - lo);
 //! - [`ValleyMap`]: the noise-free cost over (l2, p3) with l1 at the truth, for p3 = the
 //!   rod's Young modulus and the slider mass ratio, with its valley floor (for every l2 of
@@ -12,14 +12,14 @@
 //!   sigma sqrt(chi2_{0.95,1} / n) (the RSS increase n cost^2 / sigma^2 of a design that
 //!   the noise cannot reject), means that l2 cannot be told apart there.
 
-use super::lsq::{levenberg_marquardt, LmOptions};
 use super::studies::{self, START};
-use super::uncertainty::{self, Profile};
-use super::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
 use crate::experiment::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
 use crate::experiment::format::{error_m, fixed};
+use crate::identify::lsq::{levenberg_marquardt, LmOptions};
+use crate::identify::uncertainty::{self, Profile};
+use crate::identify::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
 use crate::problem::{evaluate_all, Bound, CostError, Want};
 use crate::rig::Rig;
 use rayon::prelude::*;

@@ -1,6 +1,8 @@
 //! The `[[design]]` and `[target]` tables of an experiment file (issue 12, items 1-2),
-//! their static checks ([`validate`], called from `Experiment::validate`) and the
-//! construction of an [`Identification`] from a loaded experiment ([`build`]).
+//! their static checks ([`validate`], called from `Experiment::validate`), the
+//! construction of an [`Identification`] from a loaded experiment ([`build`]) and its
+//! test fit from the default start ([`fit`]).
+//! The noise table's type, [`NoiseSpec`], is the engine's ([`crate::identify::target`]).
 //!
 //! ```toml
 //! [[design]]
@@ -21,10 +23,12 @@
 //! seed = 7
 //! ```
 
-use super::design::{Design, RigTemplate};
-use super::target::{self, Target};
-use super::{invalid, Identification, IdentifyError};
 use crate::experiment::{Experiment, LoadedExperiment};
+use crate::identify::design::{Design, RigTemplate};
+use crate::identify::lsq::LmOptions;
+use crate::identify::run::{self, IdentifySummary};
+use crate::identify::target::{self, NoiseSpec, Target};
+use crate::identify::{invalid, Identification, IdentifyError};
 use crate::rig::Rig;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -110,20 +114,6 @@ pub enum TargetKind {
     Simulated,
     /// Columns of a CSV file whose times are the rig's sample times.
     Csv,
-}
-
-/// `[target.noise]`: seeded Gaussian noise added once to the target.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NoiseSpec {
-    /// Standard deviation in the columns' SI unit (m for w_mid), >= 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sigma_m: Option<f64>,
-    /// Signal-to-noise ratio in dB: sigma = RMS(column) 10^(-snr_db / 20), per column.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub snr_db: Option<f64>,
-    /// Seed of the noise stream.
-    pub seed: u64,
 }
 
 fn default_time_column() -> String {
@@ -367,6 +357,18 @@ pub fn build(exp: &LoadedExperiment) -> Result<(Rig, Identification), IdentifyEr
     let weights = (!spec.weights.is_empty()).then(|| spec.weights.clone());
     let problem = Identification::new(&rig, designs, tgt, weights)?;
     Ok((rig, problem))
+}
+
+/// Build the experiment's problem and fit it from the default start
+/// ([`crate::identify::run::fit`]).
+pub fn fit(
+    exp: &LoadedExperiment,
+    opts: &LmOptions,
+    profile_points: usize,
+) -> Result<IdentifySummary, IdentifyError> {
+    let (_, problem) = build(exp)?;
+    let start = run::default_start(&problem);
+    run::fit(&problem, &start, opts, profile_points)
 }
 
 /// Load-time checks that need the rig (called from `LoadedExperiment::load` when the

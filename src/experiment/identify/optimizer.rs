@@ -1,7 +1,7 @@
 //! The `[optimizer]` table of an experiment (issue 12 item 3) and the seam to the methods
 //! of the optimiser registry of issue 11 ([`crate::solve::METHODS`]): [`solve`] runs
 //! `ga-paper` through [`Ga`] (bit-identical to the paper path, with its generation
-//! history), `levenberg-marquardt` through the bounded fit of [`super::lsq`] (the same
+//! history), `levenberg-marquardt` through the bounded fit of [`crate::identify::lsq`] (the same
 //! iteration as the registry's method, [`crate::solve::lm::Descent`], but with central
 //! differences, no restarts and its own stopping rule),
 //! and every other method through [`crate::solve::run_method`] with the experiment's
@@ -13,9 +13,9 @@
 //! budget = 200                     # simulations, for methods that are not generation-based
 //! ```
 
-use super::lsq::{levenberg_marquardt, LmOptions};
-use super::{invalid, Identification, IdentifyError};
 use crate::experiment::{Experiment, ExperimentError};
+use crate::identify::lsq::{levenberg_marquardt, LmOptions};
+use crate::identify::{invalid, Identification, IdentifyError};
 use crate::problem::Problem;
 use crate::rng::Streams;
 use crate::solve::ga::population::random_population;
@@ -115,7 +115,7 @@ pub fn solve(
             };
             let start = super::spec::initial_chromosomes(&e.design)
                 .and_then(|c| c.into_iter().next())
-                .unwrap_or_else(|| super::run::default_start(problem));
+                .unwrap_or_else(|| crate::identify::run::default_start(problem));
             let lm = levenberg_marquardt(problem, &start, &opts)
                 .map_err(|err| invalid("optimizer.method", m, &format!("the fit failed: {err}")))?;
             Ok(Solution {

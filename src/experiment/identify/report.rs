@@ -5,13 +5,13 @@
 //! stiffening model and mode count; (b) noise: the paper problem at 40/30/20/10 dB over
 //! seeds 0..[`NOISE_SEEDS`]; (c) three parameters, (l1, l2, E) and (l1, l2, slider mass
 //! ratio), from the noise-free and the 30 dB target (noise seed [`MORE_SEED`]).
-//! Least squares ([`super::lsq`], no budget: it stops on its own rule) everywhere.
+//! Least squares ([`crate::identify::lsq`], no budget: it stops on its own rule) everywhere.
 
 use super::figures::{self, ProfileStudy, ValleyMap};
-use super::lsq::{levenberg_marquardt, LmOptions};
 use super::studies::{self, ModelFormRow, NoiseRow};
-use super::{invalid, uncertainty, Design, Identification, IdentifyError, NoiseSpec};
 use crate::experiment::format::{error_m, fixed};
+use crate::identify::lsq::{levenberg_marquardt, LmOptions};
+use crate::identify::{invalid, uncertainty, Design, Identification, IdentifyError, NoiseSpec};
 use crate::problem::Bound;
 use crate::rig::Rig;
 use serde::Serialize;

@@ -2,13 +2,13 @@
 //! "Identification beyond the paper" is to be built from these; see the notes): (a)
 //! model-form error, (l1, l2) from an ANCF peer curve with one stiffening model and mode
 //! count ([`model_form_row`]); (b) noise, the paper problem at one SNR over seeds 0..n
-//! ([`noise_row`]). Least squares ([`super::lsq`]) from the paper's sec. IV result
+//! ([`noise_row`]). Least squares ([`crate::identify::lsq`]) from the paper's sec. IV result
 //! (48.5, 351.9) mm; seeds run in parallel with rayon, results kept in seed order, so
 //! the numbers do not depend on the thread count.
 
-use super::lsq::{levenberg_marquardt, LmOptions};
-use super::uncertainty::{self, ParameterEstimate};
-use super::{Design, Identification, IdentifyError, NoiseSpec, Target};
+use crate::identify::lsq::{levenberg_marquardt, LmOptions};
+use crate::identify::uncertainty::{self, ParameterEstimate};
+use crate::identify::{Design, Identification, IdentifyError, NoiseSpec, Target};
 use crate::problem::Bound;
 use crate::rig::Rig;
 use rayon::prelude::*;
@@ -55,10 +55,10 @@ pub struct ModelFormRow {
 pub fn model_form_row(rig: &Rig, peer_csv: &Path) -> Result<ModelFormRow, IdentifyError> {
     let times = crate::mechanism::Simulator::new(rig).times;
     let target = Target::from_csv(peer_csv, "t", &["w_mid".into()], &times)?;
-    let rms_peer = super::target::rms(&target.values[0]);
+    let rms_peer = crate::identify::target::rms(&target.values[0]);
     let p = Identification::new(rig, paper_designs(), target, None)?;
     let failed = |e: crate::problem::CostError| {
-        super::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
+        crate::identify::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
     };
     let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(failed)?;
     let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(failed)?;
@@ -122,7 +122,7 @@ pub fn noise_row(rig: &Rig, snr_db: f64, seeds: u64) -> Result<NoiseRow, Identif
         .into_par_iter()
         .map(|s| noise_fit(rig, clean.target(), snr_db, s))
         .collect::<Result<_, _>>()
-        .map_err(|e| super::invalid("noise study", snr_db, &e))?;
+        .map_err(|e| crate::identify::invalid("noise study", snr_db, &e))?;
     let mut probe = clean.target().clone();
     probe.add_noise(&NoiseSpec {
         sigma_m: None,
