@@ -3,26 +3,41 @@
 //!
 //! Response columns are any output column of `flexcrank simulate`
 //! ([`crate::io::trajectory_header`]). Noise: a ChaCha8 stream (`rand_chacha`, pinned)
-//! keyed by the noise seed expanded with SplitMix64 ([`crate::ga::rng::key_from_seed`]),
+//! keyed by the noise seed expanded with SplitMix64 ([`crate::rng::key_from_seed`]),
 //! stream id [`NOISE_STREAM`], uniforms from `rand`'s `random::<f64>()` and normal deviates
 //! by Marsaglia's polar method (hand-written; Marsaglia and Bray 1964), drawn column by
 //! column, sample by sample. Same seed, same bits (on one platform: `ln` is libm's).
 
 use super::design::{Design, RigTemplate};
-use super::{invalid, IdentifyError, NoiseSpec};
+use super::{invalid, IdentifyError};
 use crate::io::trajectory_header;
 use crate::mechanism::{self, Response, SimError, Simulator, Trajectory};
 use crate::rig::Rig;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Stream id of the target noise ("NOISE" in ASCII); GA streams carry a purpose byte
-/// 1..=4 in bits 56..64 (`ga::rng`), this one 0, so they never coincide for one key.
+/// 1..=4 in bits 56..64 (`crate::rng`), this one 0, so they never coincide for one key.
 pub const NOISE_STREAM: u64 = 0x004E_4F49_5345;
 
 /// Tolerance on CSV times against the rig's sample times (s), issue 12.
 pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// `[target.noise]`: seeded Gaussian noise added once to the target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    /// Standard deviation in the columns' SI unit (m for w_mid), >= 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_m: Option<f64>,
+    /// Signal-to-noise ratio in dB: sigma = RMS(column) 10^(-snr_db / 20), per column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snr_db: Option<f64>,
+    /// Seed of the noise stream.
+    pub seed: u64,
+}
 
 /// Target values per response column on the rig's sample times.
 #[derive(Debug, Clone, PartialEq)]
@@ -203,7 +218,7 @@ impl Target {
     /// Add seeded Gaussian noise once: sigma_m to every column, or per column
     /// sigma = RMS(column) 10^(-snr_db / 20).
     pub fn add_noise(&mut self, noise: &NoiseSpec) {
-        let mut rng = ChaCha8Rng::from_seed(crate::ga::rng::key_from_seed(noise.seed));
+        let mut rng = ChaCha8Rng::from_seed(crate::rng::key_from_seed(noise.seed));
         rng.set_stream(NOISE_STREAM);
         let mut normal = PolarNormal::default();
         for (col, sigma_out) in self.values.iter_mut().zip(&mut self.noise_sigma) {
