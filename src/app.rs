@@ -131,7 +131,7 @@ fn load_for_synth(
 
 /// `flexcrank synth` as the binary runs it: the identification path for an experiment
 /// with `[[design]]`, `[target]` or `[optimizer]` tables ([`synth_identify`]), else the
-/// paper path ([`synth`]). Returns the line for stderr.
+/// paper path ([`synth()`]). Returns the line for stderr.
 pub fn synth_command(
     experiment: &Path,
     seed: Option<u64>,

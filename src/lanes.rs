@@ -1,7 +1,7 @@
 //! Number types for code that runs one design or several at once.
 //!
 //! The nonlinear fast path (`mechanism::simulate`, `integrate::numerov`) is written once,
-//! generic over [`Real`]: with `f64` it simulates one design, with [`F64x4`] four designs
+//! generic over [`Real`]: with `f64` it simulates one design, with `F64x4` four designs
 //! in the lanes of one AVX2 vector (`mechanism::responses`). Every lane operation is the
 //! IEEE operation of the scalar code (add, subtract, multiply, divide, square root are
 //! correctly rounded, Rust never contracts `a * b + c` into an FMA, and the libm calls
@@ -12,7 +12,7 @@
 
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// A number type of the generic fast path: `f64` or [`F64x4`].
+/// A number type of the generic fast path: `f64` or `F64x4`.
 pub trait Real:
     Copy
     + Send

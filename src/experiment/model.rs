@@ -40,7 +40,7 @@ pub struct ReportModel {
     pub n_paper: usize,
     pub rig: Option<SettingsTable>,
     pub ga: Option<SettingsTable>,
-    /// The remarks on how the paper's numbers were read, numbered [1], [2], ...
+    /// The remarks on how the paper's numbers were read, numbered \[1\], \[2\], ...
     pub remarks: Vec<String>,
     /// `claims.json`: verdicts, thresholds, calibration, robustness statistics.
     pub claims: ClaimsFile,

@@ -237,7 +237,7 @@ pub struct Inconsistencies {
     pub identical_cpu: Vec<IdenticalCpu>,
     pub cpu_rows: Vec<CpuRow>,
     pub inaccurate: Option<Inaccurate>,
-    /// "scenario = Table C<n>" for paper results that are initial chromosomes.
+    /// `"scenario = Table C<n>"` for paper results that are initial chromosomes.
     pub coincident: Vec<[String; 3]>,
 }
 

@@ -53,7 +53,7 @@ pub struct VariantBudget {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VariantCell {
     pub verdict: Verdict,
-    /// The claim's key statistic in words ([`key_statistic`]).
+    /// The claim's key statistic in words (`key_statistic`).
     pub statistic: String,
 }
 

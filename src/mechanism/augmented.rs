@@ -1,7 +1,9 @@
 //! Index-1 augmented equations of motion (paper eqs. 1-5):
 //!
+//! ```text
 //! [ M(p)  G(p)^T ] [ p''    ]   [ f(t, p, p') ]
 //! [ G(p)  0      ] [ lambda ] = [ gamma(p, p') ]
+//! ```
 //!
 //! from the Lagrangian of the crank (inertia J1 about the pivot), the rod (continuum
 //! kinetic energy 1/2 int rho A |r_dot|^2 ds with r = r_A + R(theta2) (s + u, v), plus

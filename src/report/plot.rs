@@ -1,6 +1,6 @@
 //! PNG figures from the figure specs of `experiment::figures`: line charts and heat maps.
 //!
-//! Drawn with plotters into an in-memory RGB buffer at [`SS`]x resolution, box-filtered
+//! Drawn with plotters into an in-memory RGB buffer at `SS`x resolution, box-filtered
 //! down, encoded as PNG and written atomically. Text is the embedded DejaVu Sans (no
 //! system font). Deterministic: equal specs give equal PNG bytes.
 //!
@@ -8,15 +8,15 @@
 //! (`configure_mesh`), logarithmic axes (`log_scale()` with our label formatter), solid and
 //! dashed series (`LineSeries`, `DashedLineSeries`), markers, cells and the legends
 //! (`configure_series_labels`). Hand-written, each because plotters 0.3.7 lacks it:
-//! - [`render`]: supersampling and a box filter (the bitmap backend does not antialias);
-//! - [`Keyed`]: an f64 axis with given key points (`with_key_points` over f64 has no
+//! - `render`: supersampling and a box filter (the bitmap backend does not antialias);
+//! - `Keyed`: an f64 axis with given key points (`with_key_points` over f64 has no
 //!   label formatter, so `configure_mesh` refuses it); the points are plotters' own
 //!   (`RangedCoordf64::key_points`) or the names of a categorical axis;
-//! - [`legend_corner`]: plotters puts a legend where it is told; our rule picks the corner
+//! - `legend_corner`: plotters puts a legend where it is told; our rule picks the corner
 //!   hiding the fewest drawn points;
-//! - [`clip`]: plotters does not clip series to the plotting area (map paths may leave a
+//! - `clip`: plotters does not clip series to the plotting area (map paths may leave a
 //!   zoomed window);
-//! - log-axis range ([`log_range`]): `LogCoord` labels only from the first power of ten
+//! - log-axis range (`log_range`): `LogCoord` labels only from the first power of ten
 //!   above the range start, so a range holding fewer than two is widened to whole decades.
 //!
 //! Sizes are in output pixels: text at least 16 px em, titles 22 px, data lines 2.5 px,
@@ -125,7 +125,7 @@ impl Ranged for Keyed {
     }
 }
 
-/// Label of a key point `v` of a [`Keyed`] axis: its name, or the number at the
+/// Label of a key point `v` of a `Keyed` axis: its name, or the number at the
 /// precision of the key spacing.
 pub(super) fn key_label(axis: &Keyed, names: &[String], v: f64) -> String {
     if let Some(i) = axis.keys.iter().position(|k| *k == v) {

@@ -1,5 +1,5 @@
 //! The `[optimizer]` table of an experiment (issue 12 item 3) and the seam to the methods
-//! of the optimiser registry of issue 11 ([`crate::solve::METHODS`]): [`solve`] runs
+//! of the optimiser registry of issue 11 ([`crate::solve::METHODS`]): [`solve()`] runs
 //! `ga-paper` through [`Ga`] (bit-identical to the paper path, with its generation
 //! history), `levenberg-marquardt` through the bounded fit of [`crate::identify::lsq`] (the same
 //! iteration as the registry's method, [`crate::solve::lm::Descent`], but with central

@@ -21,7 +21,7 @@ use std::path::Path;
 pub const NOISE_SEEDS: u64 = 100;
 /// SNRs of the noise study (issue 12 item 5b), dB.
 pub const SNRS_DB: [f64; 4] = [40.0, 30.0, 20.0, 10.0];
-/// Peer speeds (rad/s), the files golden/peer/w_mid_omega<speed>.csv.
+/// Peer speeds (rad/s), the files `golden/peer/w_mid_omega<speed>.csv`.
 pub const PEER_OMEGAS: [u32; 6] = [50, 100, 150, 200, 250, 300];
 /// Noise seed of the 30 dB three-parameter fits.
 pub const MORE_SEED: u64 = 1;
