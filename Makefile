@@ -10,10 +10,11 @@ all: build
 build:
 	$(CARGO) build --release --locked
 
-## make test: formatting, lints (warnings are errors), every test (release profile), snapshots checked.
+## make test: formatting, lints and rustdoc (warnings are errors), every test (release profile), snapshots checked.
 test:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --lib --locked
 	INSTA_UPDATE=no $(CARGO) test --release --locked
 
 ## make reproduce: the main job. Builds in release mode, then regenerates every result under $(RESULTS)/.
