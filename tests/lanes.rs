@@ -104,4 +104,15 @@ fn mixed_structures_fall_back_to_single_designs() {
         !in_lanes(&[rigs[1].clone(), rigs[1].clone()]),
         "linear model: one by one"
     );
+    // damping: the reduced model is not undamped, Numerov gives way to RK4
+    let damped = [
+        design(50.0, 350.0, &["rod.damping_ratio=0.01"]),
+        design(47.0, 351.0, &["rod.damping_ratio=0.01"]),
+    ];
+    assert_same(&damped);
+    assert!(
+        responses(&damped).iter().all(Result::is_ok),
+        "damped designs simulate"
+    );
+    assert!(!in_lanes(&damped));
 }

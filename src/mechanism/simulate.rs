@@ -164,8 +164,8 @@ pub fn lane_width(rig: &Rig) -> usize {
 }
 
 /// The shared mode count of `chunk` if its simulators can run in lanes: 2 to [`BATCH`]
-/// of them, all on the reduced nonlinear model under Numerov with the same mode count
-/// and sample grid.
+/// of them, all on the reduced undamped nonlinear model under Numerov with the same mode
+/// count and sample grid.
 fn lane_key(chunk: &[Simulator]) -> Option<usize> {
     let first = chunk.first()?;
     let key = |s: &Simulator| {
@@ -175,6 +175,7 @@ fn lane_key(chunk: &[Simulator]) -> Option<usize> {
             sim.integrator,
             s.mech.shape.dofs(),
             s.mech.nonlinear(),
+            s.mech.damping.amax() == 0.0,
             sim.samples,
             sim.substeps,
             sim.t_end.to_bits(),
@@ -182,7 +183,8 @@ fn lane_key(chunk: &[Simulator]) -> Option<usize> {
     };
     let ready = first.formulation() == Formulation::Reduced
         && first.rig.simulation.integrator == IntegratorKind::Numerov
-        && first.mech.nonlinear();
+        && first.mech.nonlinear()
+        && first.mech.damping.amax() == 0.0;
     let same = chunk.iter().all(|s| key(s) == key(first));
     (ready && same && (2..=BATCH).contains(&chunk.len())).then(|| first.mech.shape.dofs())
 }
