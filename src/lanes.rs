@@ -88,6 +88,7 @@ pub(crate) struct F64x4(core::arch::x86_64::__m256d);
 mod x4 {
     use super::*;
     use core::arch::x86_64::*;
+    use std::ops::DivAssign;
 
     // SAFETY (every `unsafe` block below): AVX is available wherever an F64x4 exists
     // (the type's safety contract).
@@ -120,22 +121,7 @@ mod x4 {
     lanewise!(Add, add, _mm256_add_pd, AddAssign, add_assign);
     lanewise!(Sub, sub, _mm256_sub_pd, SubAssign, sub_assign);
     lanewise!(Mul, mul, _mm256_mul_pd, MulAssign, mul_assign);
-
-    impl Div for F64x4 {
-        type Output = Self;
-        #[inline(always)]
-        fn div(self, o: Self) -> Self {
-            F64x4(unsafe { _mm256_div_pd(self.0, o.0) })
-        }
-    }
-
-    impl Div<f64> for F64x4 {
-        type Output = Self;
-        #[inline(always)]
-        fn div(self, o: f64) -> Self {
-            self / F64x4::splat(o)
-        }
-    }
+    lanewise!(Div, div, _mm256_div_pd, DivAssign, div_assign);
 
     impl Neg for F64x4 {
         type Output = Self;
@@ -212,18 +198,6 @@ mod x4 {
             F64x4::from_array(std::array::from_fn(f))
         }
     }
-}
-
-/// `[f(0), .., f(N - 1)]` by a plain loop, always inlined (`std::array::from_fn` can
-/// stay an out-of-line call in the hot path, which then misses the caller's AVX2).
-/// Needs N >= 1 (mode counts, lanes).
-#[inline(always)]
-pub fn array<T: Copy, const N: usize>(mut f: impl FnMut(usize) -> T) -> [T; N] {
-    let mut a = [f(0); N];
-    for (i, x) in a.iter_mut().enumerate().skip(1) {
-        *x = f(i);
-    }
-    a
 }
 
 /// The lanes of `parts` gathered into one value per field: `gather(parts, |p| p.x)`.
