@@ -117,6 +117,8 @@ fn rigid_limit_matches_closed_form_on_both_branches() {
         let rig = preset(&[
             "coupler.youngs_modulus=7.1e16",
             "coupler.lateral_modes=1",
+            "coupler.axial=false",
+            "coupler.geometric_stiffening=false",
             "coupler.damping_ratio=0.05",
             "simulation.t_end=0.12",
             "simulation.samples=361",
@@ -157,46 +159,69 @@ fn rigid_limit_matches_closed_form_on_both_branches() {
 
 use flexcrank::mechanism::four_bar::checks::energy_residual;
 
-/// (b) Energy: undamped, no gravity (and at the finest level also with gravity), the
-/// preset's flexible coupler (3 modes) over two revolutions; the drive's work W(t) = int tau omega dt (composite Simpson on the
-/// samples) against the change of kinetic plus strain energy, at every other sample.
-/// Refining samples (hence the RK4 step, 2 per sample, and Simpson's spacing) by 2
-/// divides the residual by 16 (measured: 4.9e-6, 2.8e-7, 1.8e-8, 1.1e-9 relative to
-/// max |E(t) - E(0)| for 1201..9601 samples): it is the h^4 discretisation error of both,
-/// not a modelling gap. The tolerance 1e-8 at the finest level is 10 x the measured value;
-/// each refinement must gain at least a factor 10.
+/// The coupler without stiffening or axial field, 3 modes (a rigid chord).
+const PLAIN: [&str; 3] = [
+    "coupler.geometric_stiffening=false",
+    "coupler.axial=false",
+    "coupler.lateral_modes=3",
+];
+
+/// Relative energy residuals of the preset with `extra` overrides, undamped, for each
+/// sample count (RK4 with 2 steps per sample, two revolutions).
+fn energy_residuals(extra: &[&str], gravity: f64, samples: &[usize]) -> Vec<f64> {
+    let omega = preset(&[]).unwrap().drive.omega;
+    samples
+        .iter()
+        .map(|n| {
+            let mut set = vec![
+                format!("gravity={gravity}"),
+                "coupler.damping_ratio=0".to_string(),
+                format!("simulation.samples={n}"),
+                "simulation.substeps=2".to_string(),
+            ];
+            set.extend(extra.iter().map(|s| s.to_string()));
+            let set: Vec<&str> = set.iter().map(|s| s.as_str()).collect();
+            let r = energy_residual(&simulate(&preset(&set).unwrap()).unwrap(), omega);
+            println!("{extra:?}, g = {gravity}, samples {n}: relative energy residual {r:.3e}");
+            r
+        })
+        .collect()
+}
+
+/// (b) Energy: undamped, the drive's work W(t) = int tau omega dt (composite Simpson on
+/// the samples) against the change of kinetic plus strain (and gravitational) energy, at
+/// every other sample, over two revolutions.
+///
+/// The coupler without stiffening (3 modes): refining samples (hence the RK4 step, 2 per
+/// sample, and Simpson's spacing) by 2 divides the residual by 16 (measured: 4.9e-6,
+/// 2.8e-7, 1.8e-8, 1.1e-9 relative to max |E(t) - E(0)| for 1201..9601 samples): it is the
+/// h^4 discretisation error of both, not a modelling gap. The tolerance 1e-8 at the finest
+/// level is 10 x the measured value; each refinement must gain at least a factor 10.
 #[test]
 fn drive_work_balances_kinetic_plus_strain_energy() {
-    let omega = preset(&[]).unwrap().drive.omega;
-    let mut res = Vec::new();
-    for samples in [1201, 2401, 4801, 9601] {
-        let rig = preset(&[
-            "gravity=0",
-            "coupler.damping_ratio=0",
-            &format!("simulation.samples={samples}"),
-            "simulation.substeps=2",
-        ])
-        .unwrap();
-        let traj = simulate(&rig).unwrap();
-        let r = energy_residual(&traj, omega);
-        println!("samples {samples}: relative energy residual {r:.3e}");
-        res.push(r);
-    }
+    let res = energy_residuals(&PLAIN, 0.0, &[1201, 2401, 4801, 9601]);
     assert!(res[3] < 1e-8, "finest level: residual {:e}", res[3]);
     for w in res.windows(2) {
         assert!(w[0] > 10.0 * w[1], "no h^4 convergence: {res:?}");
     }
     // with gravity (potential energy of all three links) at the finest level
-    let rig = preset(&[
-        "gravity=9.81",
-        "coupler.damping_ratio=0",
-        "simulation.samples=9601",
-        "simulation.substeps=2",
-    ])
-    .unwrap();
-    let r = energy_residual(&simulate(&rig).unwrap(), omega);
-    println!("with gravity, samples 9601: relative energy residual {r:.3e}");
+    let r = energy_residuals(&PLAIN, 9.81, &[9601])[0];
     assert!(r < 1e-8, "with gravity: residual {r:e}");
+}
+
+/// The same balance for the preset's coupler model (nonlinear stiffening, axial field, 4
+/// modes) over a quarter turn: the consistent model conserves energy too. Its axial field
+/// (94 200 rad/s) rings from the impulsive start; RK4 dissipates that ringing unless h
+/// omega is small, so the steps here are 4 and 8 times finer than the preset's. Measured
+/// 5.1e-7 and 3.0e-8 (a factor 17: RK4's h^4); the bound 1e-7 leaves a factor 3.
+#[test]
+fn the_stiffened_coupler_balances_energy_too() {
+    let span = ["simulation.t_end=0.03"];
+    let res = energy_residuals(&span, 0.0, &[2401, 4801]);
+    assert!(res[1] < 1e-7, "finest level: residual {:e}", res[1]);
+    assert!(res[0] > 10.0 * res[1], "no h^4 convergence: {res:?}");
+    let r = energy_residuals(&span, 9.81, &[4801])[0];
+    assert!(r < 1e-7, "with gravity: residual {r:e}");
 }
 
 /// (c) The preset over two revolutions: no error, w_mid finite and non-trivial.
@@ -270,8 +295,11 @@ fn bad_designs_and_fields_are_named() {
         e.starts_with("rocker.mass_per_length = 0: must be positive"),
         "{e}"
     );
-    let e = rig_error(&["coupler.axial=true"]);
-    assert!(e.starts_with("coupler.axial = true: must be false"), "{e}");
+    let e = rig_error(&["coupler.axial_mass_scale=15"]);
+    assert!(
+        e.starts_with("coupler.axial_mass_scale = 15: must be 1 with coupler.axial = true"),
+        "{e}"
+    );
     let e = rig_error(&["drive.mode=\"free\""]);
     assert!(e.starts_with("drive.mode = free"), "{e}");
     let e = rig_error(&["initial.branch=\"sideways\""]);
@@ -308,17 +336,18 @@ fn simulate_revalidates_a_rig_changed_in_code() {
 
 /// (d) Joint forces against the moment balances (with gravity): crank at constant speed,
 /// tau = r_A x F_A + m1 g l1 / 2 cos th1; rocker, J3 th3'' = (B - O4) x (lambda_1,
-/// lambda_2) - m3 g l3 / 2 cos th3 with th3'' from the closed form (the coupler's chord,
-/// hence th3(t), is kinematically fixed by the driven crank).
+/// lambda_2) - m3 g l3 / 2 cos th3 with th3'' from the closed form (with a rigid chord
+/// the coupler's chord, hence th3(t), is kinematically fixed by the driven crank).
 #[test]
 fn joint_forces_balance_the_crank_and_the_rocker() {
-    let rig = preset(&[
+    let mut set = vec![
         "gravity=9.81",
         "simulation.t_end=0.12",
         "simulation.samples=601",
         "simulation.substeps=16",
-    ])
-    .unwrap();
+    ];
+    set.extend(PLAIN);
+    let rig = preset(&set).unwrap();
     let traj = simulate(&rig).unwrap();
     let g = rig.geometry();
     let (m3, j3) = rig.rocker_mass_inertia();
@@ -341,6 +370,32 @@ fn joint_forces_balance_the_crank_and_the_rocker() {
     println!("moment balance: crank {e_crank:.3e} N m, rocker {e_rocker:.3e} N m, max |tau| {scale:.3e} N m");
     assert!(e_crank < 1e-9 * scale.max(1.0), "crank {e_crank:e}");
     assert!(e_rocker < 1e-6 * scale.max(1.0), "rocker {e_rocker:e}");
+}
+
+/// The crank's moment balance with the preset's coupler model (nonlinear stiffening,
+/// axial field): the force at A follows from the coupler's momentum balance with its
+/// first moments by quadrature, the drive torque from the multipliers; they agree.
+#[test]
+fn joint_forces_balance_the_crank_with_the_stiffened_coupler() {
+    let rig = preset(&[
+        "gravity=9.81",
+        "simulation.t_end=0.12",
+        "simulation.samples=1201",
+    ])
+    .unwrap();
+    let traj = simulate(&rig).unwrap();
+    let g = rig.geometry();
+    let m1 = rig.crank.mass_per_length * g.l1;
+    let (mut e_crank, mut scale) = (0.0f64, 0.0f64);
+    for s in &traj.samples {
+        let f = &s.forces;
+        let (s1, c1) = s.p[0].sin_cos();
+        let crank = g.l1 * (c1 * f.a[1] - s1 * f.a[0]) + m1 * rig.gravity * 0.5 * g.l1 * c1;
+        e_crank = e_crank.max((f.drive_torque - crank).abs());
+        scale = scale.max(f.drive_torque.abs());
+    }
+    println!("stiffened coupler: crank moment balance {e_crank:.3e} N m of {scale:.3e} N m");
+    assert!(e_crank < 1e-9 * scale.max(1.0), "crank {e_crank:e}");
 }
 
 /// `flexcrank simulate` dispatches on `mechanism = "four-bar"`: the CSV is the
@@ -375,22 +430,10 @@ fn simulate_command_writes_the_four_bar_csv() {
     assert!(!bad.exists());
 }
 
-/// The two integrators agree on the preset: DOPRI5 at rtol 1e-10 against the preset's
-/// RK4 (8 steps per sample), w_mid and the drive torque at every sample. Measured: 1.1e-9 m
-/// of 3.8e-3 m and 9.0e-5 N m of 20.6 N m, RK4's h^4 error (32 steps per sample: 4.5e-12 m,
-/// 256 x less); the bounds leave a factor 4.5.
-#[test]
-fn dopri5_and_rk4_agree_on_the_preset() {
-    let rk4 = simulate(&preset(&[]).unwrap()).unwrap();
-    let dp = simulate(
-        &preset(&[
-            "simulation.integrator=\"dopri5\"",
-            "simulation.rtol=1e-10",
-            "simulation.atol=1e-14",
-        ])
-        .unwrap(),
-    )
-    .unwrap();
+/// Largest |w_mid| and |drive torque| differences, sample by sample.
+fn integrator_gaps(a: &[&str], b: &[&str]) -> (f64, f64, f64) {
+    let rk4 = simulate(&preset(a).unwrap()).unwrap();
+    let dp = simulate(&preset(b).unwrap()).unwrap();
     let dw = max_abs(
         rk4.samples
             .iter()
@@ -404,6 +447,44 @@ fn dopri5_and_rk4_agree_on_the_preset() {
             .map(|(a, b)| a.forces.drive_torque - b.forces.drive_torque),
     );
     let tau = max_abs(rk4.samples.iter().map(|s| s.forces.drive_torque));
+    (dw, dtau, tau)
+}
+
+const DOPRI5: [&str; 3] = [
+    "simulation.integrator=\"dopri5\"",
+    "simulation.rtol=1e-10",
+    "simulation.atol=1e-14",
+];
+
+/// The preset's coupler model (axial field: 94 200 rad/s): its w_mid at the preset's RK4
+/// step (8 per sample) agrees with DOPRI5 to 6.9e-8 m of 3.0e-3 m (measured, half a turn),
+/// but RK4 at that step damps the axial field's start-up ringing, which the drive torque
+/// carries: 6.9 % of max |tau| (the rig file says so). Resolved (RK4 with 128 steps per
+/// sample) the two agree to 8.3e-6 of max |tau| (measured). Over a quarter turn here.
+#[test]
+fn dopri5_and_rk4_agree_on_the_stiffened_coupler_when_resolved() {
+    let span = ["simulation.t_end=0.03", "simulation.samples=301"];
+    let mut dp: Vec<&str> = span.to_vec();
+    dp.extend(DOPRI5);
+    let (dw, _, _) = integrator_gaps(&span, &dp);
+    println!("preset step vs dopri5: max |dw_mid| = {dw:.3e} m");
+    assert!(dw < 2e-7, "{dw:e}");
+    let mut fine: Vec<&str> = span.to_vec();
+    fine.push("simulation.substeps=128");
+    let (_, dtau, tau) = integrator_gaps(&fine, &dp);
+    println!("128 steps vs dopri5: max |dtau| = {dtau:.3e} of {tau:.3e} N m");
+    assert!(dtau < 4e-5 * tau, "{dtau:e}");
+}
+
+/// The two integrators agree on the coupler without stiffening (3 modes): DOPRI5 at rtol
+/// 1e-10 against RK4 (8 steps per sample), w_mid and the drive torque at every sample.
+/// Measured: 1.1e-9 m of 3.8e-3 m and 9.0e-5 N m of 20.6 N m, RK4's h^4 error (32 steps
+/// per sample: 4.5e-12 m, 256 x less); the bounds leave a factor 4.5.
+#[test]
+fn dopri5_and_rk4_agree_on_the_preset() {
+    let mut dp: Vec<&str> = PLAIN.to_vec();
+    dp.extend(DOPRI5);
+    let (dw, dtau, tau) = integrator_gaps(&PLAIN, &dp);
     println!("rk4 vs dopri5: max |dw_mid| = {dw:.3e} m, max |dtau| = {dtau:.3e} of {tau:.3e} N m");
     assert!(dw < 5e-9, "{dw:e}");
     assert!(dtau < 2e-5 * tau, "{dtau:e}");

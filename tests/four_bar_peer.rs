@@ -1,27 +1,25 @@
 //! The flexible four-bar against a converged geometrically nonlinear FE peer (Exudyn
 //! ANCF cable coupler, `scripts/peer/exudyn_four_bar.py`; the curves, the commands and
 //! the convergence study are in `golden/peer/four-bar/README.md`). Three designs at two
-//! crank speeds, the engine at the preset's settings (RK4, 8 steps per sample, 3 modes).
+//! crank speeds, the engine at the preset's settings: nonlinear stiffening (foreshortening
+//! in the kinematics and the loop closure), the coupler's axial field, 4 lateral modes,
+//! RK4 with 8 steps per sample.
 //!
 //! Gap = RMS(w_engine - w_peer) / RMS(w_peer) over all 2401 samples (t = 0 .. 0.24 s);
 //! theta3 gap = max |theta3_engine - theta3_peer|.
 //!
-//! THE ACCEPTANCE GOAL IS NOT MET. The goal was the preset within 0.1 % of the peer's
-//! w_mid with the smallest such mode count; no mode count 1..8 gets there: the gap is
-//! about 99 % at 500 rpm and 26 % at 250 rpm whatever the count (README, mode study).
-//! The cause is a model difference, not a numerical one: the coupler carries an axial
-//! force of up to 0.3 of its Euler load (the engine's own joint forces), which stiffens
-//! it in the peer, while the four-bar model has no geometric stiffening
-//! (`coupler.geometric_stiffening` must be false). The undamped start-up vibration then
-//! drifts in phase, so the gap grows over the run. With E (EA, EI) scaled by 100 in both
-//! codes the ratio of axial force to Euler load falls 100 times and the gap over the
-//! first 10 ms falls from 43 % to 0.47 % (`diagnostic_preset_500rpm_E100.csv`, below).
+//! The acceptance rule: the preset within 0.1 % of the peer's w_mid at both speeds, with
+//! the fewest lateral modes that get there (4; 3 modes give 0.146 / 0.147 %). The other
+//! two designs are recorded with bounds that are their measured gaps rounded up (a record
+//! of change, not a 0.1 % validation: the long coupler deflects 1.6 % of its length and
+//! is 0.26 % off).
 //!
-//! So the bounds of `CASES` on w_mid are the measured gaps rounded up modestly, a record
-//! that catches a change of the engine or the curves, not a validation; the validation
-//! they carry is theta3 (the kinematics, to 3e-3 rad or better) and the near-rigid
-//! diagnostic. `the_preset_is_within_0_1_percent_of_the_peer` states the unmet goal and
-//! is ignored.
+//! Why each ingredient is needed (measured, all in this file's tests or the README):
+//! - without stiffening the gap is 99 % at 500 rpm: the coupler's axial force reaches 0.3
+//!   of its Euler load, which stiffens it laterally in the peer;
+//! - the inextensible coupler (nonlinear stiffening, no axial field) is 2.0 % off the
+//!   peer and 0.031 % off a peer run with EA x 100 (`diagnostic_preset_500rpm_EA100.csv`,
+//!   30 ms): the rest is the coupler's axial compliance, which the axial field carries.
 
 use flexcrank::mechanism::four_bar::{simulate, FourBarRig};
 use std::path::PathBuf;
@@ -38,24 +36,33 @@ const SHORT: &[(&str, f64)] = &[("crank.length", 0.1016)];
 /// (golden file stem, length overrides, omega, w_mid gap bound, theta3 bound in rad).
 type Case = (&'static str, &'static [(&'static str, f64)], f64, f64, f64);
 
-/// Bounds: the measured gaps rounded up modestly. Measured (peer N = 32, h = 6.25e-7 s for
-/// the preset at 500 rpm, 2.5e-6 s otherwise):
+/// Bounds: for the preset the acceptance goal 0.1 %; for the other designs the measured
+/// gaps rounded up. Measured (peer N = 32, h = 6.25e-7 s for the preset at 500 rpm,
+/// 2.5e-6 s otherwise; its own error 1.5e-4 and 5e-4 relative, README):
 ///
 /// | case | RMS w_peer [m] | w_mid gap | theta3 gap [rad] |
 /// |---|---|---|---|
-/// | preset_500rpm | 9.926e-4 | 99.40 % | 7.6e-4 |
-/// | preset_250rpm | 2.311e-4 | 26.47 % | 5.2e-5 |
-/// | shortcrank_500rpm | 4.277e-4 | 25.75 % | 4.0e-5 |
-/// | shortcrank_250rpm | 1.048e-4 | 10.29 % | 6.3e-6 |
-/// | longcoupler_500rpm | 2.243e-3 | 100.27 % | 2.1e-3 |
-/// | longcoupler_250rpm | 6.400e-4 | 36.58 % | 1.6e-4 |
+/// | preset_500rpm | 9.926e-4 | 0.094 % | 4.8e-5 |
+/// | preset_250rpm | 2.311e-4 | 0.095 % | 1.3e-5 |
+/// | shortcrank_500rpm | 4.277e-4 | 0.076 % | 1.1e-5 |
+/// | shortcrank_250rpm | 1.048e-4 | 0.076 % | 2.5e-6 |
+/// | longcoupler_500rpm | 2.243e-3 | 0.263 % | 1.0e-4 |
+/// | longcoupler_250rpm | 6.400e-4 | 0.215 % | 2.6e-5 |
 const CASES: [Case; 6] = [
-    ("preset_500rpm", &[], RPM500, 1.00, 1e-3),
-    ("preset_250rpm", &[], RPM250, 0.27, 1e-4),
-    ("shortcrank_500rpm", SHORT, RPM500, 0.26, 1e-4),
-    ("shortcrank_250rpm", SHORT, RPM250, 0.11, 1e-5),
-    ("longcoupler_500rpm", LONG, RPM500, 1.01, 3e-3),
-    ("longcoupler_250rpm", LONG, RPM250, 0.37, 2e-4),
+    ("preset_500rpm", &[], RPM500, 0.001, 1e-4),
+    ("preset_250rpm", &[], RPM250, 0.001, 3e-5),
+    ("shortcrank_500rpm", SHORT, RPM500, 0.0009, 3e-5),
+    ("shortcrank_250rpm", SHORT, RPM250, 0.0009, 5e-6),
+    ("longcoupler_500rpm", LONG, RPM500, 0.003, 2e-4),
+    ("longcoupler_250rpm", LONG, RPM250, 0.0025, 5e-5),
+];
+
+/// The engine's coupler without stiffening or axial field (3 modes: the synthesis
+/// experiments' model).
+const PLAIN: [&str; 3] = [
+    "coupler.geometric_stiffening=false",
+    "coupler.axial=false",
+    "coupler.lateral_modes=3",
 ];
 
 fn root() -> PathBuf {
@@ -113,14 +120,14 @@ fn case_set(case: &Case) -> Vec<String> {
     set
 }
 
-/// Every case within its bound (all six in one test: each run takes milliseconds).
+/// Every case within its bound (all six in one test).
 #[test]
 fn engine_against_the_peer_at_three_designs_and_two_speeds() {
     let mut failures = vec![];
     for case in &CASES {
         let (gw, gt) = gaps(case.0, &case_set(case), f64::INFINITY);
         eprintln!(
-            "{}: w_mid gap {:.4} % (bound {:.1} %), theta3 gap {:.3e} rad (bound {:.0e})",
+            "{}: w_mid gap {:.4} % (bound {:.2} %), theta3 gap {:.3e} rad (bound {:.0e})",
             case.0,
             100.0 * gw,
             100.0 * case.3,
@@ -134,22 +141,67 @@ fn engine_against_the_peer_at_three_designs_and_two_speeds() {
     assert!(failures.is_empty(), "outside their bounds: {failures:?}");
 }
 
-/// The acceptance goal: the preset within 0.1 % RMS of the peer's w_mid. Not met (about
-/// 99 %, whatever the mode count): the four-bar has no geometric stiffening.
+/// The mode count is the fewest within 0.1 % at both speeds: 3 modes are not (0.146 %).
 #[test]
-#[ignore = "not met: the gap is about 99 % (the four-bar model has no geometric stiffening; golden/peer/four-bar/README.md)"]
-fn the_preset_is_within_0_1_percent_of_the_peer() {
-    let (gw, _) = gaps("preset_500rpm", &case_set(&CASES[0]), f64::INFINITY);
-    assert!(gw <= 0.001, "gap {:.4} %", 100.0 * gw);
+fn three_modes_are_not_enough_for_the_preset() {
+    let mut set = case_set(&CASES[0]);
+    set.push("coupler.lateral_modes=3".into());
+    let (gw, _) = gaps("preset_500rpm", &set, f64::INFINITY);
+    eprintln!("3 modes: gap {:.4} %", 100.0 * gw);
+    assert!(
+        gw > 0.001,
+        "3 modes reach {:.4} %: lower the preset's count",
+        100.0 * gw
+    );
 }
 
-/// The cause of the gap: with E x 100 in both codes (peer N = 16, h = 1.25e-6 s) the axial
-/// force is 0.003 of the Euler load instead of 0.3; the gap over the first 10 ms falls
-/// from 43 % to 0.47 % (measured), over the whole run from 99 % to 7.06 % (the free
-/// vibration's phase drift falls only as 1 / sqrt(100)). theta3 then agrees to 2e-6 rad.
+/// Without stiffening the deflection is far off (99 % at 500 rpm, the axial force up to
+/// 0.3 of the Euler load), and the inextensible coupler is still 2 % off: both
+/// ingredients of the preset are needed.
 #[test]
-fn near_rigid_coupler_removes_most_of_the_gap() {
+fn stiffening_and_axial_compliance_are_both_needed() {
+    let mut plain = case_set(&CASES[0]);
+    plain.extend(PLAIN.map(String::from));
+    let (g_plain, _) = gaps("preset_500rpm", &plain, f64::INFINITY);
+    let mut inext = case_set(&CASES[0]);
+    inext.push("coupler.axial=false".into());
+    let (g_inext, _) = gaps("preset_500rpm", &inext, f64::INFINITY);
+    eprintln!(
+        "no stiffening: {:.2} %, inextensible: {:.3} %",
+        100.0 * g_plain,
+        100.0 * g_inext
+    );
+    assert!(g_plain > 0.5, "no stiffening {:.2} %", 100.0 * g_plain);
+    assert!(g_inext > 0.01, "inextensible {:.3} %", 100.0 * g_inext);
+}
+
+/// The inextensible model against a near-inextensible peer (EA x 100, EI as the rig's;
+/// peer N = 32, h = 1.25e-6 s, 30 ms; N = 16 at h = 2.5e-6 s differs by 8.1e-5
+/// relative): 0.031 % (measured; 0.018 % with 8 modes), theta3 to 2e-6 rad.
+#[test]
+fn inextensible_coupler_matches_a_near_inextensible_peer() {
     let mut set = case_set(&CASES[0]);
+    set.extend(
+        [
+            "coupler.axial=false",
+            "simulation.t_end=0.03",
+            "simulation.samples=301",
+        ]
+        .map(String::from),
+    );
+    let (gw, gt) = gaps("diagnostic_preset_500rpm_EA100", &set, f64::INFINITY);
+    eprintln!("EA x 100: gap {:.4} %, theta3 {gt:.2e} rad", 100.0 * gw);
+    assert!(gw <= 0.0004, "gap {:.4} %", 100.0 * gw);
+    assert!(gt <= 5e-6, "theta3 gap {gt:e}");
+}
+
+/// The unstiffened model with E x 100 in both codes (peer N = 16, h = 1.25e-6 s): the
+/// axial force is then 0.003 of the Euler load instead of 0.3; the gap over the first 10
+/// ms is 0.47 %, over the run 7.06 % (the free vibration's phase drift), theta3 2e-6 rad.
+#[test]
+fn near_rigid_coupler_removes_most_of_the_unstiffened_gap() {
+    let mut set = case_set(&CASES[0]);
+    set.extend(PLAIN.map(String::from));
     set.push("coupler.youngs_modulus=7.1e12".into());
     set.push("simulation.substeps=160".into());
     let stem = "diagnostic_preset_500rpm_E100";
@@ -179,6 +231,7 @@ fn every_peer_curve_is_checked() {
     found.sort();
     let mut listed: Vec<String> = CASES.iter().map(|c| c.0.to_string()).collect();
     listed.push("diagnostic_preset_500rpm_E100".into());
+    listed.push("diagnostic_preset_500rpm_EA100".into());
     listed.sort();
     assert_eq!(found, listed);
     assert_eq!(CASES[0].0, "preset_500rpm");

@@ -126,14 +126,14 @@ def assemble(p, th1):
 
 
 def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbose=False,
-                    e_factor=1.0):
+                    e_factor=1.0, ea_factor=1.0):
     """Build the Exudyn model, integrate it and return the sampled outputs
     (t, w_mid, theta2, theta3, chord, xA, yA, xB, yB) plus wall time."""
     l0, l1, l2, l3 = p["l0"], p["l1"], p["l2"], p["l3"]
     omega, th0 = p["omega"], p["theta0"]
     area = p["width"] * p["height"]
     inertia = p["width"] * p["height"] ** 3 / 12.0
-    EA = e_factor * p["E"] * area
+    EA = ea_factor * e_factor * p["E"] * area
     EI = e_factor * p["E"] * inertia
     mu = p["rho"] * area
     m3 = p["rocker_mu"] * l3
@@ -306,6 +306,8 @@ def main(argv=None):
     ap.add_argument("--newton-rtol", type=float, default=1e-6)
     ap.add_argument("--newton-atol", type=float, default=None)
     ap.add_argument("--e-factor", type=float, default=1.0, help="multiply E (near-rigid check)")
+    ap.add_argument("--ea-factor", type=float, default=1.0,
+                    help="multiply the axial stiffness EA only (near-inextensible check)")
     ap.add_argument("--out", required=True, help="CSV t,w_mid,theta3")
     ap.add_argument("--full-out", default=None,
                     help="optional CSV t,w_mid,theta2,theta3,chord,xA,yA,xB,yB")
@@ -313,7 +315,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     p = load_rig(a.rig, omega=a.omega, l0=a.l0, l1=a.l1, l2=a.l2, l3=a.l3, t_end=a.t_end)
     r = build_and_solve(p, a.elements, a.step, newton_rel_tol=a.newton_rtol,
-                        newton_abs_tol=a.newton_atol, verbose=a.verbose, e_factor=a.e_factor)
+                        newton_abs_tol=a.newton_atol, verbose=a.verbose, e_factor=a.e_factor,
+                        ea_factor=a.ea_factor)
     np.savetxt(a.out, np.column_stack([r["t"], r["w_mid"], r["theta3"]]), delimiter=",",
                header="t,w_mid,theta3", comments="", fmt="%.12e")
     if a.full_out:

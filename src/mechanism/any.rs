@@ -151,7 +151,7 @@ impl AnyRig {
     pub fn output_columns(&self) -> Vec<String> {
         match self {
             AnyRig::SliderCrank(r) => crate::io::trajectory_header(r),
-            AnyRig::FourBar(r) => four_bar::simulate::header(r.coupler.lateral_modes),
+            AnyRig::FourBar(r) => four_bar::simulate::header(r.elastic_dofs()),
         }
     }
 

@@ -215,6 +215,44 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
         }
     }
 
+    /// The rod's end-to-end chord for a loop closure other than the slider's (the
+    /// four-bar's): its length (`length`), its gradient with respect to p (nonzero only
+    /// for the inextensible rod's foreshortening) and its rates (`length_rates`).
+    pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
+        self.length(p)
+    }
+
+    /// Gradient of [`Augmented::chord`] (zero without the nonlinear stiffening model or
+    /// an axial field).
+    pub fn chord_gradient(&self, p: &SVector<f64, D>) -> SVector<f64, D> {
+        match &self.exact {
+            Some(e) => e.chord_gradient(p),
+            None => {
+                let mut g = SVector::zeros();
+                if let Some(i) = self.axial_end {
+                    g[i] = 1.0;
+                }
+                g
+            }
+        }
+    }
+
+    /// Rate of [`Augmented::chord`] and the part of its second derivative that is not
+    /// its gradient times p''.
+    pub fn chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
+        self.length_rates(p, v)
+    }
+
+    /// Whether the chord is the constant l2 (no foreshortening, no axial field).
+    pub fn chord_is_rigid(&self) -> bool {
+        self.exact.is_none() && self.axial_end.is_none()
+    }
+
+    /// The inextensible rod's exact kinematics, under the nonlinear stiffening model.
+    pub fn exact(&self) -> Option<&ExactKinematics<D>> {
+        self.exact.as_ref()
+    }
+
     /// Mass matrix M(p).
     pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
         self.mass_matrix_with(&Trig::new(p), p)

@@ -63,12 +63,27 @@ impl<R: Real> AxialLoad<R> {
         let cross = k.cos2 * ay - k.sin2 * ax; // e1 x a_A
         let shear = (self.j2 * k.ddth2 + self.s2 * cross + self.s2 * self.g * k.cos2) / self.l2;
         let n_end = (shear * k.sin2 - self.m3 * k.ddx) / k.cos2;
-        let lin = self.rho_a * (a_axial + self.g * k.sin2);
-        let quad = self.rho_a * -0.5 * k.dth2 * k.dth2;
-        // N(s) = N(l2) - int_s^l2 rho A (a_ax + g sin th2)
-        let n0 = n_end - lin * self.l2 - quad * self.l2 * self.l2;
-        [n0, lin, quad]
+        along_rod(
+            self.rho_a,
+            self.l2,
+            a_axial + self.g * k.sin2,
+            k.dth2,
+            n_end,
+        )
     }
+}
+
+/// [n0, n1, n2] of N(s) = N(l2) - int_s^l2 rho A (a_ax(s) + g sin th2) ds, the axial
+/// equilibrium of a rigidly moving rod of length `l2` with a_ax(s) = a_A . e1 - th2'^2 s:
+/// `axial` = a_A . e1 + g sin th2, `dth2` = th2', `n_end` = N(l2) (tension positive).
+/// Shared by the slider crank's rod and the four-bar's coupler, which differ only in the
+/// end force.
+#[inline(always)]
+pub fn along_rod<R: Real>(rho_a: R, l2: R, axial: R, dth2: R, n_end: R) -> [R; 3] {
+    let lin = rho_a * axial;
+    let quad = rho_a * -0.5 * dth2 * dth2;
+    let n0 = n_end - lin * l2 - quad * l2 * l2;
+    [n0, lin, quad]
 }
 
 #[cfg(test)]

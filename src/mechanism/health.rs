@@ -61,6 +61,25 @@ pub struct Estimate {
 
 /// Highest modal frequency omega_max (rad/s) of the rod's elastic coordinates.
 pub fn highest_frequency(mech: &Mechanism) -> f64 {
+    let loads: Vec<([f64; 3], f64)> = if mech.geometric_stiffening && mech.driven {
+        let (sc, load) = (mech.slider_crank(), mech.axial_load());
+        (0..36)
+            .map(|i| {
+                let th = std::f64::consts::TAU * i as f64 / 36.0;
+                let kin = sc.state(th, mech.omega, 0.0);
+                (load.coefficients(&kin), kin.dth2)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    highest_frequency_under(mech, &loads)
+}
+
+/// Highest modal frequency of the rod's elastic coordinates, unloaded and under each
+/// axial load `(n, th2')` of `loads`: N(s) = n0 + n1 s + n2 s^2 and the rod's angular
+/// rate, i.e. the largest |eigenvalue| of M_e^-1 (K + sum_j n_j G^j - th2'^2 M_e).
+pub fn highest_frequency_under(mech: &Mechanism, loads: &[([f64; 3], f64)]) -> f64 {
     let m = &mech.shape.mass;
     let Some(chol) = m.clone().cholesky() else {
         return f64::INFINITY;
@@ -74,20 +93,10 @@ pub fn highest_frequency(mech: &Mechanism) -> f64 {
         a.symmetric_eigenvalues().amax()
     };
     let mut w2 = largest(&mech.shape.stiffness);
-    if mech.geometric_stiffening && mech.driven {
-        let (sc, load, g) = (
-            mech.slider_crank(),
-            mech.axial_load(),
-            &mech.shape.geometric,
-        );
-        for i in 0..36 {
-            let th = std::f64::consts::TAU * i as f64 / 36.0;
-            let kin = sc.state(th, mech.omega, 0.0);
-            let [n0, n1, n2] = load.coefficients(&kin);
-            let k = &mech.shape.stiffness + &g[0] * n0 + &g[1] * n1 + &g[2] * n2
-                - m * (kin.dth2 * kin.dth2);
-            w2 = w2.max(largest(&k));
-        }
+    let g = &mech.shape.geometric;
+    for ([n0, n1, n2], dth2) in loads {
+        let k = &mech.shape.stiffness + &g[0] * *n0 + &g[1] * *n1 + &g[2] * *n2 - m * (dth2 * dth2);
+        w2 = w2.max(largest(&k));
     }
     if w2.is_finite() {
         w2.sqrt()

@@ -692,17 +692,29 @@ struct ExactPoint<const D: usize> {
     /// Quadrature weight times rho A.
     w: f64,
     phi: SVector<f64, D>,
+    /// Axial shape functions (zero without an axial field).
+    psi: SVector<f64, D>,
     g: SMatrix<f64, D, D>,
 }
 
 /// Exact inextensible-rod kinematics for the augmented formulation (module docs):
 /// mass matrix, velocity and gravity forces by Gauss quadrature, nonlinear curvature on
 /// the uniform grid, and the chord l2 - c(q) of the loop constraints.
+///
+/// With the rod's optional axial field (`shape`: the quadratic ansatz u_a = q_m N_m +
+/// q_e N_e) the material point sits at (s + u_a(s) - 1/2 q^T G(s) q, v(s)): the axial
+/// coordinates are the stretch beyond the foreshortening, the axial strain is u_a' to
+/// second order (e = u' + 1/2 v'^2 with u = u_a - 1/2 int v'^2), so the strain energy
+/// 1/2 EA int u_a'^2 of the linear stiffness is consistent, and the chord is
+/// l2 + q_e - c(q). (Used by the four-bar's coupler; the slider crank's nonlinear model
+/// keeps the inextensible rod.)
 #[derive(Debug, Clone)]
 pub struct ExactKinematics<const D: usize> {
     l1: f64,
     l2: f64,
     ei: f64,
+    /// Index of the axial far-end coordinate q_e, if any.
+    axial_end: Option<usize>,
     points: Vec<ExactPoint<D>>,
     /// (weight, phi', phi'') on the uniform curvature grid.
     grid: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
@@ -719,10 +731,8 @@ pub struct ExactKinematics<const D: usize> {
 impl<const D: usize> ExactKinematics<D> {
     pub fn new(mech: &Mechanism) -> Self {
         let n = mech.shape.lateral;
-        assert!(
-            D == 3 + n && !mech.shape.axial,
-            "exact kinematics: lateral modes only"
-        );
+        assert!(D == 3 + mech.shape.dofs(), "exact kinematics: state size");
+        let axial_end = mech.shape.axial_end().map(|i| 3 + i);
         let k = wavenumbers(mech);
         let embed = |f: &dyn Fn(f64) -> f64| {
             let mut out = SVector::<f64, D>::zeros();
@@ -741,10 +751,17 @@ impl<const D: usize> ExactKinematics<D> {
                         gm[(3 + i, 3 + j)] = g[i * n + j];
                     }
                 }
+                let mut psi = SVector::<f64, D>::zeros();
+                if let Some(e) = axial_end {
+                    let xi = s / mech.l2;
+                    psi[e - 1] = 4.0 * xi * (1.0 - xi);
+                    psi[e] = xi * (2.0 * xi - 1.0);
+                }
                 ExactPoint {
                     s,
                     w: w * mech.rho_a,
                     phi: embed(&|k| (k * s).sin()),
+                    psi,
                     g: gm,
                 }
             })
@@ -771,6 +788,7 @@ impl<const D: usize> ExactKinematics<D> {
             l1: mech.l1,
             l2: mech.l2,
             ei: mech.ei,
+            axial_end,
             points,
             grid,
             g0,
@@ -780,21 +798,49 @@ impl<const D: usize> ExactKinematics<D> {
         }
     }
 
-    /// Chord l2 - c(q).
+    /// Chord l2 - c(q) (plus q_e with an axial field).
     pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
-        self.l2 - 0.5 * self.g0.component_mul(p).dot(p)
+        let c = self.l2 - 0.5 * self.g0.component_mul(p).dot(p);
+        self.axial_end.map_or(c, |e| c + p[e])
     }
 
     /// Gradient of the chord with respect to p.
     pub fn chord_gradient(&self, p: &SVector<f64, D>) -> SVector<f64, D> {
-        -self.g0.component_mul(p)
+        let mut g = -self.g0.component_mul(p);
+        if let Some(e) = self.axial_end {
+            g[e] = 1.0;
+        }
+        g
     }
 
     /// Chord rate and the part of its second derivative not in the gradient times p'':
     /// (d/dt chord, -q'^T G0 q').
     pub fn chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
         let gv = self.g0.component_mul(v);
-        (-gv.dot(p), -gv.dot(v))
+        let rate = -gv.dot(p);
+        (self.axial_end.map_or(rate, |e| rate + v[e]), -gv.dot(v))
+    }
+
+    /// First moment of the rod's mass in its floating frame, c = int rho A (s + u, v) ds,
+    /// and its first and second time derivatives for rates `v` and accelerations `acc`.
+    #[allow(clippy::type_complexity)]
+    pub fn first_moment_rates(
+        &self,
+        p: &SVector<f64, D>,
+        v: &SVector<f64, D>,
+        acc: &SVector<f64, D>,
+    ) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let (mut c, mut dc, mut ddc) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        for pt in &self.points {
+            let (gq, gv) = (pt.g * p, pt.g * v);
+            c[0] += pt.w * (pt.s - 0.5 * gq.dot(p) + pt.psi.dot(p));
+            c[1] += pt.w * pt.phi.dot(p);
+            dc[0] += pt.w * (pt.psi.dot(v) - gq.dot(v));
+            dc[1] += pt.w * pt.phi.dot(v);
+            ddc[0] += pt.w * (pt.psi.dot(acc) - gv.dot(v) - gq.dot(acc));
+            ddc[1] += pt.w * pt.phi.dot(acc);
+        }
+        (c, dc, ddc)
     }
 
     /// Local rows of the Jacobian dr/dp at one point (along, across the chord), the
@@ -807,10 +853,10 @@ impl<const D: usize> ExactKinematics<D> {
         sc: (f64, f64),
     ) -> (SVector<f64, D>, SVector<f64, D>, f64, f64, SVector<f64, D>) {
         let gq = pt.g * p;
-        let u = -0.5 * gq.dot(p);
+        let u = pt.psi.dot(p) - 0.5 * gq.dot(p);
         let v = pt.phi.dot(p);
         let (s, c) = sc;
-        let mut r1 = -gq;
+        let mut r1 = pt.psi - gq;
         let mut r2 = pt.phi;
         r1[0] = -self.l1 * s;
         r2[0] = self.l1 * c;
@@ -842,7 +888,7 @@ impl<const D: usize> ExactKinematics<D> {
         for pt in &self.points {
             let (r1, r2, x, y, _) = self.jacobian_rows(pt, p, sc);
             let gqd = pt.g * v;
-            let ud = -gqd.dot(p);
+            let ud = pt.psi.dot(v) - gqd.dot(p);
             let vd = pt.phi.dot(v);
             let b1 = -base * sc.1 - w2 * w2 * x - 2.0 * w2 * vd - gqd.dot(v) + gx;
             let b2 = -base * sc.0 - w2 * w2 * y + 2.0 * w2 * ud + gy;
@@ -870,7 +916,7 @@ impl<const D: usize> ExactKinematics<D> {
         let (s2, c2) = p[1].sin_cos();
         let mut grav = self.crank_weight * s1;
         for pt in &self.points {
-            let u = -0.5 * (pt.g * p).dot(p);
+            let u = pt.psi.dot(p) - 0.5 * (pt.g * p).dot(p);
             let v = pt.phi.dot(p);
             grav += self.gravity * pt.w * (self.l1 * s1 + (pt.s + u) * s2 + v * c2);
         }

@@ -1,7 +1,8 @@
 //! The validation numbers of a four-bar rig that the report quotes, computed from the
 //! rig as the tests compute them:
 //!
-//! - rigid limit: the coupler 1e6 x stiffer (one mode, lightly damped), one crank turn
+//! - rigid limit: the coupler 1e6 x stiffer (one lateral mode, no axial field or
+//!   stiffening, lightly damped), one crank turn
 //!   sampled every degree; the largest gap of (th1, th2, th3) to the closed-form position
 //!   analysis ([`super::Geometry::position`], the law of cosines on triangle A B O4);
 //! - energy: undamped, the drive's work W(t) = int tau omega dt (composite Simpson on the
@@ -16,6 +17,10 @@ pub fn rigid_limit_error(rig: &FourBarRig) -> Result<f64, FourBarError> {
     let mut stiff = rig.clone();
     stiff.coupler.youngs_modulus *= 1e6;
     stiff.coupler.lateral_modes = 1;
+    // the lateral modes carry the rigid limit; an axial field 1e6 x stiffer would need
+    // 1000 x the steps, and stiffening vanishes with the deflection
+    stiff.coupler.axial = false;
+    stiff.coupler.geometric_stiffening = false;
     stiff.coupler.damping_ratio = 0.05;
     let turn = 2.0 * std::f64::consts::PI / rig.drive.omega.abs();
     stiff.simulation.t_end = turn;

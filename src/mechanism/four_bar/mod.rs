@@ -5,7 +5,9 @@
 //! The coupler is the slider crank's rod (Euler-Bernoulli beam in a floating frame at
 //! the crank pin A, pinned-pinned lateral modes sin(i pi s / l2), `crate::mechanism::shape`),
 //! so its far end B stays on the frame's x axis at distance l2 from A: the frame's angle
-//! th2 is the angle of the chord A B. Generalised coordinates p = (th1, th2, th3, q_1..q_N);
+//! th2 is the angle of the chord A B; optionally with the rod's axial field (the chord
+//! then stretches by q_e) and geometric stiffening by the rod's two models (`model`).
+//! Generalised coordinates p = (th1, th2, th3, q_1..q_N);
 //! Lagrange's equations with multipliers for the two loop-closure constraints and the
 //! drive (paper eqs. 1-5, with the four-bar's loop instead of the slider's):
 //!
@@ -18,6 +20,7 @@
 //!
 //! - `kinematics`: closed-form position (law of cosines on the triangle A B O4), velocity
 //!   and acceleration analysis, the assembly branch, full-rotation (Grashof) feasibility;
+//! - `axial`: the coupler's axial force in the rigid motion (geometric stiffening);
 //! - `model`: the index-1 system (M and f from the slider crank's `augmented` model,
 //!   the four-bar's G and gamma, Schur-complement solve, projection, energy, joint forces);
 //! - `rig`: the rig file (`mechanism = "four-bar"`) and its validation;
@@ -29,6 +32,7 @@
 //! (floating frame of reference, Lagrange multipliers); Hairer, Lubich & Wanner,
 //! *Geometric Numerical Integration*, sec. IV.4 (coordinate projection).
 
+pub mod axial;
 pub mod checks;
 pub mod kinematics;
 pub mod model;

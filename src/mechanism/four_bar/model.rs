@@ -18,13 +18,24 @@
 //! coordinate x carried no other term). The rocker adds its gravity force
 //! -g m3 l3 / 2 cos th3 and potential g m3 l3 / 2 sin th3.
 //!
-//! Constraints (the loop closure of `kinematics` and the drive):
-//! phi_1 = l1 cos th1 + l2 cos th2 - l0 - l3 cos th3,
-//! phi_2 = l1 sin th1 + l2 sin th2 - l3 sin th3,
+//! Constraints (the loop closure of `kinematics` and the drive), with L(q) the chord
+//! A -> B (l2, or l2 - c(q) under the nonlinear stiffening model, see below):
+//! phi_1 = l1 cos th1 + L cos th2 - l0 - l3 cos th3,
+//! phi_2 = l1 sin th1 + L sin th2 - l3 sin th3,
 //! phi_3 = th1 - theta0 - omega t,
-//! so G = [[-l1 s1, -l2 s2, l3 s3, 0], [l1 c1, l2 c2, -l3 c3, 0], [1, 0, 0, 0]] and
-//! gamma = (l1 c1 th1'^2 + l2 c2 th2'^2 - l3 c3 th3'^2, l1 s1 th1'^2 + l2 s2 th2'^2 -
-//! l3 s3 th3'^2, 0). The elastic coordinates do not enter the constraints.
+//! so G = [[-l1 s1, -L s2, l3 s3, c2 L_q], [l1 c1, L c2, -l3 c3, s2 L_q], [1, 0, 0, 0]]
+//! and gamma = (l1 c1 th1'^2 + L c2 th2'^2 + 2 L' s2 th2' - c2 L''_r - l3 c3 th3'^2,
+//! l1 s1 th1'^2 + L s2 th2'^2 - 2 L' c2 th2' - s2 L''_r - l3 s3 th3'^2, 0), L''_r the
+//! part of L'' not L_q q''. With a rigid chord L = l2 the elastic coordinates do not
+//! enter the constraints.
+//!
+//! Geometric stiffening of the coupler (`coupler.geometric_stiffening`), by the rod's
+//! two models:
+//! - `"nonlinear"`: the inextensible coupler's foreshortening c(q) = 1/2 q^T G0 q in its
+//!   kinematics and in the chord L = l2 - c(q) (`nonlinear::ExactKinematics`); the
+//!   multipliers then load the coupler axially and the stiffening follows;
+//! - `"rigid"`: K_g(t) q added to the elastic forces, K_g from the quasi-static axial
+//!   force of the coupler in the driven rigid four-bar's motion (`axial`).
 //!
 //! Solved by a Cholesky factorisation of M and the 3 x 3 Schur complement G M^-1 G^T,
 //! which is singular exactly at a toggle (sin(th2 - th3) = 0): the solve then returns
@@ -32,6 +43,8 @@
 //!
 //! Joint forces follow from the multipliers and Newton's law per body (`JointForces`).
 
+use super::axial::CouplerLoad;
+use super::kinematics::{Branch, Geometry};
 use crate::integrate::OdeSystem;
 use crate::linalg::cholesky_solve;
 use crate::mechanism::augmented::Augmented;
@@ -79,30 +92,99 @@ pub struct Solved<const D: usize> {
     pub lambda: Vector3<f64>,
 }
 
+/// The rigid-motion geometric stiffness of the coupler: G^0..G^2 embedded, the load
+/// data, and the rigid four-bar whose driven motion gives N(s, t).
+#[derive(Debug, Clone)]
+struct Stiffening<const D: usize> {
+    g: [SMatrix<f64, D, D>; 3],
+    load: CouplerLoad,
+    geometry: Geometry,
+    branch: Branch,
+}
+
 /// The four-bar with D = 3 + N generalised coordinates and state size S = 2 D.
 #[derive(Debug, Clone)]
 pub struct FourBarModel<const D: usize, const S: usize> {
     body: Augmented<D, S>,
     links: Links,
     /// Coupler first moments a, b (elastic part of int rho A (s + u, v) ds), embedded.
+    a: SVector<f64, D>,
     b: SVector<f64, D>,
     s2: f64,
+    geometric: Option<Stiffening<D>>,
     projection: Option<f64>,
 }
 
+/// The coupler's axial-load data of a four-bar body model.
+pub fn coupler_load(body: &Mechanism, links: &Links) -> CouplerLoad {
+    CouplerLoad {
+        l1: links.l1,
+        l2: links.l2,
+        l3: links.l3,
+        rho_a: body.rho_a,
+        j2: body.j2,
+        s2: body.s2,
+        m3: links.m3,
+        j3: links.j3,
+        g: links.gravity,
+    }
+}
+
 impl<const D: usize, const S: usize> FourBarModel<D, S> {
-    /// `body` must have `m3` = the rocker's inertia J3, no geometric stiffening and no
-    /// axial field, and D = body.dofs().
-    pub fn new(body: &Mechanism, links: Links) -> Self {
-        let mut b = SVector::<f64, D>::zeros();
+    /// `body` must have `m3` = the rocker's inertia J3 and no axial field, and D =
+    /// body.dofs(); `branch` is the assembly branch (for the rigid motion of the
+    /// `"rigid"` stiffening model).
+    pub fn new(body: &Mechanism, links: Links, branch: Branch) -> Self {
+        let (mut a, mut b) = (SVector::<f64, D>::zeros(), SVector::<f64, D>::zeros());
+        a.rows_mut(3, D - 3).copy_from(&body.shape.a);
         b.rows_mut(3, D - 3).copy_from(&body.shape.b);
+        let rigid_kg = body.geometric_stiffening && !body.nonlinear();
+        let geometric = rigid_kg.then(|| {
+            let embed = |m: &nalgebra::DMatrix<f64>| {
+                let mut out = SMatrix::<f64, D, D>::zeros();
+                out.view_mut((3, 3), (D - 3, D - 3)).copy_from(m);
+                out
+            };
+            let g = &body.shape.geometric;
+            Stiffening {
+                g: [embed(&g[0]), embed(&g[1]), embed(&g[2])],
+                load: coupler_load(body, &links),
+                geometry: Geometry {
+                    l0: links.l0,
+                    l1: links.l1,
+                    l2: links.l2,
+                    l3: links.l3,
+                },
+                branch,
+            }
+        });
+        // the slider crank's own K_g (its slider's kinematics) must not act
+        let mut plain = body.clone();
+        if rigid_kg {
+            plain.geometric_stiffening = false;
+        }
         Self {
-            body: Augmented::new(body),
+            body: Augmented::new(&plain),
             links,
+            a,
             b,
             s2: body.s2,
+            geometric,
             projection: None,
         }
+    }
+
+    /// Geometric stiffness K_g(t) of the `"rigid"` model, if enabled (zero where the
+    /// rigid four-bar cannot assemble).
+    pub fn geometric_stiffness(&self, t: f64) -> Option<SMatrix<f64, D, D>> {
+        let st = self.geometric.as_ref()?;
+        let l = &self.links;
+        let th1 = l.theta0 + l.omega * t;
+        let Some(k) = st.geometry.state(th1, l.omega, 0.0, st.branch) else {
+            return Some(SMatrix::zeros());
+        };
+        let [n0, n1, n2] = st.load.coefficients(&k);
+        Some(st.g[0] * n0 + st.g[1] * n1 + st.g[2] * n2)
     }
 
     /// Project onto phi = 0 after a step whose drift exceeds `tolerance`.
@@ -125,6 +207,9 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         let mut f = self.body.forces(t, p, v);
         let l = &self.links;
         f[2] -= l.gravity * l.m3 * 0.5 * l.l3 * p[2].cos();
+        if let Some(kg) = self.geometric_stiffness(t) {
+            f -= kg * p;
+        }
         f
     }
 
@@ -134,12 +219,18 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
         let (s3, c3) = p[2].sin_cos();
+        let len = self.body.chord(p);
         let mut g = SMatrix::<f64, 3, D>::zeros();
+        if !self.body.chord_is_rigid() {
+            let grad = self.body.chord_gradient(p);
+            g.row_mut(0).copy_from(&(grad * c2).transpose());
+            g.row_mut(1).copy_from(&(grad * s2).transpose());
+        }
         g[(0, 0)] = -l.l1 * s1;
-        g[(0, 1)] = -l.l2 * s2;
+        g[(0, 1)] = -len * s2;
         g[(0, 2)] = l.l3 * s3;
         g[(1, 0)] = l.l1 * c1;
-        g[(1, 1)] = l.l2 * c2;
+        g[(1, 1)] = len * c2;
         g[(1, 2)] = -l.l3 * c3;
         g[(2, 0)] = 1.0;
         g
@@ -152,9 +243,19 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         let (s2, c2) = p[1].sin_cos();
         let (s3, c3) = p[2].sin_cos();
         let (w1, w2, w3) = (v[0] * v[0], v[1] * v[1], v[2] * v[2]);
+        let len = self.body.chord(p);
+        if self.body.chord_is_rigid() {
+            return Vector3::new(
+                l.l1 * c1 * w1 + len * c2 * w2 - l.l3 * c3 * w3,
+                l.l1 * s1 * w1 + len * s2 * w2 - l.l3 * s3 * w3,
+                0.0,
+            );
+        }
+        let (ld, ldd) = self.body.chord_rates(p, v);
+        let cor = 2.0 * ld * v[1];
         Vector3::new(
-            l.l1 * c1 * w1 + l.l2 * c2 * w2 - l.l3 * c3 * w3,
-            l.l1 * s1 * w1 + l.l2 * s2 * w2 - l.l3 * s3 * w3,
+            l.l1 * c1 * w1 + len * c2 * w2 + cor * s2 - c2 * ldd - l.l3 * c3 * w3,
+            l.l1 * s1 * w1 + len * s2 * w2 - cor * c2 - s2 * ldd - l.l3 * s3 * w3,
             0.0,
         )
     }
@@ -165,9 +266,10 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
         let (s3, c3) = p[2].sin_cos();
+        let len = self.body.chord(p);
         Vector3::new(
-            l.l1 * c1 + l.l2 * c2 - l.l0 - l.l3 * c3,
-            l.l1 * s1 + l.l2 * s2 - l.l3 * s3,
+            l.l1 * c1 + len * c2 - l.l0 - l.l3 * c3,
+            l.l1 * s1 + len * s2 - l.l3 * s3,
             p[0] - l.theta0 - l.omega * t,
         )
     }
@@ -315,7 +417,8 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         }
     }
 
-    /// (c, c', c'') with c = (S2 + a.q, b.q); without an axial field a = 0.
+    /// (c, c', c'') with c = (S2 + a.q, b.q) (a = 0 without an axial field). Under the
+    /// nonlinear stiffening model c = int rho A (s + u, v) ds by quadrature.
     #[allow(clippy::type_complexity)]
     fn first_moment_rates(
         &self,
@@ -323,10 +426,13 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         v: &SVector<f64, D>,
         acc: &SVector<f64, D>,
     ) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        if let Some(e) = self.body.exact() {
+            return e.first_moment_rates(p, v, acc);
+        }
         (
-            [self.s2, self.b.dot(p)],
-            [0.0, self.b.dot(v)],
-            [0.0, self.b.dot(acc)],
+            [self.s2 + self.a.dot(p), self.b.dot(p)],
+            [self.a.dot(v), self.b.dot(v)],
+            [self.a.dot(acc), self.b.dot(acc)],
         )
     }
 

@@ -12,8 +12,8 @@
 use super::kinematics::{Branch, Geometry, Infeasible};
 use crate::rig::{
     apply_override, check_finite, check_range, describe, fmt_num, invalid, syntax_error, Crank,
-    Drive, DriveMode, Formulation, RigError, Rod, Simulation, LENGTH, MAX_LATERAL_MODES,
-    PROJECTION_MAX,
+    Drive, DriveMode, Formulation, RigError, Rod, Simulation, Stiffening, LENGTH,
+    MAX_LATERAL_MODES, PROJECTION_MAX,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -117,6 +117,12 @@ impl FourBarRig {
             },
             other => other,
         })
+    }
+
+    /// Number of elastic coordinates of the coupler: its lateral modes, plus the two
+    /// axial nodes with `coupler.axial`.
+    pub fn elastic_dofs(&self) -> usize {
+        self.coupler.lateral_modes + if self.coupler.axial { 2 } else { 0 }
     }
 
     pub fn geometry(&self) -> Geometry {
@@ -223,13 +229,13 @@ impl FourBarRig {
                 &format!("must be an integer in 1..={MAX_LATERAL_MODES}"),
             ));
         }
-        if c.axial {
-            return Err(invalid("coupler.axial", true,
-                "must be false for the four-bar: the coupler's chord is rigid (pinned-pinned lateral modes only)"));
-        }
-        if c.geometric_stiffening {
-            return Err(invalid("coupler.geometric_stiffening", true,
-                "must be false for the four-bar: the axial-force stiffening models are derived for the slider crank only"));
+        if c.axial
+            && c.geometric_stiffening
+            && c.stiffening == Stiffening::Nonlinear
+            && c.axial_mass_scale != 1.0
+        {
+            return Err(invalid("coupler.axial_mass_scale", fmt_num(c.axial_mass_scale),
+                "must be 1 with coupler.axial = true under coupler.stiffening = \"nonlinear\": that model integrates the consistent axial mass"));
         }
         check_range(
             "coupler.damping_ratio",

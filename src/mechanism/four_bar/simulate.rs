@@ -11,7 +11,7 @@
 //! the branch's sign and stays away from zero.
 
 use super::kinematics::Branch;
-use super::model::{FourBarModel, JointForces, Links};
+use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::rig::FourBarRig;
 use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
@@ -93,7 +93,8 @@ pub struct Trajectory {
     pub max_position_residual: f64,
     /// Largest |G v - nu| over the samples.
     pub max_velocity_residual: f64,
-    /// Number of lateral modes of the coupler.
+    /// Number of elastic coordinates of the coupler (lateral modes, plus the two axial
+    /// nodes with `coupler.axial`).
     pub modes: usize,
 }
 
@@ -136,8 +137,8 @@ impl Trajectory {
     }
 }
 
-/// CSV column names of a trajectory with `modes` lateral coupler modes, in the order of
-/// [`Trajectory::rows`].
+/// CSV column names of a trajectory with `modes` elastic coupler coordinates (lateral
+/// modes, then the axial nodes), in the order of [`Trajectory::rows`].
 pub fn header(modes: usize) -> Vec<String> {
     let n = modes;
     let mut h: Vec<String> = ["t", "theta1", "theta2", "theta3", "w_mid"]
@@ -223,12 +224,34 @@ pub fn links(rig: &FourBarRig, body: &Mechanism) -> Links {
     }
 }
 
+/// Highest modal frequency of the coupler (rad/s), unloaded and, with geometric
+/// stiffening, under the rigid four-bar's axial load at 36 crank angles (`axial`), as
+/// `health::highest_frequency` does for the rod of the slider crank.
+pub fn highest_frequency(rig: &FourBarRig) -> f64 {
+    let body = body_mechanism(rig);
+    let g = rig.geometry();
+    let load = coupler_load(&body, &links(rig, &body));
+    let w = rig.drive.omega;
+    let loads: Vec<([f64; 3], f64)> = if body.geometric_stiffening {
+        (0..36)
+            .filter_map(|i| {
+                let th = rig.drive.theta0 + std::f64::consts::TAU * i as f64 / 36.0;
+                let k = g.state(th, w, 0.0, rig.initial.branch)?;
+                Some((load.coefficients(&k), k.dth2))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    health::highest_frequency_under(&body, &loads)
+}
+
 /// Validate the rig, then check the integrator's stability limit (RK4: h omega_max <=
 /// 0.9 x 2 sqrt 2 with omega_max the coupler's highest modal frequency) or DOPRI5's step
 /// budget, as `health::check_run` does for the slider crank. Returns omega_max.
 pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     rig.validate()?;
-    let omega_max = health::highest_frequency(&body_mechanism(rig));
+    let omega_max = highest_frequency(rig);
     let s = &rig.simulation;
     match s.integrator {
         IntegratorKind::Dopri5 => {
@@ -282,14 +305,14 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     Ok(omega_max)
 }
 
-macro_rules! by_modes {
+macro_rules! by_dofs {
     ($n:expr, $f:ident ($arg:expr); $($k:literal => $d:literal, $s:literal);+ $(;)?) => {
         match $n {
             $($k => $f::<$d, $s>($arg),)+
             other => Err(FourBarError::Rig(RigError::Invalid {
                 field: "coupler.lateral_modes".into(),
                 value: other.to_string(),
-                rule: "must be an integer in 1..=8".into(),
+                rule: "must be an integer in 1..=8 (plus 2 axial coordinates with coupler.axial)".into(),
             })),
         }
     };
@@ -298,9 +321,9 @@ macro_rules! by_modes {
 /// Simulate a four-bar rig with all outputs.
 pub fn simulate(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
     check_run(rig)?;
-    by_modes!(rig.coupler.lateral_modes, run(rig);
-        1 => 4, 8; 2 => 5, 10; 3 => 6, 12; 4 => 7, 14;
-        5 => 8, 16; 6 => 9, 18; 7 => 10, 20; 8 => 11, 22)
+    by_dofs!(rig.elastic_dofs(), run(rig);
+        1 => 4, 8; 2 => 5, 10; 3 => 6, 12; 4 => 7, 14; 5 => 8, 16;
+        6 => 9, 18; 7 => 10, 20; 8 => 11, 22; 9 => 12, 24; 10 => 13, 26)
 }
 
 fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
@@ -308,9 +331,9 @@ fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, F
     let links = links(rig, &body);
     let s = &rig.simulation;
     let tol = s.projection_tolerance;
-    let model =
-        FourBarModel::<D, S>::new(&body, links).with_projection((tol >= 0.0).then_some(tol));
     let branch = rig.initial.branch;
+    let model = FourBarModel::<D, S>::new(&body, links, branch)
+        .with_projection((tol >= 0.0).then_some(tol));
     let g = rig.geometry();
     let th0 = rig.drive.theta0;
     let k = g
