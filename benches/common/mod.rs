@@ -495,3 +495,52 @@ pub fn single_thread_rayon() {
             .expect("rayon global pool not yet built");
     });
 }
+
+// ---------------------------------------------------------------------------------------
+// Many designs of one rig: the work of `flexcrank.responses` (benches/responses.rs)
+
+/// Design `i` of the many-designs fixture, `[crank.length, rod.length]` (m): evenly
+/// spread over the paper's reduced interval (l1 in [45, 55] mm, l2 in [345, 355] mm) by
+/// the golden-ratio sequences, so that benches/python/overhead.py builds the very same
+/// designs with the same floating-point operations (`(i * a) % 1.0` is exact in both).
+pub fn design(i: usize) -> [f64; 2] {
+    let frac = |a: f64| (i as f64 * a) % 1.0;
+    [
+        0.045 + 0.01 * frac(0.618_033_988_749_894_9),
+        0.345 + 0.01 * frac(0.754_877_666_246_692_7),
+    ]
+}
+
+/// What `flexcrank.responses(paper-rig.toml, {"crank.length": .., "rod.length": ..})`
+/// hands to the core: the paper rig's design template, the two keys and `n` designs.
+pub struct DesignsFixture {
+    pub template: flexcrank::identify::design::RigTemplate,
+    pub keys: Vec<Vec<String>>,
+    pub xs: Vec<[f64; 2]>,
+    pub samples: usize,
+}
+
+pub fn paper_rig_designs(n: usize) -> DesignsFixture {
+    let rig = preset("paper-rig.toml", &[]);
+    DesignsFixture {
+        template: flexcrank::identify::design::RigTemplate::new(&rig).expect("tabulates"),
+        keys: ["crank.length", "rod.length"]
+            .iter()
+            .map(|k| k.split('.').map(str::to_string).collect())
+            .collect(),
+        xs: (0..n).map(design).collect(),
+        samples: Simulator::new(&rig).times.len(),
+    }
+}
+
+impl DesignsFixture {
+    /// `RigTemplate::responses_into` of every design into `out` (designs x samples), on
+    /// rayon's current pool: each design built, health-checked and simulated, as
+    /// `flexcrank.responses` does; panics if a design fails.
+    pub fn run(&self, out: &mut [f64]) {
+        let xs: Vec<&[f64]> = self.xs.iter().map(|x| x.as_slice()).collect();
+        for r in self.template.responses_into(&self.keys, &xs, "w_mid", out) {
+            r.expect("every design simulates");
+        }
+    }
+}

@@ -9,7 +9,6 @@ use flexcrank::app::{self, CommandError};
 use flexcrank::experiment::LoadedExperiment;
 use flexcrank::identify::design::RigTemplate;
 use flexcrank::identify::Identification;
-use flexcrank::mechanism::AnyRig;
 use flexcrank::problem::Problem as _;
 use flexcrank::rig::Rig;
 use numpy::prelude::*;
@@ -404,46 +403,39 @@ fn responses<'py>(
     }
     let template = RigTemplate::new(&base).map_err(err)?;
     let samples = flexcrank::mechanism::Simulator::new(&base).times.len();
-    let mut rigs = Vec::with_capacity(n);
-    for i in 0..n {
-        let x: Vec<f64> = cols.iter().map(|c| c[i]).collect();
-        let rig = template
-            .rig_with(&keys, &x)
-            .map_err(|e| Error::new_err(format!("design {i}: {}", app::input_error(e))))?;
-        rig.check_run(flexcrank::mechanism::health::Output::Response)
-            .map_err(|e| Error::new_err(format!("design {i}: {}", app::input_error(e))))?;
-        rigs.push(rig);
-    }
-    let w_mid = ["w_mid".to_string()];
-    let width = flexcrank::mechanism::lane_width(&base);
+    let rows: Vec<Vec<f64>> = (0..n)
+        .map(|i| cols.iter().map(|c| c[i]).collect())
+        .collect();
+    let xs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
     let pool = pool(threads)?;
-    let mut out: Vec<f64> = Vec::with_capacity(n * samples);
-    for (c, chunk) in rigs.chunks(CHUNK).enumerate() {
-        let got = py.detach(|| {
-            on_pool(pool.as_ref(), || {
-                flexcrank::problem::par_batches(
-                    chunk,
-                    width,
-                    |rigs: &[AnyRig]| {
-                        AnyRig::responses_batch(rigs, &w_mid)
-                            .into_iter()
-                            .map(|r| r.map(|mut columns| columns.remove(0)))
-                            .collect()
-                    },
-                    || Err("the batch returned no outcome for this design".to_string()),
-                )
-            })
-        });
-        for (j, r) in got.into_iter().enumerate() {
-            let r = r.map_err(|e| {
-                Error::new_err(format!("design {}: {}", c * CHUNK + j, app::input_error(e)))
-            })?;
-            out.extend_from_slice(&r);
+    // Each design's rig is built, health-checked and simulated on the pool with the GIL
+    // released, its row written straight into the result array; chunk by chunk, so that
+    // Ctrl-C is checked in between and the first failing design (by index) is reported.
+    let arr = PyArray2::<f64>::zeros(py, [n, samples], false);
+    {
+        let mut rw = arr.readwrite();
+        let out = rw.as_slice_mut().map_err(err)?;
+        for (c, (xs, out)) in xs
+            .chunks(CHUNK)
+            .zip(out.chunks_mut(CHUNK * samples.max(1)))
+            .enumerate()
+        {
+            let got = py.detach(|| {
+                on_pool(pool.as_ref(), || {
+                    template.responses_into(&keys, xs, "w_mid", out)
+                })
+            });
+            if let Some((j, Err(e))) = got.into_iter().enumerate().find(|(_, r)| r.is_err()) {
+                return Err(Error::new_err(format!(
+                    "design {}: {}",
+                    c * CHUNK + j,
+                    app::input_error(e)
+                )));
+            }
+            py.check_signals()?;
         }
-        py.check_signals()?;
     }
-    let arr = PyArray1::from_vec(py, out);
-    arr.reshape([n, samples])
+    Ok(arr)
 }
 
 /// Problem(experiment)

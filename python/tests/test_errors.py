@@ -56,3 +56,29 @@ def test_bad_problem_input():
         p.residuals([0.05])
     with pytest.raises(flexcrank.Error):
         flexcrank.Problem("no-such-experiment.toml")
+
+
+def test_responses_bad_design_is_named_with_its_field():
+    want = cli_message("simulate", PAPER_RIG, "--set", "crank.length=-1.0")
+    l1 = [0.05] * 7 + [-1.0] + [0.05] * 4
+    with pytest.raises(flexcrank.Error) as e:
+        flexcrank.responses(PAPER_RIG, {"crank.length": l1})
+    assert str(e.value).startswith("design 7: "), str(e.value)
+    assert str(e.value).endswith(want), str(e.value)
+
+
+def test_responses_reports_the_first_failing_design_for_any_thread_count():
+    # 600 designs (three chunks between Ctrl-C checks): design 257 fails the health
+    # check (stability limit), 258 and 300 the rig's validation; 257 is reported.
+    n = 600
+    young = [2e11] * n
+    young[257] = 1e16
+    l1 = [0.05] * n
+    l1[258] = -1.0
+    l1[300] = -1.0
+    want = "design 257: " + cli_message("simulate", PAPER_RIG, "--set", "rod.youngs_modulus=1e16")
+    for threads in (1, 2, 8):
+        with pytest.raises(flexcrank.Error) as e:
+            flexcrank.responses(PAPER_RIG, {"rod.youngs_modulus": young, "crank.length": l1},
+                                threads=threads)
+        assert str(e.value) == want, threads

@@ -10,8 +10,10 @@
 //! derives them from the rig's per-length data.
 
 use super::{invalid, IdentifyError};
+use crate::mechanism::health::Output;
 use crate::mechanism::AnyRig;
 use crate::problem::Bound;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// One resolved design variable (SI units).
@@ -148,6 +150,111 @@ impl RigTemplate {
         let rig = self.deserialize(table)?;
         rig.validate()?;
         Ok(rig)
+    }
+
+    /// One output column (`w_mid`, ...) of many designs, written into `out`: design `i`
+    /// sets `keys[j] = xs[i][j]` ([`Self::rig_with`]), is health-checked
+    /// ([`AnyRig::check_run`], the command line's stability and resource checks) and
+    /// simulated ([`AnyRig::responses_batch`]); its `samples` values (the rig's sample
+    /// times) are row `i` of `out` (`xs.len()` rows, row-major). Designs go in batches of
+    /// the rig's lane width, the batches in parallel on rayon's current pool, each batch
+    /// building, checking, simulating and writing its own designs, so that nothing of the
+    /// per-design work is serial. One outcome per design, in order, the same for any
+    /// thread count; a row is to the bit the column of [`AnyRig::responses`] of its rig.
+    /// A design that cannot be built, fails its checks or cannot be simulated gets the
+    /// one-line reason (its row is NaN); it does not change the other designs' rows.
+    ///
+    /// # Panics
+    /// If `out.len()` is not `xs.len()` times the rig's sample count.
+    pub fn responses_into(
+        &self,
+        keys: &[Vec<String>],
+        xs: &[&[f64]],
+        column: &str,
+        out: &mut [f64],
+    ) -> Vec<Result<(), String>> {
+        let samples = self.rig.times().len();
+        assert_eq!(
+            out.len(),
+            xs.len() * samples,
+            "responses_into: out holds one row of {samples} values per design"
+        );
+        if column == "t" || !self.rig.output_columns().iter().any(|c| c == column) {
+            out.fill(f64::NAN);
+            let why = format!("column {column}: is not a response column of this rig");
+            return vec![Err(why); xs.len()];
+        }
+        let columns = [column.to_string()];
+        let width = self.rig.lane_width(&columns).max(1);
+        let batch = |(xs, rows): (&[&[f64]], &mut [f64])| {
+            self.batch_into(keys, xs, &columns, rows, samples)
+        };
+        if xs.len() <= width {
+            return batch((xs, out));
+        }
+        let batches: Vec<Vec<Result<(), String>>> = xs
+            .par_chunks(width)
+            .zip(out.par_chunks_mut(width * samples))
+            .map(batch)
+            .collect();
+        batches.into_iter().flatten().collect()
+    }
+
+    /// One batch of [`Self::responses_into`] (on one thread).
+    fn batch_into(
+        &self,
+        keys: &[Vec<String>],
+        xs: &[&[f64]],
+        columns: &[String],
+        rows: &mut [f64],
+        samples: usize,
+    ) -> Vec<Result<(), String>> {
+        let mut outcome: Vec<Result<(), String>> = Vec::with_capacity(xs.len());
+        let mut rigs = Vec::with_capacity(xs.len());
+        let mut at = Vec::with_capacity(xs.len());
+        for (i, x) in xs.iter().enumerate() {
+            let checked =
+                self.rig_with(keys, x)
+                    .map_err(|e| e.to_string())
+                    .and_then(|rig| match rig.check_run(Output::Response) {
+                        Ok(_) => Ok(rig),
+                        Err(e) => Err(e.to_string()),
+                    });
+            match checked {
+                Ok(rig) => {
+                    rigs.push(rig);
+                    at.push(i);
+                    outcome.push(Ok(()));
+                }
+                Err(e) => outcome.push(Err(e)),
+            }
+        }
+        let mut got = AnyRig::responses_batch(&rigs, columns).into_iter();
+        for i in at {
+            let r = got
+                .next()
+                .unwrap_or_else(|| Err("the batch returned no outcome for this design".into()));
+            let row = &mut rows[i * samples..(i + 1) * samples];
+            match r {
+                Ok(cols) if cols.len() == 1 && cols[0].len() == samples => {
+                    row.copy_from_slice(&cols[0]);
+                }
+                Ok(cols) => {
+                    let len = cols.first().map_or(0, Vec::len);
+                    outcome[i] = Err(format!(
+                        "the simulation returned {len} samples of {}, not {samples}",
+                        columns[0]
+                    ));
+                }
+                Err(e) => outcome[i] = Err(e),
+            }
+        }
+        for (i, o) in outcome.iter().enumerate() {
+            if o.is_err() {
+                rows[i * samples..(i + 1) * samples].fill(f64::NAN);
+            }
+        }
+        outcome
     }
 
     fn deserialize(&self, table: toml::Table) -> Result<AnyRig, IdentifyError> {

@@ -221,9 +221,17 @@ impl AnyRig {
         rigs: &[AnyRig],
         columns: &[String],
     ) -> Vec<Result<Vec<Vec<f64>>, String>> {
-        let cranks: Option<Vec<Rig>> = rigs.iter().map(|r| r.slider_crank().cloned()).collect();
-        match cranks {
-            Some(cranks) if w_mid_only(columns) => super::responses(&cranks)
+        // The simulators straight from the rigs (what `super::responses` builds, without
+        // a copy of each rig first).
+        let sims: Option<Vec<super::Simulator>> = if w_mid_only(columns) {
+            rigs.iter()
+                .map(|r| r.slider_crank().map(super::Simulator::new))
+                .collect()
+        } else {
+            None
+        };
+        match sims {
+            Some(sims) => super::responses_of(&sims)
                 .into_iter()
                 .map(|r| r.map(|r| vec![r.w_mid]).map_err(|e| e.to_string()))
                 .collect(),
