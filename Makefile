@@ -36,11 +36,15 @@ test-python: build py-venv
 	cd python/tests && ../../$(PY_VENV)/bin/python -m pytest -q
 
 ## make bench-python (not part of make test): what the Python layer costs over the Rust
-## core, and SciPy's DOP853 on the same model (benches/python/overhead.py; the Rust side
-## timed by examples/response.rs, built here). Prints a table; README's Python section
-## has the figures.
+## core, and SciPy's DOP853 on the same model (benches/python/overhead.py). The issue's
+## figure, flexcrank.responses of 1,000 designs against the same work from Rust (the
+## criterion bench benches/responses.rs, built here and run by the script in rounds
+## alternating with the Python calls), prints both medians and their ratio; the other
+## Rust figures come from examples/response.rs (built here). README's Python section has
+## the figures.
 bench-python: build py-venv
 	$(CARGO) build --release --locked --example response
+	$(CARGO) bench --locked --bench responses --no-run
 	$(PY_VENV)/bin/python benches/python/overhead.py
 
 ## make reproduce: the main job. Builds in release mode, then regenerates every result under $(RESULTS)/.

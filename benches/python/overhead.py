@@ -1,16 +1,19 @@
 #!/usr/bin/env python3
 """What the Python layer costs over the Rust core (`make bench-python`; not in make test).
 
-(a) `flexcrank.responses` of 1,000 distinct designs of the paper rig (crank and rod
-    lengths drawn in the reduced interval) against the same simulations in Rust:
-    `examples/response.rs` with FLEXCRANK_BATCH=1 runs 1,000 paper-rig designs through
-    `mechanism::responses_of` in the same vector lanes (four designs per run of the
-    code), on one thread, and prints the best of 5 rounds' time per design. Each design
-    costs the same fixed-step work whatever its lengths, so 1,000 x that time is the
-    simulation work `responses` does; everything above it is the binding layer: the
-    dict and array conversions, one rig built and health-checked per design, the copy
-    into the result array. Compared at threads=1 (the same one core), and shown at
-    threads=2 (this machine's cores).
+(a) `flexcrank.responses` of 1,000 designs of the paper rig against the same work from
+    Rust, side by side in one run: the criterion bench benches/responses.rs
+    (`RigTemplate::responses_into` of the same 1,000 designs, the call `responses`
+    makes: each design's rig built from the template, health-checked, simulated in the
+    vector lanes and written into one designs x samples array, batches in parallel) on
+    a pool of 1 and of 2 threads, and `flexcrank.responses(rig, designs, threads=n)`
+    with the same designs (`design(i)` below, the formula of `common::design`). The
+    rounds alternate (a criterion run, then the Python calls), and medians are
+    compared, so both sides see the same load; everything above the Rust time is the
+    binding layer: dict and array conversions, the template, the Ctrl-C checks between
+    chunks of 256 designs, the thread pool of the call. For scale, the simulations
+    alone (examples/response.rs with FLEXCRANK_BATCH=1: one design's simulators built
+    once, no rig building or health check) are shown too.
 (b) one `Problem.residuals(x)` call (the paper's (l1, l2) identification: one simulation
     and the weighted residuals against the target) against one simulation in Rust
     (`examples/response.rs`, one design per call, best of 5 rounds).
@@ -24,15 +27,17 @@
     whose max |w_mid| error from a converged flexcrank run (DOPRI5, rtol 1e-12) is no
     larger: matched accuracy.
 
-Times are wall clock: best (minimum) of --repeat rounds, which is the figure least
-disturbed by other jobs on a shared machine; medians are printed beside them.
+Times are wall clock. (a) compares medians; (b) and (c) report the best (minimum) of
+--repeat rounds, the figure least disturbed by other jobs on a shared machine, with
+medians beside them.
 
-    python benches/python/overhead.py [--repeat 7] [--designs 1000]
+    python benches/python/overhead.py [--repeat 7] [--rounds 3] [--only-responses]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import re
@@ -51,6 +56,34 @@ RIG = ROOT / "experiments" / "rigs" / "paper-rig.toml"
 EXPERIMENT = ROOT / "experiments" / "identify" / "paper-lengths.toml"
 TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 RESPONSE = TARGET / "release" / "examples" / "response"
+CARGO = os.environ.get("CARGO", "cargo")
+DESIGNS = 1000  # benches/responses.rs DESIGNS
+THREADS = (1, 2)
+
+
+def design(i):
+    """Design i, (crank.length, rod.length) in m: benches/common/mod.rs `design`, the
+    same floating-point operations."""
+    return (0.045 + 0.01 * ((float(i) * 0.6180339887498949) % 1.0),
+            0.345 + 0.01 * ((float(i) * 0.7548776662466927) % 1.0))
+
+
+def criterion_responses():
+    """One run of benches/responses.rs: {threads: [seconds per 1,000 designs, one per
+    sample]} from criterion's sample.json."""
+    subprocess.run([CARGO, "bench", "--locked", "--bench", "responses", "--",
+                    "--warm-up-time", "1", "--measurement-time", "3"],
+                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out = {}
+    for n in THREADS:
+        f = TARGET / "criterion" / "responses_1000" / f"threads_{n}" / "new" / "sample.json"
+        s = json.loads(f.read_text())
+        out[n] = [t * 1e-9 / k for t, k in zip(s["times"], s["iters"])]
+    return out
+
+
+def loadavg():
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def rounds(f, repeat):
@@ -80,30 +113,47 @@ def fmt(times, scale=1e3, unit="ms"):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="rounds per figure (best reported)")
-    ap.add_argument("--designs", type=int, default=1000, help="designs of (a)")
+    ap.add_argument("--repeat", type=int, default=7,
+                    help="calls per figure ((a): Python calls per round; (b), (c): best reported)")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating Rust/Python rounds of (a)")
+    ap.add_argument("--only-responses", action="store_true", help="(a) only")
     args = ap.parse_args()
-    n = args.designs
     print(f"machine: {platform.machine()}, {os.cpu_count()} logical cores, "
           f"{platform.python_implementation()} {platform.python_version()}, numpy {np.__version__}, "
           f"flexcrank {flexcrank.__version__}; load average {os.getloadavg()[0]:.2f}")
 
-    # (a) responses of n designs vs the same simulations in Rust
-    rng = np.random.default_rng(0)
-    designs = {"crank.length": rng.uniform(0.045, 0.055, n),
-               "rod.length": rng.uniform(0.345, 0.355, n)}
+    # (a) responses of 1,000 designs vs the same work from Rust (benches/responses.rs)
+    xs = [design(i) for i in range(DESIGNS)]
+    designs = {"crank.length": np.array([x[0] for x in xs]),
+               "rod.length": np.array([x[1] for x in xs])}
     flexcrank.responses(RIG, designs, threads=1)  # warm-up (page cache, allocator)
-    py1 = rounds(lambda: flexcrank.responses(RIG, designs, threads=1), args.repeat)
-    py2 = rounds(lambda: flexcrank.responses(RIG, designs, threads=2), args.repeat)
+    rust = {n: [] for n in THREADS}
+    py = {n: [] for n in THREADS}
+    loads = [loadavg()]
+    print(f"\n(a) flexcrank.responses of {DESIGNS} designs of the paper rig (w_mid, 1001 samples each)"
+          f" vs the same work from Rust (benches/responses.rs), {args.rounds} alternating rounds")
+    for r in range(args.rounds):
+        got = criterion_responses()
+        for n in THREADS:
+            rust[n] += got[n]
+            py[n] += rounds(lambda: flexcrank.responses(RIG, designs, threads=n), args.repeat)
+        loads.append(loadavg())
+        print(f"  round {r + 1}: " + "; ".join(
+            f"threads={n}: Rust {statistics.median(got[n]) * 1e3:.1f} ms,"
+            f" Python {statistics.median(py[n][-args.repeat:]) * 1e3:.1f} ms" for n in THREADS)
+            + f" (load average {loads[-1]})")
+    for n in THREADS:
+        rm, pm = statistics.median(rust[n]), statistics.median(py[n])
+        print(f"  threads={n}: Rust median {rm * 1e3:.1f} ms ({len(rust[n])} samples, min {min(rust[n]) * 1e3:.1f}),"
+              f" flexcrank.responses median {pm * 1e3:.1f} ms ({len(py[n])} calls, min {min(py[n]) * 1e3:.1f}):"
+              f" Python / Rust = {pm / rm:.3f} ({pm / rm - 1:+.1%})")
+    print(f"  load average (1, 5, 15 min) before and after each round: {' | '.join(loads)}")
+    n = DESIGNS
     rust_lanes = min(rust_us_per_design(n, True) for _ in range(max(1, args.repeat // 2)))
-    rust_total = rust_lanes * n * 1e-6
-    print(f"\n(a) {n} designs of the paper rig (w_mid, 1001 samples each)")
-    print(f"  Rust, examples/response FLEXCRANK_BATCH=1 (lanes, 1 thread): {rust_lanes:.2f} us per design"
-          f" -> {rust_total * 1e3:.3f} ms for {n}")
-    print(f"  flexcrank.responses, threads=1: {fmt(py1)} -> {min(py1) / n * 1e6:.2f} us per design,"
-          f" overhead {min(py1) / rust_total - 1:+.1%} ({(min(py1) - rust_total) / n * 1e6:.2f} us per design)")
-    print(f"  flexcrank.responses, threads=2: {fmt(py2)} -> {min(py2) / n * 1e6:.2f} us per design,"
-          f" {min(py1) / min(py2):.2f}x threads=1")
+    print(f"  for scale, the simulations alone (examples/response FLEXCRANK_BATCH=1, lanes, 1 thread,"
+          f" no rig building or health check): {rust_lanes:.2f} us per design -> {rust_lanes * n * 1e-3:.1f} ms for {n}")
+    if args.only_responses:
+        return 0
 
     # (b) one Problem.residuals call vs one simulation
     p = flexcrank.Problem(EXPERIMENT)
