@@ -31,7 +31,8 @@ def responses(
     """w_mid of many designs (designs x samples).
 
     ``threads``: a pool of that many threads for this call (default: rayon's global
-    pool); the array is the same to the bit for any count.
+    pool); the array is the same to the bit for any count. A design that cannot be
+    simulated raises ``flexcrank.Error`` ``"design i: ..."`` (the first by index).
     """
 
 class Problem:

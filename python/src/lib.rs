@@ -369,9 +369,12 @@ const CHUNK: usize = 256;
 /// The mid-span deflection w_mid (m) of many designs of one rig: a (designs x samples)
 /// float64 array whose row i is, to the bit, the `w_mid` column of
 /// `simulate(rig, set | {key: designs[key][i] for key in designs})`. `designs` maps rig
-/// keys (e.g. "crank.length", SI) to 1-D arrays of one length. The designs are
-/// simulated in the vector lanes and in parallel (`threads` threads; default all), with
-/// the GIL released; Ctrl-C is checked between chunks of designs.
+/// keys (e.g. "crank.length", SI) to 1-D arrays of one length. Each design's rig is
+/// built, health-checked (the command line's checks) and simulated in the vector lanes,
+/// in parallel (`threads` threads; default all) with the GIL released, and its row
+/// written straight into the result; Ctrl-C is checked between chunks of designs. A
+/// design that cannot be simulated raises flexcrank.Error `design i: <message>`, for
+/// the first such design by index (for any thread count).
 #[pyfunction]
 #[pyo3(signature = (rig, designs, set=None, threads=None))]
 fn responses<'py>(

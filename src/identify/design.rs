@@ -309,3 +309,83 @@ fn set(table: &mut toml::Table, parts: &[&str], v: f64) -> Result<(), String> {
     node.insert(last.to_string(), toml::Value::Float(v));
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanism::Simulator;
+    use crate::rig::Rig;
+    use std::path::Path;
+
+    fn paper_rig(set: &[String]) -> Rig {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/rigs/paper-rig.toml");
+        Rig::load(&path, set).expect("preset loads")
+    }
+
+    /// `responses_into` (what `flexcrank.responses` runs): every row is, to the bit, the
+    /// `w_mid` of the rig the command line builds for that design, for 1, 2 and 3
+    /// threads; a design that fails its checks gets its message and a NaN row, and
+    /// changes no other row.
+    #[test]
+    fn responses_into_rows_are_single_simulations_for_any_thread_count() {
+        let base = paper_rig(&[]);
+        let template = RigTemplate::new(&base).expect("tabulates");
+        let keys: Vec<Vec<String>> = ["crank.length", "rod.length"]
+            .iter()
+            .map(|k| k.split('.').map(str::to_string).collect())
+            .collect();
+        let mut xs: Vec<[f64; 2]> = (0..11)
+            .map(|i| [0.046 + 0.0008 * i as f64, 0.354 - 0.0007 * i as f64])
+            .collect();
+        xs[6][0] = -1.0; // fails validation
+        let refs: Vec<&[f64]> = xs.iter().map(|x| x.as_slice()).collect();
+        let samples = Simulator::new(&base).times.len();
+        let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut all = Vec::new();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut out = vec![0.0; xs.len() * samples];
+            let got = pool.install(|| template.responses_into(&keys, &refs, "w_mid", &mut out));
+            assert_eq!(got.len(), xs.len());
+            for (i, (x, r)) in xs.iter().zip(&got).enumerate() {
+                let row = &out[i * samples..(i + 1) * samples];
+                if i == 6 {
+                    let e = r.as_ref().expect_err("design 6 has a negative crank");
+                    assert!(e.contains("crank.length = -1"), "{e}");
+                    assert!(row.iter().all(|v| v.is_nan()));
+                    continue;
+                }
+                r.as_ref().expect("simulates");
+                let set = [
+                    format!("crank.length={:?}", x[0]),
+                    format!("rod.length={:?}", x[1]),
+                ];
+                let one = Simulator::new(&paper_rig(&set))
+                    .response()
+                    .expect("simulates");
+                assert_eq!(bits(row), bits(&one.w_mid), "design {i}, {threads} threads");
+            }
+            all.push(bits(&out));
+        }
+        assert!(all.windows(2).all(|w| w[0] == w[1]));
+    }
+
+    #[test]
+    fn responses_into_names_a_column_it_cannot_give() {
+        let template = RigTemplate::new(&paper_rig(&[])).expect("tabulates");
+        let keys = vec![vec!["crank".to_string(), "length".to_string()]];
+        let x = [0.05];
+        let samples = template.rig.times().len();
+        let mut out = vec![0.0; samples];
+        let got = template.responses_into(&keys, &[&x], "w_tip", &mut out);
+        assert_eq!(
+            got,
+            vec![Err(
+                "column w_tip: is not a response column of this rig".to_string()
+            )]
+        );
+    }
+}
