@@ -375,7 +375,7 @@ mod tests {
 
     #[test]
     fn responses_into_names_a_column_it_cannot_give() {
-        let template = RigTemplate::new(&paper_rig(&[])).expect("tabulates");
+        let template = RigTemplate::new(paper_rig(&[])).expect("tabulates");
         let keys = vec![vec!["crank".to_string(), "length".to_string()]];
         let x = [0.05];
         let samples = template.rig.times().len();
