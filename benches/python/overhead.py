@@ -129,6 +129,7 @@ def main() -> int:
     flexcrank.responses(RIG, designs, threads=1)  # warm-up (page cache, allocator)
     rust = {n: [] for n in THREADS}
     py = {n: [] for n in THREADS}
+    paired = {n: [] for n in THREADS}  # per round: Python median / Rust median
     loads = [loadavg()]
     print(f"\n(a) flexcrank.responses of {DESIGNS} designs of the paper rig (w_mid, 1001 samples each)"
           f" vs the same work from Rust (benches/responses.rs), {args.rounds} alternating rounds")
@@ -137,6 +138,7 @@ def main() -> int:
         for n in THREADS:
             rust[n] += got[n]
             py[n] += rounds(lambda: flexcrank.responses(RIG, designs, threads=n), args.repeat)
+            paired[n].append(statistics.median(py[n][-args.repeat:]) / statistics.median(got[n]))
         loads.append(loadavg())
         print(f"  round {r + 1}: " + "; ".join(
             f"threads={n}: Rust {statistics.median(got[n]) * 1e3:.1f} ms,"
@@ -146,7 +148,8 @@ def main() -> int:
         rm, pm = statistics.median(rust[n]), statistics.median(py[n])
         print(f"  threads={n}: Rust median {rm * 1e3:.1f} ms ({len(rust[n])} samples, min {min(rust[n]) * 1e3:.1f}),"
               f" flexcrank.responses median {pm * 1e3:.1f} ms ({len(py[n])} calls, min {min(py[n]) * 1e3:.1f}):"
-              f" Python / Rust = {pm / rm:.3f} ({pm / rm - 1:+.1%})")
+              f" Python / Rust = {pm / rm:.3f} ({pm / rm - 1:+.1%}); median of the rounds' ratios"
+              f" {statistics.median(paired[n]):.3f}, of the minima {min(py[n]) / min(rust[n]):.3f}")
     print(f"  load average (1, 5, 15 min) before and after each round: {' | '.join(loads)}")
     n = DESIGNS
     rust_lanes = min(rust_us_per_design(n, True) for _ in range(max(1, args.repeat // 2)))
