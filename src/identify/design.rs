@@ -10,8 +10,10 @@
 //! derives them from the rig's per-length data.
 
 use super::{invalid, IdentifyError};
+use crate::mechanism::health::Output;
 use crate::mechanism::AnyRig;
 use crate::problem::Bound;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// One resolved design variable (SI units).
@@ -150,6 +152,111 @@ impl RigTemplate {
         Ok(rig)
     }
 
+    /// One output column (`w_mid`, ...) of many designs, written into `out`: design `i`
+    /// sets `keys[j] = xs[i][j]` ([`Self::rig_with`]), is health-checked
+    /// ([`AnyRig::check_run`], the command line's stability and resource checks) and
+    /// simulated ([`AnyRig::responses_batch`]); its `samples` values (the rig's sample
+    /// times) are row `i` of `out` (`xs.len()` rows, row-major). Designs go in batches of
+    /// the rig's lane width, the batches in parallel on rayon's current pool, each batch
+    /// building, checking, simulating and writing its own designs, so that nothing of the
+    /// per-design work is serial. One outcome per design, in order, the same for any
+    /// thread count; a row is to the bit the column of [`AnyRig::responses`] of its rig.
+    /// A design that cannot be built, fails its checks or cannot be simulated gets the
+    /// one-line reason (its row is NaN); it does not change the other designs' rows.
+    ///
+    /// # Panics
+    /// If `out.len()` is not `xs.len()` times the rig's sample count.
+    pub fn responses_into(
+        &self,
+        keys: &[Vec<String>],
+        xs: &[&[f64]],
+        column: &str,
+        out: &mut [f64],
+    ) -> Vec<Result<(), String>> {
+        let samples = self.rig.times().len();
+        assert_eq!(
+            out.len(),
+            xs.len() * samples,
+            "responses_into: out holds one row of {samples} values per design"
+        );
+        if column == "t" || !self.rig.output_columns().iter().any(|c| c == column) {
+            out.fill(f64::NAN);
+            let why = format!("column {column}: is not a response column of this rig");
+            return vec![Err(why); xs.len()];
+        }
+        let columns = [column.to_string()];
+        let width = self.rig.lane_width(&columns).max(1);
+        let batch = |(xs, rows): (&[&[f64]], &mut [f64])| {
+            self.batch_into(keys, xs, &columns, rows, samples)
+        };
+        if xs.len() <= width {
+            return batch((xs, out));
+        }
+        let batches: Vec<Vec<Result<(), String>>> = xs
+            .par_chunks(width)
+            .zip(out.par_chunks_mut(width * samples))
+            .map(batch)
+            .collect();
+        batches.into_iter().flatten().collect()
+    }
+
+    /// One batch of [`Self::responses_into`] (on one thread).
+    fn batch_into(
+        &self,
+        keys: &[Vec<String>],
+        xs: &[&[f64]],
+        columns: &[String],
+        rows: &mut [f64],
+        samples: usize,
+    ) -> Vec<Result<(), String>> {
+        let mut outcome: Vec<Result<(), String>> = Vec::with_capacity(xs.len());
+        let mut rigs = Vec::with_capacity(xs.len());
+        let mut at = Vec::with_capacity(xs.len());
+        for (i, x) in xs.iter().enumerate() {
+            let checked =
+                self.rig_with(keys, x)
+                    .map_err(|e| e.to_string())
+                    .and_then(|rig| match rig.check_run(Output::Response) {
+                        Ok(_) => Ok(rig),
+                        Err(e) => Err(e.to_string()),
+                    });
+            match checked {
+                Ok(rig) => {
+                    rigs.push(rig);
+                    at.push(i);
+                    outcome.push(Ok(()));
+                }
+                Err(e) => outcome.push(Err(e)),
+            }
+        }
+        let mut got = AnyRig::responses_batch(&rigs, columns).into_iter();
+        for i in at {
+            let r = got
+                .next()
+                .unwrap_or_else(|| Err("the batch returned no outcome for this design".into()));
+            let row = &mut rows[i * samples..(i + 1) * samples];
+            match r {
+                Ok(cols) if cols.len() == 1 && cols[0].len() == samples => {
+                    row.copy_from_slice(&cols[0]);
+                }
+                Ok(cols) => {
+                    let len = cols.first().map_or(0, Vec::len);
+                    outcome[i] = Err(format!(
+                        "the simulation returned {len} samples of {}, not {samples}",
+                        columns[0]
+                    ));
+                }
+                Err(e) => outcome[i] = Err(e),
+            }
+        }
+        for (i, o) in outcome.iter().enumerate() {
+            if o.is_err() {
+                rows[i * samples..(i + 1) * samples].fill(f64::NAN);
+            }
+        }
+        outcome
+    }
+
     fn deserialize(&self, table: toml::Table) -> Result<AnyRig, IdentifyError> {
         self.rig
             .like(table)
@@ -201,4 +308,84 @@ fn set(table: &mut toml::Table, parts: &[&str], v: f64) -> Result<(), String> {
     }
     node.insert(last.to_string(), toml::Value::Float(v));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanism::Simulator;
+    use crate::rig::Rig;
+    use std::path::Path;
+
+    fn paper_rig(set: &[String]) -> Rig {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/rigs/paper-rig.toml");
+        Rig::load(&path, set).expect("preset loads")
+    }
+
+    /// `responses_into` (what `flexcrank.responses` runs): every row is, to the bit, the
+    /// `w_mid` of the rig the command line builds for that design, for 1, 2 and 3
+    /// threads; a design that fails its checks gets its message and a NaN row, and
+    /// changes no other row.
+    #[test]
+    fn responses_into_rows_are_single_simulations_for_any_thread_count() {
+        let base = paper_rig(&[]);
+        let template = RigTemplate::new(&base).expect("tabulates");
+        let keys: Vec<Vec<String>> = ["crank.length", "rod.length"]
+            .iter()
+            .map(|k| k.split('.').map(str::to_string).collect())
+            .collect();
+        let mut xs: Vec<[f64; 2]> = (0..11)
+            .map(|i| [0.046 + 0.0008 * i as f64, 0.354 - 0.0007 * i as f64])
+            .collect();
+        xs[6][0] = -1.0; // fails validation
+        let refs: Vec<&[f64]> = xs.iter().map(|x| x.as_slice()).collect();
+        let samples = Simulator::new(&base).times.len();
+        let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut all = Vec::new();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut out = vec![0.0; xs.len() * samples];
+            let got = pool.install(|| template.responses_into(&keys, &refs, "w_mid", &mut out));
+            assert_eq!(got.len(), xs.len());
+            for (i, (x, r)) in xs.iter().zip(&got).enumerate() {
+                let row = &out[i * samples..(i + 1) * samples];
+                if i == 6 {
+                    let e = r.as_ref().expect_err("design 6 has a negative crank");
+                    assert!(e.contains("crank.length = -1"), "{e}");
+                    assert!(row.iter().all(|v| v.is_nan()));
+                    continue;
+                }
+                r.as_ref().expect("simulates");
+                let set = [
+                    format!("crank.length={:?}", x[0]),
+                    format!("rod.length={:?}", x[1]),
+                ];
+                let one = Simulator::new(&paper_rig(&set))
+                    .response()
+                    .expect("simulates");
+                assert_eq!(bits(row), bits(&one.w_mid), "design {i}, {threads} threads");
+            }
+            all.push(bits(&out));
+        }
+        assert!(all.windows(2).all(|w| w[0] == w[1]));
+    }
+
+    #[test]
+    fn responses_into_names_a_column_it_cannot_give() {
+        let template = RigTemplate::new(paper_rig(&[])).expect("tabulates");
+        let keys = vec![vec!["crank".to_string(), "length".to_string()]];
+        let x = [0.05];
+        let samples = template.rig.times().len();
+        let mut out = vec![0.0; samples];
+        let got = template.responses_into(&keys, &[&x], "w_tip", &mut out);
+        assert_eq!(
+            got,
+            vec![Err(
+                "column w_tip: is not a response column of this rig".to_string()
+            )]
+        );
+    }
 }
