@@ -365,14 +365,19 @@ pub fn reproduce(
         Ok::<(), CommandError>(())
     };
     let staging = Staging::begin(out_dir).map_err(|e| fail(e.to_string()))?;
+    // the four-bar's figures are made from its data files, once written
+    let mut four_bar_figures = Vec::new();
     stage("writing the data", &mut || {
         output::write_reproduction(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
-        match &four_bar {
-            Some(r) => crate::experiment::studies::four_bar::write(staging.path(), r)
-                .map_err(|e| fail(e.to_string())),
-            None => Ok(()),
+        if let Some(r) = &four_bar {
+            crate::experiment::studies::four_bar::write(staging.path(), r)
+                .map_err(|e| fail(e.to_string()))?;
+            four_bar_figures = crate::experiment::model::four_bar_figures::figures(staging.path())
+                .map_err(|e| fail(e.to_string()))?;
         }
+        Ok(())
     })?;
+    model.figures.append(&mut four_bar_figures);
     stage("figures and report", &mut || {
         crate::report::write_model(staging.path(), &model, Some(&rep))
             .map(|_| ())

@@ -35,7 +35,8 @@ struct FigureEntry<'a> {
 /// figures (Figs. 2, 5-15) with the scenarios, the landscape (Fig. 16, 16b) with the
 /// origin of the paper's designs, the robustness figures with the robustness table, the
 /// rig-variant matrix with the claims, the identification and comparison figures in
-/// their sections; anything else in a section of its own, so that no figure is lost.
+/// their sections, the four-bar's response, landscape and comparison figures in its
+/// section; anything else in a section of its own, so that no figure is lost.
 pub fn section_of(name: &str) -> &'static str {
     let fig = |n: u32| name.starts_with(&format!("fig{n:02}"));
     if fig(16) {
@@ -50,6 +51,12 @@ pub fn section_of(name: &str) -> &'static str {
         "identification"
     } else if name.starts_with("ecdf_") || name.starts_with("error_vs_budget_") {
         "optimisers"
+    } else if name.starts_with("fig_four_bar_response") {
+        "four-bar-response"
+    } else if name.starts_with("fig_four_bar_landscape") {
+        "four-bar-landscape"
+    } else if name.starts_with("fig_four_bar_") {
+        "four-bar-optimisers"
     } else {
         "other"
     }
@@ -144,6 +151,13 @@ mod tests {
             ("fig_identify_valley_mass_ratio.png", "identification"),
             ("ecdf_reduced-10x50.png", "optimisers"),
             ("error_vs_budget_reduced-10x50.png", "optimisers"),
+            ("fig_four_bar_response_w_mid.png", "four-bar-response"),
+            (
+                "fig_four_bar_landscape_1_crank_coupler.png",
+                "four-bar-landscape",
+            ),
+            ("fig_four_bar_ecdf.png", "four-bar-optimisers"),
+            ("fig_four_bar_cost_vs_budget.png", "four-bar-optimisers"),
             ("something.png", "other"),
         ] {
             assert_eq!(section_of(name), section, "{name}");

@@ -20,6 +20,31 @@ pub(crate) const ERROR_FLOOR_M: f64 = 1e-9;
 /// Figure size (px).
 pub(crate) const SIZE: (u32, u32) = (1000, 640);
 
+/// What a comparison's error is, as its figures name it: the slider crank's paper
+/// eq. 7 in m ([`EQ7`]), or another problem's cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ErrorWords {
+    /// The quantity, lower case (`error`, `cost`).
+    pub noun: &'static str,
+    /// The same, capitalised.
+    pub noun_capital: &'static str,
+    /// What it is, in brackets after the noun (`eq. 7`).
+    pub definition: &'static str,
+    /// Its unit after a number (` m`; empty: dimensionless).
+    pub unit: &'static str,
+    /// Its unit in an axis label (`m`, `-`).
+    pub axis_unit: &'static str,
+}
+
+/// The slider crank's error, paper eq. 7 (m).
+pub(crate) const EQ7: ErrorWords = ErrorWords {
+    noun: "error",
+    noun_capital: "Error",
+    definition: "eq. 7",
+    unit: " m",
+    axis_unit: "m",
+};
+
 /// Colour and line of each method, the same in every figure: the paper's GA black, the
 /// baseline (random search) grey and dashed, the others one Okabe-Ito colour each.
 pub fn method_style(method: &str) -> SeriesStyle {
@@ -83,6 +108,11 @@ fn title(c: &Comparison, what: &str) -> String {
 
 /// The runtime ECDF of every method, as the file `name`.
 pub(crate) fn ecdf_figure(c: &Comparison, name: &str) -> FigureSpec {
+    ecdf_figure_of(c, name, &EQ7)
+}
+
+/// [`ecdf_figure`] of a comparison whose error is `e`.
+pub(crate) fn ecdf_figure_of(c: &Comparison, name: &str, e: &ErrorWords) -> FigureSpec {
     let m = &c.manifest;
     let mut ch = chart(
         title(c, "Runtime ECDF"),
@@ -102,13 +132,16 @@ pub(crate) fn ecdf_figure(c: &Comparison, name: &str) -> FigureSpec {
     FigureSpec {
         name: name.into(),
         caption: format!(
-            "Runtime ECDF of the optimiser comparison on {} ({} instances, budget {} simulations per run): for each method the fraction of (run, target) pairs whose best-so-far error (eq. 7) has fallen below the target after the given number of simulations (log scale), over {} targets log-spaced from {} to {} m.",
+            "Runtime ECDF of the optimiser comparison on {} ({} instances, budget {} simulations per run): for each method the fraction of (run, target) pairs whose best-so-far {} ({}) has fallen below the target after the given number of simulations (log scale), over {} targets log-spaced from {} to {}{}.",
             m.experiment,
             m.seeds,
             m.budget,
+            e.noun,
+            e.definition,
             t.len(),
             error_m(t[0]),
-            error_m(t[t.len() - 1])
+            error_m(t[t.len() - 1]),
+            e.unit
         ),
         drawing: Drawing::Line(ch),
     }
@@ -117,10 +150,15 @@ pub(crate) fn ecdf_figure(c: &Comparison, name: &str) -> FigureSpec {
 /// The median best-so-far error of every method with its interquartile band, as the
 /// file `name`.
 pub(crate) fn error_figure(c: &Comparison, name: &str) -> FigureSpec {
+    error_figure_of(c, name, &EQ7)
+}
+
+/// [`error_figure`] of a comparison whose error is `e`.
+pub(crate) fn error_figure_of(c: &Comparison, name: &str, e: &ErrorWords) -> FigureSpec {
     let m = &c.manifest;
     let mut ch = chart(
-        title(c, "Best-so-far error"),
-        "Best-so-far error, eq. 7 (m)",
+        title(c, &format!("Best-so-far {}", e.noun)),
+        &format!("Best-so-far {}, {} ({})", e.noun, e.definition, e.axis_unit),
         true,
     );
     let floor = |v: f64| v.max(ERROR_FLOOR_M);
@@ -148,10 +186,12 @@ pub(crate) fn error_figure(c: &Comparison, name: &str) -> FigureSpec {
     }
     let floor_words = if floored {
         format!(
-            " Errors below {} m are drawn at {} m (a decade below the lowest target, {} m).",
+            " {}s below {}{u} are drawn at {}{u} (a decade below the lowest target, {}{u}).",
+            e.noun_capital,
             error_m(ERROR_FLOOR_M),
             error_m(ERROR_FLOOR_M),
-            error_m(ERROR_FLOOR_M * 10.0)
+            error_m(ERROR_FLOOR_M * 10.0),
+            u = e.unit
         )
     } else {
         String::new()
@@ -159,8 +199,13 @@ pub(crate) fn error_figure(c: &Comparison, name: &str) -> FigureSpec {
     FigureSpec {
         name: name.into(),
         caption: format!(
-            "Best-so-far error (eq. 7, m, log scale) against simulations (log scale) of the optimiser comparison on {} ({} instances, budget {}): median over the instances (line) and first to third quartile (band) of each method.{floor_words}",
-            m.experiment, m.seeds, m.budget
+            "Best-so-far {} ({}, {}log scale) against simulations (log scale) of the optimiser comparison on {} ({} instances, budget {}): median over the instances (line) and first to third quartile (band) of each method.{floor_words}",
+            e.noun,
+            e.definition,
+            if e.unit.is_empty() { String::new() } else { format!("{}, ", e.unit.trim()) },
+            m.experiment,
+            m.seeds,
+            m.budget
         ),
         drawing: Drawing::Line(ch),
     }

@@ -18,6 +18,11 @@
 //! name = "preset, 250 rpm"
 //! curve = "../../golden/peer/four-bar/preset_250rpm.csv"
 //! set = ["drive.omega=26.17993877991494"]
+//! [landscape]                        # optional: cost over 2-D slices through the reference
+//! points = 21                        # grid points per axis, over the experiment's bounds
+//! [[landscape.slice]]
+//! experiment = "../four-bar/lengths-reduced.toml"
+//! axes = ["crank.length", "coupler.length"]   # x, y; the other variables at the reference
 //! ```
 
 use crate::experiment::{invalid, ExperimentError};
@@ -28,6 +33,8 @@ use std::path::{Path, PathBuf};
 const MAX_SEEDS: u64 = 1000;
 /// Largest comparison budget (simulations per run).
 const MAX_BUDGET: u64 = 100_000;
+/// Largest landscape grid (points per axis).
+pub const MAX_LANDSCAPE_POINTS: usize = 401;
 
 /// The file, as written (paths resolved against it by [`FourBarStudy::load`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +51,30 @@ pub struct FourBarStudy {
     pub comparison: FourBarComparison,
     /// The converged nonlinear FE peer's curves the rig is compared with.
     pub peer: Vec<PeerCase>,
+    /// The cost over 2-D slices of design spaces (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landscape: Option<FourBarLandscape>,
+}
+
+/// `[landscape]`: the synthesis cost of an experiment (its identification's cost, as
+/// its synthesis minimises it) on a grid over two of its design variables, the others
+/// at their references.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FourBarLandscape {
+    /// Grid points per axis, evenly spaced from the lower to the upper bound.
+    pub points: usize,
+    /// The slices, in the report's order.
+    pub slice: Vec<LandscapeSlice>,
+}
+
+/// `[[landscape.slice]]`: one 2-D slice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandscapeSlice {
+    pub experiment: PathBuf,
+    /// The two design variables varied, x then y (keys of the experiment's design).
+    pub axes: Vec<String>,
 }
 
 /// `[[peer]]`: one curve of the FE peer (`t, w_mid, theta3` on the rig's sample times)
@@ -108,12 +139,17 @@ impl FourBarStudy {
         for c in &mut s.peer {
             c.curve = dir.join(&c.curve);
         }
+        for c in s.landscape.iter_mut().flat_map(|l| &mut l.slice) {
+            c.experiment = dir.join(&c.experiment);
+        }
         let curves = s.peer.iter().map(|c| &c.curve);
+        let slices = s.landscape.iter().flat_map(|l| &l.slice);
         for p in s
             .experiments
             .iter()
             .chain([&s.rig, &s.comparison.experiment])
             .chain(curves)
+            .chain(slices.map(|c| &c.experiment))
         {
             if !p.is_file() {
                 return Err(invalid(
@@ -123,6 +159,67 @@ impl FourBarStudy {
                 ));
             }
         }
+        if let Some(l) = &s.landscape {
+            check_landscape(l, &field)?;
+        }
         Ok(s)
     }
+}
+
+/// The landscape's grid and slices: each slice names two distinct design variables of
+/// its experiment, and every variable of that experiment has a reference (the slice
+/// passes through it).
+fn check_landscape(
+    l: &FourBarLandscape,
+    field: &dyn Fn(&str) -> String,
+) -> Result<(), ExperimentError> {
+    if !(2..=MAX_LANDSCAPE_POINTS).contains(&l.points) {
+        return Err(invalid(
+            &field("landscape.points"),
+            l.points,
+            &format!("must lie in 2..={MAX_LANDSCAPE_POINTS}"),
+        ));
+    }
+    if l.slice.is_empty() {
+        return Err(invalid(
+            &field("landscape.slice"),
+            "[]",
+            "names at least one slice (or leave out [landscape])",
+        ));
+    }
+    for (k, c) in l.slice.iter().enumerate() {
+        let at = |f: &str| field(&format!("landscape.slice[{k}].{f}"));
+        let shown = format!("{:?}", c.axes);
+        if c.axes.len() != 2 || c.axes[0] == c.axes[1] {
+            return Err(invalid(
+                &at("axes"),
+                &shown,
+                "must name two different design variables (x, y)",
+            ));
+        }
+        let exp = crate::experiment::LoadedExperiment::load(&c.experiment, &[])?;
+        let keys = exp.experiment.keys();
+        if let Some(a) = c.axes.iter().find(|a| !keys.contains(&a.as_str())) {
+            return Err(invalid(
+                &at("axes"),
+                a,
+                &format!(
+                    "must be a design variable of {} ({})",
+                    exp.experiment.name,
+                    keys.join(", ")
+                ),
+            ));
+        }
+        if let Some(d) = exp.experiment.design.iter().find(|d| d.reference.is_none()) {
+            return Err(invalid(
+                &at("experiment"),
+                c.experiment.display(),
+                &format!(
+                    "every design variable needs a reference (the slice passes through it); {} has none",
+                    d.key
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -295,7 +295,7 @@ fn interval_words(s: &ScenarioOutcome) -> String {
     )
 }
 
-fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
+pub(crate) fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
     times
         .iter()
         .zip(w)
@@ -304,7 +304,7 @@ fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) -> LineChart {
+pub(crate) fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) -> LineChart {
     LineChart {
         title,
         x_label: x_label.into(),
@@ -326,7 +326,7 @@ fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
     }
 }
 
-const TIME_LABEL: &str = "Time t (s)";
+pub(crate) const TIME_LABEL: &str = "Time t (s)";
 const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
 const ERROR_LABEL: &str = "Error, eq. 7 (m)";
 

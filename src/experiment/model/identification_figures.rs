@@ -113,7 +113,8 @@ fn failed(e: CostError) -> IdentifyError {
     invalid("identification figure", "fit", &e.to_string())
 }
 
-fn grid(b: Bound, n: usize) -> Vec<f64> {
+/// `n` evenly spaced points from the lower to the upper bound (both included).
+pub(crate) fn grid(b: Bound, n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| b.lower + b.width() * i as f64 / (n - 1) as f64)
         .collect()

@@ -10,6 +10,7 @@ pub mod compare;
 pub mod diag;
 pub mod figures;
 pub mod format;
+pub mod four_bar_figures;
 pub mod identification_figures;
 
 use crate::experiment::file::meta::{Family, Kind, Meta};

@@ -3,11 +3,14 @@
 //! energy balance), its synthesis over seeds (every experiment of the file through the
 //! one synthesis pipeline with its own method, each best design described as
 //! `summary.json` describes it) and the optimiser comparison at equal budgets on one
-//! experiment ([`crate::experiment::compare::run`]). Results go to `four-bar/` of the
-//! results folder; the report's section is drawn from them.
+//! experiment ([`crate::experiment::compare::run`]); for the figures, the preset's
+//! response (with the FE peer's curves at the preset) and the synthesis cost over the
+//! study file's 2-D slices of design spaces. Results go to `four-bar/` of the results
+//! folder; the report's section and its figures are drawn from them
+//! ([`crate::experiment::model::four_bar_figures`]).
 
 use crate::experiment::compare::{self, Comparison, Flags, Plan};
-use crate::experiment::file::four_bar_study::FourBarStudy;
+use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy};
 use crate::experiment::studies::{describe, synth};
 use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
 use crate::mechanism::four_bar::{checks, FourBarRig};
@@ -36,6 +39,44 @@ pub struct FourBarResults {
     pub comparison: ComparisonSummary,
     #[serde(skip)]
     pub compared: Comparison,
+    /// The preset's response and the FE peer's curves at the preset
+    /// (`four-bar/response.csv`).
+    #[serde(skip)]
+    pub response: Vec<ResponseCurve>,
+    /// The cost over the study file's slices (`four-bar/landscape.csv`); empty without
+    /// `[landscape]`.
+    #[serde(skip)]
+    pub landscape: Vec<CostSlice>,
+}
+
+/// One curve of the response: the coupler's midpoint deflection and the rocker angle
+/// over time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResponseCurve {
+    /// `engine` or the peer case's name.
+    pub name: String,
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Coupler midpoint deflection (m).
+    pub w_mid: Vec<f64>,
+    /// Rocker angle (rad).
+    pub theta3: Vec<f64>,
+}
+
+/// The synthesis cost of one experiment over two of its design variables, the others
+/// at their references.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CostSlice {
+    pub experiment: String,
+    /// The design variables along x and y.
+    pub keys: [String; 2],
+    /// Grid points along x and y (SI), from the lower to the upper bound.
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Row-major cost, `cost[iy * x.len() + ix]`; NaN where the simulation fails.
+    pub cost: Vec<f64>,
+    /// The reference (x, y) and the cost there.
+    pub reference: [f64; 3],
 }
 
 /// The validation numbers of the rig.
@@ -110,11 +151,19 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     let study = FourBarStudy::load(path)?;
     let rig = FourBarRig::load(&study.rig, &[])?;
     let validation = validate(&rig)?;
-    let peer = study
+    let compared_to_peer = study
         .peer
         .iter()
         .map(|c| peer_gap(&study.rig, c))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut response = vec![engine_curve(&rig)?];
+    let mut peer = Vec::new();
+    for (gap, curve) in compared_to_peer {
+        if gap.set.is_empty() {
+            response.push(curve);
+        }
+        peer.push(gap);
+    }
     let jobs: Vec<(usize, u64)> = (0..study.experiments.len())
         .flat_map(|i| (0..study.seeds).map(move |s| (i, s)))
         .collect();
@@ -132,6 +181,10 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         .par_iter()
         .map(|&(i, seed)| synthesis_row(&loaded[i], seed))
         .collect::<Result<Vec<_>, _>>()?;
+    let landscape = match &study.landscape {
+        Some(l) => cost_slices(l, &study, &loaded)?,
+        None => Vec::new(),
+    };
     let c = &study.comparison;
     let exp = LoadedExperiment::load(&c.experiment, &c.set)?;
     let plan = Plan::named(None, c.budget, c.seeds, None, Flags::REPRODUCE)?;
@@ -151,7 +204,100 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
             methods: method_rows(&compared),
         },
         compared,
+        response,
+        landscape,
     })
+}
+
+/// The preset's response as the engine simulates it on the rig's own samples.
+fn engine_curve(rig: &FourBarRig) -> Result<ResponseCurve, ExperimentError> {
+    let traj = crate::mechanism::four_bar::simulate(rig).map_err(|e| {
+        invalid(
+            "four-bar: rig",
+            &rig.name,
+            &format!("the preset's simulation failed: {e}"),
+        )
+    })?;
+    let s = &traj.samples;
+    Ok(ResponseCurve {
+        name: "engine".into(),
+        t: s.iter().map(|s| s.t).collect(),
+        w_mid: s.iter().map(|s| s.w_mid).collect(),
+        theta3: s.iter().map(|s| s.p[2]).collect(),
+    })
+}
+
+/// The cost over every slice of `l`: each experiment's problem (the synthesis's own,
+/// reused when the experiment is one of the synthesis's) evaluated on the grid, all
+/// cells of a slice in one batch over the worker threads.
+fn cost_slices(
+    l: &FourBarLandscape,
+    study: &FourBarStudy,
+    loaded: &[super::runs::Loaded],
+) -> Result<Vec<CostSlice>, ExperimentError> {
+    use crate::problem::{evaluate_all, Want};
+    let mut out = Vec::with_capacity(l.slice.len());
+    for c in &l.slice {
+        let own;
+        let (exp, _, problem) = match study.experiments.iter().position(|p| *p == c.experiment) {
+            Some(i) => &loaded[i],
+            None => {
+                let exp = LoadedExperiment::load(&c.experiment, &[])?;
+                let (rig, problem) = synth::problem_for(&exp)?;
+                own = (exp, rig, problem);
+                &own
+            }
+        };
+        let keys = exp.experiment.keys();
+        let at = |k: &str| keys.iter().position(|x| *x == k);
+        let (Some(ix), Some(iy)) = (at(&c.axes[0]), at(&c.axes[1])) else {
+            return Err(invalid(
+                "four-bar: landscape.slice.axes",
+                format!("{:?}", c.axes),
+                &format!("must name design variables of {}", exp.experiment.name),
+            ));
+        };
+        let reference: Vec<f64> = exp
+            .experiment
+            .design
+            .iter()
+            .map(|d| d.reference.unwrap_or(f64::NAN))
+            .collect();
+        let designs = problem.designs();
+        let grid = crate::experiment::model::identification_figures::grid;
+        let (x, y) = (
+            grid(designs[ix].bound, l.points),
+            grid(designs[iy].bound, l.points),
+        );
+        let mut cells: Vec<Vec<f64>> = y
+            .iter()
+            .flat_map(|&b| {
+                let reference = &reference;
+                x.iter().map(move |&a| {
+                    let mut d = reference.clone();
+                    d[ix] = a;
+                    d[iy] = b;
+                    d
+                })
+            })
+            .collect();
+        cells.push(reference.clone());
+        let xs: Vec<&[f64]> = cells.iter().map(|d| d.as_slice()).collect();
+        let mut cost: Vec<f64> = evaluate_all(problem, &xs, Want::Cost)
+            .into_iter()
+            .map(|e| e.map_or(f64::NAN, |e| e.cost))
+            .collect();
+        let at_reference = cost.pop().unwrap_or(f64::NAN);
+        out.push(CostSlice {
+            experiment: exp.experiment.name.clone(),
+            keys: [c.axes[0].clone(), c.axes[1].clone()],
+            x,
+            y,
+            cost,
+            reference: [reference[ix], reference[iy], at_reference],
+        });
+    }
+    Ok(out)
 }
 
 fn validate(rig: &FourBarRig) -> Result<Validation, ExperimentError> {
@@ -171,7 +317,7 @@ fn validate(rig: &FourBarRig) -> Result<Validation, ExperimentError> {
 fn peer_gap(
     rig_path: &Path,
     case: &crate::experiment::file::four_bar_study::PeerCase,
-) -> Result<PeerGap, ExperimentError> {
+) -> Result<(PeerGap, ResponseCurve), ExperimentError> {
     let rig = FourBarRig::load(rig_path, &case.set)?;
     let shown = case.curve.display().to_string();
     let bad = |rule: String| invalid("four-bar: peer.curve", &shown, &rule);
@@ -197,7 +343,7 @@ fn peer_gap(
         .zip(th)
         .map(|(s, p)| (s.p[2] - p).abs())
         .fold(0.0, f64::max);
-    Ok(PeerGap {
+    let gap = PeerGap {
         name: case.name.clone(),
         curve: case
             .curve
@@ -207,7 +353,14 @@ fn peer_gap(
         peer_rms_w_mid: peer_rms,
         w_mid_gap: diff / peer_rms,
         theta3_gap_rad,
-    })
+    };
+    let curve = ResponseCurve {
+        name: format!("FE peer, {}", case.name),
+        t: times,
+        w_mid: w.clone(),
+        theta3: th.clone(),
+    };
+    Ok((gap, curve))
 }
 
 /// The experiment's method at `seed` (the seed draws the initial designs), its best
@@ -326,7 +479,8 @@ fn rig_rows(rig: &FourBarRig) -> Vec<[String; 2]> {
     ]
 }
 
-/// `four-bar/summary.json`, `four-bar/synthesis.csv` and the comparison's files under
+/// `four-bar/summary.json`, `four-bar/synthesis.csv`, `four-bar/response.csv`,
+/// `four-bar/landscape.csv` (with `[landscape]`) and the comparison's files under
 /// `four-bar/compare/`.
 pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
     let sub = dir.join("four-bar");
@@ -339,11 +493,99 @@ pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
         &sub.join("synthesis.csv"),
         synthesis_csv(&r.synthesis).as_bytes(),
     )?;
+    crate::io::write_replacing(
+        &sub.join(RESPONSE_CSV),
+        response_csv(&r.response)?.as_bytes(),
+    )?;
+    if !r.landscape.is_empty() {
+        crate::io::write_replacing(
+            &sub.join(LANDSCAPE_CSV),
+            landscape_csv(&r.landscape)?.as_bytes(),
+        )?;
+    }
     let cmp = sub.join("compare");
     std::fs::create_dir_all(&cmp)?;
     r.compared
         .write(&cmp, None)
         .map_err(|e| std::io::Error::other(e.to_string()))
+}
+
+/// The response's file under `four-bar/`: `curve,t_s,w_mid_m,theta3_rad`, one row per
+/// sample of each curve (SI).
+pub const RESPONSE_CSV: &str = "response.csv";
+/// The landscape's file under `four-bar/`:
+/// `experiment,x_key,y_key,layer,x_si,y_si,cost`, layer `cell` for each grid cell
+/// (row-major: x fastest) and `reference` for the reference; cost `NaN` where the
+/// simulation fails.
+pub const LANDSCAPE_CSV: &str = "landscape.csv";
+/// The columns of [`RESPONSE_CSV`].
+pub const RESPONSE_HEADER: [&str; 4] = ["curve", "t_s", "w_mid_m", "theta3_rad"];
+/// The columns of [`LANDSCAPE_CSV`].
+pub const LANDSCAPE_HEADER: [&str; 7] = [
+    "experiment",
+    "x_key",
+    "y_key",
+    "layer",
+    "x_si",
+    "y_si",
+    "cost",
+];
+
+/// CSV text of `rows` (fields quoted where needed; numbers in their shortest
+/// round-trip form).
+fn csv_text(rows: impl IntoIterator<Item = Vec<String>>) -> std::io::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.write_record(&r).map_err(std::io::Error::other)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    String::from_utf8(bytes).map_err(std::io::Error::other)
+}
+
+fn strings<const N: usize>(v: [&dyn std::fmt::Display; N]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+/// `four-bar/response.csv` (see [`RESPONSE_CSV`]).
+pub fn response_csv(curves: &[ResponseCurve]) -> std::io::Result<String> {
+    let head = RESPONSE_HEADER.map(String::from).to_vec();
+    let rows = curves.iter().flat_map(|c| {
+        (c.t.iter().zip(&c.w_mid).zip(&c.theta3)).map(|((t, w), th)| strings([&c.name, t, w, th]))
+    });
+    csv_text(std::iter::once(head).chain(rows))
+}
+
+/// `four-bar/landscape.csv` (see [`LANDSCAPE_CSV`]).
+pub fn landscape_csv(slices: &[CostSlice]) -> std::io::Result<String> {
+    let head = LANDSCAPE_HEADER.map(String::from).to_vec();
+    let rows = slices.iter().flat_map(|s| {
+        let nx = s.x.len();
+        let [k0, k1] = &s.keys;
+        let cells = s.cost.iter().enumerate().map(move |(i, c)| {
+            strings([
+                &s.experiment,
+                k0,
+                k1,
+                &"cell",
+                &s.x[i % nx],
+                &s.y[i / nx],
+                c,
+            ])
+        });
+        let [x, y, c] = &s.reference;
+        cells.chain(std::iter::once(strings([
+            &s.experiment,
+            k0,
+            k1,
+            &"reference",
+            x,
+            y,
+            c,
+        ])))
+    });
+    csv_text(std::iter::once(head).chain(rows))
 }
 
 fn synthesis_csv(rows: &[SynthRow]) -> String {

@@ -1,0 +1,347 @@
+//! The figures of the four-bar section, made from the study's data files in the results
+//! folder (written by [`crate::experiment::studies::four_bar::write`]), not from the run
+//! in memory: the preset's response from `four-bar/response.csv`, the cost over each
+//! 2-D slice of a design space from `four-bar/landscape.csv` and the optimiser
+//! comparison's runtime ECDF and best-so-far cost from `four-bar/compare/`. Drawn by
+//! `report::plot` like every figure.
+//!
+//! Units in the figures: lengths and deflections in mm, angles in rad, time in s; the
+//! cost is the identification's (RMS of the residuals, each scaled by 1 / RMS of its
+//! target column: dimensionless).
+
+use crate::experiment::compare::figures::{ecdf_figure_of, error_figure_of, ErrorWords};
+use crate::experiment::model::figures::{
+    chart, mm_series, Drawing, FigureSpec, Heatmap, Marker, Series, SeriesStyle, MAP_SIZE,
+    TIME_LABEL,
+};
+use crate::experiment::model::format::error_m;
+use crate::experiment::model::identification_figures::slice_floor;
+use crate::experiment::studies::four_bar::{
+    LANDSCAPE_CSV, LANDSCAPE_HEADER, RESPONSE_CSV, RESPONSE_HEADER,
+};
+use crate::experiment::ExperimentError;
+use std::path::Path;
+
+/// The response figures: the coupler's midpoint deflection and the rocker angle.
+pub const RESPONSE_W_MID_FIGURE: &str = "fig_four_bar_response_w_mid.png";
+pub const RESPONSE_THETA3_FIGURE: &str = "fig_four_bar_response_theta3.png";
+/// The optimiser comparison's figures.
+pub const ECDF_FIGURE: &str = "fig_four_bar_ecdf.png";
+pub const ERROR_FIGURE: &str = "fig_four_bar_cost_vs_budget.png";
+/// Cells of a landscape below this fraction of the slice's largest cost get the lowest
+/// colour (the slice passes through the reference, where the cost of a noise-free
+/// target is zero, and a log scale would otherwise span the round-off).
+pub const LANDSCAPE_FLOOR_FRACTION: f64 = 1e-4;
+
+/// The four-bar's cost, as the comparison figures name it.
+const COST: ErrorWords = ErrorWords {
+    noun: "cost",
+    noun_capital: "Cost",
+    definition: "RMS of the scaled residuals",
+    unit: "",
+    axis_unit: "-",
+};
+
+/// Every figure of the four-bar section from the files under `results/four-bar/`:
+/// response, landscape slices (none without `landscape.csv`), ECDF and best-so-far cost.
+pub fn figures(results: &Path) -> Result<Vec<FigureSpec>, ExperimentError> {
+    let dir = results.join("four-bar");
+    let mut out = response_figures(&read_rows(&dir.join(RESPONSE_CSV), &RESPONSE_HEADER)?)?;
+    let landscape = dir.join(LANDSCAPE_CSV);
+    if landscape.is_file() {
+        let slices = slices(&read_rows(&landscape, &LANDSCAPE_HEADER)?, &landscape)?;
+        out.extend(
+            slices
+                .iter()
+                .enumerate()
+                .map(|(k, s)| landscape_figure(k, s)),
+        );
+    }
+    let c = crate::experiment::compare::read(&dir.join("compare"))?;
+    out.push(ecdf_figure_of(&c, ECDF_FIGURE, &COST));
+    out.push(error_figure_of(&c, ERROR_FIGURE, &COST));
+    Ok(out)
+}
+
+fn bad(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
+    ExperimentError::File {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// The rows of a CSV file whose header must be `header`.
+fn read_rows(path: &Path, header: &[&str]) -> Result<Vec<csv::StringRecord>, ExperimentError> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
+    let head = r.headers().map_err(|e| bad(path, e))?;
+    if head.iter().ne(header.iter().copied()) {
+        return Err(bad(
+            path,
+            format!(
+                "header {:?}: must be {}",
+                head.iter().collect::<Vec<_>>(),
+                header.join(",")
+            ),
+        ));
+    }
+    r.records()
+        .collect::<Result<_, _>>()
+        .map_err(|e| bad(path, e))
+}
+
+/// Column `i` of `row` as a number (`NaN` allowed: a failed simulation).
+fn number(path: &Path, row: &csv::StringRecord, i: usize) -> Result<f64, ExperimentError> {
+    let v = row.get(i).unwrap_or("");
+    v.parse().map_err(|_| {
+        let line = row.position().map_or(0, |p| p.line());
+        bad(path, format!("line {line}: {v:?} is not a number"))
+    })
+}
+
+/// One curve of `response.csv`.
+struct Curve {
+    name: String,
+    t: Vec<f64>,
+    w_mid: Vec<f64>,
+    theta3: Vec<f64>,
+}
+
+fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, ExperimentError> {
+    let path = Path::new(RESPONSE_CSV);
+    let mut curves: Vec<Curve> = Vec::new();
+    for row in rows {
+        let name = row.get(0).unwrap_or("");
+        if curves.last().is_none_or(|c| c.name != name) {
+            curves.push(Curve {
+                name: name.to_string(),
+                t: Vec::new(),
+                w_mid: Vec::new(),
+                theta3: Vec::new(),
+            });
+        }
+        let c = curves.last_mut().expect("pushed");
+        c.t.push(number(path, row, 1)?);
+        c.w_mid.push(number(path, row, 2)?);
+        c.theta3.push(number(path, row, 3)?);
+    }
+    if curves.is_empty() {
+        return Err(bad(path, "no samples"));
+    }
+    // the engine dashed over each peer curve (solid), as a response over its target
+    let style = |k: usize| {
+        if k == 0 {
+            SeriesStyle::dashed(0)
+        } else {
+            SeriesStyle::solid(if k == 1 { 6 } else { k })
+        }
+    };
+    let mut w = chart(
+        "Four-bar at the preset: coupler midpoint deflection".into(),
+        TIME_LABEL,
+        "Coupler midpoint deflection w_mid (mm)",
+        false,
+    );
+    let mut th = chart(
+        "Four-bar at the preset: rocker angle".into(),
+        TIME_LABEL,
+        "Rocker angle theta3 (rad)",
+        false,
+    );
+    for (k, c) in curves.iter().enumerate().rev() {
+        w.series
+            .push(Series::new(&*c.name, mm_series(&c.t, &c.w_mid), style(k)));
+        let rad: Vec<(f64, f64)> = c.t.iter().copied().zip(c.theta3.iter().copied()).collect();
+        th.series.push(Series::new(&*c.name, rad, style(k)));
+    }
+    let peers: Vec<&str> = curves[1..].iter().map(|c| c.name.as_str()).collect();
+    let over = if peers.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", the engine (dashed) over the converged nonlinear FE peer ({})",
+            peers.join("; ")
+        )
+    };
+    let caption = |what: &str| {
+        format!("Four-bar at the preset's design and crank speed: {what} over time{over}.")
+    };
+    Ok(vec![
+        FigureSpec {
+            name: RESPONSE_W_MID_FIGURE.into(),
+            caption: caption("the coupler's midpoint deflection w_mid (mm)"),
+            drawing: Drawing::Line(w),
+        },
+        FigureSpec {
+            name: RESPONSE_THETA3_FIGURE.into(),
+            caption: caption("the rocker angle theta3 (rad)"),
+            drawing: Drawing::Line(th),
+        },
+    ])
+}
+
+/// One slice of `landscape.csv`.
+struct Slice {
+    experiment: String,
+    keys: [String; 2],
+    x: Vec<f64>,
+    y: Vec<f64>,
+    cost: Vec<f64>,
+    reference: Option<[f64; 3]>,
+}
+
+/// The slices of `landscape.csv`, each a full grid (x fastest, as written).
+fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, ExperimentError> {
+    let mut out: Vec<Slice> = Vec::new();
+    let mut cells: Vec<Vec<[f64; 3]>> = Vec::new();
+    for row in rows {
+        let field = |i: usize| row.get(i).unwrap_or("").to_string();
+        let (experiment, keys) = (field(0), [field(1), field(2)]);
+        if out
+            .last()
+            .is_none_or(|s| s.experiment != experiment || s.keys != keys)
+        {
+            out.push(Slice {
+                experiment,
+                keys,
+                x: Vec::new(),
+                y: Vec::new(),
+                cost: Vec::new(),
+                reference: None,
+            });
+            cells.push(Vec::new());
+        }
+        let v = [
+            number(path, row, 4)?,
+            number(path, row, 5)?,
+            number(path, row, 6)?,
+        ];
+        match row.get(3) {
+            Some("cell") => cells.last_mut().expect("pushed").push(v),
+            Some("reference") => out.last_mut().expect("pushed").reference = Some(v),
+            other => {
+                return Err(bad(
+                    path,
+                    format!("layer {other:?}: must be \"cell\" or \"reference\""),
+                ))
+            }
+        }
+    }
+    for (s, c) in out.iter_mut().zip(&cells) {
+        let nx = c.iter().take_while(|v| v[1] == c[0][1]).count();
+        if nx < 2 || c.len() % nx != 0 || c.len() / nx < 2 {
+            return Err(bad(
+                path,
+                format!(
+                    "slice {} ({}, {}): {} cells are not a grid of at least 2 x 2",
+                    s.experiment,
+                    s.keys[0],
+                    s.keys[1],
+                    c.len()
+                ),
+            ));
+        }
+        s.x = c[..nx].iter().map(|v| v[0]).collect();
+        s.y = c.iter().step_by(nx).map(|v| v[1]).collect();
+        s.cost = c.iter().map(|v| v[2]).collect();
+    }
+    Ok(out)
+}
+
+/// How a design variable of the four-bar is named on an axis, and the factor from SI
+/// to the axis's unit: lengths in mm, anything else in SI.
+fn axis(key: &str) -> (String, f64) {
+    let link = |name: &str, symbol: &str| (format!("{name} length {symbol} (mm)"), 1e3);
+    match key {
+        "ground.length" => link("Ground", "l0"),
+        "crank.length" => link("Crank", "l1"),
+        "coupler.length" => link("Coupler", "l2"),
+        "rocker.length" => link("Rocker", "l3"),
+        k if k.ends_with(".length") => (format!("{k} (mm)"), 1e3),
+        k => (format!("{k} (SI)"), 1.0),
+    }
+}
+
+/// File of the `k`-th slice (0-based): `fig_four_bar_landscape_<k+1>_<x>_<y>.png`, x and
+/// y the first part of each key.
+pub fn landscape_figure_name(k: usize, keys: &[String; 2]) -> String {
+    let part = |key: &str| key.split('.').next().unwrap_or(key).to_string();
+    format!(
+        "fig_four_bar_landscape_{}_{}_{}.png",
+        k + 1,
+        part(&keys[0]),
+        part(&keys[1])
+    )
+}
+
+fn landscape_figure(k: usize, s: &Slice) -> FigureSpec {
+    let ((x_label, sx), (y_label, sy)) = (axis(&s.keys[0]), axis(&s.keys[1]));
+    let finite_max = s
+        .cost
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::max);
+    let top = if finite_max > 0.0 { finite_max } else { 1.0 };
+    let floor = top * LANDSCAPE_FLOOR_FRACTION;
+    let failed = s.cost.iter().filter(|v| !v.is_finite()).count();
+    let values: Vec<f64> = s
+        .cost
+        .iter()
+        .map(|&v| if v.is_finite() { v } else { top }.max(floor))
+        .collect();
+    let valley: Vec<(f64, f64)> = slice_floor(&s.x, &s.y, &s.cost)
+        .iter()
+        .map(|f| (f[0] * sx, f[1] * sy))
+        .collect();
+    let markers = s
+        .reference
+        .iter()
+        .map(|r| Marker {
+            x: r[0] * sx,
+            y: r[1] * sy,
+            label: "reference".into(),
+        })
+        .collect();
+    let failed_words = if failed == 0 {
+        String::new()
+    } else {
+        format!(" {failed} failed simulations are drawn at the largest cost.")
+    };
+    let map = Heatmap {
+        title: format!(
+            "Synthesis cost of {} over ({}, {})",
+            s.experiment, s.keys[0], s.keys[1]
+        ),
+        x_label,
+        y_label,
+        x: s.x.iter().map(|v| v * sx).collect(),
+        y: s.y.iter().map(|v| v * sy).collect(),
+        values,
+        log_color: true,
+        color_label: "Cost, RMS of the scaled residuals (-)".into(),
+        paths: vec![Series::new(
+            "floor of this slice",
+            valley,
+            SeriesStyle::dashed(0),
+        )],
+        markers,
+        width: MAP_SIZE.0,
+        height: MAP_SIZE.1,
+        ..Heatmap::default()
+    };
+    FigureSpec {
+        name: landscape_figure_name(k, &s.keys),
+        caption: format!(
+            "Synthesis cost of {} (log colour; cells below {} of the largest get the lowest colour) over {} and {} on a {} x {} grid over the bounds, every other design variable at its reference; dashed: the floor of the slice (the {} of least cost at each {}).{failed_words}",
+            s.experiment,
+            error_m(LANDSCAPE_FLOOR_FRACTION),
+            s.keys[0],
+            s.keys[1],
+            s.x.len(),
+            s.y.len(),
+            s.keys[1],
+            s.keys[0]
+        ),
+        drawing: Drawing::Map(map),
+    }
+}
