@@ -213,6 +213,42 @@ mod plan {
                 "preset_999rpm.csv",
                 "must name an existing file",
             ),
+            (
+                "four-bar.toml",
+                "points = 21",
+                "points = 1",
+                "four-bar.toml: landscape.points = 1: must lie in 2..=401",
+            ),
+            (
+                "four-bar.toml",
+                "points = 21",
+                "points = 21\nsteps = 3",
+                "unknown field `steps`",
+            ),
+            (
+                "four-bar.toml",
+                "axes = [\"crank.length\", \"coupler.length\"]",
+                "axes = [\"crank.length\", \"crank.length\"]",
+                "landscape.slice[0].axes = [\"crank.length\", \"crank.length\"]: must name two different design variables",
+            ),
+            (
+                "four-bar.toml",
+                "axes = [\"crank.length\", \"coupler.length\"]",
+                "axes = [\"crank.length\"]",
+                "landscape.slice[0].axes = [\"crank.length\"]: must name two different design variables",
+            ),
+            (
+                "four-bar.toml",
+                "axes = [\"crank.length\", \"ground.length\"]",
+                "axes = [\"crank.length\", \"ground.lenght\"]",
+                "landscape.slice[2].axes = ground.lenght: must be a design variable of four-bar-lengths-ground-reduced",
+            ),
+            (
+                "four-bar.toml",
+                "lengths-ground-reduced.toml\"\naxes",
+                "lengths-ground-reduce.toml\"\naxes",
+                "lengths-ground-reduce.toml: must name an existing file",
+            ),
         ];
         for (file, from, to, expect) in cases {
             let (_tmp, dir) = edited(file, from, to);
