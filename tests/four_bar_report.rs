@@ -195,4 +195,10 @@ fn the_report_shows_every_four_bar_figure_in_its_section() {
         );
     }
     assert!(report.contains("`four-bar/` (the four-bar: summary.json"));
+    for heading in ["Response at the preset", "The cost around the truth"] {
+        assert!(
+            section.contains(&format!("\n\n**{heading}.**")),
+            "{heading}: its own paragraph"
+        );
+    }
 }

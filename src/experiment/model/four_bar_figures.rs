@@ -153,14 +153,10 @@ fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, Exper
         let rad: Vec<(f64, f64)> = c.t.iter().copied().zip(c.theta3.iter().copied()).collect();
         th.series.push(Series::new(&*c.name, rad, style(k)));
     }
-    let peers: Vec<&str> = curves[1..].iter().map(|c| c.name.as_str()).collect();
-    let over = if peers.is_empty() {
-        String::new()
+    let over = if curves.len() > 1 {
+        ", the engine (dashed) over the converged nonlinear FE peer at the same design and speed (solid)"
     } else {
-        format!(
-            ", the engine (dashed) over the converged nonlinear FE peer ({})",
-            peers.join("; ")
-        )
+        ""
     };
     let caption = |what: &str| {
         format!("Four-bar at the preset's design and crank speed: {what} over time{over}.")

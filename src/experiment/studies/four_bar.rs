@@ -355,7 +355,7 @@ fn peer_gap(
         theta3_gap_rad,
     };
     let curve = ResponseCurve {
-        name: format!("FE peer, {}", case.name),
+        name: format!("FE peer ({})", case.name),
         t: times,
         w_mid: w.clone(),
         theta3: th.clone(),
