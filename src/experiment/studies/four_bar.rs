@@ -19,9 +19,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
-/// Samples of the energy-balance check over the rig's own `t_end` (RK4, 2 steps per
-/// sample: the finest level of the engine's energy test).
-pub const ENERGY_SAMPLES: usize = 9601;
+/// Span (s) and samples of the energy-balance check (RK4, 2 steps per sample: the finest
+/// level of the engine's energy test of the stiffened coupler, a quarter crank turn at
+/// 500 rpm; steps 8 x finer than the preset's, which damp its axial field's ringing).
+pub const ENERGY_SPAN_S: f64 = 0.03;
+pub const ENERGY_SAMPLES: usize = 4801;
 /// Relative error below which a synthesis run counts as recovering its reference.
 pub const RECOVERED_RELATIVE: f64 = 1e-6;
 
@@ -84,9 +86,11 @@ pub struct CostSlice {
 pub struct Validation {
     /// Largest angle gap to the closed-form analysis, coupler 1e6 x stiffer (rad).
     pub rigid_limit_error_rad: f64,
-    /// Largest |W - (E - E0)| / max |E - E0| undamped, [`ENERGY_SAMPLES`] samples.
+    /// Largest |W - (E - E0)| / max |E - E0| undamped, [`ENERGY_SAMPLES`] samples over
+    /// [0, [`ENERGY_SPAN_S`]].
     pub energy_residual: f64,
     pub energy_samples: usize,
+    pub energy_span_s: f64,
 }
 
 /// The engine against one FE peer curve.
@@ -307,9 +311,10 @@ fn validate(rig: &FourBarRig) -> Result<Validation, ExperimentError> {
     Ok(Validation {
         rigid_limit_error_rad: checks::rigid_limit_error(rig)
             .map_err(|e| named("the rigid-limit check", e))?,
-        energy_residual: checks::energy_balance(rig, ENERGY_SAMPLES)
+        energy_residual: checks::energy_balance(rig, ENERGY_SPAN_S, ENERGY_SAMPLES)
             .map_err(|e| named("the energy check", e))?,
         energy_samples: ENERGY_SAMPLES,
+        energy_span_s: ENERGY_SPAN_S,
     })
 }
 

@@ -59,11 +59,12 @@ pub fn energy_residual(traj: &Trajectory, omega: f64) -> f64 {
     worst / scale
 }
 
-/// [`energy_residual`] of the rig undamped, sampled `samples` times (RK4 with 2 steps
-/// per sample) over its `t_end`.
-pub fn energy_balance(rig: &FourBarRig, samples: usize) -> Result<f64, FourBarError> {
+/// [`energy_residual`] of the rig undamped over [0, `t_end`], sampled `samples` times
+/// (RK4 with 2 steps per sample).
+pub fn energy_balance(rig: &FourBarRig, t_end: f64, samples: usize) -> Result<f64, FourBarError> {
     let mut r = rig.clone();
     r.coupler.damping_ratio = 0.0;
+    r.simulation.t_end = t_end;
     r.simulation.samples = samples;
     r.simulation.substeps = 2;
     r.simulation.integrator = crate::rig::IntegratorKind::Rk4;
