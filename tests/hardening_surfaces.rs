@@ -12,8 +12,11 @@ use std::time::{Duration, Instant};
 
 const E: &str = "experiments/paper/reduced-10x50.toml";
 const ID: &str = "experiments/identify/paper-lengths.toml";
-/// Refusals come before any work; a run that does the work first shows up here.
-const DEADLINE: Duration = Duration::from_secs(30);
+/// A guard against a hang: a run still going after this is killed. (Refusals must come
+/// before any work: `refused_within` bounds their time; the small reproduction of the
+/// timing test does real work, the four-bar's validated peer runs included: about 40 s of
+/// CPU on 2 cores, quiet.)
+const DEADLINE: Duration = Duration::from_secs(120);
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -215,14 +215,14 @@ mod plan {
             ),
             (
                 "four-bar.toml",
-                "points = 21",
+                "points = 13",
                 "points = 1",
                 "four-bar.toml: landscape.points = 1: must lie in 2..=401",
             ),
             (
                 "four-bar.toml",
-                "points = 21",
-                "points = 21\nsteps = 3",
+                "points = 13",
+                "points = 13\nsteps = 3",
                 "unknown field `steps`",
             ),
             (

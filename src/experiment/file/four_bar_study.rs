@@ -19,7 +19,7 @@
 //! curve = "../../golden/peer/four-bar/preset_250rpm.csv"
 //! set = ["drive.omega=26.17993877991494"]
 //! [landscape]                        # optional: cost over 2-D slices through the reference
-//! points = 21                        # grid points per axis, over the experiment's bounds
+//! points = 13                        # grid points per axis, over the experiment's bounds
 //! [[landscape.slice]]
 //! experiment = "../four-bar/lengths-reduced.toml"
 //! axes = ["crank.length", "coupler.length"]   # x, y; the other variables at the reference

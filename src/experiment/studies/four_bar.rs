@@ -154,13 +154,28 @@ pub struct MethodRow {
 pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     let study = FourBarStudy::load(path)?;
     let rig = FourBarRig::load(&study.rig, &[])?;
-    let validation = validate(&rig)?;
-    let compared_to_peer = study
-        .peer
-        .iter()
-        .map(|c| peer_gap(&study.rig, c))
+    // the validated coupler model costs seconds per run: the checks, the peer cases and
+    // the preset's response run side by side (each result kept in the study's order)
+    let (validation, (compared_to_peer, engine)) = rayon::join(
+        || validate(&rig),
+        || {
+            rayon::join(
+                || {
+                    study
+                        .peer
+                        .par_iter()
+                        .map(|c| peer_gap(&study.rig, c))
+                        .collect::<Vec<_>>()
+                },
+                || engine_curve(&rig),
+            )
+        },
+    );
+    let validation = validation?;
+    let compared_to_peer = compared_to_peer
+        .into_iter()
         .collect::<Result<Vec<_>, _>>()?;
-    let mut response = vec![engine_curve(&rig)?];
+    let mut response = vec![engine?];
     let mut peer = Vec::new();
     for (gap, curve) in compared_to_peer {
         if gap.set.is_empty() {
