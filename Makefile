@@ -11,13 +11,17 @@ build:
 	$(CARGO) build --release --locked
 
 ## make test: formatting, lints and rustdoc (warnings are errors), every test (release profile), snapshots checked,
-## then the Python package's tests (make test-python).
+## then the Python package's tests. `cargo test` has built the release CLI the Python tests
+## run (target/release/flexcrank: the integration tests run it too), so they follow without
+## `make build`, which would compile the crate and its dependencies a second time (the
+## dev-dependencies change the dependencies' features, hence their build).
 test:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --lib --locked
 	INSTA_UPDATE=no $(CARGO) test --release --locked
-	$(MAKE) test-python
+	$(MAKE) py-venv
+	$(PYTEST)
 
 ## make test-python: the Python package in its own virtual environment under
 ## target/py-venv: numpy, scipy, pytest, pandas and matplotlib (the last two for the
@@ -32,8 +36,10 @@ py-venv:
 	$(PY_VENV)/bin/python -m pip install --quiet numpy scipy pytest pandas matplotlib
 	$(PY_VENV)/bin/python -m pip install --quiet .
 
+PYTEST = cd python/tests && ../../$(PY_VENV)/bin/python -m pytest -q
+
 test-python: build py-venv
-	cd python/tests && ../../$(PY_VENV)/bin/python -m pytest -q
+	$(PYTEST)
 
 ## make bench-python (not part of make test): what the Python layer costs over the Rust
 ## core, and SciPy's DOP853 on the same model (benches/python/overhead.py). The issue's

@@ -14,7 +14,9 @@
 //! - `paper_rig_lanes/nonlinear_N_x4`: `mechanism::responses_of` of four designs of the
 //!   paper rig on the nonlinear model in vector lanes (throughput: designs per second;
 //!   the time per design is the time per iteration / 4);
-//! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1.
+//! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1;
+//! - `mechanisms/*`: the four-bar preset (validated and unstiffened) beside the paper
+//!   rig, one design each.
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -84,5 +86,26 @@ fn simeon(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, paper_rig, simeon);
+/// The four-bar preset against the slider crank's, one design each, side by side in one
+/// run: `paper_rig` (the paper rig's response, the GA's fast path), `four_bar_preset`
+/// (the validated coupler: nonlinear stiffening, axial field, 4 modes) and
+/// `four_bar_unstiffened_3` (the synthesis experiments' model: no stiffening or axial
+/// field, 3 modes), each one `simulate` of the rig's own samples.
+fn four_bar(c: &mut Criterion) {
+    let paper = common::paper_rig();
+    let validated = common::four_bar_preset(&[]);
+    let cheap = common::four_bar_preset(&common::FOUR_BAR_UNSTIFFENED);
+    let mut g = c.benchmark_group("mechanisms");
+    g.sample_size(10);
+    g.bench_function("paper_rig", |b| b.iter(|| black_box(paper.response())));
+    g.bench_function("four_bar_preset", |b| {
+        b.iter(|| black_box(flexcrank::mechanism::four_bar::simulate(&validated).unwrap()))
+    });
+    g.bench_function("four_bar_unstiffened_3", |b| {
+        b.iter(|| black_box(flexcrank::mechanism::four_bar::simulate(&cheap).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, rhs, paper_rig, simeon, four_bar);
 criterion_main!(benches);

@@ -90,6 +90,9 @@ enum Command {
         /// file's `budget`).
         #[arg(long)]
         compare_budget: Option<u64>,
+        /// Skip the four-bar study (quick runs).
+        #[arg(long)]
+        no_four_bar: bool,
     },
     /// Compare the optimisers at an equal budget of simulations over problem instances.
     Compare {
@@ -177,6 +180,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             variants: va,
             compare_seeds,
             compare_budget,
+            no_four_bar,
         } => reproduce(ReproduceArgs {
             studies,
             experiments,
@@ -187,6 +191,7 @@ fn run(cli: Cli) -> Result<(), CommandError> {
             va,
             compare_seeds,
             compare_budget,
+            no_four_bar,
         }),
         Command::Compare {
             experiment,
@@ -261,6 +266,7 @@ struct ReproduceArgs {
     va: VariantArgs,
     compare_seeds: Option<u64>,
     compare_budget: Option<u64>,
+    no_four_bar: bool,
 }
 
 /// `flexcrank reproduce`: the study files, the command line's overrides, a progress bar,
@@ -297,7 +303,7 @@ fn reproduce(a: ReproduceArgs) -> Result<(), CommandError> {
         &a.out_dir,
         &budget,
         variant_study,
-        plan.four_bar.as_deref(),
+        plan.four_bar.as_deref().filter(|_| !a.no_four_bar),
         &progress,
     );
     progress.finish();

@@ -3,7 +3,7 @@
 //! are made from the written files (response, one map per declared slice, ECDF and
 //! best-so-far cost), each drawn as a non-empty PNG, and REPORT.md shows each one in the
 //! four-bar section. On a reduced copy of the shipped study file (one synthesis
-//! experiment, one seed, a small comparison and grid) to keep the test short.
+//! experiment, one seed, one FE peer case, a small comparison and grid) to keep the test short.
 
 use flexcrank::experiment::model::four_bar_figures;
 use flexcrank::experiment::studies::four_bar;
@@ -16,8 +16,8 @@ fn root() -> PathBuf {
 }
 
 /// The shipped four-bar study with its paths absolute and a reduced budget: the first
-/// synthesis experiment at one seed, 2 comparison instances of 20 simulations and a
-/// 5 x 5 landscape grid (the slices as declared).
+/// synthesis experiment at one seed, the first FE peer case, 2 comparison instances of
+/// 20 simulations and a 5 x 5 landscape grid (the slices as declared).
 fn reduced_study(dir: &Path) -> PathBuf {
     let shipped = root().join("experiments/studies");
     let text = std::fs::read_to_string(shipped.join("four-bar.toml")).unwrap();
@@ -26,6 +26,9 @@ fn reduced_study(dir: &Path) -> PathBuf {
     let first = t["experiments"].as_array().unwrap()[0].clone();
     t.insert("experiments".into(), toml::Value::Array(vec![first]));
     t.insert("seeds".into(), toml::Value::Integer(1));
+    // one FE peer case, the preset's (its curve is the response figure's second line)
+    let peer = t["peer"].as_array().unwrap()[0].clone();
+    t.insert("peer".into(), toml::Value::Array(vec![peer]));
     let c = t["comparison"].as_table_mut().unwrap();
     c.insert("seeds".into(), toml::Value::Integer(2));
     c.insert("budget".into(), toml::Value::Integer(20));

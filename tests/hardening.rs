@@ -443,6 +443,7 @@ fn reproduce_args(out: &str, seeds: &str) -> Vec<String> {
         "4",
         "4",
         "--no-variants",
+        "--no-four-bar",
     ]
     .iter()
     .map(|s| s.to_string())

@@ -408,7 +408,7 @@ fn synth_identification_estimates_time_and_memory_first() {
     );
 }
 
-const QUICK: [&str; 9] = [
+const QUICK: [&str; 10] = [
     "reproduce",
     "--seeds",
     "1",
@@ -418,6 +418,7 @@ const QUICK: [&str; 9] = [
     "2",
     "2",
     "--no-variants",
+    "--no-four-bar",
 ];
 
 #[test]
@@ -606,6 +607,7 @@ fn reproduce_timing_covers_every_stage_and_the_wall_time() {
         "2",
         "--compare-budget",
         "20",
+        "--no-four-bar",
         "--out-dir",
         s(&out),
     ]);

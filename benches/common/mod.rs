@@ -248,6 +248,21 @@ pub fn paper_rig() -> SimFixture {
     sim_fixture(preset("paper-rig.toml", &[]))
 }
 
+/// The four-bar's settings of the synthesis experiments (experiments/four-bar/): the
+/// coupler without stiffening or axial field, 3 lateral modes.
+pub const FOUR_BAR_UNSTIFFENED: [&str; 3] = [
+    "coupler.geometric_stiffening=false",
+    "coupler.axial=false",
+    "coupler.lateral_modes=3",
+];
+
+/// The four-bar preset (experiments/rigs/four-bar.toml) with `overrides`.
+pub fn four_bar_preset(overrides: &[&str]) -> flexcrank::mechanism::four_bar::FourBarRig {
+    let path = root().join("experiments/rigs/four-bar.toml");
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    flexcrank::mechanism::four_bar::FourBarRig::load(&path, &overrides).expect("preset loads")
+}
+
 /// The paper rig's model before issue 10 ([`RIGID_2`]).
 pub fn paper_rig_rigid_2() -> SimFixture {
     sim_fixture(pinned(&[]))

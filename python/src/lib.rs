@@ -361,9 +361,6 @@ fn simulate<'py>(
     Ok(out)
 }
 
-/// Designs per chunk between two checks for Ctrl-C in `responses`.
-const CHUNK: usize = 256;
-
 /// responses(rig, designs, set=None, threads=None) -> numpy.ndarray
 ///
 /// The mid-span deflection w_mid (m) of many designs of one rig: a (designs x samples)
@@ -372,7 +369,7 @@ const CHUNK: usize = 256;
 /// keys (e.g. "crank.length", SI) to 1-D arrays of one length. Each design's rig is
 /// built, health-checked (the command line's checks) and simulated in the vector lanes,
 /// in parallel (`threads` threads; default all) with the GIL released, and its row
-/// written straight into the result; Ctrl-C is checked between chunks of designs. A
+/// written straight into the result; Ctrl-C stops the designs not yet started. A
 /// design that cannot be simulated raises flexcrank.Error `design i: <message>`, for
 /// the first such design by index (for any thread count).
 #[pyfunction]
@@ -411,32 +408,26 @@ fn responses<'py>(
         .collect();
     let xs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
     let pool = pool(threads)?;
-    // Each design's rig is built, health-checked and simulated on the pool with the GIL
-    // released, its row written straight into the result array; chunk by chunk, so that
-    // Ctrl-C is checked in between and the first failing design (by index) is reported.
+    // One parallel pass on the pool, on a worker thread, with the GIL released: each
+    // design's rig is built, health-checked and simulated and its row written straight
+    // into the result array. The calling thread checks for Ctrl-C every POLL and then
+    // sets the pass's stop flag, which every batch of designs checks before it starts.
     let arr = PyArray2::<f64>::zeros(py, [n, samples], false);
-    {
+    let got = {
         let mut rw = arr.readwrite();
         let out = rw.as_slice_mut().map_err(err)?;
-        for (c, (xs, out)) in xs
-            .chunks(CHUNK)
-            .zip(out.chunks_mut(CHUNK * samples.max(1)))
-            .enumerate()
-        {
-            let got = py.detach(|| {
-                on_pool(pool.as_ref(), || {
-                    template.responses_into(&keys, xs, "w_mid", out)
-                })
-            });
-            if let Some((j, Err(e))) = got.into_iter().enumerate().find(|(_, r)| r.is_err()) {
-                return Err(Error::new_err(format!(
-                    "design {}: {}",
-                    c * CHUNK + j,
-                    app::input_error(e)
-                )));
-            }
-            py.check_signals()?;
-        }
+        let (template, keys, xs) = (&template, &keys, &xs);
+        drive(py, None, move |link| {
+            on_pool(pool.as_ref(), || {
+                template.responses_until(keys, xs, "w_mid", out, &link.stop)
+            })
+        })?
+    };
+    if let Some((i, Err(e))) = got.into_iter().enumerate().find(|(_, r)| r.is_err()) {
+        return Err(Error::new_err(format!(
+            "design {i}: {}",
+            app::input_error(e)
+        )));
     }
     Ok(arr)
 }

@@ -1,4 +1,4 @@
-"""Ctrl-C during a long synth or compare raises KeyboardInterrupt within a second.
+"""Ctrl-C during a long synth, compare or responses raises KeyboardInterrupt within a second.
 
 In process: a timer thread sends SIGINT to this process 0.5 s into a call that would
 take many seconds; the call must raise KeyboardInterrupt less than 1 s after the
@@ -14,7 +14,7 @@ import time
 import pytest
 
 import flexcrank
-from conftest import PAPER_LENGTHS, REDUCED, ROOT
+from conftest import PAPER_LENGTHS, PAPER_RIG, REDUCED, ROOT
 
 DELAY = 0.5
 
@@ -67,6 +67,18 @@ def test_keyboard_interrupt_during_synth_with_progress_and_threads():
 
 def test_keyboard_interrupt_during_compare_within_a_second():
     interrupted_within_a_second(lambda: flexcrank.compare(REDUCED, budget=5000, seeds=20))
+
+
+def test_keyboard_interrupt_during_responses_within_a_second():
+    # 20,000 paper-rig designs over 0.5 s each (101 samples) in one parallel pass: tens
+    # of seconds of work.
+    import numpy as np
+    n = 20_000
+    designs = {"crank.length": np.linspace(0.045, 0.055, n),
+               "rod.length": np.linspace(0.345, 0.355, n)}
+    longer = {"simulation.t_end": 0.5, "simulation.samples": 101}
+    interrupted_within_a_second(
+        lambda: flexcrank.responses(str(PAPER_RIG), designs, set=longer))
 
 
 def test_work_after_an_interrupt_is_unchanged():

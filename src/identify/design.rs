@@ -15,6 +15,11 @@ use crate::mechanism::AnyRig;
 use crate::problem::Bound;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The outcome of a design that [`RigTemplate::responses_until`] did not start because
+/// its stop flag was set.
+pub const STOPPED: &str = "stopped before this design was simulated";
 
 /// One resolved design variable (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -173,6 +178,21 @@ impl RigTemplate {
         column: &str,
         out: &mut [f64],
     ) -> Vec<Result<(), String>> {
+        self.responses_until(keys, xs, column, out, &AtomicBool::new(false))
+    }
+
+    /// [`Self::responses_into`] in one parallel pass that `stop` can cut short: each batch
+    /// of designs (one vector-lane width) checks the flag before it starts, and once it
+    /// is set the batches not yet started leave their rows NaN with the reason
+    /// [`STOPPED`]. Batches already running finish.
+    pub fn responses_until(
+        &self,
+        keys: &[Vec<String>],
+        xs: &[&[f64]],
+        column: &str,
+        out: &mut [f64],
+        stop: &AtomicBool,
+    ) -> Vec<Result<(), String>> {
         let samples = self.rig.times().len();
         assert_eq!(
             out.len(),
@@ -187,6 +207,10 @@ impl RigTemplate {
         let columns = [column.to_string()];
         let width = self.rig.lane_width(&columns).max(1);
         let batch = |(xs, rows): (&[&[f64]], &mut [f64])| {
+            if stop.load(Ordering::Relaxed) {
+                rows.fill(f64::NAN);
+                return vec![Err(STOPPED.to_string()); xs.len()];
+            }
             self.batch_into(keys, xs, &columns, rows, samples)
         };
         if xs.len() <= width {
@@ -371,6 +395,32 @@ mod tests {
             all.push(bits(&out));
         }
         assert!(all.windows(2).all(|w| w[0] == w[1]));
+    }
+
+    /// A stop flag set before the pass: no design is simulated, every row is NaN and
+    /// every outcome is [`STOPPED`]; a flag never set changes nothing.
+    #[test]
+    fn responses_until_a_set_flag_simulates_nothing() {
+        let template = RigTemplate::new(paper_rig(&[])).expect("tabulates");
+        let keys = vec![vec!["crank".to_string(), "length".to_string()]];
+        let xs: Vec<[f64; 1]> = (0..9).map(|i| [0.046 + 0.001 * i as f64]).collect();
+        let refs: Vec<&[f64]> = xs.iter().map(|x| x.as_slice()).collect();
+        let samples = template.rig.times().len();
+        let mut out = vec![0.0; xs.len() * samples];
+        let got = template.responses_until(&keys, &refs, "w_mid", &mut out, &AtomicBool::new(true));
+        assert_eq!(got, vec![Err(STOPPED.to_string()); xs.len()]);
+        assert!(out.iter().all(|v| v.is_nan()));
+        let mut free = vec![0.0; xs.len() * samples];
+        let got =
+            template.responses_until(&keys, &refs, "w_mid", &mut free, &AtomicBool::new(false));
+        let mut plain = vec![0.0; xs.len() * samples];
+        assert_eq!(
+            got,
+            template.responses_into(&keys, &refs, "w_mid", &mut plain)
+        );
+        assert!(got.iter().all(|r| r.is_ok()));
+        let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&free), bits(&plain));
     }
 
     #[test]

@@ -721,11 +721,56 @@ pub struct ExactKinematics<const D: usize> {
     /// Diagonal of G0, embedded.
     g0: SVector<f64, D>,
     /// Constant part of M: crank inertia about the pivot, the difference between the
-    /// rig's J2 and the continuum value, slider mass.
+    /// rig's J2 and the continuum value, slider mass (the tests' definition of M).
+    #[cfg(test)]
     m_rigid: SMatrix<f64, D, D>,
     /// Gravity factor of the crank, g m1 l1 / 2.
     crank_weight: f64,
     gravity: f64,
+    /// Number of lateral modes (coordinates 3..3 + lateral).
+    lateral: usize,
+    moments: Moments<D>,
+}
+
+/// The parts of the mass matrix that do not depend on the state, by the same quadrature.
+#[derive(Debug, Clone)]
+struct Moments<const D: usize> {
+    /// int rho A ds.
+    mass: f64,
+    /// int rho A phi_i ds (lateral modes).
+    phi: [f64; D],
+    /// int rho A psi ds (the axial field's two shape functions).
+    psi: [f64; 2],
+    /// m_rigid plus int rho A (phi phi^T + psi psi^T) ds, embedded.
+    constant: SMatrix<f64, D, D>,
+}
+
+impl<const D: usize> Moments<D> {
+    fn new(
+        points: &[ExactPoint<D>],
+        m_rigid: SMatrix<f64, D, D>,
+        lateral: usize,
+        axial_end: Option<usize>,
+    ) -> Self {
+        let mut mo = Self {
+            mass: 0.0,
+            phi: [0.0; D],
+            psi: [0.0; 2],
+            constant: m_rigid,
+        };
+        for pt in points {
+            mo.mass += pt.w;
+            for i in 0..lateral {
+                mo.phi[i] += pt.w * pt.phi[3 + i];
+            }
+            if let Some(e) = axial_end {
+                mo.psi[0] += pt.w * pt.psi[e - 1];
+                mo.psi[1] += pt.w * pt.psi[e];
+            }
+            mo.constant += (pt.phi * pt.phi.transpose() + pt.psi * pt.psi.transpose()) * pt.w;
+        }
+        mo
+    }
 }
 
 impl<const D: usize> ExactKinematics<D> {
@@ -741,7 +786,7 @@ impl<const D: usize> ExactKinematics<D> {
             }
             out
         };
-        let points = composite_rule(mech.l2, 2 * (n + 1), 8)
+        let points: Vec<ExactPoint<D>> = composite_rule(mech.l2, 2 * (n + 1), 8)
             .into_iter()
             .map(|(s, w)| {
                 let g = foreshortening_matrix(&k, s);
@@ -784,6 +829,7 @@ impl<const D: usize> ExactKinematics<D> {
         m_rigid[(0, 0)] = mech.j1;
         m_rigid[(1, 1)] = mech.j2 - mech.m2 * mech.l2 * mech.l2 / 3.0;
         m_rigid[(2, 2)] = mech.m3;
+        let moments = Moments::new(&points, m_rigid, n, axial_end);
         Self {
             l1: mech.l1,
             l2: mech.l2,
@@ -792,9 +838,12 @@ impl<const D: usize> ExactKinematics<D> {
             points,
             grid,
             g0,
+            #[cfg(test)]
             m_rigid,
             crank_weight: 0.5 * mech.gravity * mech.m1 * mech.l1,
             gravity: mech.gravity,
+            lateral: n,
+            moments,
         }
     }
 
@@ -845,6 +894,7 @@ impl<const D: usize> ExactKinematics<D> {
 
     /// Local rows of the Jacobian dr/dp at one point (along, across the chord), the
     /// local position (s + u, v) and the elastic G(s) q.
+    #[cfg(test)]
     #[inline]
     fn jacobian_rows(
         &self,
@@ -865,46 +915,168 @@ impl<const D: usize> ExactKinematics<D> {
         (r1, r2, pt.s + u, v, gq)
     }
 
-    /// Mass matrix M(p).
+    /// Mass matrix M(p) = m_rigid + int rho A (r1 r1^T + r2 r2^T) ds, with the local
+    /// Jacobian rows r1 = (-l1 sin(th1 - th2), -v, -G q, psi) and
+    /// r2 = (l1 cos(th1 - th2), s + u, phi, 0) (`jacobian_rows`). The crank's entries of
+    /// the rows do not depend on s, and the constant products are tabulated
+    /// ([`Moments`]): each quadrature point adds only the terms in q.
     pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
-        let sc = (p[0] - p[1]).sin_cos();
-        let mut m = self.m_rigid;
+        let (n, mo) = (self.lateral, &self.moments);
+        let (sd, cd) = (p[0] - p[1]).sin_cos();
+        let q = &p.as_slice()[3..3 + n];
+        let mut gq = [0.0; D];
+        let (mut sum_v, mut sum_x, mut m11) = (0.0, 0.0, 0.0);
+        let mut sum_gq = [0.0; D];
+        let mut m1l = [0.0; D];
+        let mut mll = [[0.0; D]; D];
+        let mut vpsi = [0.0; 2];
+        let mut gpsi = [[0.0; 2]; D];
         for pt in &self.points {
-            let (r1, r2, ..) = self.jacobian_rows(pt, p, sc);
-            m += (r1 * r1.transpose() + r2 * r2.transpose()) * pt.w;
+            let (v, x) = self.lateral_point(pt, p, q, &mut gq);
+            let w = pt.w;
+            sum_v += w * v;
+            sum_x += w * x;
+            m11 += w * (v * v + x * x);
+            for i in 0..n {
+                let wg = w * gq[i];
+                sum_gq[i] += wg;
+                m1l[i] += wg * v + w * x * pt.phi[3 + i];
+                for j in i..n {
+                    mll[i][j] += wg * gq[j];
+                }
+            }
+            if let Some(e) = self.axial_end {
+                let psi = [pt.psi[e - 1], pt.psi[e]];
+                for a in 0..2 {
+                    vpsi[a] += w * v * psi[a];
+                    for i in 0..n {
+                        gpsi[i][a] += w * gq[i] * psi[a];
+                    }
+                }
+            }
         }
+        let l1 = self.l1;
+        let mut m = mo.constant;
+        m[(0, 0)] += l1 * l1 * mo.mass;
+        m[(0, 1)] = l1 * (sd * sum_v + cd * sum_x);
+        m[(1, 1)] += m11;
+        for i in 0..n {
+            m[(0, 3 + i)] = l1 * (sd * sum_gq[i] + cd * mo.phi[i]);
+            m[(1, 3 + i)] = m1l[i];
+            for j in i..n {
+                m[(3 + i, 3 + j)] += mll[i][j];
+            }
+        }
+        if let Some(e) = self.axial_end {
+            for a in 0..2 {
+                let k = e - 1 + a;
+                m[(0, k)] = -l1 * sd * mo.psi[a];
+                m[(1, k)] = -vpsi[a];
+                for i in 0..n {
+                    m[(3 + i, k)] = -gpsi[i][a];
+                }
+            }
+        }
+        m.fill_lower_triangle_with_upper_triangle();
         m
     }
 
+    /// At one quadrature point: G(s) q into `gq` (lateral entries), and v, s + u.
+    #[inline]
+    fn lateral_point(
+        &self,
+        pt: &ExactPoint<D>,
+        p: &SVector<f64, D>,
+        q: &[f64],
+        gq: &mut [f64; D],
+    ) -> (f64, f64) {
+        let n = q.len();
+        let (mut v, mut qgq) = (0.0, 0.0);
+        for i in 0..n {
+            let mut s = 0.0;
+            for j in 0..n {
+                s += pt.g[(3 + i, 3 + j)] * q[j];
+            }
+            gq[i] = s;
+            qgq += s * q[i];
+            v += pt.phi[3 + i] * q[i];
+        }
+        let ua = self
+            .axial_end
+            .map_or(0.0, |e| pt.psi[e - 1] * p[e - 1] + pt.psi[e] * p[e]);
+        (v, pt.s + ua - 0.5 * qgq)
+    }
+
     /// Velocity-dependent inertia forces and gravity, -int rho A J^T (J' p' + g e_y),
-    /// plus the crank's weight; no elastic forces.
+    /// plus the crank's weight; no elastic forces. With the rows r1, r2 of
+    /// [`Self::mass_matrix`] and the local accelerations b1, b2 (along, across the chord)
+    /// this is -int rho A (r1 b1 + r2 b2) ds.
     pub fn inertia_forces(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
-        let sc = (p[0] - p[1]).sin_cos();
+        let n = self.lateral;
+        let (sd, cd) = (p[0] - p[1]).sin_cos();
         let (s2, c2) = p[1].sin_cos();
         let (w1, w2) = (v[0], v[1]);
         let base = self.l1 * w1 * w1;
         let (gx, gy) = (self.gravity * s2, self.gravity * c2);
+        let q = &p.as_slice()[3..3 + n];
+        let qd = &v.as_slice()[3..3 + n];
+        let mut gq = [0.0; D];
+        let (mut sb1, mut sb2, mut f1) = (0.0, 0.0, 0.0);
         let mut f = SVector::<f64, D>::zeros();
         for pt in &self.points {
-            let (r1, r2, x, y, _) = self.jacobian_rows(pt, p, sc);
-            let gqd = pt.g * v;
-            let ud = pt.psi.dot(v) - gqd.dot(p);
-            let vd = pt.phi.dot(v);
-            let b1 = -base * sc.1 - w2 * w2 * x - 2.0 * w2 * vd - gqd.dot(v) + gx;
-            let b2 = -base * sc.0 - w2 * w2 * y + 2.0 * w2 * ud + gy;
-            f -= (r1 * b1 + r2 * b2) * pt.w;
+            let (y, x) = self.lateral_point(pt, p, q, &mut gq);
+            let (mut vd, mut qdgqd, mut qgqd) = (0.0, 0.0, 0.0);
+            for i in 0..n {
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += pt.g[(3 + i, 3 + j)] * qd[j];
+                }
+                qdgqd += s * qd[i];
+                qgqd += s * q[i];
+                vd += pt.phi[3 + i] * qd[i];
+            }
+            let psi = self.axial_end.map(|e| [pt.psi[e - 1], pt.psi[e]]);
+            let uad = psi.map_or(0.0, |s| {
+                let e = self.axial_end.unwrap_or(0);
+                s[0] * v[e - 1] + s[1] * v[e]
+            });
+            let ud = uad - qgqd;
+            let b1 = -base * cd - w2 * w2 * x - 2.0 * w2 * vd - qdgqd + gx;
+            let b2 = -base * sd - w2 * w2 * y + 2.0 * w2 * ud + gy;
+            let (wb1, wb2) = (pt.w * b1, pt.w * b2);
+            sb1 += wb1;
+            sb2 += wb2;
+            f1 += x * wb2 - y * wb1;
+            for i in 0..n {
+                f[3 + i] += gq[i] * wb1 - pt.phi[3 + i] * wb2;
+            }
+            if let (Some(s), Some(e)) = (psi, self.axial_end) {
+                f[e - 1] -= s[0] * wb1;
+                f[e] -= s[1] * wb1;
+            }
         }
-        f[0] -= self.crank_weight * p[0].cos();
+        f[0] = -self.l1 * (cd * sb2 - sd * sb1) - self.crank_weight * p[0].cos();
+        f[1] = -f1;
         f
     }
 
     /// Generalised force of the curvature nonlinearity, -dU4/dq with
     /// U4 = 1/2 EI int v''^2 v'^2.
     pub fn curvature_force(&self, p: &SVector<f64, D>) -> SVector<f64, D> {
+        let lat = 3..3 + self.lateral;
+        let q = &p.as_slice()[lat.clone()];
         let mut f = SVector::<f64, D>::zeros();
         for (w, d1, d2) in &self.grid {
-            let (v1, v2) = (d1.dot(p), d2.dot(p));
-            f -= (d2 * (v2 * v1 * v1) + d1 * (v2 * v2 * v1)) * (w * self.ei);
+            let (d1, d2) = (&d1.as_slice()[lat.clone()], &d2.as_slice()[lat.clone()]);
+            let (mut v1, mut v2) = (0.0, 0.0);
+            for i in 0..q.len() {
+                v1 += d1[i] * q[i];
+                v2 += d2[i] * q[i];
+            }
+            let (a, b) = (w * self.ei * v2 * v1 * v1, w * self.ei * v2 * v2 * v1);
+            for i in 0..q.len() {
+                f[3 + i] -= d2[i] * a + d1[i] * b;
+            }
         }
         f
     }
@@ -999,6 +1171,65 @@ mod tests {
         for i in 0..3 {
             assert!((g[i * 4] - k[i] * k[i] * l / 2.0).abs() < 1e-12 * g[i * 4]);
         }
+    }
+
+    /// The mass matrix and inertia forces by their definitions, point by point:
+    /// M = m_rigid + int rho A (r1 r1^T + r2 r2^T), f = -int rho A (r1 b1 + r2 b2).
+    fn by_definition<const D: usize>(
+        e: &ExactKinematics<D>,
+        p: &SVector<f64, D>,
+        v: &SVector<f64, D>,
+    ) -> (SMatrix<f64, D, D>, SVector<f64, D>) {
+        let sc = (p[0] - p[1]).sin_cos();
+        let (s2, c2) = p[1].sin_cos();
+        let (w1, w2) = (v[0], v[1]);
+        let base = e.l1 * w1 * w1;
+        let (gx, gy) = (e.gravity * s2, e.gravity * c2);
+        let mut m = e.m_rigid;
+        let mut f = SVector::<f64, D>::zeros();
+        for pt in &e.points {
+            let (r1, r2, x, y, _) = e.jacobian_rows(pt, p, sc);
+            m += (r1 * r1.transpose() + r2 * r2.transpose()) * pt.w;
+            let gqd = pt.g * v;
+            let ud = pt.psi.dot(v) - gqd.dot(p);
+            let vd = pt.phi.dot(v);
+            let b1 = -base * sc.1 - w2 * w2 * x - 2.0 * w2 * vd - gqd.dot(v) + gx;
+            let b2 = -base * sc.0 - w2 * w2 * y + 2.0 * w2 * ud + gy;
+            f -= (r1 * b1 + r2 * b2) * pt.w;
+        }
+        f[0] -= e.crank_weight * p[0].cos();
+        (m, f)
+    }
+
+    /// The tabulated moments and the lateral-only loops of `mass_matrix` and
+    /// `inertia_forces` give the definitions' values, with and without the axial field.
+    #[test]
+    fn fast_mass_matrix_and_forces_equal_their_definitions() {
+        fn check<const D: usize>(mech: &Mechanism) {
+            let e = ExactKinematics::<D>::new(mech);
+            let mut p = SVector::<f64, D>::zeros();
+            let mut v = SVector::<f64, D>::zeros();
+            p[0] = 0.7;
+            p[1] = -0.1;
+            p[2] = 0.38;
+            v[0] = 300.0;
+            v[1] = -40.0;
+            v[2] = -12.0;
+            for k in 3..D {
+                p[k] = 3e-3 * (k as f64 - 2.5).sin();
+                v[k] = 2.0 * (k as f64 * 1.3).cos();
+            }
+            let (m, f) = by_definition(&e, &p, &v);
+            let dm = (e.mass_matrix(&p) - m).amax() / m.amax();
+            let df = (e.inertia_forces(&p, &v) - f).amax() / f.amax();
+            assert!(dm < 1e-14 && df < 1e-14, "D = {D}: {dm:e} {df:e}");
+            assert_eq!(e.mass_matrix(&p), e.mass_matrix(&p).transpose());
+        }
+        let mech = paper(&["gravity=9.81", "rod.inertia=0.0072"]);
+        check::<5>(&mech);
+        let mut axial = paper(&["gravity=9.81"]);
+        axial.shape.axial = true;
+        check::<7>(&axial);
     }
 
     /// At q = 0 the exact kinematics give the closed-form mass matrix and forces of the
