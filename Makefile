@@ -11,17 +11,15 @@ build:
 	$(CARGO) build --release --locked
 
 ## make test: formatting, lints and rustdoc (warnings are errors), every test (release profile), snapshots checked,
-## then the Python package's tests. `cargo test` has built the release CLI the Python tests
-## run (target/release/flexcrank: the integration tests run it too), so they follow without
-## `make build`, which would compile the crate and its dependencies a second time (the
-## dev-dependencies change the dependencies' features, hence their build).
+## then the Python package's tests (make test-python). rustdoc runs in the release profile
+## so that it reuses the dependencies clippy has checked; the core crate is compiled once
+## for the tests, the CLI and the Python extension (hack/Cargo.toml says how).
 test:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --release --locked --all-targets -- -D warnings
-	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --lib --locked
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --release --no-deps --lib --locked
 	INSTA_UPDATE=no $(CARGO) test --release --locked
-	$(MAKE) py-venv
-	$(PYTEST)
+	$(MAKE) test-python
 
 ## make test-python: the Python package in its own virtual environment under
 ## target/py-venv: numpy, scipy, pytest, pandas and matplotlib (the last two for the
@@ -36,10 +34,8 @@ py-venv:
 	$(PY_VENV)/bin/python -m pip install --quiet numpy scipy pytest pandas matplotlib
 	$(PY_VENV)/bin/python -m pip install --quiet .
 
-PYTEST = cd python/tests && ../../$(PY_VENV)/bin/python -m pytest -q
-
 test-python: build py-venv
-	$(PYTEST)
+	cd python/tests && ../../$(PY_VENV)/bin/python -m pytest -q
 
 ## make bench-python (not part of make test): what the Python layer costs over the Rust
 ## core, and SciPy's DOP853 on the same model (benches/python/overhead.py). The issue's

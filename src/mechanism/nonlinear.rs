@@ -919,7 +919,7 @@ impl<const D: usize> ExactKinematics<D> {
     /// Jacobian rows r1 = (-l1 sin(th1 - th2), -v, -G q, psi) and
     /// r2 = (l1 cos(th1 - th2), s + u, phi, 0) (`jacobian_rows`). The crank's entries of
     /// the rows do not depend on s, and the constant products are tabulated
-    /// ([`Moments`]): each quadrature point adds only the terms in q.
+    /// (`Moments`): each quadrature point adds only the terms in q.
     pub fn mass_matrix(&self, p: &SVector<f64, D>) -> SMatrix<f64, D, D> {
         let (n, mo) = (self.lateral, &self.moments);
         let (sd, cd) = (p[0] - p[1]).sin_cos();
@@ -993,10 +993,11 @@ impl<const D: usize> ExactKinematics<D> {
         let n = q.len();
         let (mut v, mut qgq) = (0.0, 0.0);
         for i in 0..n {
-            let mut s = 0.0;
-            for j in 0..n {
-                s += pt.g[(3 + i, 3 + j)] * q[j];
-            }
+            let s: f64 = q
+                .iter()
+                .enumerate()
+                .map(|(j, qj)| pt.g[(3 + i, 3 + j)] * qj)
+                .sum();
             gq[i] = s;
             qgq += s * q[i];
             v += pt.phi[3 + i] * q[i];
@@ -1027,10 +1028,11 @@ impl<const D: usize> ExactKinematics<D> {
             let (y, x) = self.lateral_point(pt, p, q, &mut gq);
             let (mut vd, mut qdgqd, mut qgqd) = (0.0, 0.0, 0.0);
             for i in 0..n {
-                let mut s = 0.0;
-                for j in 0..n {
-                    s += pt.g[(3 + i, 3 + j)] * qd[j];
-                }
+                let s: f64 = qd
+                    .iter()
+                    .enumerate()
+                    .map(|(j, dj)| pt.g[(3 + i, 3 + j)] * dj)
+                    .sum();
                 qdgqd += s * qd[i];
                 qgqd += s * q[i];
                 vd += pt.phi[3 + i] * qd[i];
