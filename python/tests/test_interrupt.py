@@ -19,6 +19,17 @@ from conftest import PAPER_LENGTHS, PAPER_RIG, REDUCED, ROOT
 DELAY = 0.5
 
 
+@pytest.fixture(autouse=True)
+def python_default_sigint():
+    # Python turns SIGINT into KeyboardInterrupt only when the process started with the
+    # signal's default action; a process started in the background by a non-interactive
+    # shell (nohup ... &, some CI runners) inherits SIGINT ignored. These tests are about
+    # what a user at a terminal sees: Python's own handler, installed here.
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def interrupted_within_a_second(call):
     sent = []
 
@@ -88,7 +99,8 @@ def test_work_after_an_interrupt_is_unchanged():
 
 
 CHILD = f"""
-import sys, time, flexcrank
+import signal, sys, time, flexcrank
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal (see above)
 print("started", flush=True)
 t = time.perf_counter()
 try:
