@@ -945,8 +945,7 @@ impl<const D: usize> ExactKinematics<D> {
                     mll[i][j] += wg * gq[j];
                 }
             }
-            if let Some(e) = self.axial_end {
-                let psi = [pt.psi[e - 1], pt.psi[e]];
+            if let Some((_, psi)) = self.axial(pt) {
                 for a in 0..2 {
                     vpsi[a] += w * v * psi[a];
                     for i in 0..n {
@@ -993,19 +992,31 @@ impl<const D: usize> ExactKinematics<D> {
         let n = q.len();
         let (mut v, mut qgq) = (0.0, 0.0);
         for i in 0..n {
-            let s: f64 = q
-                .iter()
-                .enumerate()
-                .map(|(j, qj)| pt.g[(3 + i, 3 + j)] * qj)
-                .sum();
+            let s = Self::g_row_dot(pt, i, q);
             gq[i] = s;
             qgq += s * q[i];
             v += pt.phi[3 + i] * q[i];
         }
         let ua = self
-            .axial_end
-            .map_or(0.0, |e| pt.psi[e - 1] * p[e - 1] + pt.psi[e] * p[e]);
+            .axial(pt)
+            .map_or(0.0, |(e, psi)| psi[0] * p[e - 1] + psi[1] * p[e]);
         (v, pt.s + ua - 0.5 * qgq)
+    }
+
+    /// Row i of the lateral block of G(s) times the lateral vector x: (G x)_i.
+    #[inline]
+    fn g_row_dot(pt: &ExactPoint<D>, i: usize, x: &[f64]) -> f64 {
+        x.iter()
+            .enumerate()
+            .map(|(j, xj)| pt.g[(3 + i, 3 + j)] * xj)
+            .sum()
+    }
+
+    /// With an axial field: the index of its far-end coordinate q_e and the point's two
+    /// axial shape functions (of q_e - 1 and q_e).
+    #[inline]
+    fn axial(&self, pt: &ExactPoint<D>) -> Option<(usize, [f64; 2])> {
+        self.axial_end.map(|e| (e, [pt.psi[e - 1], pt.psi[e]]))
     }
 
     /// Velocity-dependent inertia forces and gravity, -int rho A J^T (J' p' + g e_y),
@@ -1028,20 +1039,13 @@ impl<const D: usize> ExactKinematics<D> {
             let (y, x) = self.lateral_point(pt, p, q, &mut gq);
             let (mut vd, mut qdgqd, mut qgqd) = (0.0, 0.0, 0.0);
             for i in 0..n {
-                let s: f64 = qd
-                    .iter()
-                    .enumerate()
-                    .map(|(j, dj)| pt.g[(3 + i, 3 + j)] * dj)
-                    .sum();
+                let s = Self::g_row_dot(pt, i, qd);
                 qdgqd += s * qd[i];
                 qgqd += s * q[i];
                 vd += pt.phi[3 + i] * qd[i];
             }
-            let psi = self.axial_end.map(|e| [pt.psi[e - 1], pt.psi[e]]);
-            let uad = psi.map_or(0.0, |s| {
-                let e = self.axial_end.unwrap_or(0);
-                s[0] * v[e - 1] + s[1] * v[e]
-            });
+            let axial = self.axial(pt);
+            let uad = axial.map_or(0.0, |(e, psi)| psi[0] * v[e - 1] + psi[1] * v[e]);
             let ud = uad - qgqd;
             let b1 = -base * cd - w2 * w2 * x - 2.0 * w2 * vd - qdgqd + gx;
             let b2 = -base * sd - w2 * w2 * y + 2.0 * w2 * ud + gy;
@@ -1052,9 +1056,9 @@ impl<const D: usize> ExactKinematics<D> {
             for i in 0..n {
                 f[3 + i] += gq[i] * wb1 - pt.phi[3 + i] * wb2;
             }
-            if let (Some(s), Some(e)) = (psi, self.axial_end) {
-                f[e - 1] -= s[0] * wb1;
-                f[e] -= s[1] * wb1;
+            if let Some((e, psi)) = axial {
+                f[e - 1] -= psi[0] * wb1;
+                f[e] -= psi[1] * wb1;
             }
         }
         f[0] = -self.l1 * (cd * sb2 - sd * sb1) - self.crank_weight * p[0].cos();
