@@ -32,7 +32,8 @@ pub mod stats;
 pub mod unit;
 
 pub use runner::{
-    watched, BatchRecord, Ending, Evaluated, EvaluationRecord, RunObserver, RunOutcome, Runner,
+    run_together, watched, BatchRecord, Ending, Evaluated, EvaluationRecord, RunObserver,
+    RunOutcome, Runner,
     Silent, TracePoint, Watch,
 };
 

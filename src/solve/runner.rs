@@ -188,57 +188,20 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
 
     /// Drive `solver` until the budget is spent, the solver finishes or the run stalls.
     pub fn run(mut self, solver: &mut dyn Solver, observer: &mut dyn RunObserver) -> RunOutcome {
-        self.keep_residuals = solver.wants_residuals();
-        let watch = WATCH.with(|w| w.borrow().clone());
-        let mut batches = 0;
-        let mut idle = 0;
+        let mut state = Loop::new(&mut self, &*solver);
         let ending = loop {
-            if self.remaining() == 0 {
-                break Ending::BudgetSpent;
-            }
-            let Some(batch) = solver.ask() else {
-                break Ending::SolverDone;
+            let asked = match self.ask(solver) {
+                Ok(asked) => asked,
+                Err(ending) => break ending,
             };
-            let before = self.totals.evaluations;
-            let (results, complete) = self.evaluate(batch, observer);
-            batches += 1;
-            if complete {
-                idle = if self.totals.evaluations == before {
-                    idle + 1
-                } else {
-                    0
-                };
-                solver.tell(&Told {
-                    results: &results,
-                    totals: self.totals,
-                });
-            }
-            // The watch sees every batch, after the solver has been told of it.
-            let go_on = watch.as_ref().is_none_or(|watch| {
-                watch(&BatchRecord {
-                    batch: batches,
-                    evaluations: self.totals.evaluations,
-                    budget: self.budget,
-                    best: self.best.as_ref().map(|(x, c)| (x.as_slice(), *c)),
-                })
-            });
-            if !complete {
-                break Ending::BudgetSpent;
-            }
-            if !go_on {
-                break Ending::Stopped;
-            }
-            if idle >= STALL_BATCHES {
-                break Ending::Stalled;
+            // Batches of the problem's width, in parallel; a single batch (the local
+            // methods' usual single design) runs here without rayon's fork/join.
+            let outcomes = evaluate_all(self.problem, &asked.designs(), self.want());
+            if let Some(ending) = self.tell(asked, outcomes, solver, observer, &mut state) {
+                break ending;
             }
         };
-        RunOutcome {
-            totals: self.totals,
-            best: self.best,
-            trace: self.trace,
-            projected: self.projected,
-            ending,
-        }
+        self.outcome(ending)
     }
 
     /// Evaluate `batch` in order (new designs in batches of the problem's width, in
@@ -246,28 +209,66 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
     /// (if not, only a prefix ran and the outcomes are empty).
     pub fn evaluate(
         &mut self,
-        mut batch: Vec<Vec<f64>>,
+        batch: Vec<Vec<f64>>,
         observer: &mut dyn RunObserver,
     ) -> (Vec<Evaluated>, bool) {
+        let asked = self.dedupe(batch);
+        let outcomes = evaluate_all(self.problem, &asked.designs(), self.want());
+        self.record_all(asked, outcomes, observer)
+    }
+
+    /// What the problem is asked for: residuals for solvers that read them, else costs.
+    fn want(&self) -> Want {
+        if self.keep_residuals {
+            Want::Residuals
+        } else {
+            Want::Cost
+        }
+    }
+
+    /// The solver's next batch, projected and deduplicated, or why the run ends.
+    fn ask(&mut self, solver: &mut dyn Solver) -> Result<Asked, Ending> {
+        if self.remaining() == 0 {
+            return Err(Ending::BudgetSpent);
+        }
+        let batch = solver.ask().ok_or(Ending::SolverDone)?;
+        Ok(self.dedupe(batch))
+    }
+
+    /// `batch` projected into the box, keyed, and its designs still to simulate.
+    fn dedupe(&mut self, mut batch: Vec<Vec<f64>>) -> Asked {
         let bounds = self.problem.bounds();
         for x in &mut batch {
             self.projected += project(x, bounds) as u64;
         }
         let keys: Vec<Vec<u64>> = batch.iter().map(|x| key(x)).collect();
         let (pending, complete) = self.pending(&keys);
-        let want = if self.keep_residuals {
-            Want::Residuals
-        } else {
-            Want::Cost
-        };
-        // Batches of the problem's width, in parallel; a single batch (the local
-        // methods' usual single design) runs here without rayon's fork/join.
-        let xs: Vec<&[f64]> = pending.iter().map(|&i| batch[i].as_slice()).collect();
-        let outcomes = evaluate_all(self.problem, &xs, want)
-            .into_iter()
-            .map(evaluated);
+        Asked {
+            batch,
+            keys,
+            pending,
+            complete,
+            before: self.totals.evaluations,
+        }
+    }
+
+    /// Record the simulations of `asked` (`outcomes`, one per pending design) and the
+    /// cache hits; the batch's results if it fitted in the budget.
+    fn record_all(
+        &mut self,
+        asked: Asked,
+        outcomes: Vec<Result<Evaluation, CostError>>,
+        observer: &mut dyn RunObserver,
+    ) -> (Vec<Evaluated>, bool) {
+        let Asked {
+            batch,
+            keys,
+            pending,
+            complete,
+            ..
+        } = asked;
         for (&i, outcome) in pending.iter().zip(outcomes) {
-            self.record(&batch[i], outcome, keys[i].clone(), observer);
+            self.record(&batch[i], evaluated(outcome), keys[i].clone(), observer);
         }
         if !complete {
             return (Vec::new(), false);
@@ -275,6 +276,60 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         self.totals.cache_hits += (batch.len() - pending.len()) as u64;
         let results = keys.iter().map(|k| self.cache[k].clone()).collect();
         (results, true)
+    }
+
+    /// Record `asked`'s outcomes, tell the solver, show the watch; the ending if the run
+    /// ends after this batch.
+    fn tell(
+        &mut self,
+        asked: Asked,
+        outcomes: Vec<Result<Evaluation, CostError>>,
+        solver: &mut dyn Solver,
+        observer: &mut dyn RunObserver,
+        state: &mut Loop,
+    ) -> Option<Ending> {
+        let before = asked.before;
+        let (results, complete) = self.record_all(asked, outcomes, observer);
+        state.batches += 1;
+        if complete {
+            state.idle = if self.totals.evaluations == before {
+                state.idle + 1
+            } else {
+                0
+            };
+            solver.tell(&Told {
+                results: &results,
+                totals: self.totals,
+            });
+        }
+        // The watch sees every batch, after the solver has been told of it.
+        let go_on = state.watch.as_ref().is_none_or(|watch| {
+            watch(&BatchRecord {
+                batch: state.batches,
+                evaluations: self.totals.evaluations,
+                budget: self.budget,
+                best: self.best.as_ref().map(|(x, c)| (x.as_slice(), *c)),
+            })
+        });
+        if !complete {
+            Some(Ending::BudgetSpent)
+        } else if !go_on {
+            Some(Ending::Stopped)
+        } else if state.idle >= STALL_BATCHES {
+            Some(Ending::Stalled)
+        } else {
+            None
+        }
+    }
+
+    fn outcome(self, ending: Ending) -> RunOutcome {
+        RunOutcome {
+            totals: self.totals,
+            best: self.best,
+            trace: self.trace,
+            projected: self.projected,
+            ending,
+        }
     }
 
     /// First occurrences of designs not yet cached, cut at the budget.
@@ -322,6 +377,108 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         });
         self.cache.insert(key, outcome);
     }
+}
+
+/// One batch of a run, asked and deduplicated, waiting for its simulations.
+struct Asked {
+    batch: Vec<Vec<f64>>,
+    keys: Vec<Vec<u64>>,
+    /// Indices into `batch` of the designs to simulate (first occurrences, not cached).
+    pending: Vec<usize>,
+    /// Whether the whole batch fits in the budget.
+    complete: bool,
+    /// Simulations before the batch.
+    before: u64,
+}
+
+impl Asked {
+    fn designs(&self) -> Vec<&[f64]> {
+        self.pending.iter().map(|&i| self.batch[i].as_slice()).collect()
+    }
+}
+
+/// The loop's own counters: batches so far, batches in a row without a new simulation,
+/// and the watch of the thread the run started on.
+struct Loop {
+    batches: u64,
+    idle: usize,
+    watch: Option<Watch>,
+}
+
+impl Loop {
+    fn new<P: Problem + ?Sized>(runner: &mut Runner<'_, P>, solver: &dyn Solver) -> Self {
+        runner.keep_residuals = solver.wants_residuals();
+        Self {
+            batches: 0,
+            idle: 0,
+            watch: WATCH.with(|w| w.borrow().clone()),
+        }
+    }
+}
+
+/// Several runs on one problem in lockstep: every round, each run still going asks for
+/// its next batch, and the new designs of all of them are simulated together (in
+/// batches of the problem's width, batches in parallel), so that a population method's
+/// few new designs per generation still fill the vector lanes. Each run sees exactly
+/// what [`Runner::run`] would show it (its own cache, budget, counters, trace and
+/// watch), so every outcome is that of its run alone, to the bit.
+pub fn run_together<P: Problem + ?Sized>(
+    problem: &P,
+    runs: Vec<(Runner<'_, P>, &mut dyn Solver)>,
+) -> Vec<RunOutcome> {
+    let mut runs: Vec<_> = runs
+        .into_iter()
+        .map(|(mut runner, solver)| {
+            let state = Loop::new(&mut runner, solver);
+            (runner, solver, state, None::<Ending>)
+        })
+        .collect();
+    while runs.iter().any(|r| r.3.is_none()) {
+        let mut asked: Vec<Option<Asked>> = Vec::with_capacity(runs.len());
+        for (runner, solver, _, ending) in runs.iter_mut() {
+            asked.push(match ending {
+                Some(_) => None,
+                None => runner.ask(&mut **solver).map_err(|e| *ending = Some(e)).ok(),
+            });
+        }
+        let mut outcomes = simulate_together(problem, &runs, &asked);
+        for ((runner, solver, state, ending), asked) in runs.iter_mut().zip(asked) {
+            if let Some(asked) = asked {
+                let own = outcomes.drain(..asked.pending.len()).collect();
+                *ending = runner.tell(asked, own, &mut **solver, &mut Silent, state);
+            }
+        }
+    }
+    runs.into_iter()
+        .map(|(runner, _, _, ending)| runner.outcome(ending.expect("every run ended")))
+        .collect()
+}
+
+/// The pending designs of every asked batch simulated together, in order of the runs,
+/// those wanting residuals apart from those wanting costs (each as its run alone would
+/// ask for it).
+fn simulate_together<P: Problem + ?Sized>(
+    problem: &P,
+    runs: &[(Runner<'_, P>, &mut dyn Solver, Loop, Option<Ending>)],
+    asked: &[Option<Asked>],
+) -> Vec<Result<Evaluation, CostError>> {
+    let mut by_want: [Vec<&[f64]>; 2] = [Vec::new(), Vec::new()];
+    let mut order = Vec::new();
+    for (run, asked) in runs.iter().zip(asked) {
+        if let Some(asked) = asked {
+            let w = (run.0.want() == Want::Residuals) as usize;
+            for x in asked.designs() {
+                by_want[w].push(x);
+                order.push(w);
+            }
+        }
+    }
+    let mut results = [Want::Cost, Want::Residuals]
+        .map(|want| evaluate_all(problem, &by_want[want as usize], want).into_iter());
+    order
+        .into_iter()
+        .map(|w| results[w].next().expect("one outcome per design"))
+        .collect()
 }
 
 /// Move `x` into the box; true if anything moved (NaN goes to the lower bound).

@@ -12,7 +12,7 @@ use crate::experiment::studies::study::{seed_outcome, SeedOutcome, StudyProgress
 use crate::experiment::{invalid, studies::synth, Experiment, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::mechanism::AnyRig;
-use crate::solve::ga::{GaResult, NoopObserver};
+use crate::solve::ga::{Ga, GaResult, Initial};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -74,23 +74,9 @@ pub fn robustness(
             .collect();
         progress.scenario(&names.join(" + "), k, groups.len(), seeds);
         let start = Instant::now();
-        let (exp, rig, problem) = loaded[g];
-        let runs: Vec<GaResult> = (0..seeds)
-            .into_par_iter()
-            .map(|seed| {
-                let r = synth::run_with(exp, rig, problem, seed, &mut NoopObserver);
-                members.iter().for_each(|_| progress.seed_done());
-                r.and_then(|r| {
-                    r.solution.ga.ok_or_else(|| {
-                        invalid(
-                            "optimizer.method",
-                            e_method(exp),
-                            "the robustness study runs the paper's GA (ga-paper)",
-                        )
-                    })
-                })
-            })
-            .collect::<Result<_, _>>()?;
+        let runs = ga_runs(&loaded[g].0, &loaded[g].2, seeds, || {
+            members.iter().for_each(|_| progress.seed_done())
+        })?;
         let wall = start.elapsed().as_secs_f64();
         for &i in &members {
             let outcomes = outcomes(loaded[i], &runs)?;
@@ -98,6 +84,47 @@ pub fn robustness(
         }
     }
     Ok(out.into_iter().flatten().collect())
+}
+
+/// Seeds that run in lockstep ([`Ga::run_seeds`]): enough new chromosomes per
+/// generation to fill the vector lanes, and enough groups to keep every thread busy.
+const LOCKSTEP: usize = 8;
+
+/// The paper GA of `exp` on `problem` at seeds 0..seeds, in order: groups of
+/// [`LOCKSTEP`] seeds in lockstep, the groups in parallel; `done` is called once per
+/// seed. Each result is the seed's own run to the bit ([`synth::run_with`]'s GA).
+fn ga_runs(
+    exp: &LoadedExperiment,
+    problem: &Identification,
+    seeds: u64,
+    done: impl Fn() + Sync,
+) -> Result<Vec<GaResult>, ExperimentError> {
+    let e = &exp.experiment;
+    if e.method() != "ga-paper" {
+        return Err(invalid(
+            "optimizer.method",
+            e_method(exp),
+            "the robustness study runs the paper's GA (ga-paper)",
+        ));
+    }
+    let initial = e
+        .initial_chromosomes()
+        .map_or(Initial::Random, Initial::Explicit);
+    let ga = Ga::new(e.ga.clone());
+    let all: Vec<u64> = (0..seeds).collect();
+    let groups = all
+        .par_chunks(LOCKSTEP)
+        .map(|group| {
+            let runs = ga.run_seeds(problem, &initial, group)?;
+            group.iter().for_each(|_| done());
+            Ok(runs)
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let runs: Vec<GaResult> = groups.into_iter().flatten().collect();
+    for r in &runs {
+        synth::check_simulated(e, r.best_cost, r.totals.penalised, r.totals.evaluations)?;
+    }
+    Ok(runs)
 }
 
 /// The outcomes of scenario `l` from the (at least as long) runs of its group.

@@ -257,20 +257,8 @@ pub fn run_with(
 ) -> Result<SynthResult, ExperimentError> {
     let e = &exp.experiment;
     let solution = optimizer::solve(e, problem, seed, observer)?;
-    let none_simulated = || {
-        let (field, value) = bounds_field(e);
-        invalid(
-            &field,
-            value,
-            &format!(
-                "no design the method tried could be simulated ({} of {} penalised)",
-                solution.penalised, solution.evaluations
-            ),
-        )
-    };
-    if !solution.cost.is_finite() || solution.penalised >= solution.evaluations.max(1) {
-        return Err(none_simulated());
-    }
+    let none_simulated = || none_simulated(e, solution.penalised, solution.evaluations);
+    check_simulated(e, solution.cost, solution.penalised, solution.evaluations)?;
     let best_response = problem
         .response(&solution.x)
         .map_err(|_| none_simulated())?;
@@ -283,6 +271,31 @@ pub fn run_with(
         best_response,
         solution,
     })
+}
+
+/// An error unless the run found a design it could simulate: a finite best `cost` and
+/// fewer `penalised` designs than `evaluations`.
+pub(crate) fn check_simulated(
+    e: &Experiment,
+    cost: f64,
+    penalised: u64,
+    evaluations: u64,
+) -> Result<(), ExperimentError> {
+    if !cost.is_finite() || penalised >= evaluations.max(1) {
+        return Err(none_simulated(e, penalised, evaluations));
+    }
+    Ok(())
+}
+
+fn none_simulated(e: &Experiment, penalised: u64, evaluations: u64) -> ExperimentError {
+    let (field, value) = bounds_field(e);
+    invalid(
+        &field,
+        value,
+        &format!(
+            "no design the method tried could be simulated ({penalised} of {evaluations} penalised)"
+        ),
+    )
 }
 
 /// The field that holds the bounds, as the file wrote it.

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::problem::{Bound, Problem};
 
-use crate::solve::{Runner, Silent, Solver, Told};
+use crate::solve::{run_together, Runner, Silent, Solver, Told};
 
 use super::crossover::{self, Crossover};
 use super::error::GaError;
@@ -92,6 +92,58 @@ impl Ga {
         Ok(summarise(history, totals))
     }
 
+    /// [`Ga::run`] at each of `seeds` with no observer, the runs in lockstep
+    /// ([`run_together`]: the new chromosomes of all of them simulated together, which
+    /// fills the vector lanes that one run's few new chromosomes per generation leave
+    /// empty). Each result is that of `run` at its seed, to the bit.
+    pub fn run_seeds<P: Problem + ?Sized>(
+        &self,
+        problem: &P,
+        initial: &Initial,
+        seeds: &[u64],
+    ) -> Result<Vec<GaResult>, GaError> {
+        let bounds = problem.bounds();
+        self.options.validate(bounds.len())?;
+        check_bounds(bounds)?;
+        let mut solvers = seeds
+            .iter()
+            .map(|&seed| {
+                let streams = Streams::new(seed);
+                let population = self.initial_population(initial.clone(), bounds, &streams)?;
+                Ok(self.solver(bounds, population, streams))
+            })
+            .collect::<Result<Vec<_>, GaError>>()?;
+        let runs = solvers
+            .iter_mut()
+            .map(|s| (self.runner(problem), s as &mut dyn Solver))
+            .collect();
+        let outcomes = run_together(problem, runs);
+        Ok(solvers
+            .into_iter()
+            .zip(outcomes)
+            .map(|(s, o)| summarise(s.into_history(), o.totals))
+            .collect())
+    }
+
+    fn solver<'o>(
+        &self,
+        bounds: &[Bound],
+        population: Vec<Chromosome>,
+        streams: Streams,
+    ) -> GaSolver<'o> {
+        GaSolver::new(
+            self.options.clone(),
+            bounds.to_vec(),
+            population,
+            streams,
+            Some(self.options.generations),
+        )
+    }
+
+    fn runner<'p, P: Problem + ?Sized>(&self, problem: &'p P) -> Runner<'p, P> {
+        Runner::new(problem, u64::MAX, self.options.penalty_cost)
+    }
+
     fn initial_population(
         &self,
         initial: Initial,
@@ -120,16 +172,10 @@ impl Ga {
         streams: &Streams,
         observer: &mut dyn Observer,
     ) -> (History, Totals) {
-        let mut solver = GaSolver::new(
-            self.options.clone(),
-            problem.bounds().to_vec(),
-            population,
-            streams.clone(),
-            Some(self.options.generations),
-        )
-        .with_observer(observer);
-        let runner = Runner::new(problem, u64::MAX, self.options.penalty_cost);
-        let outcome = runner.run(&mut solver, &mut Silent);
+        let mut solver = self
+            .solver(problem.bounds(), population, streams.clone())
+            .with_observer(observer);
+        let outcome = self.runner(problem).run(&mut solver, &mut Silent);
         (solver.into_history(), outcome.totals)
     }
 }
