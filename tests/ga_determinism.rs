@@ -127,3 +127,42 @@ fn a_truncated_run_is_the_shorter_run() {
     // not trivial: the cut moves the best design and the counters
     assert_ne!(long.truncated(5).unwrap().totals, long.totals);
 }
+
+/// Seeds in lockstep (`Ga::run_seeds`, what the robustness and variant studies run) give
+/// each seed's own run to the bit, on the paper's problem in the vector lanes (where
+/// the lockstep changes which designs share a lane run) and on any thread count.
+#[test]
+fn seeds_in_lockstep_are_the_runs_alone() {
+    use flexcrank::experiment::studies::synth;
+    use flexcrank::experiment::LoadedExperiment;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("experiments/paper/enlarged-10x50.toml");
+    let exp = LoadedExperiment::load(&path, &["ga.generations=12".to_string()]).unwrap();
+    let (_, problem) = synth::problem_for(&exp).unwrap();
+    let e = &exp.experiment;
+    let initial = Initial::Explicit(e.initial_chromosomes().unwrap());
+    let ga = Ga::new(e.ga.clone());
+    let seeds = [0, 3, 4, 11, 12];
+    let alone: Vec<Vec<u8>> = seeds
+        .iter()
+        .map(|&s| {
+            bytes(
+                &ga.run(&problem, initial.clone(), s, &mut NoopObserver)
+                    .unwrap(),
+            )
+        })
+        .collect();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let together = pool.install(|| ga.run_seeds(&problem, &initial, &seeds).unwrap());
+        assert_eq!(together.len(), seeds.len());
+        for ((t, a), s) in together.iter().zip(&alone).zip(seeds) {
+            assert!(&bytes(t) == a, "seed {s} on {threads} threads");
+        }
+    }
+    // the runs differ from one another (the test compares distinct runs)
+    assert_ne!(alone[0], alone[1]);
+}

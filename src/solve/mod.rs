@@ -33,8 +33,7 @@ pub mod unit;
 
 pub use runner::{
     run_together, watched, BatchRecord, Ending, Evaluated, EvaluationRecord, RunObserver,
-    RunOutcome, Runner,
-    Silent, TracePoint, Watch,
+    RunOutcome, Runner, Silent, TracePoint, Watch,
 };
 
 use crate::problem::Bound;

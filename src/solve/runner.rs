@@ -393,7 +393,10 @@ struct Asked {
 
 impl Asked {
     fn designs(&self) -> Vec<&[f64]> {
-        self.pending.iter().map(|&i| self.batch[i].as_slice()).collect()
+        self.pending
+            .iter()
+            .map(|&i| self.batch[i].as_slice())
+            .collect()
     }
 }
 
@@ -438,7 +441,10 @@ pub fn run_together<P: Problem + ?Sized>(
         for (runner, solver, _, ending) in runs.iter_mut() {
             asked.push(match ending {
                 Some(_) => None,
-                None => runner.ask(&mut **solver).map_err(|e| *ending = Some(e)).ok(),
+                None => runner
+                    .ask(&mut **solver)
+                    .map_err(|e| *ending = Some(e))
+                    .ok(),
             });
         }
         let mut outcomes = simulate_together(problem, &runs, &asked);
@@ -518,7 +524,7 @@ fn evaluated(outcome: Result<Evaluation, CostError>) -> Evaluated {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::{method, run_method, Setup};
+    use crate::solve::{method, run_method, Method, Setup};
 
     struct Bowl([Bound; 2]);
     impl Problem for Bowl {
@@ -578,6 +584,47 @@ mod tests {
             // The watch is gone afterwards.
             assert!(WATCH.with(|w| w.borrow().is_none()));
         }
+    }
+
+    /// Runs in lockstep give each run's own outcome, to the bit: every registry method
+    /// (population, local, least-squares ones), different seeds and budgets (so that
+    /// the runs end at different rounds), one problem.
+    #[test]
+    fn runs_together_equal_runs_alone() {
+        let bowl = Bowl([Bound::new(-5.0, 5.0), Bound::new(-5.0, 5.0)]);
+        let setup = |seed: u64| Setup {
+            bounds: bowl.bounds().to_vec(),
+            initial: vec![
+                vec![-4.0, 4.0],
+                vec![3.0, -1.0],
+                vec![0.5, 0.5],
+                vec![2.0, 2.0],
+            ],
+            seed,
+            ga: Default::default(),
+            stop_cost: None,
+        };
+        let cases: Vec<(&Method, Setup, u64)> = crate::solve::METHODS
+            .iter()
+            .flat_map(|m| [(m, setup(1), 40), (m, setup(7), 90)])
+            .collect();
+        let alone: Vec<RunOutcome> = cases
+            .iter()
+            .map(|(m, s, b)| run_method(m, &bowl, s, *b, &mut Silent))
+            .collect();
+        let mut solvers: Vec<Box<dyn Solver>> =
+            cases.iter().map(|(m, s, _)| (m.build)(s)).collect();
+        let mut runs: Vec<(Runner<'_, Bowl>, &mut dyn Solver)> = Vec::new();
+        for (s, (_, setup, b)) in solvers.iter_mut().zip(&cases) {
+            runs.push((Runner::new(&bowl, *b, setup.ga.penalty_cost), &mut **s));
+        }
+        let together = run_together(&bowl, runs);
+        assert_eq!(together.len(), alone.len());
+        for ((t, a), (m, _, b)) in together.iter().zip(&alone).zip(&cases) {
+            assert_eq!(t, a, "{} at budget {b}", m.name);
+        }
+        assert!(alone.iter().any(|o| o.totals.evaluations == 90));
+        assert!(alone.iter().any(|o| o.totals.evaluations < 90));
     }
 
     #[test]
