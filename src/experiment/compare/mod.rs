@@ -42,7 +42,7 @@ use crate::rig::fmt_num;
 use crate::rng::Streams;
 use crate::solve::ga::population::random_population;
 use crate::solve::stats::{self, BudgetStat, RunRecord, TargetStat};
-use crate::solve::{self, method, method_names, Method, Setup, Silent, TracePoint, METHODS};
+use crate::solve::{self, method, method_names, Method, Setup, TracePoint, METHODS};
 
 /// Largest simulation budget per run (the resource estimate refuses far less on a
 /// real rig; this bounds the grid of fixed budgets).
@@ -507,29 +507,41 @@ pub fn run_watched(
             stop,
         })
         .collect();
-    let tasks: Vec<(&Method, usize)> = plan
-        .methods
-        .iter()
-        .flat_map(|&m| (0..instances.len()).map(move |i| (m, i)))
-        .collect();
+    // Every method of one instance in lockstep (one problem: their new designs share the
+    // vector lanes), the instances in parallel; rows in method-major order.
+    let total = plan.methods.len() * instances.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
-    let runs = tasks
-        .par_iter()
-        .map(|&(m, i)| {
-            let row = if stop() {
+    let by_instance = (0..instances.len())
+        .into_par_iter()
+        .map(|i| {
+            let rows = if stop() {
                 // Stopped: the runs not yet started are not run at all.
-                skipped_run(&instances[i], m, e.design.len())
+                plan.methods
+                    .iter()
+                    .map(|m| skipped_run(&instances[i], m, e.design.len()))
+                    .collect()
             } else {
-                one_run(e, &instances[i], &timed[i], m, plan.budget)
+                instance_runs(e, &instances[i], &timed[i], &plan.methods, plan.budget)
             };
-            on_run(RunDone {
-                finished: finished.fetch_add(1, Ordering::Relaxed) + 1,
-                total: tasks.len(),
-                run: &row,
-            });
-            row
+            for row in &rows {
+                on_run(RunDone {
+                    finished: finished.fetch_add(1, Ordering::Relaxed) + 1,
+                    total,
+                    run: row,
+                });
+            }
+            rows
         })
-        .collect::<Vec<RunRow>>();
+        .collect::<Vec<Vec<RunRow>>>();
+    let mut columns: Vec<_> = by_instance.into_iter().map(Vec::into_iter).collect();
+    let runs: Vec<RunRow> = (0..plan.methods.len())
+        .flat_map(|_| {
+            columns
+                .iter_mut()
+                .map(|c| c.next().expect("one row per method"))
+                .collect::<Vec<_>>()
+        })
+        .collect();
     // An instance on which no method could score any design has no error to report
     // (every best would be the penalty): refused, as `synth` refuses such a run.
     let unscored = |r: &RunRow| r.penalised >= r.evaluations || !r.best_error.is_finite();
@@ -580,13 +592,15 @@ fn skipped_run(instance: &Instance, m: &Method, dim: usize) -> RunRow {
     }
 }
 
-fn one_run<P: Problem>(
+/// The runs of every method of `methods` on `instance` at `budget` simulations each, in
+/// lockstep ([`solve::run_together`]; each outcome is the method's run alone, to the bit).
+fn instance_runs<P: Problem>(
     e: &crate::experiment::Experiment,
     instance: &Instance,
     problem: &P,
-    m: &Method,
+    methods: &[&Method],
     budget: u64,
-) -> RunRow {
+) -> Vec<RunRow> {
     let setup = Setup {
         bounds: problem.bounds().to_vec(),
         initial: instance.initial.clone(),
@@ -594,10 +608,32 @@ fn one_run<P: Problem>(
         ga: e.ga.clone(),
         stop_cost: None,
     };
-    let out = solve::run_method(m, problem, &setup, budget, &mut Silent);
-    let (x, cost) = out
-        .best
-        .unwrap_or_else(|| (vec![f64::NAN; problem.dim()], f64::NAN));
+    let mut solvers: Vec<Box<dyn solve::Solver>> =
+        methods.iter().map(|m| (m.build)(&setup)).collect();
+    let mut runs: Vec<(solve::Runner<'_, P>, &mut dyn solve::Solver)> = Vec::new();
+    for s in solvers.iter_mut() {
+        runs.push((
+            solve::Runner::new(problem, budget, setup.ga.penalty_cost),
+            &mut **s,
+        ));
+    }
+    let outcomes = solve::run_together(problem, runs);
+    methods
+        .iter()
+        .zip(outcomes)
+        .map(|(m, out)| run_row(e, instance, m, out, problem.dim()))
+        .collect()
+}
+
+/// The row of `m`'s run `out` on `instance`.
+fn run_row(
+    e: &crate::experiment::Experiment,
+    instance: &Instance,
+    m: &Method,
+    out: solve::RunOutcome,
+    dim: usize,
+) -> RunRow {
+    let (x, cost) = out.best.unwrap_or_else(|| (vec![f64::NAN; dim], f64::NAN));
     let success = instance.reference.as_ref().is_some_and(|r| {
         e.design
             .iter()
