@@ -43,14 +43,6 @@ fn reduced_study(dir: &Path) -> PathBuf {
     path
 }
 
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 /// Run the reduced study on `threads` workers and write it under `out`; the figures
 /// made from the written files, drawn into `out/figures`.
 fn run_and_draw(
@@ -58,7 +50,7 @@ fn run_and_draw(
     out: &Path,
     threads: usize,
 ) -> (four_bar::FourBarResults, Vec<flexcrank::report::FigureFile>) {
-    on_threads(threads, || {
+    common::on_threads(threads, || {
         let r = four_bar::run(study).unwrap();
         four_bar::write(out, &r).unwrap();
         let specs = four_bar_figures::figures(out).unwrap();

@@ -30,14 +30,6 @@ fn load(name: &str, set: &[&str]) -> LoadedExperiment {
     LoadedExperiment::load(&file(name), &set).unwrap()
 }
 
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 #[test]
 fn every_four_bar_file_recovers_its_lengths_at_a_verified_optimum() {
     let mut names: Vec<String> = std::fs::read_dir(root().join("experiments/four-bar"))
@@ -92,7 +84,7 @@ fn paper_ga_on_the_four_bar_is_the_same_for_any_thread_count() {
         &[SHORT, "optimizer.method=\"ga-paper\"", "ga.generations=4"],
     );
     let run = |threads| {
-        on_threads(threads, || {
+        common::on_threads(threads, || {
             let (rig, problem) = synth::problem_for(&exp).unwrap();
             let r = synth::run_with(&exp, &rig, &problem, 5, &mut NoopObserver).unwrap();
             assert!(r.solution.ga.is_some());
@@ -111,7 +103,7 @@ fn paper_ga_on_the_four_bar_is_the_same_for_any_thread_count() {
 
 fn compared(threads: usize, exp: &LoadedExperiment, shard: Option<&str>) -> Comparison {
     let plan = Plan::new(None, 16, 2, shard).unwrap();
-    on_threads(threads, || compare::run(exp, &plan).unwrap().0)
+    common::on_threads(threads, || compare::run(exp, &plan).unwrap().0)
 }
 
 /// Every registry method on four-bar instances: the same bytes for 1, 2 and 8 threads,

@@ -147,3 +147,13 @@ pub fn small_budget(
     }
     b
 }
+
+/// `f` on a rayon pool of `threads` workers (the determinism tests compare thread counts).
+#[allow(dead_code)]
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
