@@ -429,35 +429,53 @@ pub fn run_together<P: Problem + ?Sized>(
     problem: &P,
     runs: Vec<(Runner<'_, P>, &mut dyn Solver)>,
 ) -> Vec<RunOutcome> {
-    let mut runs: Vec<_> = runs
+    let mut runs: Vec<Together<'_, '_, P>> = runs
         .into_iter()
         .map(|(mut runner, solver)| {
             let state = Loop::new(&mut runner, solver);
-            (runner, solver, state, None::<Ending>)
+            Together {
+                runner,
+                solver,
+                state,
+                ending: None,
+            }
         })
         .collect();
-    while runs.iter().any(|r| r.3.is_none()) {
+    while runs.iter().any(|r| r.ending.is_none()) {
         let mut asked: Vec<Option<Asked>> = Vec::with_capacity(runs.len());
-        for (runner, solver, _, ending) in runs.iter_mut() {
-            asked.push(match ending {
+        for r in runs.iter_mut() {
+            asked.push(match r.ending {
                 Some(_) => None,
-                None => runner
-                    .ask(&mut **solver)
-                    .map_err(|e| *ending = Some(e))
-                    .ok(),
+                None => match r.runner.ask(&mut *r.solver) {
+                    Ok(a) => Some(a),
+                    Err(e) => {
+                        r.ending = Some(e);
+                        None
+                    }
+                },
             });
         }
         let mut outcomes = simulate_together(problem, &runs, &asked);
-        for ((runner, solver, state, ending), asked) in runs.iter_mut().zip(asked) {
+        for (r, asked) in runs.iter_mut().zip(asked) {
             if let Some(asked) = asked {
                 let own = outcomes.drain(..asked.pending.len()).collect();
-                *ending = runner.tell(asked, own, &mut **solver, &mut Silent, state);
+                r.ending = r
+                    .runner
+                    .tell(asked, own, &mut *r.solver, &mut Silent, &mut r.state);
             }
         }
     }
     runs.into_iter()
-        .map(|(runner, _, _, ending)| runner.outcome(ending.expect("every run ended")))
+        .map(|r| r.runner.outcome(r.ending.expect("every run ended")))
         .collect()
+}
+
+/// One run of [`run_together`]: its runner, solver, loop counters and, once it ended, why.
+struct Together<'p, 's, P: Problem + ?Sized> {
+    runner: Runner<'p, P>,
+    solver: &'s mut dyn Solver,
+    state: Loop,
+    ending: Option<Ending>,
 }
 
 /// The pending designs of every asked batch simulated together, in order of the runs,
@@ -465,14 +483,14 @@ pub fn run_together<P: Problem + ?Sized>(
 /// ask for it).
 fn simulate_together<P: Problem + ?Sized>(
     problem: &P,
-    runs: &[(Runner<'_, P>, &mut dyn Solver, Loop, Option<Ending>)],
+    runs: &[Together<'_, '_, P>],
     asked: &[Option<Asked>],
 ) -> Vec<Result<Evaluation, CostError>> {
     let mut by_want: [Vec<&[f64]>; 2] = [Vec::new(), Vec::new()];
     let mut order = Vec::new();
     for (run, asked) in runs.iter().zip(asked) {
         if let Some(asked) = asked {
-            let w = (run.0.want() == Want::Residuals) as usize;
+            let w = (run.runner.want() == Want::Residuals) as usize;
             for x in asked.designs() {
                 by_want[w].push(x);
                 order.push(w);

@@ -8,7 +8,7 @@
 //! cut run is the shorter run to the bit (`tests/ga_determinism.rs`); the 50-generation
 //! scenarios cost nothing beyond their 250-generation twins.
 //!
-//! The seeds of a group run in lockstep, [`LOCKSTEP`] at a time ([`Ga::run_seeds`]): the
+//! The seeds of a group run in lockstep, 8 at a time ([`Ga::run_seeds`]): the
 //! new chromosomes of all of them are simulated together, filling the vector lanes.
 
 use crate::experiment::studies::study::{seed_outcome, SeedOutcome, StudyProgress};
