@@ -188,7 +188,7 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
 
     /// Drive `solver` until the budget is spent, the solver finishes or the run stalls.
     pub fn run(mut self, solver: &mut dyn Solver, observer: &mut dyn RunObserver) -> RunOutcome {
-        let mut state = Loop::new(&mut self, &*solver);
+        let mut state = self.begin(&*solver);
         let ending = loop {
             let asked = match self.ask(solver) {
                 Ok(asked) => asked,
@@ -204,17 +204,15 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
         self.outcome(ending)
     }
 
-    /// Evaluate `batch` in order (new designs in batches of the problem's width, in
-    /// parallel). Returns the outcomes and whether the whole batch fitted in the budget
-    /// (if not, only a prefix ran and the outcomes are empty).
-    pub fn evaluate(
-        &mut self,
-        batch: Vec<Vec<f64>>,
-        observer: &mut dyn RunObserver,
-    ) -> (Vec<Evaluated>, bool) {
-        let asked = self.dedupe(batch);
-        let outcomes = evaluate_all(self.problem, &asked.designs(), self.want());
-        self.record_all(asked, outcomes, observer)
+    /// Start a run of `solver`: whether it reads residuals, and the loop's counters with
+    /// the watch of this thread.
+    fn begin(&mut self, solver: &dyn Solver) -> Loop {
+        self.keep_residuals = solver.wants_residuals();
+        Loop {
+            batches: 0,
+            idle: 0,
+            watch: WATCH.with(|w| w.borrow().clone()),
+        }
     }
 
     /// What the problem is asked for: residuals for solvers that read them, else costs.
@@ -408,17 +406,6 @@ struct Loop {
     watch: Option<Watch>,
 }
 
-impl Loop {
-    fn new<P: Problem + ?Sized>(runner: &mut Runner<'_, P>, solver: &dyn Solver) -> Self {
-        runner.keep_residuals = solver.wants_residuals();
-        Self {
-            batches: 0,
-            idle: 0,
-            watch: WATCH.with(|w| w.borrow().clone()),
-        }
-    }
-}
-
 /// Several runs on one problem in lockstep: every round, each run still going asks for
 /// its next batch, and the new designs of all of them are simulated together (in
 /// batches of the problem's width, batches in parallel), so that a population method's
@@ -432,7 +419,7 @@ pub fn run_together<P: Problem + ?Sized>(
     let mut runs: Vec<Together<'_, '_, P>> = runs
         .into_iter()
         .map(|(mut runner, solver)| {
-            let state = Loop::new(&mut runner, solver);
+            let state = runner.begin(solver);
             Together {
                 runner,
                 solver,
@@ -554,9 +541,12 @@ mod tests {
         }
     }
 
-    fn run(name: &str) -> RunOutcome {
-        let bowl = Bowl([Bound::new(-5.0, 5.0), Bound::new(-5.0, 5.0)]);
-        let setup = Setup {
+    fn bowl() -> Bowl {
+        Bowl([Bound::new(-5.0, 5.0), Bound::new(-5.0, 5.0)])
+    }
+
+    fn setup(bowl: &Bowl, seed: u64) -> Setup {
+        Setup {
             bounds: bowl.bounds().to_vec(),
             initial: vec![
                 vec![-4.0, 4.0],
@@ -564,11 +554,21 @@ mod tests {
                 vec![0.5, 0.5],
                 vec![2.0, 2.0],
             ],
-            seed: 3,
+            seed,
             ga: Default::default(),
             stop_cost: None,
-        };
-        run_method(method(name).unwrap(), &bowl, &setup, 200, &mut Silent)
+        }
+    }
+
+    fn run(name: &str) -> RunOutcome {
+        let bowl = bowl();
+        run_method(
+            method(name).unwrap(),
+            &bowl,
+            &setup(&bowl, 3),
+            200,
+            &mut Silent,
+        )
     }
 
     #[test]
@@ -609,22 +609,10 @@ mod tests {
     /// the runs end at different rounds), one problem.
     #[test]
     fn runs_together_equal_runs_alone() {
-        let bowl = Bowl([Bound::new(-5.0, 5.0), Bound::new(-5.0, 5.0)]);
-        let setup = |seed: u64| Setup {
-            bounds: bowl.bounds().to_vec(),
-            initial: vec![
-                vec![-4.0, 4.0],
-                vec![3.0, -1.0],
-                vec![0.5, 0.5],
-                vec![2.0, 2.0],
-            ],
-            seed,
-            ga: Default::default(),
-            stop_cost: None,
-        };
+        let bowl = bowl();
         let cases: Vec<(&Method, Setup, u64)> = crate::solve::METHODS
             .iter()
-            .flat_map(|m| [(m, setup(1), 40), (m, setup(7), 90)])
+            .flat_map(|m| [(m, setup(&bowl, 1), 40), (m, setup(&bowl, 7), 90)])
             .collect();
         let alone: Vec<RunOutcome> = cases
             .iter()
