@@ -45,7 +45,7 @@ test-python: build py-venv
 ## Rust figures come from examples/response.rs (built here). README's Python section has
 ## the figures.
 bench-python: build py-venv
-	$(CARGO) build --release --locked --example response
+	$(CARGO) build --release --locked --example response --example residuals
 	$(CARGO) bench --locked --bench responses --no-run
 	$(PY_VENV)/bin/python benches/python/overhead.py
 

@@ -110,11 +110,17 @@ fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
 /// is not in quasi-static equilibrium: its free vibration has an amplitude ~ 1 / w1^2 but
 /// accelerations (hence forces) that do not vanish as the stiffness grows, so the torque
 /// is compared after that vibration has died out (damping ratio 0.05 at w1 = 7.8e5 rad/s:
-/// e-folding time 2.6e-5 s; compared from t = 2e-3 s, 6 degrees of crank).
+/// e-folding time 2.6e-5 s; compared from t = 2e-3 s, 6 degrees of crank). Both
+/// formulations: the index-1 model and the reduced equations (their algebraic rigid
+/// motion, not the library's `Geometry`, against Freudenstein).
 #[test]
 fn rigid_limit_matches_closed_form_on_both_branches() {
-    for branch in [Branch::Open, Branch::Crossed] {
+    for (branch, formulation) in [Branch::Open, Branch::Crossed]
+        .into_iter()
+        .flat_map(|b| [(b, "augmented"), (b, "reduced")])
+    {
         let rig = preset(&[
+            &format!("simulation.formulation={formulation}"),
             "coupler.youngs_modulus=7.1e16",
             "coupler.lateral_modes=1",
             "coupler.axial=false",
@@ -146,7 +152,7 @@ fn rigid_limit_matches_closed_form_on_both_branches() {
             }
         }
         println!(
-            "{branch:?}: max angle error {e_pos:.3e} rad, max rate error {e_vel:.3e} x omega, max torque error {e_tau:.3e} N m of {tau_max:.3e} N m"
+            "{branch:?}, {formulation}: max angle error {e_pos:.3e} rad, max rate error {e_vel:.3e} x omega, max torque error {e_tau:.3e} N m of {tau_max:.3e} N m"
         );
         assert!(e_pos < 1e-9, "{branch:?}: angle error {e_pos:e} rad");
         assert!(e_vel < 1e-9, "{branch:?}: rate error {e_vel:e} x omega");
@@ -516,4 +522,143 @@ fn the_mechanism_key_selects_and_refuses_by_name() {
         e.to_string().starts_with("mechanism = six-bar: one of"),
         "{e}"
     );
+}
+
+/// The preset's coupler of constant chord length (no stiffening, no axial field, 3 modes)
+/// over half a revolution, with `extra` overrides.
+fn plain(extra: &[&str]) -> FourBarRig {
+    let mut set = PLAIN.to_vec();
+    set.extend(["simulation.t_end=0.06", "simulation.samples=601"]);
+    set.extend(extra);
+    preset(&set).unwrap()
+}
+
+/// One output of a trajectory sample.
+type Column = fn(&flexcrank::mechanism::four_bar::Sample) -> f64;
+
+/// max |a - b| over max |b| of one column of two trajectories.
+fn gap(
+    a: &flexcrank::mechanism::four_bar::Trajectory,
+    b: &flexcrank::mechanism::four_bar::Trajectory,
+    col: Column,
+) -> f64 {
+    let scale = b.samples.iter().map(|s| col(s).abs()).fold(0.0, f64::max);
+    let err = a
+        .samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(x, y)| (col(x) - col(y)).abs())
+        .fold(0.0, f64::max);
+    err / scale
+}
+
+/// (e) The reduced equations of a coupler of constant chord length are the index-1
+/// model's ODE with the rigid motion in closed form: on DOPRI5 at rtol 1e-12 both give
+/// the same w_mid, rocker angle, multipliers and drive torque (measured 2e-13 relative),
+/// on the same RK4 steps likewise; Numerov with 4 steps per sample (the synthesis
+/// experiments' model) is within 1e-6 of max |w_mid| of the converged run (measured
+/// 2.9e-7; 4.6e-6 with 2 steps, 7.6e-5 with 1).
+#[test]
+fn reduced_equations_are_the_index_1_model() {
+    let tight = [
+        "simulation.integrator=dopri5",
+        "simulation.rtol=1e-12",
+        "simulation.atol=1e-16",
+    ];
+    let run = |formulation: &str, extra: &[&str]| {
+        let mut set = vec![formulation];
+        set.extend(extra);
+        simulate(&plain(&set)).unwrap()
+    };
+    let columns: [(&str, Column); 5] = [
+        ("w_mid", |s| s.w_mid),
+        ("theta3", |s| s.p[2]),
+        ("lambda1", |s| s.lambda[0]),
+        ("lambda2", |s| s.lambda[1]),
+        ("drive_torque", |s| s.forces.drive_torque),
+    ];
+    let converged = run("simulation.formulation=augmented", &tight);
+    for (name, extra, tol) in [
+        ("DOPRI5", &tight[..], 1e-9),
+        (
+            "RK4, 8 steps per sample",
+            &["simulation.integrator=rk4", "simulation.substeps=8"][..],
+            1e-9,
+        ),
+    ] {
+        let a = run("simulation.formulation=augmented", extra);
+        let r = run("simulation.formulation=reduced", extra);
+        for (col, f) in columns {
+            let g = gap(&r, &a, f);
+            println!("{name}: {col} reduced vs index-1 {g:.2e} relative");
+            assert!(g < tol, "{name}: {col} gap {g:e}");
+        }
+    }
+    let numerov = run(
+        "simulation.formulation=reduced",
+        &["simulation.integrator=numerov", "simulation.substeps=4"],
+    );
+    let g = gap(&numerov, &converged, |s| s.w_mid);
+    println!("Numerov, 4 steps per sample: w_mid {g:.2e} of max |w_mid| from the converged run");
+    assert!(g < 1e-6, "Numerov gap {g:e}");
+    // `auto` takes the reduced equations for such a coupler
+    let auto = run(
+        "simulation.formulation=auto",
+        &["simulation.integrator=numerov", "simulation.substeps=4"],
+    );
+    assert_eq!(auto.samples, numerov.samples);
+}
+
+/// The responses a synthesis asks for (angles and w_mid) on the reduced equations skip
+/// the multipliers, to the bit the columns of the whole trajectory.
+#[test]
+fn reduced_kinematic_responses_are_the_trajectory_columns() {
+    use flexcrank::mechanism::AnyRig;
+    for extra in [
+        &["simulation.integrator=numerov", "simulation.substeps=4"][..],
+        &[
+            "simulation.integrator=rk4",
+            "simulation.substeps=2",
+            "coupler.damping_ratio=0.02",
+        ][..],
+    ] {
+        let mut set = vec!["simulation.formulation=reduced"];
+        set.extend(extra);
+        let rig = AnyRig::from(plain(&set));
+        let cols: Vec<String> = ["theta1", "theta2", "theta3", "w_mid"]
+            .map(String::from)
+            .to_vec();
+        let fast = rig.responses(&cols).unwrap();
+        let mut all = cols.clone();
+        all.push("lambda1".into()); // a column the fast path does not serve
+        let slow = rig.responses(&all).unwrap();
+        assert_eq!(fast.len(), 4);
+        for (f, s) in fast.iter().zip(&slow) {
+            assert_eq!(
+                f.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                s.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{extra:?}"
+            );
+        }
+    }
+}
+
+/// The reduced equations need a chord of constant length: an error naming the field.
+#[test]
+fn reduced_needs_a_constant_chord() {
+    for bad in ["coupler.axial=true", "coupler.geometric_stiffening=true"] {
+        let err = preset(&[
+            "coupler.lateral_modes=3",
+            "coupler.axial=false",
+            "coupler.geometric_stiffening=false",
+            bad,
+            "simulation.formulation=reduced",
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("simulation.formulation") && err.contains("constant chord"),
+            "{bad}: {err}"
+        );
+    }
 }

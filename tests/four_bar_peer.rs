@@ -59,10 +59,13 @@ const CASES: [Case; 6] = [
 
 /// The engine's coupler without stiffening or axial field (3 modes: the synthesis
 /// experiments' model).
-const PLAIN: [&str; 3] = [
+const PLAIN: [&str; 6] = [
     "coupler.geometric_stiffening=false",
     "coupler.axial=false",
     "coupler.lateral_modes=3",
+    "simulation.formulation=reduced",
+    "simulation.integrator=numerov",
+    "simulation.substeps=4",
 ];
 
 fn root() -> PathBuf {

@@ -250,10 +250,13 @@ pub fn paper_rig() -> SimFixture {
 
 /// The four-bar's settings of the synthesis experiments (experiments/four-bar/): the
 /// coupler without stiffening or axial field, 3 lateral modes.
-pub const FOUR_BAR_UNSTIFFENED: [&str; 3] = [
+pub const FOUR_BAR_UNSTIFFENED: [&str; 6] = [
     "coupler.geometric_stiffening=false",
     "coupler.axial=false",
     "coupler.lateral_modes=3",
+    "simulation.formulation=reduced",
+    "simulation.integrator=numerov",
+    "simulation.substeps=4",
 ];
 
 /// The four-bar preset (experiments/rigs/four-bar.toml) with `overrides`.

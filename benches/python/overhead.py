@@ -15,8 +15,13 @@
     alone (examples/response.rs with FLEXCRANK_BATCH=1: one design's simulators built
     once, no rig building or health check) are shown too.
 (b) one `Problem.residuals(x)` call (the paper's (l1, l2) identification: one simulation
-    and the weighted residuals against the target) against one simulation in Rust
-    (`examples/response.rs`, one design per call, best of 5 rounds).
+    and the weighted residuals against the target) against the same call from Rust and
+    against the simulation alone (`examples/residuals.rs`: `Identification::residuals`
+    and `Simulator::response` of a prebuilt simulator, in alternating blocks). The
+    rounds alternate (the Rust example, then the Python calls) and each side reports
+    the minimum over blocks of the block's mean time per call, the same statistic;
+    the overhead is the median over rounds of the per-round difference, so that a slow
+    spell of a shared machine, which moves both sides of a round, cancels.
 (c) SciPy's `solve_ivp(method="DOP853")` on the same reduced model
     (`scripts/peer/scipy_reduced.py`, numpy right-hand side). That peer implements the
     "rigid" geometric stiffening (K_g from the rigid-body axial force), not the preset's
@@ -56,6 +61,7 @@ RIG = ROOT / "experiments" / "rigs" / "paper-rig.toml"
 EXPERIMENT = ROOT / "experiments" / "identify" / "paper-lengths.toml"
 TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 RESPONSE = TARGET / "release" / "examples" / "response"
+RESIDUALS = TARGET / "release" / "examples" / "residuals"
 CARGO = os.environ.get("CARGO", "cargo")
 DESIGNS = 1000  # benches/responses.rs DESIGNS
 THREADS = (1, 2)
@@ -105,6 +111,16 @@ def rust_us_per_design(n, batch, *sets):
                        text=True, check=True)
     m = re.search(r"([0-9.]+) us per response", r.stderr)
     return float(m.group(1))
+
+
+def rust_residuals(n, x):
+    """examples/residuals.rs: (Identification::residuals, simulation alone), us per call."""
+    if not RESIDUALS.exists():
+        sys.exit(f"{RESIDUALS} missing: cargo build --release --locked --example residuals")
+    r = subprocess.run([str(RESIDUALS), str(EXPERIMENT), str(n), *map(repr, map(float, x))],
+                       cwd=ROOT, capture_output=True, text=True, check=True)
+    got = dict(line.split()[:2] for line in r.stdout.splitlines())
+    return float(got["residuals"]), float(got["simulation"])
 
 
 def fmt(times, scale=1e3, unit="ms"):
@@ -158,26 +174,39 @@ def main() -> int:
     if args.only_responses:
         return 0
 
-    # (b) one Problem.residuals call vs one simulation
+    # (b) one Problem.residuals call vs the same call from Rust and the simulation alone
     p = flexcrank.Problem(EXPERIMENT)
     x = np.array([0.0458, 0.3544])
-    calls = 500
+    calls, blocks = 300, 7  # examples/residuals.rs: ROUNDS blocks of N calls
 
-    def many(f):
-        def g():
+    def py_block_min():
+        best = float("inf")
+        for _ in range(blocks):
+            t = time.perf_counter()
             for _ in range(calls):
-                f(x)
-        return g
+                p.residuals(x)
+            best = min(best, (time.perf_counter() - t) / calls)
+        return best * 1e6
 
-    res = [t / calls for t in rounds(many(p.residuals), args.repeat)]
-    cost = [t / calls for t in rounds(many(p.cost), args.repeat)]
+    print("\n(b) the (l1, l2) identification problem, one design, "
+          f"{args.rounds} alternating rounds (minimum over {blocks} blocks of {calls} calls)")
+    binding, building = [], []
+    for r in range(args.rounds):
+        rs, sim = rust_residuals(calls, x)
+        py_us = py_block_min()
+        binding.append(py_us - rs)
+        building.append(rs - sim)
+        print(f"  round {r + 1}: simulation alone {sim:.2f} us, Identification::residuals (Rust) {rs:.2f} us,"
+              f" Problem.residuals {py_us:.2f} us (load average {loadavg()})")
+    print(f"  Problem.residuals over the same call from Rust: median {statistics.median(binding):+.2f} us"
+          f" (rounds {', '.join(f'{b:+.2f}' for b in binding)})")
+    print(f"  Rust call over the simulation alone (rig for the design, model building, misfit):"
+          f" median {statistics.median(building):+.2f} us")
+    print(f"  Problem.residuals over the simulation alone: median"
+          f" {statistics.median(b + c for b, c in zip(binding, building)):+.2f} us")
+    cost = [t / calls for t in rounds(lambda: [p.cost(x) for _ in range(calls)], args.repeat)]
     xs = np.tile(x, (n, 1))
     batch = [t / n for t in rounds(lambda: p.residuals_batch(xs, threads=1), args.repeat)]
-    rust_one = min(rust_us_per_design(2000, False) for _ in range(max(1, args.repeat // 2)))
-    print("\n(b) the (l1, l2) identification problem, one design")
-    print(f"  Rust, one simulation (examples/response, 1 design per call): {rust_one:.2f} us")
-    print(f"  Problem.residuals(x): {fmt(res, 1e6, 'us')}, overhead {min(res) * 1e6 - rust_one:+.2f} us"
-          f" ({min(res) * 1e6 / rust_one - 1:+.1%})")
     print(f"  Problem.cost(x):      {fmt(cost, 1e6, 'us')}")
     print(f"  Problem.residuals_batch of {n} rows, threads=1: {fmt(batch, 1e6, 'us')} per row"
           f" (lanes; Rust lanes {rust_lanes:.2f} us)")

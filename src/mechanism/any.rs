@@ -208,6 +208,9 @@ impl AnyRig {
                 ))
             }
             AnyRig::FourBar(r) => {
+                if let Some(columns) = four_bar::simulate::kinematic_responses(r, columns) {
+                    return columns.map_err(|e| e.to_string());
+                }
                 let traj = four_bar::simulate(r).map_err(|e| e.to_string())?;
                 Ok(pick(&traj.header(), traj.rows(), columns))
             }

@@ -651,7 +651,7 @@ impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_,
 }
 
 /// dq/dt at grid point k by 4th-order central differences, one-sided near the ends.
-fn finite_difference_rate<const N: usize>(
+pub(crate) fn finite_difference_rate<const N: usize>(
     q: &[SVector<f64, N>],
     k: usize,
     h: f64,

@@ -23,6 +23,8 @@
 //! - `axial`: the coupler's axial force in the rigid motion (geometric stiffening);
 //! - `model`: the index-1 system (M and f from the slider crank's `augmented` model,
 //!   the four-bar's G and gamma, Schur-complement solve, projection, energy, joint forces);
+//! - `reduced`: for a coupler of constant chord length, the elastic rows alone with the
+//!   rigid motion in closed form (the slider crank's reduced rod equations);
 //! - `rig`: the rig file (`mechanism = "four-bar"`) and its validation;
 //! - `simulate`: integration and the sampled trajectory (CSV columns t, theta1, theta2,
 //!   theta3, w_mid, q.., rates, lambda1..3, the joint forces, the drive torque, energies).
@@ -36,6 +38,7 @@ pub mod axial;
 pub mod checks;
 pub mod kinematics;
 pub mod model;
+pub mod reduced;
 pub mod rig;
 pub mod simulate;
 

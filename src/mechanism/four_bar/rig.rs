@@ -125,6 +125,16 @@ impl FourBarRig {
         self.coupler.lateral_modes + if self.coupler.axial { 2 } else { 0 }
     }
 
+    /// The formulation actually used: `auto` is the reduced equations where they apply
+    /// ([`super::reduced::reduced_allowed`]), else the index-1 (augmented) model.
+    pub fn resolved_formulation(&self) -> Formulation {
+        match self.simulation.formulation {
+            Formulation::Auto if super::reduced::reduced_allowed(self) => Formulation::Reduced,
+            Formulation::Auto => Formulation::Augmented,
+            f => f,
+        }
+    }
+
     pub fn geometry(&self) -> Geometry {
         Geometry {
             l0: self.ground.length,
@@ -317,11 +327,11 @@ impl FourBarRig {
         if s.substeps == 0 {
             return Err(invalid("simulation.substeps", 0, "must be at least 1"));
         }
-        if s.formulation == Formulation::Reduced {
+        if s.formulation == Formulation::Reduced && !super::reduced::reduced_allowed(self) {
             return Err(invalid(
                 "simulation.formulation",
                 "reduced",
-                "the four-bar has only the augmented formulation: use \"augmented\" or \"auto\"",
+                "the reduced equations need a driven crank and a coupler of constant chord length (coupler.axial = false and coupler.geometric_stiffening = false): use \"augmented\" or \"auto\"",
             ));
         }
         check_range(

@@ -1,8 +1,14 @@
 //! Simulation of a four-bar rig: checks, the fixed-size model for the rig's mode count,
-//! the rigid initial assembly on the chosen branch, integration (DOPRI5, or RK4 for
-//! `rk4` and `numerov`: Numerov needs the reduced equations the four-bar does not have),
-//! and the sampled outputs with their checks (finite, |w_mid| <= l2, the branch kept and
-//! away from a toggle, constraint residuals within tolerance).
+//! the rigid initial assembly on the chosen branch, integration, and the sampled outputs
+//! with their checks (finite, |w_mid| <= l2, the branch kept and away from a toggle,
+//! constraint residuals within tolerance).
+//!
+//! Two formulations (`simulation.formulation`): the index-1 model (`model`; DOPRI5, or
+//! RK4 for `rk4` and `numerov`) and, for a coupler of constant chord length, the reduced
+//! equations (`reduced`; Numerov when undamped, else RK4, or DOPRI5), whose states give
+//! the multipliers, forces and energies through the index-1 model. A synthesis's
+//! responses (angles and w_mid) on the reduced equations skip those
+//! ([`kinematic_responses`]).
 //!
 //! The branch is chosen once, by the closed-form assembly at t = 0
 //! (`kinematics::Geometry::position`); afterwards the integration is continuous and the
@@ -12,11 +18,12 @@
 
 use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
+use super::reduced::{Angles, FourBarReduced};
 use super::rig::FourBarRig;
 use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::Mechanism;
-use crate::rig::{fmt_num, DriveMode, Initial, IntegratorKind, Rig, RigError, Slider};
+use crate::rig::{fmt_num, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider};
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -272,18 +279,28 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
             let interval = s.t_end / (s.samples - 1) as f64;
             let h = interval / s.substeps as f64;
-            let allowed = health::STABILITY_MARGIN * RK4_LIMIT;
+            // Numerov runs the reduced undamped equations; elsewhere its steps are RK4's
+            let numerov = s.integrator == IntegratorKind::Numerov
+                && rig.resolved_formulation() == Formulation::Reduced
+                && rig.coupler.damping_ratio == 0.0;
+            let (method, limit) = if numerov {
+                ("Numerov", health::NUMEROV_LIMIT)
+            } else {
+                ("RK4", RK4_LIMIT)
+            };
+            let allowed = health::STABILITY_MARGIN * limit;
             if (h * omega_max).is_nan() || h * omega_max > allowed {
                 let need = (interval * omega_max / allowed).ceil();
                 return Err(RigError::Invalid {
                     field: "simulation.substeps".into(),
                     value: s.substeps.to_string(),
                     rule: format!(
-                        "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the RK4 stability limit 2 sqrt 2 (omega_max = {} rad/s, the coupler's highest modal frequency); simulation.substeps >= {} would work",
+                        "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the coupler's highest modal frequency); simulation.substeps >= {} would work",
                         s.samples,
                         fmt_num(h),
                         fmt_num(h * omega_max),
                         health::STABILITY_MARGIN,
+                        if numerov { "sqrt 6" } else { "2 sqrt 2" },
                         fmt_num(omega_max),
                         fmt_num(need)
                     ),
@@ -305,6 +322,27 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     Ok(omega_max)
 }
 
+/// Dispatch on the coupler's lateral modes N: `$f::<N, 2 N, 3 + N, 2 (3 + N)>`.
+macro_rules! by_modes {
+    ($n:expr, $f:ident ($($arg:expr),*)) => {
+        match $n {
+            1 => $f::<1, 2, 4, 8>($($arg),*),
+            2 => $f::<2, 4, 5, 10>($($arg),*),
+            3 => $f::<3, 6, 6, 12>($($arg),*),
+            4 => $f::<4, 8, 7, 14>($($arg),*),
+            5 => $f::<5, 10, 8, 16>($($arg),*),
+            6 => $f::<6, 12, 9, 18>($($arg),*),
+            7 => $f::<7, 14, 10, 20>($($arg),*),
+            8 => $f::<8, 16, 11, 22>($($arg),*),
+            other => Err(FourBarError::Rig(RigError::Invalid {
+                field: "coupler.lateral_modes".into(),
+                value: other.to_string(),
+                rule: "must be an integer in 1..=8".into(),
+            })),
+        }
+    };
+}
+
 macro_rules! by_dofs {
     ($n:expr, $f:ident ($arg:expr); $($k:literal => $d:literal, $s:literal);+ $(;)?) => {
         match $n {
@@ -321,9 +359,201 @@ macro_rules! by_dofs {
 /// Simulate a four-bar rig with all outputs.
 pub fn simulate(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
     check_run(rig)?;
+    if rig.resolved_formulation() == Formulation::Reduced {
+        return by_modes!(rig.coupler.lateral_modes, run_reduced(rig));
+    }
     by_dofs!(rig.elastic_dofs(), run(rig);
         1 => 4, 8; 2 => 5, 10; 3 => 6, 12; 4 => 7, 14; 5 => 8, 16;
         6 => 9, 18; 7 => 10, 20; 8 => 11, 22; 9 => 12, 24; 10 => 13, 26)
+}
+
+/// The sample times: `simulation.samples` points evenly over [0, t_end].
+fn sample_times(rig: &FourBarRig) -> Vec<f64> {
+    let s = &rig.simulation;
+    let n = s.samples;
+    (0..n)
+        .map(|i| s.t_end * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// The reduced equations (`reduced`), every output from the index-1 model at the
+/// reduced states (the same checks as [`run`]'s).
+fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
+    rig: &FourBarRig,
+) -> Result<Trajectory, FourBarError> {
+    let body = body_mechanism(rig);
+    let links = links(rig, &body);
+    let branch = rig.initial.branch;
+    let model = FourBarModel::<D, S2>::new(&body, links, branch);
+    let reduced = FourBarReduced::<N, S>::new(rig);
+    let times = sample_times(rig);
+    let mut states = Vec::with_capacity(times.len());
+    let mut open = None;
+    let mut angles = Angles::default();
+    let stats = reduced.integrate(rig, &times, true, |_, t, q, qd| {
+        match reduced_state::<N, S, D>(&reduced, &mut angles, t, q, qd) {
+            Some(pv) => states.push((t, pv.0, pv.1)),
+            None => {
+                open.get_or_insert(t);
+            }
+        }
+    })?;
+    if let Some(t) = open {
+        return Err(FourBarError::Assembly {
+            theta1: rig.drive.theta0 + rig.drive.omega * t,
+        });
+    }
+    finish(&model, branch, states, stats)
+}
+
+/// The coordinates and rates p = (th1, th2, th3, q), v = (th1', th2', th3', q') of
+/// the reduced state (q, q') at time t; `None` where the loop cannot close.
+fn reduced_state<const N: usize, const S: usize, const D: usize>(
+    reduced: &FourBarReduced<N, S>,
+    angles: &mut Angles,
+    t: f64,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+) -> Option<(SVector<f64, D>, SVector<f64, D>)> {
+    let k = reduced.rigid(t)?;
+    let mut p = SVector::<f64, D>::zeros();
+    let mut v = SVector::<f64, D>::zeros();
+    p.fixed_rows_mut::<3>(0).copy_from_slice(&angles.next(
+        &k,
+        reduced.geometry(),
+        reduced.branch(),
+    ));
+    v.fixed_rows_mut::<3>(0).copy_from_slice(&k.rates);
+    p.fixed_rows_mut::<N>(3).copy_from(q);
+    v.fixed_rows_mut::<N>(3).copy_from(qd);
+    Some((p, v))
+}
+
+/// The columns `theta1`, `theta2`, `theta3` and `w_mid` of [`simulate`], to the bit, for
+/// a rig on the reduced equations without the multipliers, forces and energies the
+/// other columns need (the synthesis's responses); `None` when the rig is not on the
+/// reduced equations or a column is not one of these. The same checks as [`simulate`]
+/// except the multipliers' and the constraint residuals' (the rigid motion is closed
+/// form, the residuals those of the kinematics).
+pub fn kinematic_responses(
+    rig: &FourBarRig,
+    columns: &[String],
+) -> Option<Result<Vec<Vec<f64>>, FourBarError>> {
+    let fast = rig.resolved_formulation() == Formulation::Reduced
+        && columns.iter().all(|c| KINEMATIC.contains(&c.as_str()));
+    if !fast {
+        return None;
+    }
+    let run = || {
+        check_run(rig)?;
+        by_modes!(rig.coupler.lateral_modes, reduced_columns(rig, columns))
+    };
+    Some(run())
+}
+
+/// The columns [`kinematic_responses`] serves.
+const KINEMATIC: [&str; 4] = ["theta1", "theta2", "theta3", "w_mid"];
+
+fn reduced_columns<const N: usize, const S: usize, const D: usize, const S2: usize>(
+    rig: &FourBarRig,
+    columns: &[String],
+) -> Result<Vec<Vec<f64>>, FourBarError> {
+    let reduced = FourBarReduced::<N, S>::new(rig);
+    let body = body_mechanism(rig);
+    let mut mid = SVector::<f64, D>::zeros();
+    mid.rows_mut(3, N).copy_from(&body.shape.mid_weights);
+    let (l2, branch) = (rig.coupler.length, rig.initial.branch);
+    let times = sample_times(rig);
+    let mut out = vec![Vec::with_capacity(times.len()); columns.len()];
+    let mut failure = None;
+    let mut angles = Angles::default();
+    reduced.integrate(rig, &times, false, |_, t, q, qd| {
+        if failure.is_some() {
+            return;
+        }
+        let Some((p, _)) = reduced_state::<N, S, D>(&reduced, &mut angles, t, q, qd) else {
+            failure = Some(FourBarError::Assembly {
+                theta1: rig.drive.theta0 + rig.drive.omega * t,
+            });
+            return;
+        };
+        match sample_checks(&p, t, branch, mid.dot(&p), l2) {
+            Err(e) => failure = Some(e),
+            Ok(w_mid) => {
+                for (col, name) in out.iter_mut().zip(columns) {
+                    col.push(match name.as_str() {
+                        "theta1" => p[0],
+                        "theta2" => p[1],
+                        "theta3" => p[2],
+                        _ => w_mid,
+                    });
+                }
+            }
+        }
+    })?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// A sample's checks of [`finish`] that need no multipliers: finite coordinates, the
+/// branch kept away from a toggle, |w_mid| finite and at most l2. Returns w_mid.
+fn sample_checks<const D: usize>(
+    p: &SVector<f64, D>,
+    t: f64,
+    branch: Branch,
+    w_mid: f64,
+    l2: f64,
+) -> Result<f64, FourBarError> {
+    finite("p", p.as_slice(), t)?;
+    branch_check(p, t, branch)?;
+    deflection_check(w_mid, l2, t)
+}
+
+/// Every value of `x` finite, else the first that is not, by name.
+fn finite(what: &str, x: &[f64], t: f64) -> Result<(), FourBarError> {
+    match x.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(FourBarError::NonFinite {
+            what: format!("{what}[{i}]"),
+            t,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// sin(th3 - th2) keeps the branch's sign and stays away from a toggle.
+fn branch_check<const D: usize>(
+    p: &SVector<f64, D>,
+    t: f64,
+    branch: Branch,
+) -> Result<(), FourBarError> {
+    let sin = (p[2] - p[1]).sin();
+    if sin.abs() < TOGGLE_SIN {
+        return Err(FourBarError::Toggle {
+            t,
+            sin: sin.abs(),
+            degrees: sin.abs().asin().to_degrees(),
+        });
+    }
+    if sin * branch.sign() < 0.0 {
+        return Err(FourBarError::BranchLost { branch, t });
+    }
+    Ok(())
+}
+
+/// |w_mid| finite and at most l2; returns it.
+fn deflection_check(w_mid: f64, l2: f64, t: f64) -> Result<f64, FourBarError> {
+    if !w_mid.is_finite() {
+        return Err(FourBarError::NonFinite {
+            what: "w_mid".into(),
+            t,
+        });
+    }
+    if w_mid.abs() > l2 {
+        return Err(FourBarError::Deflection { w: w_mid, l2, t });
+    }
+    Ok(w_mid)
 }
 
 fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
@@ -343,11 +573,8 @@ fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, F
     let mut v0 = SVector::<f64, D>::zeros();
     (p0[0], p0[1], p0[2]) = (k.th1, k.th2, k.th3);
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
-    let n = s.samples;
-    let times: Vec<f64> = (0..n)
-        .map(|i| s.t_end * i as f64 / (n - 1) as f64)
-        .collect();
-    let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(n);
+    let times = sample_times(rig);
+    let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
     let y0 = FourBarModel::<D, S>::join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
         let (p, v) = FourBarModel::<D, S>::split(y);
@@ -380,43 +607,13 @@ fn finish<const D: usize, const S: usize>(
     let (mut pos, mut vel) = (0.0f64, 0.0f64);
     let mut samples = Vec::with_capacity(states.len());
     for (t, p, v) in states {
-        let finite = |what: &str, x: &[f64]| match x.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(FourBarError::NonFinite {
-                what: format!("{what}[{i}]"),
-                t,
-            }),
-            None => Ok(()),
-        };
-        finite("p", p.as_slice())?;
-        finite("v", v.as_slice())?;
-        let sin = (p[2] - p[1]).sin();
-        if sin.abs() < TOGGLE_SIN {
-            return Err(FourBarError::Toggle {
-                t,
-                sin: sin.abs(),
-                degrees: sin.abs().asin().to_degrees(),
-            });
-        }
-        if sin * branch.sign() < 0.0 {
-            return Err(FourBarError::BranchLost { branch, t });
-        }
+        finite("p", p.as_slice(), t)?;
+        finite("v", v.as_slice(), t)?;
+        branch_check(&p, t, branch)?;
         let sol = model.solve(t, &p, &v);
-        finite("lambda", sol.lambda.as_slice())?;
+        finite("lambda", sol.lambda.as_slice(), t)?;
         let forces = model.joint_forces(&p, &v, &sol);
-        let w_mid = model.w_mid(&p);
-        if !w_mid.is_finite() {
-            return Err(FourBarError::NonFinite {
-                what: "w_mid".into(),
-                t,
-            });
-        }
-        if w_mid.abs() > l.l2 {
-            return Err(FourBarError::Deflection {
-                w: w_mid,
-                l2: l.l2,
-                t,
-            });
-        }
+        let w_mid = deflection_check(model.w_mid(&p), l.l2, t)?;
         pos = pos.max(model.constraints(t, &p).amax());
         vel = vel.max(model.velocity_constraints(&p, &v).amax());
         let (kinetic, potential) = model.energy(&p, &v);
