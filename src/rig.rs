@@ -290,7 +290,8 @@ impl Default for Initial {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Formulation {
-    /// Reduced when allowed (driven crank, no axial field), augmented otherwise.
+    /// Reduced when allowed (driven crank, no axial field; the four-bar's coupler also
+    /// without geometric stiffening), augmented otherwise.
     Auto,
     /// Index-1 augmented system [M G^T; G 0] (paper eqs. 1-5).
     Augmented,

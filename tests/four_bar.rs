@@ -555,7 +555,8 @@ fn gap(
 /// (e) The reduced equations of a coupler of constant chord length are the index-1
 /// model's ODE with the rigid motion in closed form: on DOPRI5 at rtol 1e-12 both give
 /// the same w_mid, rocker angle, multipliers and drive torque (measured 2e-13 relative),
-/// on the same RK4 steps likewise; Numerov with 4 steps per sample (the synthesis
+/// on the same RK4 steps likewise, with and without gravity, damping and the crossed
+/// branch; Numerov with 4 steps per sample (the synthesis
 /// experiments' model) is within 1e-6 of max |w_mid| of the converged run (measured
 /// 2.9e-7; 4.6e-6 with 2 steps, 7.6e-5 with 1).
 #[test]
@@ -578,20 +579,29 @@ fn reduced_equations_are_the_index_1_model() {
         ("drive_torque", |s| s.forces.drive_torque),
     ];
     let converged = run("simulation.formulation=augmented", &tight);
-    for (name, extra, tol) in [
-        ("DOPRI5", &tight[..], 1e-9),
-        (
-            "RK4, 8 steps per sample",
-            &["simulation.integrator=rk4", "simulation.substeps=8"][..],
-            1e-9,
-        ),
+    let rk4 = ["simulation.integrator=rk4", "simulation.substeps=8"];
+    // the preset as it is, then with gravity, damping and the crossed branch
+    let loaded = [
+        "gravity=9.81",
+        "coupler.damping_ratio=0.02",
+        "initial.branch=crossed",
+    ];
+    for (case, more) in [
+        ("preset", &[][..]),
+        ("gravity, damping, crossed", &loaded[..]),
     ] {
-        let a = run("simulation.formulation=augmented", extra);
-        let r = run("simulation.formulation=reduced", extra);
-        for (col, f) in columns {
-            let g = gap(&r, &a, f);
-            println!("{name}: {col} reduced vs index-1 {g:.2e} relative");
-            assert!(g < tol, "{name}: {col} gap {g:e}");
+        for (name, integrator) in [
+            ("DOPRI5", &tight[..]),
+            ("RK4, 8 steps per sample", &rk4[..]),
+        ] {
+            let extra: Vec<&str> = integrator.iter().chain(more).copied().collect();
+            let a = run("simulation.formulation=augmented", &extra);
+            let r = run("simulation.formulation=reduced", &extra);
+            for (col, f) in columns {
+                let g = gap(&r, &a, f);
+                println!("{case}, {name}: {col} reduced vs index-1 {g:.2e} relative");
+                assert!(g < 1e-9, "{case}, {name}: {col} gap {g:e}");
+            }
         }
     }
     let numerov = run(
@@ -659,6 +669,35 @@ fn reduced_needs_a_constant_chord() {
         assert!(
             err.contains("simulation.formulation") && err.contains("constant chord"),
             "{bad}: {err}"
+        );
+    }
+}
+
+/// A run of a few steps (fewer grid points than the rates' 5-point differences need)
+/// simulates on the reduced equations of both mechanisms instead of failing.
+#[test]
+fn a_run_of_a_few_numerov_steps_simulates() {
+    for (samples, substeps) in [(2, 1), (2, 2), (2, 3), (3, 1), (5, 1)] {
+        let set = [
+            "simulation.formulation=reduced".to_string(),
+            "simulation.integrator=numerov".to_string(),
+            "simulation.t_end=1e-4".to_string(),
+            format!("simulation.samples={samples}"),
+            format!("simulation.substeps={substeps}"),
+        ];
+        let refs: Vec<&str> = set.iter().map(String::as_str).collect();
+        let traj = simulate(&plain(&refs)).unwrap();
+        assert_eq!(traj.samples.len(), samples);
+        let rig = flexcrank::rig::Rig::load(
+            &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/rigs/paper-rig.toml"),
+            &set,
+        )
+        .unwrap();
+        let traj = flexcrank::mechanism::simulate(&rig).unwrap();
+        assert_eq!(
+            traj.samples.len(),
+            samples,
+            "slider crank {samples} x {substeps}"
         );
     }
 }

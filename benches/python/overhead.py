@@ -131,7 +131,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7,
                     help="calls per figure ((a): Python calls per round; (b), (c): best reported)")
-    ap.add_argument("--rounds", type=int, default=3, help="alternating Rust/Python rounds of (a)")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating Rust/Python rounds of (a) and (b)")
     ap.add_argument("--only-responses", action="store_true", help="(a) only")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} logical cores, "

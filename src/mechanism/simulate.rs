@@ -650,20 +650,30 @@ impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_,
     }
 }
 
-/// dq/dt at grid point k by 4th-order central differences, one-sided near the ends.
+/// dq/dt at grid point k by 4th-order central differences, one-sided near the ends; on a
+/// grid of fewer than 5 points (a run of a few steps) the 2nd-order central difference
+/// where it fits, else the 1st-order one-sided one (zero on a single point).
 pub(crate) fn finite_difference_rate<const N: usize>(
     q: &[SVector<f64, N>],
     k: usize,
     h: f64,
 ) -> SVector<f64, N> {
-    let last = q.len() - 1;
+    let last = q.len().saturating_sub(1);
     let w = 1.0 / (12.0 * h);
     if k >= 2 && k + 2 <= last {
         (q[k - 2] - q[k - 1] * 8.0 + q[k + 1] * 8.0 - q[k + 2]) * w
     } else if k + 4 <= last {
         (q[k] * -25.0 + q[k + 1] * 48.0 - q[k + 2] * 36.0 + q[k + 3] * 16.0 - q[k + 4] * 3.0) * w
-    } else {
+    } else if k >= 4 {
         (q[k] * 25.0 - q[k - 1] * 48.0 + q[k - 2] * 36.0 - q[k - 3] * 16.0 + q[k - 4] * 3.0) * w
+    } else if k >= 1 && k < last {
+        (q[k + 1] - q[k - 1]) * (0.5 / h)
+    } else if k < last {
+        (q[k + 1] - q[k]) * (1.0 / h)
+    } else if k >= 1 {
+        (q[k] - q[k - 1]) * (1.0 / h)
+    } else {
+        SVector::zeros()
     }
 }
 

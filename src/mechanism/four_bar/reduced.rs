@@ -63,7 +63,9 @@ pub struct Rigid {
 /// model's integrated angles are: the first from the closed-form assembly
 /// (`Geometry::position`, the index-1 model's initial state), each later one the
 /// algebraic angle (atan2 of its sine and cosine) moved by the whole turns that bring it
-/// nearest the previous sample's.
+/// nearest the previous sample's. This assumes th2 and th3 move by less than pi between
+/// samples: always for a crank-rocker (whose coupler and rocker rock), and for a
+/// double crank sampled at least a few times per turn.
 #[derive(Debug, Clone, Default)]
 pub struct Angles {
     last: Option<[f64; 2]>,
@@ -292,8 +294,15 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
             stride,
             |_, q| grid.push(*q),
         );
-        let finite = grid.iter().all(|q| q.iter().all(|x| x.is_finite()));
-        if !solved || !finite || grid.len() != count / stride + 1 {
+        let bad = grid.iter().position(|q| !q.iter().all(|x| x.is_finite()));
+        if let Some(k) = bad {
+            // the first grid point that is not finite (where the loop stopped closing)
+            return Err(IntegrateError::NonFinite {
+                t: (k * stride) as f64 * h,
+            }
+            .into());
+        }
+        if !solved || grid.len() != count / stride + 1 {
             return Err(IntegrateError::NonFinite { t: t_end }.into());
         }
         for (i, &t) in times.iter().enumerate() {

@@ -254,8 +254,9 @@ pub fn highest_frequency(rig: &FourBarRig) -> f64 {
 }
 
 /// Validate the rig, then check the integrator's stability limit (RK4: h omega_max <=
-/// 0.9 x 2 sqrt 2 with omega_max the coupler's highest modal frequency) or DOPRI5's step
-/// budget, as `health::check_run` does for the slider crank. Returns omega_max.
+/// 0.9 x 2 sqrt 2 with omega_max the coupler's highest modal frequency; Numerov on the
+/// reduced undamped equations: 0.9 x sqrt 6) or DOPRI5's step budget, as
+/// `health::check_run` does for the slider crank. Returns omega_max.
 pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     rig.validate()?;
     let omega_max = highest_frequency(rig);
@@ -312,7 +313,7 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                     field: "simulation.substeps".into(),
                     value: s.substeps.to_string(),
                     rule: format!(
-                        "the run would take {} RK4 steps; at most 1e8 are allowed",
+                        "the run would take {} {method} steps; at most 1e8 are allowed",
                         fmt_num(steps)
                     ),
                 });
