@@ -19,10 +19,11 @@
 
 use super::kinematics::{Branch, Geometry};
 use super::rig::FourBarRig;
-use super::simulate::{body_mechanism, FourBarError};
+use super::simulate::FourBarError;
 use crate::integrate::{dopri5, numerov, rk4, IntegrateError, OdeSystem, Stats};
 use crate::mechanism::kinematics::RigidState;
 use crate::mechanism::reduced::{Coefficients, Reduced};
+use crate::mechanism::Mechanism;
 use crate::rig::IntegratorKind;
 use nalgebra::SVector;
 
@@ -107,14 +108,15 @@ pub fn reduced_allowed(rig: &FourBarRig) -> bool {
 }
 
 impl<const N: usize, const S: usize> FourBarReduced<N, S> {
-    /// `rig` must be valid and [`reduced_allowed`], with N lateral modes.
-    pub fn new(rig: &FourBarRig) -> Self {
+    /// `rig` must be valid and [`reduced_allowed`], with N lateral modes; `body` its
+    /// crank-coupler body (`simulate::body_mechanism`).
+    pub fn new(rig: &FourBarRig, body: &Mechanism) -> Self {
         assert!(
             reduced_allowed(rig) && rig.coupler.lateral_modes == N,
             "reduced four-bar misuse"
         );
         Self {
-            coupler: Reduced::new(&body_mechanism(rig)),
+            coupler: Reduced::new(body),
             geometry: rig.geometry(),
             branch: rig.initial.branch,
             omega: rig.drive.omega,

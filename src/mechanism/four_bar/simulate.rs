@@ -383,51 +383,44 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     rig: &FourBarRig,
 ) -> Result<Trajectory, FourBarError> {
     let body = body_mechanism(rig);
-    let links = links(rig, &body);
-    let branch = rig.initial.branch;
-    let model = FourBarModel::<D, S2>::new(&body, links, branch);
-    let reduced = FourBarReduced::<N, S>::new(rig);
+    let model = FourBarModel::<D, S2>::new(&body, links(rig, &body), rig.initial.branch);
+    let reduced = FourBarReduced::<N, S>::new(rig, &body);
+    let (states, stats) = reduced_states::<N, S, D>(rig, &reduced, true)?;
+    finish(&model, rig.initial.branch, states, stats)
+}
+
+/// The samples (t, p, v) of a run on the reduced equations: p = (th1, th2, th3, q),
+/// v = (th1', th2', th3', q'), the elastic rates zero unless `rates`.
+#[allow(clippy::type_complexity)]
+fn reduced_states<const N: usize, const S: usize, const D: usize>(
+    rig: &FourBarRig,
+    reduced: &FourBarReduced<N, S>,
+    rates: bool,
+) -> Result<(Vec<(f64, SVector<f64, D>, SVector<f64, D>)>, Stats), FourBarError> {
     let times = sample_times(rig);
     let mut states = Vec::with_capacity(times.len());
     let mut open = None;
     let mut angles = Angles::default();
-    let stats = reduced.integrate(rig, &times, true, |_, t, q, qd| {
-        match reduced_state::<N, S, D>(&reduced, &mut angles, t, q, qd) {
-            Some(pv) => states.push((t, pv.0, pv.1)),
-            None => {
-                open.get_or_insert(t);
-            }
-        }
+    let stats = reduced.integrate(rig, &times, rates, |_, t, q, qd| {
+        let Some(k) = reduced.rigid(t) else {
+            open.get_or_insert(t);
+            return;
+        };
+        let mut p = SVector::<f64, D>::zeros();
+        let mut v = SVector::<f64, D>::zeros();
+        let th = angles.next(&k, reduced.geometry(), reduced.branch());
+        p.fixed_rows_mut::<3>(0).copy_from_slice(&th);
+        v.fixed_rows_mut::<3>(0).copy_from_slice(&k.rates);
+        p.fixed_rows_mut::<N>(3).copy_from(q);
+        v.fixed_rows_mut::<N>(3).copy_from(qd);
+        states.push((t, p, v));
     })?;
-    if let Some(t) = open {
-        return Err(FourBarError::Assembly {
+    match open {
+        Some(t) => Err(FourBarError::Assembly {
             theta1: rig.drive.theta0 + rig.drive.omega * t,
-        });
+        }),
+        None => Ok((states, stats)),
     }
-    finish(&model, branch, states, stats)
-}
-
-/// The coordinates and rates p = (th1, th2, th3, q), v = (th1', th2', th3', q') of
-/// the reduced state (q, q') at time t; `None` where the loop cannot close.
-fn reduced_state<const N: usize, const S: usize, const D: usize>(
-    reduced: &FourBarReduced<N, S>,
-    angles: &mut Angles,
-    t: f64,
-    q: &SVector<f64, N>,
-    qd: &SVector<f64, N>,
-) -> Option<(SVector<f64, D>, SVector<f64, D>)> {
-    let k = reduced.rigid(t)?;
-    let mut p = SVector::<f64, D>::zeros();
-    let mut v = SVector::<f64, D>::zeros();
-    p.fixed_rows_mut::<3>(0).copy_from_slice(&angles.next(
-        &k,
-        reduced.geometry(),
-        reduced.branch(),
-    ));
-    v.fixed_rows_mut::<3>(0).copy_from_slice(&k.rates);
-    p.fixed_rows_mut::<N>(3).copy_from(q);
-    v.fixed_rows_mut::<N>(3).copy_from(qd);
-    Some((p, v))
 }
 
 /// The columns `theta1`, `theta2`, `theta3` and `w_mid` of [`simulate`], to the bit, for
@@ -459,43 +452,25 @@ fn reduced_columns<const N: usize, const S: usize, const D: usize, const S2: usi
     rig: &FourBarRig,
     columns: &[String],
 ) -> Result<Vec<Vec<f64>>, FourBarError> {
-    let reduced = FourBarReduced::<N, S>::new(rig);
     let body = body_mechanism(rig);
+    let reduced = FourBarReduced::<N, S>::new(rig, &body);
+    // the index-1 model's w_mid weights (`Augmented::w_mid`): the same bits as `simulate`
     let mut mid = SVector::<f64, D>::zeros();
     mid.rows_mut(3, N).copy_from(&body.shape.mid_weights);
-    let (l2, branch) = (rig.coupler.length, rig.initial.branch);
-    let times = sample_times(rig);
-    let mut out = vec![Vec::with_capacity(times.len()); columns.len()];
-    let mut failure = None;
-    let mut angles = Angles::default();
-    reduced.integrate(rig, &times, false, |_, t, q, qd| {
-        if failure.is_some() {
-            return;
-        }
-        let Some((p, _)) = reduced_state::<N, S, D>(&reduced, &mut angles, t, q, qd) else {
-            failure = Some(FourBarError::Assembly {
-                theta1: rig.drive.theta0 + rig.drive.omega * t,
+    let (states, _) = reduced_states::<N, S, D>(rig, &reduced, false)?;
+    let mut out = vec![Vec::with_capacity(states.len()); columns.len()];
+    for (t, p, _) in states {
+        let w_mid = sample_checks(&p, t, rig.initial.branch, mid.dot(&p), rig.coupler.length)?;
+        for (col, name) in out.iter_mut().zip(columns) {
+            col.push(match name.as_str() {
+                "theta1" => p[0],
+                "theta2" => p[1],
+                "theta3" => p[2],
+                _ => w_mid,
             });
-            return;
-        };
-        match sample_checks(&p, t, branch, mid.dot(&p), l2) {
-            Err(e) => failure = Some(e),
-            Ok(w_mid) => {
-                for (col, name) in out.iter_mut().zip(columns) {
-                    col.push(match name.as_str() {
-                        "theta1" => p[0],
-                        "theta2" => p[1],
-                        "theta3" => p[2],
-                        _ => w_mid,
-                    });
-                }
-            }
         }
-    })?;
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(out),
     }
+    Ok(out)
 }
 
 /// A sample's checks of [`finish`] that need no multipliers: finite coordinates, the
