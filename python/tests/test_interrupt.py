@@ -81,13 +81,14 @@ def test_keyboard_interrupt_during_compare_within_a_second():
 
 
 def test_keyboard_interrupt_during_responses_within_a_second():
-    # 20,000 paper-rig designs over 0.5 s each (101 samples) in one parallel pass: tens
-    # of seconds of work.
+    # 20,000 paper-rig designs over 1 s each (201 samples, 25 Numerov steps per sample:
+    # h omega_max = 1.75, within the stability limit, so every design is simulated, not
+    # refused by its health check) in one parallel pass: about 6 s of work on 2 cores.
     import numpy as np
     n = 20_000
     designs = {"crank.length": np.linspace(0.045, 0.055, n),
                "rod.length": np.linspace(0.345, 0.355, n)}
-    longer = {"simulation.t_end": 0.5, "simulation.samples": 101}
+    longer = {"simulation.t_end": 1.0, "simulation.samples": 201, "simulation.substeps": 25}
     interrupted_within_a_second(
         lambda: flexcrank.responses(str(PAPER_RIG), designs, set=longer))
 
