@@ -8,7 +8,6 @@
 //! command writes nothing: outputs are checked before the work, written to temporary
 //! names (files) or a staging folder (result folders), and swapped in at the end.
 
-use crate::experiment::model::ReportModel;
 use crate::experiment::{
     studies::describe, studies::output, studies::study, studies::synth, verdicts::variants,
     LoadedExperiment,
@@ -326,7 +325,7 @@ pub fn reproduce(
     }
     let rep = study::reproduce(experiments, budget, progress).map_err(input)?;
     let mut later: Vec<(String, f64)> = Vec::new();
-    let mut model = ReportModel::new(&rep);
+    let mut variant_results = None;
     if let Some((dir, vb)) = variant_study {
         let clock = std::time::Instant::now();
         let mut known = variants::KnownRuns::of(&rep);
@@ -335,16 +334,14 @@ pub fn reproduce(
         for name in &vs.shared {
             eprintln!("[variant] {name}: every run shared with the main study (no new simulation)");
         }
-        model = model.with_variants(vs);
+        variant_results = Some(vs);
         later.push(("variants".into(), clock.elapsed().as_secs_f64()));
     }
     let mut four_bar = None;
     if let Some(path) = four_bar_study {
         progress.stage("four-bar");
         let clock = std::time::Instant::now();
-        let results = crate::experiment::studies::four_bar::run(path).map_err(input)?;
-        model = model.with_four_bar(results.clone());
-        four_bar = Some(results);
+        four_bar = Some(crate::experiment::studies::four_bar::run(path).map_err(input)?);
         let s = clock.elapsed().as_secs_f64();
         progress.stage_done("four-bar", s);
         later.push(("four-bar".into(), s));
@@ -365,21 +362,21 @@ pub fn reproduce(
         Ok::<(), CommandError>(())
     };
     let staging = Staging::begin(out_dir).map_err(|e| fail(e.to_string()))?;
-    // the four-bar's figures are made from its data files, once written
-    let mut four_bar_figures = Vec::new();
     stage("writing the data", &mut || {
         output::write_reproduction(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
+        if let Some(vs) = &variant_results {
+            crate::experiment::studies::results::write_variants(staging.path(), vs)
+                .map_err(|e| fail(e.to_string()))?;
+        }
         if let Some(r) = &four_bar {
             crate::experiment::studies::four_bar::write(staging.path(), r)
-                .map_err(|e| fail(e.to_string()))?;
-            four_bar_figures = crate::experiment::model::four_bar_figures::figures(staging.path())
                 .map_err(|e| fail(e.to_string()))?;
         }
         Ok(())
     })?;
-    model.figures.append(&mut four_bar_figures);
+    // the figures and the report are made from the files just written, and from nothing else
     stage("figures and report", &mut || {
-        crate::report::write_model(staging.path(), &model, Some(&rep))
+        crate::report::render(staging.path())
             .map(|_| ())
             .map_err(|e| fail(e.to_string()))
     })?;

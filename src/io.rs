@@ -937,3 +937,48 @@ impl Drop for Staging {
         }
     }
 }
+
+/// Deserialisers for numbers that JSON cannot hold: `serde_json` writes a NaN or an
+/// infinity as `null`, and these read such a `null` back as NaN (a value the study
+/// could not compute), so that a result file written with one reads back.
+pub mod nan {
+    use serde::{Deserialize, Deserializer};
+
+    fn or_nan(v: Option<f64>) -> f64 {
+        v.unwrap_or(f64::NAN)
+    }
+
+    /// One number.
+    pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(or_nan(Option::deserialize(d)?))
+    }
+
+    /// A list of numbers.
+    pub fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?
+            .into_iter()
+            .map(or_nan)
+            .collect())
+    }
+
+    /// A fixed number of numbers.
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error>
+    where
+        [Option<f64>; N]: Deserialize<'de>,
+    {
+        Ok(<[Option<f64>; N]>::deserialize(d)?.map(or_nan))
+    }
+
+    /// Rows of a fixed number of numbers.
+    pub fn rows<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Vec<[f64; N]>, D::Error>
+    where
+        [Option<f64>; N]: Deserialize<'de>,
+    {
+        Ok(Vec::<[Option<f64>; N]>::deserialize(d)?
+            .into_iter()
+            .map(|r| r.map(or_nan))
+            .collect())
+    }
+}

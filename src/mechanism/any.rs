@@ -16,12 +16,12 @@
 use super::four_bar::{self, FourBarRig};
 use super::health::{self, Estimate, Output};
 use crate::rig::{invalid, Rig, RigError};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A validated rig of one of the engine's mechanisms. Serialises as the rig itself (the
 /// slider crank's JSON is unchanged by the seam).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum AnyRig {
     SliderCrank(Rig),

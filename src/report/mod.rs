@@ -37,6 +37,9 @@ pub enum ReportError {
     /// Rendering or PNG encoding failed.
     #[error("{}: rendering failed: {reason}", path.display())]
     Render { path: PathBuf, reason: String },
+    /// The results folder the report is made from cannot be read.
+    #[error("{}: cannot make the report from this results folder: {reason}", path.display())]
+    Results { path: PathBuf, reason: String },
     /// The file could not be written.
     #[error("{}: cannot write file: {source}", path.display())]
     Io {
@@ -51,6 +54,7 @@ impl ReportError {
     pub fn path(&self) -> &Path {
         match self {
             ReportError::InvalidData { path, .. }
+            | ReportError::Results { path, .. }
             | ReportError::Render { path, .. }
             | ReportError::Io { path, .. } => path,
         }
@@ -80,28 +84,38 @@ pub struct ReportFiles {
     pub figures: Vec<FigureFile>,
 }
 
-/// Write the reproduction report under `dir` (normally `results/`): `figures/*.png` and
-/// `figures/*.csv`, `tables/*.csv`, `claims.json` and `REPORT.md`, each atomically, and add the figures' drawing time to
-/// `timing.json`. Deterministic: equal reproductions give equal bytes in every file but
-/// `timing.json`.
+/// Write the data files of a reproduction under `dir` (normally `results/`), then the
+/// report made from them ([`render`]). Deterministic: equal reproductions give equal
+/// bytes in every file but `timing.json`.
 pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, ReportError> {
-    write_model(dir, &ReportModel::new(rep), Some(rep))
+    crate::experiment::studies::output::write_reproduction(dir, rep).map_err(|source| {
+        ReportError::Io {
+            path: dir.to_path_buf(),
+            source,
+        }
+    })?;
+    render(dir)
 }
 
-/// [`write_report`] from a model; `rep` (if given) is only used for `timing.json`.
-pub fn write_model(
-    dir: &Path,
-    model: &ReportModel,
-    rep: Option<&Reproduction>,
-) -> Result<ReportFiles, ReportError> {
+/// The report of the results folder `dir`, made from its files only
+/// ([`ReportModel::load`]): `figures/*.png` with their data `figures/*.csv`,
+/// `tables/*.csv`, `claims.json` and `REPORT.md`, each atomically.
+pub fn render(dir: &Path) -> Result<ReportFiles, ReportError> {
+    let model = ReportModel::load(dir).map_err(|e| ReportError::Results {
+        path: dir.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    write_model(dir, &model)
+}
+
+/// [`render`] from a model.
+pub fn write_model(dir: &Path, model: &ReportModel) -> Result<ReportFiles, ReportError> {
     let fig_dir = dir.join("figures");
     fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
         path: fig_dir.clone(),
         source,
     })?;
-    let start = std::time::Instant::now();
     let figures = figures::write_figures(&fig_dir, &model.figures)?;
-    let figures_wall_s = start.elapsed().as_secs_f64();
     let table_dir = dir.join("tables");
     fs::create_dir_all(&table_dir).map_err(|source| ReportError::Io {
         path: table_dir.clone(),
@@ -122,15 +136,6 @@ pub fn write_model(
         reason: format!("{e:#}"),
     })?;
     write_atomic(&report, text.as_bytes())?;
-    if let Some(rep) = rep {
-        let timing = dir.join("timing.json");
-        crate::experiment::studies::output::write_timing(dir, rep, Some(figures_wall_s)).map_err(
-            |source| ReportError::Io {
-                path: timing,
-                source,
-            },
-        )?;
-    }
     Ok(ReportFiles {
         report,
         claims: claims_path,

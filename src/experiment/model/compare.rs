@@ -9,7 +9,7 @@
 //! evaluation count at which 1 mm is first reached is not known; the error target is its
 //! proxy, and the report says so.
 
-use crate::experiment::studies::study::{FamilyComparison, Reproduction};
+use crate::experiment::studies::results::{ComparedProblem, Results};
 use serde::Serialize;
 
 /// Success fraction a method needs to be called "reaches 1 mm".
@@ -138,7 +138,7 @@ fn row(m: &crate::experiment::compare::MethodSummary) -> MethodRow {
     }
 }
 
-fn problem(rep: &Reproduction, c: &FamilyComparison) -> ProblemComparison {
+fn problem(rep: &Results, c: &ComparedProblem) -> ProblemComparison {
     let s = &rep.scenarios[c.scenario];
     let name = c.comparison.manifest.experiment.clone();
     let summary = c.comparison.summary();
@@ -187,7 +187,7 @@ pub(crate) fn error_file(problem: &str) -> String {
 }
 
 /// The section, or `None` when the reproduction ran no comparison.
-pub fn section(rep: &Reproduction) -> Option<OptimiserSection> {
+pub fn section(rep: &Results) -> Option<OptimiserSection> {
     let first = rep.comparisons.first()?;
     let decades: Vec<f64> = crate::solve::stats::targets()
         .into_iter()

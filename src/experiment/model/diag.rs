@@ -7,7 +7,7 @@ use crate::experiment::file::meta::{Family, Kind};
 use crate::experiment::model::{
     chromosomes, of_family, COINCIDENT_MM, SEC_V_L1_MIN_MM, SENSITIVITY_STEP_MM,
 };
-use crate::experiment::studies::study::{Reproduction, ScenarioOutcome};
+use crate::experiment::studies::results::{Results, ScenarioRecord};
 use crate::experiment::verdicts::claims::ClaimsFile;
 use serde::Serialize;
 
@@ -83,7 +83,7 @@ pub struct Sensitivity {
     pub b_error_m: f64,
 }
 
-fn diag_row(s: &ScenarioOutcome) -> Option<DiagRow> {
+fn diag_row(s: &ScenarioRecord) -> Option<DiagRow> {
     let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
     let comparison = if pc.our_error_m < pc.best_initial_error_m {
         Comparison::Better
@@ -105,21 +105,21 @@ fn diag_row(s: &ScenarioOutcome) -> Option<DiagRow> {
     })
 }
 
-fn is_paper(s: &ScenarioOutcome) -> bool {
+fn is_paper(s: &ScenarioRecord) -> bool {
     s.experiment
         .meta
         .as_ref()
         .is_some_and(|m| m.kind == Kind::Paper)
 }
 
-fn table(s: &ScenarioOutcome) -> String {
+fn table(s: &ScenarioRecord) -> String {
     s.experiment
         .meta
         .as_ref()
         .map_or_else(String::new, |m| m.table.clone())
 }
 
-fn coincident_fact(s: &ScenarioOutcome) -> Option<CoincidentFact> {
+fn coincident_fact(s: &ScenarioRecord) -> Option<CoincidentFact> {
     let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
     if pc.nearest_distance_mm > COINCIDENT_MM || !is_paper(s) {
         return None;
@@ -143,7 +143,7 @@ fn coincident_fact(s: &ScenarioOutcome) -> Option<CoincidentFact> {
 }
 
 /// Error (m) on the landscape grid point nearest to (l1, l2) mm, with that point.
-fn landscape_at(rep: &Reproduction, l1: f64, l2: f64) -> Option<([f64; 2], f64)> {
+fn landscape_at(rep: &Results, l1: f64, l2: f64) -> Option<([f64; 2], f64)> {
     let l = &rep.landscape;
     let nearest = |g: &[f64], v: f64| {
         g.iter()
@@ -157,13 +157,13 @@ fn landscape_at(rep: &Reproduction, l1: f64, l2: f64) -> Option<([f64; 2], f64)>
 }
 
 /// The enlarged scenario with the largest initial population (the last such one).
-fn biggest_enlarged(rep: &Reproduction) -> Option<&ScenarioOutcome> {
+fn biggest_enlarged(rep: &Results) -> Option<&ScenarioRecord> {
     of_family(rep, Family::Enlarged)
         .into_iter()
         .max_by_key(|s| chromosomes(&s.experiment))
 }
 
-fn enlarged_start(rep: &Reproduction) -> Option<EnlargedStart> {
+fn enlarged_start(rep: &Results) -> Option<EnlargedStart> {
     let s = biggest_enlarged(rep)?;
     let pc = s.paper_check.as_ref()?;
     let chromosomes_mm = s.experiment.chromosomes_mm()?;
@@ -200,7 +200,7 @@ fn enlarged_start(rep: &Reproduction) -> Option<EnlargedStart> {
 }
 
 /// Section 4 of the report.
-pub(crate) fn diagnostics(rep: &Reproduction) -> Diagnostics {
+pub(crate) fn diagnostics(rep: &Results) -> Diagnostics {
     let rows: Vec<DiagRow> = rep.scenarios.iter().filter_map(diag_row).collect();
     let paper: Vec<&str> = rep
         .scenarios
@@ -296,7 +296,7 @@ pub struct Inaccurate {
 
 /// Equal notes grouped; notes naming the variant file differ only in its size, which is
 /// replaced by a placeholder before grouping.
-fn note_groups(rep: &Reproduction) -> Vec<NoteGroup> {
+fn note_groups(rep: &Results) -> Vec<NoteGroup> {
     let mut groups: Vec<NoteGroup> = Vec::new();
     for s in &rep.scenarios {
         let name = &s.experiment.name;
@@ -322,7 +322,7 @@ fn note_groups(rep: &Reproduction) -> Vec<NoteGroup> {
     groups
 }
 
-fn readings(rep: &Reproduction) -> Vec<Reading> {
+fn readings(rep: &Results) -> Vec<Reading> {
     let mut out: Vec<Reading> = Vec::new();
     for s in &rep.scenarios {
         let Some(p) = s.experiment.paper.as_ref().filter(|p| !p.remark.is_empty()) else {
@@ -343,7 +343,7 @@ fn readings(rep: &Reproduction) -> Vec<Reading> {
     out
 }
 
-fn enlarged_interval(rep: &Reproduction) -> Option<EnlargedInterval> {
+fn enlarged_interval(rep: &Results) -> Option<EnlargedInterval> {
     let big = biggest_enlarged(rep)?;
     let variants = of_family(rep, Family::Enlarged30);
     let lower = variants
@@ -365,11 +365,11 @@ fn enlarged_interval(rep: &Reproduction) -> Option<EnlargedInterval> {
     })
 }
 
-fn cpu_of(s: &ScenarioOutcome) -> Option<f64> {
+fn cpu_of(s: &ScenarioRecord) -> Option<f64> {
     s.experiment.paper.as_ref()?.cpu_s
 }
 
-fn identical_cpu(with_cpu: &[(&ScenarioOutcome, f64)]) -> Vec<IdenticalCpu> {
+fn identical_cpu(with_cpu: &[(&ScenarioRecord, f64)]) -> Vec<IdenticalCpu> {
     let mut out = Vec::new();
     for (i, (a, ca)) in with_cpu.iter().enumerate() {
         for (b, cb) in &with_cpu[i + 1..] {
@@ -389,7 +389,7 @@ fn identical_cpu(with_cpu: &[(&ScenarioOutcome, f64)]) -> Vec<IdenticalCpu> {
     out
 }
 
-fn inaccurate(rep: &Reproduction, claims: &ClaimsFile) -> Option<Inaccurate> {
+fn inaccurate(rep: &Results, claims: &ClaimsFile) -> Option<Inaccurate> {
     let flagged = rep.scenarios.iter().find(|s| {
         s.experiment
             .meta
@@ -424,8 +424,8 @@ fn inaccurate(rep: &Reproduction, claims: &ClaimsFile) -> Option<Inaccurate> {
 }
 
 /// Section 6 of the report.
-pub(crate) fn inconsistencies(rep: &Reproduction, claims: &ClaimsFile) -> Inconsistencies {
-    let with_cpu: Vec<(&ScenarioOutcome, f64)> = rep
+pub(crate) fn inconsistencies(rep: &Results, claims: &ClaimsFile) -> Inconsistencies {
+    let with_cpu: Vec<(&ScenarioRecord, f64)> = rep
         .scenarios
         .iter()
         .filter(|s| is_paper(s))

@@ -6,11 +6,12 @@
 //! population size, generations), never from its name.
 //!
 //! Units in figures: lengths in mm, errors (paper eq. 7) in m, deflections in mm, time in
-//! s. Every spec is a pure function of the [`Reproduction`].
+//! s. Every spec is a pure function of the [`Results`].
 
 use crate::experiment::file::meta::{Family, Kind, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, short};
-use crate::experiment::studies::study::{Reproduction, ScenarioOutcome, SUCCESS_MM};
+use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::studies::study::SUCCESS_MM;
 use serde::Serialize;
 
 // ---------------------------------------------------------------------------
@@ -258,12 +259,12 @@ impl FigureSpec {
     }
 }
 
-fn meta(s: &ScenarioOutcome) -> Option<&Meta> {
+fn meta(s: &ScenarioRecord) -> Option<&Meta> {
     s.experiment.meta.as_ref()
 }
 
 /// The paper scenarios of family `fam`, in report order.
-fn paper_family(rep: &Reproduction, fam: Option<Family>) -> Vec<&ScenarioOutcome> {
+fn paper_family(rep: &Results, fam: Option<Family>) -> Vec<&ScenarioRecord> {
     rep.scenarios
         .iter()
         .filter(|s| {
@@ -273,12 +274,12 @@ fn paper_family(rep: &Reproduction, fam: Option<Family>) -> Vec<&ScenarioOutcome
 }
 
 /// Scenario `name` of the reproduction.
-pub fn scenario<'a>(rep: &'a Reproduction, name: &str) -> Option<&'a ScenarioOutcome> {
+pub fn scenario<'a>(rep: &'a Results, name: &str) -> Option<&'a ScenarioRecord> {
     rep.scenarios.iter().find(|s| s.experiment.name == name)
 }
 
 /// "10 chromosomes x 50 generations" of a scenario.
-fn size_words(s: &ScenarioOutcome) -> String {
+fn size_words(s: &ScenarioRecord) -> String {
     meta(s).map_or_else(String::new, |m| {
         format!(
             "{} chromosomes x {} generations",
@@ -287,7 +288,7 @@ fn size_words(s: &ScenarioOutcome) -> String {
     })
 }
 
-fn interval_words(s: &ScenarioOutcome) -> String {
+fn interval_words(s: &ScenarioRecord) -> String {
     let b = s.experiment.bounds_mm();
     format!(
         "l1 in [{}, {}] mm, l2 in [{}, {}] mm",
@@ -330,7 +331,7 @@ pub(crate) const TIME_LABEL: &str = "Time t (s)";
 const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
 const ERROR_LABEL: &str = "Error, eq. 7 (m)";
 
-fn fig02(rep: &Reproduction) -> Option<FigureSpec> {
+fn fig02(rep: &Results) -> Option<FigureSpec> {
     let pts = mm_series(&rep.times, &rep.target);
     if pts.is_empty() {
         return None;
@@ -373,7 +374,7 @@ fn fig02(rep: &Reproduction) -> Option<FigureSpec> {
 
 /// The dashed horizontal lines of an error figure: the paper's reported error and our
 /// error at the paper's design, with their caption words.
-fn paper_error_lines(s: &ScenarioOutcome, last: f64, c: &mut LineChart, caption: &mut String) {
+fn paper_error_lines(s: &ScenarioRecord, last: f64, c: &mut LineChart, caption: &mut String) {
     if let Some(e) = s.experiment.paper.as_ref().and_then(|p| p.error) {
         if e > 0.0 {
             c.series.push(Series::new(
@@ -402,7 +403,7 @@ fn paper_error_lines(s: &ScenarioOutcome, last: f64, c: &mut LineChart, caption:
     }
 }
 
-fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
+fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
     let h = &s.ga.history;
     if h.is_empty() {
         return None;
@@ -411,7 +412,7 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
     let mut c = chart(
         format!(
             "Fig. {fig}: error evolution, {name} (seed {})",
-            s.seeded.seed
+            s.seed
         ),
         "Generation",
         ERROR_LABEL,
@@ -444,7 +445,7 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
         "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({}, {}) mm, first reached within 1 % at generation {}.",
         size_words(s),
         interval_words(s),
-        s.seeded.seed,
+        s.seed,
         error_m(s.ga.best_cost),
         mm(s.ga.best_chromosome[0] * 1e3),
         mm(s.ga.best_chromosome[1] * 1e3),
@@ -461,9 +462,9 @@ fn fig_error(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
     })
 }
 
-fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
+fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
     let name = &s.experiment.name;
-    let times = &s.seeded.times;
+    let times = &s.times;
     let mut c = chart(
         format!(
             "Fig. {fig}: response after {} generations, {name}",
@@ -476,7 +477,7 @@ fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
     let best = &s.ga.best_chromosome;
     let mut caption = format!(
         "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({}, {}) mm (dashed blue, RMS error {} m) over the target (black).",
-        s.seeded.seed,
+        s.seed,
         mm(best[0] * 1e3),
         mm(best[1] * 1e3),
         error_m(s.ga.best_cost)
@@ -502,12 +503,12 @@ fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
             s.experiment.reference_mm()[0],
             s.experiment.reference_mm()[1]
         ),
-        mm_series(times, &s.seeded.target[0]),
+        mm_series(times, &s.target[0]),
         SeriesStyle::solid(6),
     ));
     c.series.push(Series::new(
         format!("ours ({}, {}) mm", mm(best[0] * 1e3), mm(best[1] * 1e3)),
-        mm_series(times, &s.seeded.best_response[0]),
+        mm_series(times, &s.best_response[0]),
         SeriesStyle::dashed(0),
     ));
     c.series.retain(|s| !s.points.is_empty());
@@ -522,7 +523,7 @@ fn fig_response(s: &ScenarioOutcome, fig: u32) -> Option<FigureSpec> {
 }
 
 /// The figures that show several scenarios' responses (Fig. 15), one per figure number.
-fn fig_responses(rep: &Reproduction) -> Vec<FigureSpec> {
+fn fig_responses(rep: &Results) -> Vec<FigureSpec> {
     let all = paper_figures(rep, Shows::Responses);
     let mut numbers: Vec<u32> = all.iter().map(|(n, _)| *n).collect();
     numbers.sort();
@@ -530,7 +531,7 @@ fn fig_responses(rep: &Reproduction) -> Vec<FigureSpec> {
     numbers
         .into_iter()
         .filter_map(|n| {
-            let runs: Vec<&ScenarioOutcome> = all
+            let runs: Vec<&ScenarioRecord> = all
                 .iter()
                 .filter(|(k, _)| *k == n)
                 .map(|(_, s)| *s)
@@ -540,11 +541,11 @@ fn fig_responses(rep: &Reproduction) -> Vec<FigureSpec> {
         .collect()
 }
 
-fn fig_responses_one(fig: u32, runs: &[&ScenarioOutcome]) -> Option<FigureSpec> {
+fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     let first = runs.first()?;
     let m = meta(first)?;
     let family = m.family.name();
-    let times = &first.seeded.times;
+    let times = &first.times;
     let mut c = chart(
         format!("Fig. {fig}: responses after the GA, {family} interval"),
         TIME_LABEL,
@@ -573,7 +574,7 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioOutcome]) -> Option<FigureSpec> 
     }
     c.series.push(Series::new(
         "target",
-        mm_series(times, &first.seeded.target[0]),
+        mm_series(times, &first.target[0]),
         SeriesStyle::solid(6),
     ));
     for (k, s) in runs.iter().enumerate() {
@@ -585,7 +586,7 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioOutcome]) -> Option<FigureSpec> 
                 mm(b[0] * 1e3),
                 mm(b[1] * 1e3)
             ),
-            mm_series(times, &s.seeded.best_response[0]),
+            mm_series(times, &s.best_response[0]),
             SeriesStyle::dashed([0, 2][k % 2]),
         ));
         parts.push(format!(
@@ -621,7 +622,7 @@ fn dedup(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 
 /// Labelled points: the reference and the paper's reported designs of the enlarged
 /// scenarios, merged when closer than [`LABEL_MERGE_MM`].
-fn map_markers(rep: &Reproduction, enlarged: &[&ScenarioOutcome]) -> Vec<Marker> {
+fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
     let mut points: Vec<(f64, f64, Vec<String>)> = Vec::new();
     let mut add = |x: f64, y: f64, label: String| {
         if let Some(p) = points
@@ -700,7 +701,7 @@ struct Cells {
     failed: usize,
 }
 
-fn landscape_cells(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Cells> {
+fn landscape_cells(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Cells> {
     let l = &rep.landscape;
     let (n1, n2) = (l.l1_mm.len(), l.l2_mm.len());
     if n1 < 2 || n2 < 2 || l.error_m.len() != n1 * n2 {
@@ -744,7 +745,7 @@ fn landscape_cells(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Op
 }
 
 /// The initial chromosomes of the largest enlarged population, if any lies in the window.
-fn initial_marks(enlarged: &[&ScenarioOutcome], c: &Cells) -> Option<Series> {
+fn initial_marks(enlarged: &[&ScenarioRecord], c: &Cells) -> Option<Series> {
     let s = enlarged
         .iter()
         .max_by_key(|s| s.experiment.initial_chromosomes().map_or(0, |c| c.len()))?;
@@ -765,7 +766,7 @@ fn initial_marks(enlarged: &[&ScenarioOutcome], c: &Cells) -> Option<Series> {
 
 /// The GA paths (best chromosome of each generation) of the seeded enlarged runs, with
 /// their caption words.
-fn ga_paths(enlarged: &[&ScenarioOutcome]) -> (Vec<Series>, Vec<String>) {
+fn ga_paths(enlarged: &[&ScenarioRecord]) -> (Vec<Series>, Vec<String>) {
     const COLORS: [usize; 4] = [1, 5, 4, 3];
     let (mut paths, mut words) = (Vec::new(), Vec::new());
     for (k, s) in enlarged.iter().enumerate() {
@@ -788,7 +789,7 @@ fn ga_paths(enlarged: &[&ScenarioOutcome]) -> (Vec<Series>, Vec<String>) {
             mm(end.1)
         ));
         paths.push(Series::new(
-            format!("{} (seed {})", s.experiment.name, s.seeded.seed),
+            format!("{} (seed {})", s.experiment.name, s.seed),
             pts,
             SeriesStyle::solid(COLORS[k % COLORS.len()]).with_marker(MarkerShape::Circle),
         ));
@@ -797,7 +798,7 @@ fn ga_paths(enlarged: &[&ScenarioOutcome]) -> (Vec<Series>, Vec<String>) {
 }
 
 fn landscape_caption(
-    rep: &Reproduction,
+    rep: &Results,
     c: &Cells,
     zoomed: bool,
     path_words: &[String],
@@ -838,7 +839,7 @@ fn landscape_caption(
 }
 
 /// Caption words on the local minima: how many local runs end where, and their errors.
-fn local_minima_words(rep: &Reproduction) -> String {
+fn local_minima_words(rep: &Results) -> String {
     let m = &rep.local_minima;
     let worst = m.iter().map(|m| m.error_m).fold(f64::NAN, f64::max);
     let near = m
@@ -860,7 +861,7 @@ fn local_minima_words(rep: &Reproduction) -> String {
     )
 }
 
-fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
+fn landscape_map(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<FigureSpec> {
     let cells = landscape_cells(rep, zoom)?;
     let enlarged = paper_family(rep, Some(Family::Enlarged));
     let mut paths: Vec<Series> = initial_marks(&enlarged, &cells).into_iter().collect();
@@ -908,7 +909,7 @@ fn landscape_map(rep: &Reproduction, zoom: Option<([f64; 2], [f64; 2])>) -> Opti
 
 /// Colour (by population x generations, in report order) and line (solid for the
 /// reduced interval, dashed otherwise) of each paper scenario.
-fn scenario_styles(paper: &[&ScenarioOutcome]) -> Vec<SeriesStyle> {
+fn scenario_styles(paper: &[&ScenarioRecord]) -> Vec<SeriesStyle> {
     let mut sizes: Vec<(usize, usize)> = Vec::new();
     for m in paper.iter().filter_map(|s| meta(s)) {
         if !sizes.contains(&(m.population_size, m.generations)) {
@@ -946,7 +947,7 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
+fn fig18(rep: &Results) -> Option<FigureSpec> {
     let mut c = tall_chart(
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
@@ -999,7 +1000,7 @@ fn fig18(rep: &Reproduction) -> Option<FigureSpec> {
     })
 }
 
-fn fig17(rep: &Reproduction) -> Option<FigureSpec> {
+fn fig17(rep: &Results) -> Option<FigureSpec> {
     let mut c = tall_chart(
         "Robustness: final error over the seeds",
         "Seeds, sorted by final error (%)",
@@ -1030,7 +1031,7 @@ fn fig17(rep: &Reproduction) -> Option<FigureSpec> {
 }
 
 /// The scenarios reproducing paper figures of kind `shows`, as (figure, scenario).
-fn paper_figures(rep: &Reproduction, shows: Shows) -> Vec<(u32, &ScenarioOutcome)> {
+fn paper_figures(rep: &Results, shows: Shows) -> Vec<(u32, &ScenarioRecord)> {
     let mut out = Vec::new();
     for s in &rep.scenarios {
         for f in meta(s).map_or(&[][..], |m| &m.figures) {
@@ -1043,7 +1044,7 @@ fn paper_figures(rep: &Reproduction, shows: Shows) -> Vec<(u32, &ScenarioOutcome
 }
 
 /// Every figure of `rep`, in document order.
-pub fn figures(rep: &Reproduction) -> Vec<FigureSpec> {
+pub fn figures(rep: &Results) -> Vec<FigureSpec> {
     let mut out = Vec::new();
     out.extend(fig02(rep));
     let mut numbered: Vec<(u32, FigureSpec)> = Vec::new();

@@ -26,7 +26,7 @@ use crate::identify::{invalid, Design, Identification, IdentifyError, NoiseSpec,
 use crate::problem::{evaluate_all, Bound, CostError, Want};
 use crate::rig::Rig;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// File of the profile figure (stable: REPORT.md links it).
 pub const PROFILE_FIGURE: &str = "fig_identify_profiles.png";
@@ -35,22 +35,23 @@ pub const PROFILE_FIGURE: &str = "fig_identify_profiles.png";
 pub(crate) const CHI2_95_1: f64 = 3.841_458_820_694_124;
 
 /// Cost slices of one scenario.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ProfileStudy {
     pub scenario: String,
     pub designs: Vec<Design>,
     /// The optimum and its cost (m).
+    #[serde(deserialize_with = "crate::io::nan::vec")]
     pub x: Vec<f64>,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub cost: f64,
     pub profiles: Vec<Profile>,
     /// Points per profile across the bounds, as the study file asked (each profile
     /// also holds the optimum).
-    #[serde(skip)]
     pub points: usize,
 }
 
 /// Noise-free cost over (l2, p3), l1 at the truth, with its valley floor.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ValleyMap {
     /// The third design variable.
     pub design: Design,
@@ -58,15 +59,19 @@ pub struct ValleyMap {
     pub l2: Vec<f64>,
     pub p3: Vec<f64>,
     /// Row-major cost (m), `cost[iy * l2.len() + ix]`; NaN where a design fails.
+    #[serde(deserialize_with = "crate::io::nan::vec")]
     pub cost: Vec<f64>,
     /// The floor of the slice: for every l2 of the grid, the p3 of least cost (a
     /// parabola through cost^2 of the three lowest cells) and that cost's cell value:
     /// [l2, p3, cost].
+    #[serde(deserialize_with = "crate::io::nan::rows")]
     pub slice_floor: Vec<[f64; 3]>,
     /// For each of the study file's `figures.floor_points` values of l2: (l1, p3) re-fitted and the cost there (m),
     /// [l2, l1, p3, cost].
+    #[serde(deserialize_with = "crate::io::nan::rows")]
     pub floor: Vec<[f64; 4]>,
     /// The 95 % threshold of a measurement at the study file's `figures.snr_db` (m).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub threshold: f64,
     /// The l2 values of the grid whose floor is below the threshold: lowest, highest (m).
     pub span: Option<[f64; 2]>,

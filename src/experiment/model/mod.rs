@@ -1,5 +1,5 @@
 //! The report as data: [`ReportModel`] holds every number, series and label
-//! that `REPORT.md` and the figures show, computed here from a [`Reproduction`]. The
+//! that `REPORT.md` and the figures show, computed here from a [`Results`]. The
 //! report layer renders it (template `templates/REPORT.md.j2`, figures drawn from
 //! [`FigureSpec`]s) and computes nothing about the mechanism.
 //!
@@ -15,8 +15,9 @@ pub mod identification_figures;
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::studies::study::{
-    is_success, Reproduction, RobustnessSummary, ScenarioOutcome, SUCCESS_MM,
+    is_success, RobustnessSummary, SUCCESS_MM,
 };
+use crate::experiment::studies::results::{Results, ScenarioRecord};
 use crate::experiment::verdicts::claims::{ClaimsFile, DISCORDANCE_DISTANCE_FACTOR};
 use crate::experiment::{Experiment, PaperResult};
 use crate::rig::{IntegratorKind, Rig};
@@ -129,7 +130,7 @@ pub fn chromosomes(e: &Experiment) -> usize {
     e.population_size()
 }
 
-fn is_paper(s: &ScenarioOutcome) -> bool {
+fn is_paper(s: &ScenarioRecord) -> bool {
     s.experiment
         .meta
         .as_ref()
@@ -137,7 +138,7 @@ fn is_paper(s: &ScenarioOutcome) -> bool {
 }
 
 /// Scenarios of family `fam` (paper scenarios and variants alike).
-pub(super) fn of_family(rep: &Reproduction, fam: Family) -> Vec<&ScenarioOutcome> {
+pub(super) fn of_family(rep: &Results, fam: Family) -> Vec<&ScenarioRecord> {
     rep.scenarios
         .iter()
         .filter(|s| s.experiment.meta.as_ref().is_some_and(|m| m.family == fam))
@@ -156,7 +157,7 @@ fn remark_index(remarks: &mut Vec<String>, p: Option<&PaperResult>) -> Option<us
     Some(k + 1)
 }
 
-fn scenario_view(s: &ScenarioOutcome, remarks: &mut Vec<String>) -> ScenarioView {
+fn scenario_view(s: &ScenarioRecord, remarks: &mut Vec<String>) -> ScenarioView {
     let e = &s.experiment;
     let g = &s.ga;
     let best_mm = [g.best_chromosome[0] * 1e3, g.best_chromosome[1] * 1e3];
@@ -287,14 +288,14 @@ fn rig_rows(rig: &Rig, reference_mm: [f64; 2]) -> Vec<[String; 2]> {
     ]
 }
 
-fn rig_table(rep: &Reproduction) -> Option<SettingsTable> {
+fn rig_table(rep: &Results) -> Option<SettingsTable> {
     let first = rep.scenarios.first()?;
-    let rig = first.seeded.rig.slider_crank()?;
+    let rig = first.rig.slider_crank()?;
     Some(SettingsTable {
         same_for_all: rep
             .scenarios
             .iter()
-            .all(|s| s.seeded.rig == first.seeded.rig),
+            .all(|s| s.rig == first.rig),
         name: rig.name.clone(),
         scenario: first.experiment.name.clone(),
         rows: rig_rows(rig, first.experiment.reference_mm()),
@@ -311,7 +312,7 @@ fn fitness_words(f: &FitnessTransform) -> String {
     }
 }
 
-fn ga_table(rep: &Reproduction) -> Option<SettingsTable> {
+fn ga_table(rep: &Results) -> Option<SettingsTable> {
     let first = rep.scenarios.first()?;
     let ga = &first.experiment.ga;
     let same = rep.scenarios.iter().all(|s| {
@@ -392,8 +393,8 @@ fn discordance(claims: &ClaimsFile) -> Vec<DiscordantPair> {
 }
 
 impl ReportModel {
-    /// Everything the report shows, from a reproduction.
-    pub fn new(rep: &Reproduction) -> Self {
+    /// Everything the report shows, from the results of a reproduction.
+    pub fn new(rep: &Results) -> Self {
         let b = &rep.budget;
         let mut remarks = Vec::new();
         let scenarios: Vec<ScenarioView> = rep
@@ -407,7 +408,7 @@ impl ReportModel {
             optimisers.as_ref(),
             rep.identification.as_ref(),
         );
-        Self {
+        let mut model = Self {
             version: env!("CARGO_PKG_VERSION").to_string(),
             budget: BudgetView {
                 seeds: b.seeds,
@@ -429,7 +430,7 @@ impl ReportModel {
             omega: rep
                 .scenarios
                 .first()
-                .and_then(|s| s.seeded.rig.slider_crank())
+                .and_then(|s| s.rig.slider_crank())
                 .map(|r| r.drive.omega),
             discordance: discordance(&claims),
             diagnostics: crate::experiment::model::diag::diagnostics(rep),
@@ -460,7 +461,25 @@ impl ReportModel {
             identification: rep.identification.clone(),
             optimisers,
             four_bar: None,
+        };
+        if let Some(v) = &rep.variants {
+            model = model.with_variants(v.clone());
         }
+        if let Some(f) = &rep.four_bar {
+            model = model.with_four_bar(f.clone());
+        }
+        model
+    }
+
+    /// The model of the results folder `dir`, from its files only ([`Results::load`];
+    /// the four-bar's figures from its data files under `four-bar/`).
+    pub fn load(dir: &std::path::Path) -> Result<Self, crate::experiment::ExperimentError> {
+        let results = Results::load(dir)?;
+        let mut model = Self::new(&results);
+        if results.four_bar.is_some() {
+            model.figures.extend(four_bar_figures::figures(dir)?);
+        }
+        Ok(model)
     }
 
     /// The model with the rig-variant study: its section and its figure.

@@ -16,7 +16,7 @@ use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
 use crate::mechanism::four_bar::{checks, FourBarRig};
 use crate::solve::ga::NoopObserver;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Span (s) and samples of the energy-balance check (RK4, 2 steps per sample: the finest
@@ -28,7 +28,7 @@ pub const ENERGY_SAMPLES: usize = 4801;
 pub const RECOVERED_RELATIVE: f64 = 1e-6;
 
 /// What the study computed (written as `four-bar/summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FourBarResults {
     pub rig: String,
     /// (quantity, value) rows of the rig.
@@ -39,8 +39,10 @@ pub struct FourBarResults {
     pub seeds: u64,
     pub synthesis: Vec<SynthRow>,
     pub comparison: ComparisonSummary,
+    /// The comparison's runs (`four-bar/compare/`); none when read back from
+    /// `summary.json`.
     #[serde(skip)]
-    pub compared: Comparison,
+    pub compared: Option<Comparison>,
     /// The preset's response and the FE peer's curves at the preset
     /// (`four-bar/response.csv`).
     #[serde(skip)]
@@ -53,7 +55,7 @@ pub struct FourBarResults {
 
 /// One curve of the response: the coupler's midpoint deflection and the rocker angle
 /// over time.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResponseCurve {
     /// `engine` or the peer case's name.
     pub name: String,
@@ -67,7 +69,7 @@ pub struct ResponseCurve {
 
 /// The synthesis cost of one experiment over two of its design variables, the others
 /// at their references.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CostSlice {
     pub experiment: String,
     /// The design variables along x and y.
@@ -82,44 +84,53 @@ pub struct CostSlice {
 }
 
 /// The validation numbers of the rig.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
     /// Largest angle gap to the closed-form analysis, coupler 1e6 x stiffer (rad).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub rigid_limit_error_rad: f64,
     /// Largest |W - (E - E0)| / max |E - E0| undamped, [`ENERGY_SAMPLES`] samples over
     /// [0, [`ENERGY_SPAN_S`]].
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub energy_residual: f64,
     pub energy_samples: usize,
     pub energy_span_s: f64,
 }
 
 /// The engine against one FE peer curve.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PeerGap {
     pub name: String,
     /// The peer curve's file name.
     pub curve: String,
     pub set: Vec<String>,
     /// RMS of the peer's w_mid (m).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub peer_rms_w_mid: f64,
     /// RMS(w_engine - w_peer) / RMS(w_peer) over every sample.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub w_mid_gap: f64,
     /// max |theta3_engine - theta3_peer| (rad).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub theta3_gap_rad: f64,
 }
 
 /// One synthesis run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SynthRow {
     pub experiment: String,
     pub seed: u64,
     pub method: String,
     pub keys: Vec<String>,
+    #[serde(deserialize_with = "crate::io::nan::vec")]
     pub reference: Vec<f64>,
+    #[serde(deserialize_with = "crate::io::nan::vec")]
     pub best: Vec<f64>,
     /// max_i |best_i - reference_i| / |reference_i|.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub max_relative_error: f64,
     pub recovered: bool,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub cost: f64,
     pub evaluations: u64,
     pub at_optimum: bool,
@@ -130,7 +141,7 @@ pub struct SynthRow {
 }
 
 /// The optimiser comparison, per method over the seeded instances.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComparisonSummary {
     pub experiment: String,
     pub set: Vec<String>,
@@ -140,13 +151,15 @@ pub struct ComparisonSummary {
 }
 
 /// One method's runs on the seeded instances.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodRow {
     pub method: String,
     pub runs: usize,
     /// Runs whose design is within the comparison's success tolerance.
     pub successes: usize,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub median_error: f64,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub best_error: f64,
 }
 
@@ -222,7 +235,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
             budget: c.budget,
             methods: method_rows(&compared),
         },
-        compared,
+        compared: Some(compared),
         response,
         landscape,
     })
@@ -525,9 +538,12 @@ pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
     }
     let cmp = sub.join("compare");
     std::fs::create_dir_all(&cmp)?;
-    r.compared
-        .write(&cmp, None)
-        .map_err(|e| std::io::Error::other(e.to_string()))
+    match &r.compared {
+        Some(c) => c
+            .write(&cmp, None)
+            .map_err(|e| std::io::Error::other(e.to_string())),
+        None => Ok(()),
+    }
 }
 
 /// The response's file under `four-bar/`: `curve,t_s,w_mid_m,theta3_rad`, one row per

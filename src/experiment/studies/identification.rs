@@ -12,7 +12,7 @@ use crate::identify::{Design, Identification, IdentifyError, NoiseSpec, Target};
 use crate::problem::Bound;
 use crate::rig::Rig;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The paper's reduced interval (sec. IV, eq. 8) and Table I reference, in m.
@@ -34,17 +34,22 @@ fn covers(p: &ParameterEstimate) -> bool {
 }
 
 /// One row of the model-form table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelFormRow {
     pub omega: f64,
     pub stiffening: String,
     pub modes: usize,
     /// Identified (l1, l2) and their bias from the peer's (50, 350) mm, in m.
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub x: [f64; 2],
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub bias: [f64; 2],
     /// Cost at the optimum (m) and relative to RMS(peer).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub cost: f64,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub relative_cost: f64,
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub std_error: [f64; 2],
     /// Whether each 95 % interval contains the truth.
     pub covers: [bool; 2],
@@ -78,17 +83,21 @@ pub fn model_form_row(rig: &Rig, peer_csv: &Path) -> Result<ModelFormRow, Identi
 
 /// One row of the noise table: the paper problem at `snr_db` over the noise seeds
 /// `first_seed..first_seed + seeds` (each SNR level its own draws).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NoiseRow {
     pub snr_db: f64,
     /// The noise seeds `first_seed..first_seed + seeds`.
     pub first_seed: u64,
     pub seeds: u64,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub sigma: f64,
     /// Mean error and its sample standard deviation per length (m).
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub bias: [f64; 2],
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub spread: [f64; 2],
     /// Mean Gauss-Newton standard error per length (m).
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub mean_std_error: [f64; 2],
     /// Seeds with both lengths within [`WITHIN_M`] of the truth.
     pub within: u64,

@@ -16,18 +16,19 @@ use crate::identify::{
 };
 use crate::problem::Problem;
 use crate::rig::Rig;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// One three-parameter fit: least squares from the sec. IV result and 8 box corners
 /// (then uniform points) within the study's budget, its best design checked
 /// ([`crate::identify::assess_identification`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MoreRow {
     pub key: String,
     /// `None`: noise-free.
     pub snr_db: Option<f64>,
     /// Cost (eq. 7, m) at the polished best design.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub cost: f64,
     /// Whether the best design is a verified local optimum, and why not.
     pub at_optimum: bool,
@@ -38,18 +39,23 @@ pub struct MoreRow {
     pub starts: usize,
     pub reached: usize,
     pub evaluations: usize,
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub value: [f64; 3],
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub std_error: [f64; 3],
     /// Relative standard error of the third parameter.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub relative_se: f64,
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub condition_number: f64,
     /// corr(l1, l2), corr(l1, p3), corr(l2, p3).
+    #[serde(deserialize_with = "crate::io::nan::array")]
     pub correlation: [f64; 3],
     pub identifiable: bool,
 }
 
 /// The section's data.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IdentificationStudy {
     pub noise_seeds: u64,
     pub more_seed: u64,

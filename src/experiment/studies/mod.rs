@@ -13,6 +13,7 @@ pub mod four_bar;
 pub mod identification;
 pub mod identification_report;
 pub mod output;
+pub mod results;
 pub mod runs;
 pub mod stats;
 pub mod study;

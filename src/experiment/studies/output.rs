@@ -312,6 +312,7 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         )?;
     }
     write_comparisons(dir, rep)?;
+    crate::experiment::studies::results::write_index(dir, rep)?;
     write_timing(dir, rep, None)
 }
 
@@ -358,7 +359,7 @@ pub fn write_stage_timing(
                 wall_s: *wall_s,
             })
             .collect(),
-        landscape_s: rep.landscape.wall_s,
+        landscape_s: rep.landscape_s,
         figures_s,
         threads: rayon::current_num_threads(),
         scenarios: rep

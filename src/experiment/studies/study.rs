@@ -12,13 +12,13 @@ use crate::identify::Identification;
 use crate::problem::{evaluate_all, Problem, Want};
 use crate::solve::ga::{GaResult, NoopObserver, Observer};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How much work a reproduction does, as the study files declare it
 /// ([`crate::experiment::file::plan::StudyPlan::budget`]), with the command line's overrides.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
     /// Seeds 0..seeds for the robustness study.
     pub seeds: u64,
@@ -91,7 +91,7 @@ pub struct SeedOutcome {
 }
 
 /// Where the paper's reported design stands under our model.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PaperDesignCheck {
     /// Our eq. 7 error at the paper's reported (l1, l2), in m.
     pub our_error_m: f64,
@@ -129,13 +129,12 @@ pub struct ScenarioOutcome {
 }
 
 /// Error landscape on a regular grid (paper eq. 7 over eq. 8's box).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Landscape {
     pub l1_mm: Vec<f64>,
     pub l2_mm: Vec<f64>,
     /// `error_m[i2 * l1_mm.len() + i1]`; NaN where the design cannot be simulated.
     pub error_m: Vec<f64>,
-    pub wall_s: f64,
 }
 
 fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
@@ -294,7 +293,6 @@ fn finish_scenario(
 
 /// Error landscape of `problem` (a paper design) on an n1 x n2 grid over its bounds.
 pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscape {
-    let start = Instant::now();
     let bounds = problem.bounds();
     let axis = |b: &crate::problem::Bound, n: usize| -> Vec<f64> {
         (0..n)
@@ -314,7 +312,6 @@ pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscap
         l1_mm,
         l2_mm,
         error_m,
-        wall_s: start.elapsed().as_secs_f64(),
     }
 }
 
@@ -363,6 +360,8 @@ pub struct Reproduction {
     pub scenarios: Vec<ScenarioOutcome>,
     /// Landscape over the enlarged interval of the first enlarged scenario.
     pub landscape: Landscape,
+    /// Wall time of the landscape (s); timing only.
+    pub landscape_s: f64,
     /// Sample times (s) and target response w_mid (m) of the reference design (Fig. 2).
     pub times: Vec<f64>,
     pub target: Vec<f64>,
@@ -388,7 +387,7 @@ pub(crate) const LOCAL_BUDGET: u64 = 80;
 pub(crate) const LOCAL_METHODS: [&str; 2] = ["levenberg-marquardt", "nelder-mead"];
 
 /// Where a local method ends from one initial chromosome.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LocalMinimum {
     pub method: String,
     /// 1-based chromosome number (C1, C2, ...).
@@ -648,7 +647,9 @@ pub fn reproduce(
         "landscape: scenario",
         &budget.landscape_scenario,
     )?];
+    let landscape_clock = Instant::now();
     let landscape = landscape(&mapped.problem, budget.landscape);
+    let landscape_s = landscape_clock.elapsed().as_secs_f64();
     let (times, target) = (mapped.seeded.times.clone(), mapped.seeded.target[0].clone());
     done("landscape", &mut clock);
     progress.stage("identification studies");
@@ -665,6 +666,7 @@ pub fn reproduce(
         budget: budget.clone(),
         scenarios,
         landscape,
+        landscape_s,
         times,
         target,
         comparisons,

@@ -11,10 +11,11 @@ use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::{
-    success_fraction, Budget, Reproduction, RobustnessSummary, SeedOutcome,
+    success_fraction, Budget, RobustnessSummary, SeedOutcome,
 };
-use crate::experiment::studies::study::{ScenarioOutcome, SUCCESS_MM};
-use serde::Serialize;
+use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::studies::study::SUCCESS_MM;
+use serde::{Deserialize, Serialize};
 
 /// C1 holds if the success fraction of both reduced 50-generation runs is at least this.
 pub(crate) const C1_SUCCESS_MIN: f64 = 0.9;
@@ -127,7 +128,7 @@ pub const CLAIMS: [ClaimSpec; 5] = [
 ];
 
 /// Outcome of a claim under our model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Verdict {
     Holds,
@@ -194,14 +195,14 @@ pub struct ScenarioRuns {
 
 impl ScenarioRuns {
     /// The scenarios of a reproduction that have `[meta]`.
-    pub fn of(rep: &Reproduction) -> Vec<ScenarioRuns> {
+    pub fn of(rep: &Results) -> Vec<ScenarioRuns> {
         rep.scenarios
             .iter()
             .filter_map(Self::from_outcome)
             .collect()
     }
 
-    fn from_outcome(s: &ScenarioOutcome) -> Option<ScenarioRuns> {
+    fn from_outcome(s: &ScenarioRecord) -> Option<ScenarioRuns> {
         let b = s.experiment.bounds_mm();
         Some(ScenarioRuns {
             name: s.experiment.name.clone(),
@@ -561,7 +562,7 @@ fn discordant(names: &[&str], dist: &[f64], err: &[f64]) -> Vec<[String; 2]> {
     out
 }
 
-fn calibration_row(s: &ScenarioOutcome) -> Option<CalibrationRow> {
+fn calibration_row(s: &ScenarioRecord) -> Option<CalibrationRow> {
     let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
     let r = s.experiment.reference_mm();
     Some(CalibrationRow {
@@ -599,7 +600,7 @@ fn mark_copies(rows: &mut [CalibrationRow]) {
 
 /// The calibration check over the paper scenarios (`[meta] kind = "paper"`) that have a
 /// paper result; the [30, 80] mm variants repeat the same designs and are left out.
-pub fn calibration(rep: &Reproduction) -> Calibration {
+pub fn calibration(rep: &Results) -> Calibration {
     let rows: Vec<CalibrationRow> = rep
         .scenarios
         .iter()
@@ -777,7 +778,7 @@ impl Beyond {
 
 impl ClaimsFile {
     /// Evaluate every claim and the calibration of `rep`.
-    pub fn new(rep: &Reproduction) -> Self {
+    pub fn new(rep: &Results) -> Self {
         Self {
             flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
             budget: rep.budget.clone(),

@@ -47,7 +47,7 @@ pub struct VariantBudget {
 }
 
 /// One cell of the matrix: the verdict and its key statistic.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VariantCell {
     pub verdict: Verdict,
     /// The claim's key statistic in words (`key_statistic`).
@@ -55,7 +55,7 @@ pub struct VariantCell {
 }
 
 /// One claim (on one family) across the variants.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VariantRow {
     pub id: String,
     pub claim: String,
@@ -66,7 +66,7 @@ pub struct VariantRow {
 }
 
 /// The whole study, as the report shows it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VariantStudy {
     pub seeds: u64,
     pub max_generations: Option<usize>,

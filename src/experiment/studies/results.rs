@@ -1,0 +1,465 @@
+//! The reproduction as its result files hold it: [`Results::load`] reads the folder that
+//! `reproduce` wrote (`results/` by default) and nothing else, so every number of the
+//! report and of its figures comes from a file a reader can open.
+//!
+//! | file | what |
+//! |---|---|
+//! | `reproduction.json` ([`Index`]) | the budget, the scenarios in report order with their `[meta]`, the landscape's scenario, the compared scenarios, the local ends from the Table II chromosomes, where the paper's designs stand |
+//! | `scenarios/<name>/summary.json`, `history.csv`, `response.csv` | each scenario's seeded run (the files `synth` writes) |
+//! | `robustness/<name>.csv` | its runs over the seeds |
+//! | `paper-designs/<name>.csv` | our response (t, w_mid) at the paper's reported design |
+//! | `landscape.csv` | the error map |
+//! | `compare/<name>/` | the optimiser comparison (read as `merge` reads a shard) |
+//! | `identification/summary.json`, `variants/summary.json`, `four-bar/summary.json` | the studies beyond the paper |
+//!
+//! [`write_index`] writes the files of this list that only `reproduce` has. Numbers are
+//! written in their shortest round-trip form, so a loaded value has the bits of the
+//! computed one.
+
+use crate::experiment::compare::Comparison;
+use crate::experiment::file::meta::{Family, Meta};
+use crate::experiment::file::paper_form::PaperForm;
+use crate::experiment::studies::four_bar::FourBarResults;
+use crate::experiment::studies::identification_report::IdentificationStudy;
+use crate::experiment::studies::study::{
+    Budget, Landscape, LocalMinimum, PaperDesignCheck, Reproduction, SeedOutcome,
+};
+use crate::experiment::verdicts::variants::VariantStudy;
+use crate::experiment::{Experiment, ExperimentError};
+use crate::io::atomic_write;
+use crate::mechanism::AnyRig;
+use crate::solve::ga::{GaResult, GenerationRecord, Totals};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// `reproduction.json`: what the reproduction's other files do not say.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Index {
+    pub budget: Budget,
+    /// The scenario whose box and target the landscape maps.
+    pub landscape_scenario: String,
+    /// Every scenario in report order.
+    pub scenarios: Vec<IndexedScenario>,
+    /// The scenarios of the optimiser comparison, in order (`compare/<name>/`).
+    pub compared: Vec<String>,
+    /// Where the local methods end from each initial chromosome of the largest enlarged
+    /// population.
+    pub local_minima: Vec<LocalMinimum>,
+}
+
+/// One scenario of [`Index`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IndexedScenario {
+    pub name: String,
+    pub meta: Option<Meta>,
+    /// The experiment file's numbers as written in the paper's form (mm), if it is in it.
+    pub paper_form: Option<PaperForm>,
+    /// Where the paper's reported design stands under our model (none without one).
+    pub paper_check: Option<PaperDesignCheck>,
+}
+
+/// One scenario as its files hold it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioRecord {
+    /// The experiment as run (`summary.json` settings, with its `[meta]`).
+    pub experiment: Experiment,
+    /// The rig as run.
+    pub rig: AnyRig,
+    /// The seed of the seeded run.
+    pub seed: u64,
+    /// Sample times (s), and per response column the target and the best design's
+    /// response (`response.csv`).
+    pub times: Vec<f64>,
+    pub target: Vec<Vec<f64>>,
+    pub best_response: Vec<Vec<f64>>,
+    /// The seeded GA run (`summary.json` and `history.csv`).
+    pub ga: GaResult,
+    pub robustness: Vec<SeedOutcome>,
+    pub paper_check: Option<PaperDesignCheck>,
+    /// Our w_mid (m) at the paper's reported design, at `times`.
+    pub paper_response: Option<Vec<f64>>,
+}
+
+/// One problem of the optimiser comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComparedProblem {
+    pub family: Family,
+    /// Index into [`Results::scenarios`].
+    pub scenario: usize,
+    pub comparison: Comparison,
+}
+
+/// Everything the report shows, read from the result files.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Results {
+    pub budget: Budget,
+    pub scenarios: Vec<ScenarioRecord>,
+    pub landscape: Landscape,
+    /// Sample times (s) and target w_mid (m) of the landscape's scenario (Fig. 2).
+    pub times: Vec<f64>,
+    pub target: Vec<f64>,
+    pub comparisons: Vec<ComparedProblem>,
+    pub local_minima: Vec<LocalMinimum>,
+    pub identification: Option<IdentificationStudy>,
+    pub variants: Option<VariantStudy>,
+    pub four_bar: Option<FourBarResults>,
+}
+
+/// The index file's name.
+pub const INDEX_FILE: &str = "reproduction.json";
+/// The variant study's file, relative to the results folder.
+pub const VARIANTS_FILE: &str = "variants/summary.json";
+/// The folder of the responses at the paper's designs.
+pub const PAPER_DESIGNS_DIR: &str = "paper-designs";
+
+/// Write `reproduction.json` and `paper-designs/<name>.csv` of `rep` under `dir`.
+pub fn write_index(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
+    let index = Index {
+        budget: rep.budget.clone(),
+        landscape_scenario: rep.budget.landscape_scenario.clone(),
+        scenarios: rep
+            .scenarios
+            .iter()
+            .map(|s| IndexedScenario {
+                name: s.experiment.name.clone(),
+                meta: s.experiment.meta.clone(),
+                paper_form: s.experiment.paper_form.clone(),
+                paper_check: s.paper_check.clone(),
+            })
+            .collect(),
+        compared: rep
+            .comparisons
+            .iter()
+            .map(|c| c.comparison.manifest.experiment.clone())
+            .collect(),
+        local_minima: rep.local_minima.clone(),
+    };
+    let sub = dir.join(PAPER_DESIGNS_DIR);
+    for s in &rep.scenarios {
+        if let Some(w) = &s.paper_response {
+            std::fs::create_dir_all(&sub)?;
+            let rows = s.seeded.times.iter().zip(w).map(|(t, w)| format!("{t},{w}\n"));
+            let text: String = std::iter::once("t,w_mid\n".to_string()).chain(rows).collect();
+            atomic_write(&sub.join(format!("{}.csv", s.experiment.name)), text.as_bytes())?;
+        }
+    }
+    let mut bytes = serde_json::to_vec_pretty(&index).expect("the index serialises");
+    bytes.push(b'\n');
+    atomic_write(&dir.join(INDEX_FILE), &bytes)
+}
+
+/// Write the variant study as `variants/summary.json` under `dir`.
+pub fn write_variants(dir: &Path, study: &VariantStudy) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir.join("variants"))?;
+    let mut bytes = serde_json::to_vec_pretty(study).expect("the variant study serialises");
+    bytes.push(b'\n');
+    atomic_write(&dir.join(VARIANTS_FILE), &bytes)
+}
+
+fn file_error(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
+    ExperimentError::File {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+fn read_text(path: &Path) -> Result<String, ExperimentError> {
+    std::fs::read_to_string(path).map_err(|e| file_error(path, e))
+}
+
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
+    serde_json::from_str(&read_text(path)?).map_err(|e| file_error(path, e))
+}
+
+/// `path` as JSON if the file exists.
+fn read_json_if<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, ExperimentError> {
+    path.is_file().then(|| read_json(path)).transpose()
+}
+
+/// A CSV file as its header and rows of fields; every row as wide as the header.
+fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>), ExperimentError> {
+    let mut r = csv::Reader::from_reader(std::io::Cursor::new(read_text(path)?));
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| file_error(path, e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let rows = r
+        .records()
+        .map(|rec| {
+            rec.map(|rec| rec.iter().map(str::to_string).collect())
+                .map_err(|e| file_error(path, e))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok((header, rows))
+}
+
+/// Field `k` of row `i` (0-based after the header) parsed; the error names the file,
+/// the line, the column and the value.
+fn field<T: std::str::FromStr>(
+    path: &Path,
+    header: &[String],
+    row: &[String],
+    i: usize,
+    k: usize,
+) -> Result<T, ExperimentError> {
+    row[k].parse().map_err(|_| {
+        file_error(
+            path,
+            format!(
+                "line {} column {}: {:?} is not a valid value",
+                i + 2,
+                header[k],
+                row[k]
+            ),
+        )
+    })
+}
+
+/// The columns named `names` of a CSV file, every value parsed.
+fn columns<T: std::str::FromStr>(
+    path: &Path,
+    names: &[&str],
+) -> Result<Vec<Vec<T>>, ExperimentError> {
+    let (header, rows) = read_csv(path)?;
+    let at: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header.iter().position(|h| h == n).ok_or_else(|| {
+                file_error(path, format!("has no column {n} (columns: {})", header.join(",")))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    at.iter()
+        .map(|&k| {
+            rows.iter()
+                .enumerate()
+                .map(|(i, r)| field(path, &header, r, i, k))
+                .collect()
+        })
+        .collect()
+}
+
+/// The part of a scenario's `summary.json` the report reads.
+#[derive(Deserialize)]
+struct ScenarioSummary {
+    best: Vec<f64>,
+    best_error: f64,
+    evaluations: u64,
+    cache_hits: u64,
+    penalised: u64,
+    convergence_generation: Option<usize>,
+    seed: u64,
+    settings: Experiment,
+    rig: AnyRig,
+}
+
+/// `history.csv` as the GA's records.
+fn read_history(path: &Path, keys: usize) -> Result<Vec<GenerationRecord>, ExperimentError> {
+    let (header, rows) = read_csv(path)?;
+    if header.len() != 7 + keys {
+        return Err(file_error(
+            path,
+            format!("has {} columns, must have {}", header.len(), 7 + keys),
+        ));
+    }
+    rows.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let f = |k: usize| field::<f64>(path, &header, r, i, k);
+            let n = |k: usize| field::<u64>(path, &header, r, i, k);
+            Ok(GenerationRecord {
+                generation: field(path, &header, r, i, 0)?,
+                best: f(1)?,
+                mean: f(2)?,
+                worst: f(3)?,
+                best_chromosome: (4..4 + keys).map(f).collect::<Result<_, _>>()?,
+                evaluations: n(4 + keys)?,
+                cache_hits: n(5 + keys)?,
+                penalised: n(6 + keys)?,
+            })
+        })
+        .collect()
+}
+
+/// `response.csv`: times, then target and best per column (`target_<c>`, `best_<c>`).
+type Responses = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
+    let (header, _) = read_csv(path)?;
+    let cols: Vec<&str> = header.iter().skip(1).map(String::as_str).collect();
+    if header.first().map(String::as_str) != Some("t") || cols.is_empty() || cols.len() % 2 != 0 {
+        return Err(file_error(
+            path,
+            "must have the columns t, then target_<column>, best_<column> per response column",
+        ));
+    }
+    let mut all: Vec<&str> = vec!["t"];
+    all.extend(&cols);
+    let mut v = columns::<f64>(path, &all)?.into_iter();
+    let times = v.next().unwrap_or_default();
+    let (mut target, mut best) = (Vec::new(), Vec::new());
+    while let (Some(a), Some(b)) = (v.next(), v.next()) {
+        target.push(a);
+        best.push(b);
+    }
+    Ok((times, target, best))
+}
+
+fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
+    let (header, rows) = read_csv(path)?;
+    let want = [
+        "seed",
+        "best_l1_mm",
+        "best_l2_mm",
+        "best_error_m",
+        "convergence_generation",
+        "evaluations",
+        "within_1mm",
+    ];
+    if header != want {
+        return Err(file_error(path, format!("must have the columns {}", want.join(","))));
+    }
+    rows.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let f = |k: usize| field::<f64>(path, &header, r, i, k);
+            Ok(SeedOutcome {
+                seed: field(path, &header, r, i, 0)?,
+                best_l1_mm: f(1)?,
+                best_l2_mm: f(2)?,
+                best_error_m: f(3)?,
+                convergence_generation: field(path, &header, r, i, 4)?,
+                evaluations: field(path, &header, r, i, 5)?,
+                within_1mm: field(path, &header, r, i, 6)?,
+            })
+        })
+        .collect()
+}
+
+fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, ExperimentError> {
+    let sub = dir.join("scenarios").join(&s.name);
+    let summary: ScenarioSummary = read_json(&sub.join("summary.json"))?;
+    let (times, target, best_response) = read_response(&sub.join("response.csv"))?;
+    let history = read_history(&sub.join("history.csv"), summary.best.len())?;
+    let robustness = read_robustness(&dir.join("robustness").join(format!("{}.csv", s.name)))?;
+    let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
+    let paper_response = if paper.is_file() {
+        let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;
+        if c[0] != times {
+            return Err(file_error(&paper, "its times must be those of the scenario's response.csv"));
+        }
+        c.pop()
+    } else {
+        None
+    };
+    let mut experiment = summary.settings;
+    if experiment.name != s.name {
+        return Err(file_error(
+            &sub.join("summary.json"),
+            format!("names the experiment {:?}, expected {:?}", experiment.name, s.name),
+        ));
+    }
+    experiment.meta = s.meta.clone();
+    experiment.paper_form = s.paper_form.clone();
+    Ok(ScenarioRecord {
+        experiment,
+        rig: summary.rig,
+        seed: summary.seed,
+        times,
+        target,
+        best_response,
+        ga: GaResult {
+            best_chromosome: summary.best,
+            best_cost: summary.best_error,
+            history,
+            totals: Totals {
+                evaluations: summary.evaluations,
+                cache_hits: summary.cache_hits,
+                penalised: summary.penalised,
+            },
+            convergence_generation: summary.convergence_generation.unwrap_or(0),
+        },
+        robustness,
+        paper_check: s.paper_check.clone(),
+        paper_response,
+    })
+}
+
+fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
+    let c = columns::<f64>(path, &["l1_mm", "l2_mm", "error_m"])?;
+    let (l1, l2, error_m) = (&c[0], &c[1], c[2].clone());
+    // row-major, l1 fastest: the first row holds every l1, every n1-th value every l2
+    let n1 = l1.iter().skip(1).position(|v| *v == l1[0]).map_or(l1.len(), |k| k + 1);
+    let l1_mm: Vec<f64> = l1.iter().take(n1).copied().collect();
+    let l2_mm: Vec<f64> = l2.iter().step_by(n1.max(1)).copied().collect();
+    if l1_mm.len() * l2_mm.len() != error_m.len() {
+        return Err(file_error(path, "is not a full l1 x l2 grid"));
+    }
+    Ok(Landscape {
+        l1_mm,
+        l2_mm,
+        error_m,
+    })
+}
+
+impl Results {
+    /// Read the results folder `dir` (module docs); an error names the file and what is
+    /// wrong with it.
+    pub fn load(dir: &Path) -> Result<Results, ExperimentError> {
+        let index: Index = read_json(&dir.join(INDEX_FILE))?;
+        let scenarios: Vec<ScenarioRecord> = index
+            .scenarios
+            .iter()
+            .map(|s| read_scenario(dir, s))
+            .collect::<Result<_, _>>()?;
+        let mapped = scenarios
+            .iter()
+            .find(|s| s.experiment.name == index.landscape_scenario)
+            .ok_or_else(|| {
+                file_error(
+                    &dir.join(INDEX_FILE),
+                    format!("landscape_scenario {:?} is not a scenario", index.landscape_scenario),
+                )
+            })?;
+        let (times, target) = (
+            mapped.times.clone(),
+            mapped.target.first().cloned().unwrap_or_default(),
+        );
+        let comparisons = index
+            .compared
+            .iter()
+            .map(|name| {
+                let i = scenarios.iter().position(|s| s.experiment.name == *name);
+                let family = i.and_then(|i| scenarios[i].experiment.meta.as_ref().map(|m| m.family));
+                let (Some(i), Some(family)) = (i, family) else {
+                    return Err(file_error(
+                        &dir.join(INDEX_FILE),
+                        format!("compared scenario {name:?} is not a scenario with [meta]"),
+                    ));
+                };
+                Ok(ComparedProblem {
+                    family,
+                    scenario: i,
+                    comparison: crate::experiment::compare::read(&dir.join("compare").join(name))?,
+                })
+            })
+            .collect::<Result<_, ExperimentError>>()?;
+        Ok(Results {
+            budget: index.budget,
+            landscape: read_landscape(&dir.join("landscape.csv"))?,
+            scenarios,
+            times,
+            target,
+            comparisons,
+            local_minima: index.local_minima,
+            identification: read_json_if(&dir.join("identification").join("summary.json"))?,
+            variants: read_json_if(&dir.join(VARIANTS_FILE))?,
+            four_bar: read_json_if(&dir.join("four-bar").join("summary.json"))?,
+        })
+    }
+}
