@@ -408,6 +408,22 @@ fn check_comparison_resources(
     Ok(())
 }
 
+/// `flexcrank report DIR`: the figures, tables, `claims.json` and `REPORT.md` of a
+/// results folder made again from its data files only; nothing is simulated. A missing
+/// or broken data file is an input error naming it, and then nothing is written.
+pub fn report(dir: &Path) -> Result<crate::report::ReportFiles, CommandError> {
+    if !dir.is_dir() {
+        return Err(CommandError::Input(format!(
+            "{}: must be a results folder written by `flexcrank reproduce`",
+            dir.display()
+        )));
+    }
+    crate::report::render(dir).map_err(|e| match e {
+        crate::report::ReportError::Results { .. } => CommandError::Input(one_line(&e.to_string())),
+        other => CommandError::Io(one_line(&other.to_string())),
+    })
+}
+
 /// What `compare` or `merge` produced.
 #[derive(Debug)]
 pub struct CompareOutcome {

@@ -970,9 +970,7 @@ pub mod nan {
     }
 
     /// Rows of a fixed number of numbers.
-    pub fn rows<'de, D: Deserializer<'de>, const N: usize>(
-        d: D,
-    ) -> Result<Vec<[f64; N]>, D::Error>
+    pub fn rows<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Vec<[f64; N]>, D::Error>
     where
         [Option<f64>; N]: Deserialize<'de>,
     {

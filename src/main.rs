@@ -122,6 +122,13 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Make the figures, tables, claims.json and REPORT.md of a results folder again from
+    /// its data files alone, without simulating (after `reproduce`, to check that the
+    /// report follows from the files, or after editing the report's template).
+    Report {
+        /// Results folder written by `reproduce`, e.g. results.
+        dir: PathBuf,
+    },
     /// Join the shard folders of one comparison into the files a single run writes.
     Merge {
         /// Shard folders written by `compare --shard K/N`.
@@ -223,6 +230,16 @@ fn run(cli: Cli) -> Result<(), CommandError> {
                 out_dir.as_deref(),
             )?;
             report_compare(&o);
+            Ok(())
+        }
+        Command::Report { dir } => {
+            let files = app::report(&dir)?;
+            eprintln!(
+                "{} and {} figures made from the data files of {}",
+                files.report.display(),
+                files.figures.len(),
+                dir.display()
+            );
             Ok(())
         }
         Command::Merge { dirs, out_dir } => {

@@ -133,3 +133,31 @@ fn synth_rejects_bad_input() {
         check_rejected(&["synth", exp, "--set", set, "--out-dir", o], &out, expect);
     }
 }
+
+#[test]
+fn report_needs_a_results_folder_and_names_what_is_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let missing = tmp.path().join("none");
+    common::assert_rejected(
+        &["report", missing.to_str().unwrap()],
+        &["must be a results folder"],
+    );
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    common::assert_rejected(
+        &["report", file.to_str().unwrap()],
+        &["must be a results folder"],
+    );
+    // an empty folder: the index is missing, and nothing is written
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    common::assert_rejected(
+        &["report", empty.to_str().unwrap()],
+        &["reproduction.json", "cannot be read"],
+    );
+    assert_eq!(std::fs::read_dir(&empty).unwrap().count(), 0);
+    // an index that is not JSON
+    std::fs::write(empty.join("reproduction.json"), "{ not json").unwrap();
+    common::assert_rejected(&["report", empty.to_str().unwrap()], &["reproduction.json"]);
+    assert_eq!(std::fs::read_dir(&empty).unwrap().count(), 1);
+}

@@ -167,11 +167,8 @@ fn the_report_shows_every_four_bar_figure_in_its_section() {
     .unwrap();
     let r = four_bar::run(&study).unwrap();
     four_bar::write(&out, &r).unwrap();
-    let mut model = flexcrank::experiment::model::ReportModel::new(&rep).with_four_bar(r);
-    model
-        .figures
-        .extend(four_bar_figures::figures(&out).unwrap());
-    let files = flexcrank::report::write_model(&out, &model, None).unwrap();
+    // as `reproduce` makes it: from the files
+    let files = flexcrank::report::write_report(&out, &rep).unwrap();
     let report = std::fs::read_to_string(&files.report).unwrap();
     let section = &report[report.find("A second mechanism").unwrap()..];
     let section = &section[..section.find("Files and timing").unwrap()];

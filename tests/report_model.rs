@@ -27,7 +27,7 @@ fn model() -> &'static ReportModel {
         let budget = common::small_budget(2, 5, (9, 7), (2, 60));
         let rep = reproduce(Path::new("experiments/paper"), &budget, &Silent).unwrap();
         let study = small_variant_study(&mut KnownRuns::of(&rep));
-        ReportModel::new(&rep).with_variants(study)
+        common::model_from_files(&rep, Some(&study))
     })
 }
 
@@ -75,7 +75,7 @@ fn report_model_snapshot() {
 #[test]
 fn report_markdown_snapshot_and_integrator_line() {
     let tmp = tempfile::tempdir().unwrap();
-    let files = write_model(tmp.path(), model(), None).unwrap();
+    let files = write_model(tmp.path(), model()).unwrap();
     let text = std::fs::read_to_string(&files.report).unwrap();
     let sim = text
         .lines()
@@ -139,7 +139,7 @@ fn a_new_scenario_file_appears_in_the_report_and_bad_meta_is_an_error() {
     let dir = tmp.path().join("experiments/paper");
     let rep = reproduce(&dir, &budget, &Silent).unwrap();
     assert_eq!(rep.scenarios.len(), 13);
-    let report = markdown::render(&ReportModel::new(&rep), &[]).unwrap();
+    let report = markdown::render(&common::model_from_files(&rep, None), &[]).unwrap();
     assert!(report
         .contains("| enlarged30-10x50-seed99 | [30, 80] x [300, 400] | 10 (Table II) | 2 | 99 |"));
 

@@ -263,7 +263,7 @@ fn every_figure_has_its_data_beside_it() {
         );
     }
     // Every plotted series of every figure of the report, point for point.
-    let model = ReportModel::new(rep);
+    let model = ReportModel::load(dir).unwrap();
     let text = fs::read_to_string(&files.report).unwrap();
     for spec in &model.figures {
         let data = spec.name.replace(".png", ".csv");
@@ -400,4 +400,161 @@ fn full_report() {
         files.figures.len(),
         start.elapsed().as_secs_f64()
     );
+}
+
+/// Every file under `dir` with its bytes, by path relative to `dir`.
+fn tree(dir: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_report_is_made_from_the_result_files_and_they_hold_the_reproduction() {
+    use flexcrank::experiment::studies::results::Results;
+    let rep = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    write_report(dir, rep).unwrap();
+    // What the files hold is what was computed, to the bit.
+    let r = Results::load(dir).unwrap();
+    assert_eq!(r.scenarios.len(), rep.scenarios.len());
+    for (a, b) in r.scenarios.iter().zip(&rep.scenarios) {
+        let name = &b.experiment.name;
+        assert_eq!(a.experiment, b.experiment, "{name}: experiment");
+        assert_eq!(a.ga, b.ga, "{name}: GA record");
+        assert_eq!(a.rig, b.seeded.rig, "{name}: rig");
+        assert_eq!(a.seed, b.seeded.seed, "{name}: seed");
+        assert_eq!(a.times, b.seeded.times, "{name}: times");
+        assert_eq!(a.target, b.seeded.target, "{name}: target");
+        assert_eq!(a.best_response, b.seeded.best_response, "{name}: response");
+        assert_eq!(a.robustness, b.robustness, "{name}: robustness");
+        assert_eq!(a.paper_check, b.paper_check, "{name}: paper check");
+        assert_eq!(a.paper_response, b.paper_response, "{name}: paper response");
+    }
+    assert_eq!(
+        (r.budget.seeds, r.budget.max_generations, r.budget.landscape),
+        (
+            rep.budget.seeds,
+            rep.budget.max_generations,
+            rep.budget.landscape
+        )
+    );
+    assert_eq!(r.landscape, rep.landscape);
+    assert_eq!((&r.times, &r.target), (&rep.times, &rep.target));
+    assert_eq!(r.local_minima, rep.local_minima);
+    assert_eq!(r.identification, rep.identification);
+    assert!(!rep.comparisons.is_empty(), "the budget runs a comparison");
+    assert_eq!(r.comparisons.len(), rep.comparisons.len());
+    for (a, b) in r.comparisons.iter().zip(&rep.comparisons) {
+        assert_eq!((a.family, a.scenario), (b.family, b.scenario));
+        assert_eq!(a.comparison, b.comparison);
+    }
+    // Made again from the files alone, with every report file removed first: the same
+    // bytes.
+    let before = tree(dir);
+    for made in ["REPORT.md", "claims.json", "figures", "tables"] {
+        let p = dir.join(made);
+        if p.is_dir() {
+            fs::remove_dir_all(&p).unwrap();
+        } else {
+            fs::remove_file(&p).unwrap();
+        }
+    }
+    flexcrank::report::render(dir).unwrap();
+    let after = tree(dir);
+    let differ: Vec<_> = before
+        .keys()
+        .filter(|k| before.get(*k) != after.get(*k))
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "differ after rendering again: {differ:?}"
+    );
+    assert_eq!(before.len(), after.len());
+}
+
+#[test]
+fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
+    let rep = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    write_report(dir, rep).unwrap();
+    let report = fs::read(dir.join("REPORT.md")).unwrap();
+    let name = &rep.scenarios[1].experiment.name;
+    let err = |dir: &Path| match flexcrank::report::render(dir) {
+        Ok(_) => panic!("the report was made from a broken folder"),
+        Err(e) => e.to_string(),
+    };
+
+    let robustness = dir.join("robustness").join(format!("{name}.csv"));
+    let text = fs::read_to_string(&robustness).unwrap();
+    fs::remove_file(&robustness).unwrap();
+    let e = err(dir);
+    assert!(e.contains(&robustness.display().to_string()), "{e}");
+    assert!(!e.contains('\n'), "one line: {e}");
+
+    // a number that is not one: the file, the line and the column
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let cut = rows[1].rfind(',').unwrap();
+    rows[1] = format!("{},maybe", &rows[1][..cut]);
+    fs::write(&robustness, rows.join("\n") + "\n").unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(&robustness.display().to_string())
+            && e.contains("line 2")
+            && e.contains("within_1mm"),
+        "{e}"
+    );
+    fs::write(&robustness, &text).unwrap();
+
+    let history = dir.join("scenarios").join(name).join("history.csv");
+    let h = fs::read_to_string(&history).unwrap();
+    let mut lines: Vec<String> = h.lines().map(str::to_string).collect();
+    lines[3] = lines[3].replacen(',', ",x", 1);
+    fs::write(&history, lines.join("\n") + "\n").unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(&history.display().to_string())
+            && e.contains("line 4")
+            && e.contains("best_error"),
+        "{e}"
+    );
+    fs::write(&history, &h).unwrap();
+
+    let index = dir.join("reproduction.json");
+    let i = fs::read_to_string(&index).unwrap();
+    fs::write(
+        &index,
+        i.replacen(
+            "\"landscape_scenario\": \"",
+            "\"landscape_scenario\": \"no-",
+            1,
+        ),
+    )
+    .unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains("reproduction.json") && e.contains("landscape_scenario"),
+        "{e}"
+    );
+    fs::write(&index, &i).unwrap();
+
+    // nothing of the report was written by the failed attempts
+    assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), report);
+    flexcrank::report::render(dir).unwrap();
+    assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), report);
 }

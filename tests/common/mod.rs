@@ -157,3 +157,17 @@ pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .unwrap()
         .install(f)
 }
+
+/// The report model of `rep` (with a variant study) as `reproduce` makes it: from the
+/// result files, written into a temporary folder and read back.
+pub fn model_from_files(
+    rep: &flexcrank::experiment::studies::study::Reproduction,
+    variants: Option<&flexcrank::experiment::verdicts::variants::VariantStudy>,
+) -> flexcrank::experiment::model::ReportModel {
+    let tmp = tempfile::tempdir().unwrap();
+    flexcrank::experiment::studies::output::write_reproduction(tmp.path(), rep).unwrap();
+    if let Some(v) = variants {
+        flexcrank::experiment::studies::results::write_variants(tmp.path(), v).unwrap();
+    }
+    flexcrank::experiment::model::ReportModel::load(tmp.path()).unwrap()
+}

@@ -410,10 +410,7 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
     }
     let name = &s.experiment.name;
     let mut c = chart(
-        format!(
-            "Fig. {fig}: error evolution, {name} (seed {})",
-            s.seed
-        ),
+        format!("Fig. {fig}: error evolution, {name} (seed {})", s.seed),
         "Generation",
         ERROR_LABEL,
         true,

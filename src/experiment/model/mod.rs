@@ -14,10 +14,8 @@ pub mod four_bar_figures;
 pub mod identification_figures;
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
-use crate::experiment::studies::study::{
-    is_success, RobustnessSummary, SUCCESS_MM,
-};
 use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::studies::study::{is_success, RobustnessSummary, SUCCESS_MM};
 use crate::experiment::verdicts::claims::{ClaimsFile, DISCORDANCE_DISTANCE_FACTOR};
 use crate::experiment::{Experiment, PaperResult};
 use crate::rig::{IntegratorKind, Rig};
@@ -292,10 +290,7 @@ fn rig_table(rep: &Results) -> Option<SettingsTable> {
     let first = rep.scenarios.first()?;
     let rig = first.rig.slider_crank()?;
     Some(SettingsTable {
-        same_for_all: rep
-            .scenarios
-            .iter()
-            .all(|s| s.rig == first.rig),
+        same_for_all: rep.scenarios.iter().all(|s| s.rig == first.rig),
         name: rig.name.clone(),
         scenario: first.experiment.name.clone(),
         rows: rig_rows(rig, first.experiment.reference_mm()),

@@ -141,9 +141,19 @@ pub fn write_index(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
     for s in &rep.scenarios {
         if let Some(w) = &s.paper_response {
             std::fs::create_dir_all(&sub)?;
-            let rows = s.seeded.times.iter().zip(w).map(|(t, w)| format!("{t},{w}\n"));
-            let text: String = std::iter::once("t,w_mid\n".to_string()).chain(rows).collect();
-            atomic_write(&sub.join(format!("{}.csv", s.experiment.name)), text.as_bytes())?;
+            let rows = s
+                .seeded
+                .times
+                .iter()
+                .zip(w)
+                .map(|(t, w)| format!("{t},{w}\n"));
+            let text: String = std::iter::once("t,w_mid\n".to_string())
+                .chain(rows)
+                .collect();
+            atomic_write(
+                &sub.join(format!("{}.csv", s.experiment.name)),
+                text.as_bytes(),
+            )?;
         }
     }
     let mut bytes = serde_json::to_vec_pretty(&index).expect("the index serialises");
@@ -166,8 +176,16 @@ fn file_error(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
     }
 }
 
+/// Largest result file read (bytes): far above any file a reproduction writes.
+const MAX_RESULT_FILE: u64 = 512 << 20;
+
 fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    std::fs::read_to_string(path).map_err(|e| file_error(path, e))
+    crate::io::read_input_to_string("results", path, MAX_RESULT_FILE).map_err(|e| {
+        ExperimentError::File {
+            path: path.display().to_string(),
+            reason: e.rule,
+        }
+    })
 }
 
 fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
@@ -230,7 +248,10 @@ fn columns<T: std::str::FromStr>(
         .iter()
         .map(|n| {
             header.iter().position(|h| h == n).ok_or_else(|| {
-                file_error(path, format!("has no column {n} (columns: {})", header.join(",")))
+                file_error(
+                    path,
+                    format!("has no column {n} (columns: {})", header.join(",")),
+                )
             })
         })
         .collect::<Result<_, _>>()?;
@@ -322,7 +343,10 @@ fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
         "within_1mm",
     ];
     if header != want {
-        return Err(file_error(path, format!("must have the columns {}", want.join(","))));
+        return Err(file_error(
+            path,
+            format!("must have the columns {}", want.join(",")),
+        ));
     }
     rows.iter()
         .enumerate()
@@ -351,7 +375,10 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
     let paper_response = if paper.is_file() {
         let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;
         if c[0] != times {
-            return Err(file_error(&paper, "its times must be those of the scenario's response.csv"));
+            return Err(file_error(
+                &paper,
+                "its times must be those of the scenario's response.csv",
+            ));
         }
         c.pop()
     } else {
@@ -361,7 +388,10 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
     if experiment.name != s.name {
         return Err(file_error(
             &sub.join("summary.json"),
-            format!("names the experiment {:?}, expected {:?}", experiment.name, s.name),
+            format!(
+                "names the experiment {:?}, expected {:?}",
+                experiment.name, s.name
+            ),
         ));
     }
     experiment.meta = s.meta.clone();
@@ -394,7 +424,11 @@ fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
     let c = columns::<f64>(path, &["l1_mm", "l2_mm", "error_m"])?;
     let (l1, l2, error_m) = (&c[0], &c[1], c[2].clone());
     // row-major, l1 fastest: the first row holds every l1, every n1-th value every l2
-    let n1 = l1.iter().skip(1).position(|v| *v == l1[0]).map_or(l1.len(), |k| k + 1);
+    let n1 = l1
+        .iter()
+        .skip(1)
+        .position(|v| *v == l1[0])
+        .map_or(l1.len(), |k| k + 1);
     let l1_mm: Vec<f64> = l1.iter().take(n1).copied().collect();
     let l2_mm: Vec<f64> = l2.iter().step_by(n1.max(1)).copied().collect();
     if l1_mm.len() * l2_mm.len() != error_m.len() {
@@ -423,7 +457,10 @@ impl Results {
             .ok_or_else(|| {
                 file_error(
                     &dir.join(INDEX_FILE),
-                    format!("landscape_scenario {:?} is not a scenario", index.landscape_scenario),
+                    format!(
+                        "landscape_scenario {:?} is not a scenario",
+                        index.landscape_scenario
+                    ),
                 )
             })?;
         let (times, target) = (
@@ -435,7 +472,8 @@ impl Results {
             .iter()
             .map(|name| {
                 let i = scenarios.iter().position(|s| s.experiment.name == *name);
-                let family = i.and_then(|i| scenarios[i].experiment.meta.as_ref().map(|m| m.family));
+                let family =
+                    i.and_then(|i| scenarios[i].experiment.meta.as_ref().map(|m| m.family));
                 let (Some(i), Some(family)) = (i, family) else {
                     return Err(file_error(
                         &dir.join(INDEX_FILE),

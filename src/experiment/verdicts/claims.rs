@@ -9,12 +9,10 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
-use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
-use crate::experiment::studies::study::{
-    success_fraction, Budget, RobustnessSummary, SeedOutcome,
-};
 use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::SUCCESS_MM;
+use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
 use serde::{Deserialize, Serialize};
 
 /// C1 holds if the success fraction of both reduced 50-generation runs is at least this.
