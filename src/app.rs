@@ -372,13 +372,26 @@ pub fn reproduce(
             crate::experiment::studies::four_bar::write(staging.path(), r)
                 .map_err(|e| fail(e.to_string()))?;
         }
-        Ok(())
+        let beside: Vec<&str> = [
+            variant_results.as_ref().map(|_| "variants"),
+            four_bar.as_ref().map(|_| "four-bar"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        crate::experiment::studies::results::write_index(staging.path(), &rep, &beside)
+            .map_err(|e| fail(e.to_string()))
     })?;
     // the figures and the report are made from the files just written, and from nothing else
     stage("figures and report", &mut || {
         crate::report::render(staging.path())
             .map(|_| ())
-            .map_err(|e| fail(e.to_string()))
+            .map_err(|e| {
+                CommandError::Io(one_line(&format!(
+                    "cannot make the report from the files just written into {}: {e}",
+                    out_dir.display()
+                )))
+            })
     })?;
     output::write_stage_timing(
         staging.path(),
@@ -419,7 +432,10 @@ pub fn report(dir: &Path) -> Result<crate::report::ReportFiles, CommandError> {
         )));
     }
     crate::report::render(dir).map_err(|e| match e {
-        crate::report::ReportError::Results { .. } => CommandError::Input(one_line(&e.to_string())),
+        crate::report::ReportError::Results { .. }
+        | crate::report::ReportError::InvalidData { .. } => {
+            CommandError::Input(one_line(&e.to_string()))
+        }
         other => CommandError::Io(one_line(&other.to_string())),
     })
 }

@@ -123,8 +123,8 @@ enum Command {
         check: bool,
     },
     /// Make the figures, tables, claims.json and REPORT.md of a results folder again from
-    /// its data files alone, without simulating (after `reproduce`, to check that the
-    /// report follows from the files, or after editing the report's template).
+    /// its data files alone, without simulating (to check that the report follows from
+    /// the files, or with a binary rebuilt after an edit of the report's template).
     Report {
         /// Results folder written by `reproduce`, e.g. results.
         dir: PathBuf,

@@ -553,6 +553,39 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
     );
     fs::write(&index, &i).unwrap();
 
+    // a study the index lists, without its file
+    let ident = dir.join("identification").join("summary.json");
+    let id = fs::read(&ident).unwrap();
+    fs::remove_file(&ident).unwrap();
+    let e = err(dir);
+    assert!(e.contains(&ident.display().to_string()), "{e}");
+    fs::write(&ident, &id).unwrap();
+
+    // a landscape whose rows are not the grid
+    let land = dir.join("landscape.csv");
+    let l = fs::read_to_string(&land).unwrap();
+    let mut rows: Vec<&str> = l.lines().collect();
+    rows.swap(1, 2);
+    fs::write(&land, rows.join("\n") + "\n").unwrap();
+    let e = err(dir);
+    assert!(e.contains("landscape.csv") && e.contains("grid"), "{e}");
+    fs::write(&land, &l).unwrap();
+
+    // target and best swapped in a response's header
+    let response = dir.join("scenarios").join(name).join("response.csv");
+    let r = fs::read_to_string(&response).unwrap();
+    fs::write(
+        &response,
+        r.replacen("target_w_mid,best_w_mid", "best_w_mid,target_w_mid", 1),
+    )
+    .unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(&response.display().to_string()) && e.contains("target_<column>"),
+        "{e}"
+    );
+    fs::write(&response, &r).unwrap();
+
     // nothing of the report was written by the failed attempts
     assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), report);
     flexcrank::report::render(dir).unwrap();

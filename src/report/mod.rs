@@ -88,12 +88,12 @@ pub struct ReportFiles {
 /// report made from them ([`render`]). Deterministic: equal reproductions give equal
 /// bytes in every file but `timing.json`.
 pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, ReportError> {
-    crate::experiment::studies::output::write_reproduction(dir, rep).map_err(|source| {
-        ReportError::Io {
-            path: dir.to_path_buf(),
-            source,
-        }
-    })?;
+    let io = |source| ReportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    crate::experiment::studies::output::write_reproduction(dir, rep).map_err(io)?;
+    crate::experiment::studies::results::write_index(dir, rep, &[]).map_err(io)?;
     render(dir)
 }
 

@@ -169,5 +169,11 @@ pub fn model_from_files(
     if let Some(v) = variants {
         flexcrank::experiment::studies::results::write_variants(tmp.path(), v).unwrap();
     }
+    let beside: &[&str] = if variants.is_some() {
+        &["variants"]
+    } else {
+        &[]
+    };
+    flexcrank::experiment::studies::results::write_index(tmp.path(), rep, beside).unwrap();
     flexcrank::experiment::model::ReportModel::load(tmp.path()).unwrap()
 }

@@ -264,7 +264,7 @@ impl Experiment {
 /// An experiment name becomes the default output folder (`results/synth/<name>`) and a
 /// scenario folder: it must be a plain file name, 1-64 characters from `A-Z a-z 0-9 . _ -`,
 /// not starting with `.` (so never `..` or a hidden or absolute path).
-fn validate_name(name: &str) -> Result<(), ExperimentError> {
+pub(crate) fn validate_name(name: &str) -> Result<(), ExperimentError> {
     let ok = (1..=64).contains(&name.len())
         && !name.starts_with('.')
         && name

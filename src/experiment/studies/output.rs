@@ -312,7 +312,6 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         )?;
     }
     write_comparisons(dir, rep)?;
-    crate::experiment::studies::results::write_index(dir, rep)?;
     write_timing(dir, rep, None)
 }
 

@@ -47,7 +47,17 @@ pub struct Index {
     /// Where the local methods end from each initial chromosome of the largest enlarged
     /// population.
     pub local_minima: Vec<LocalMinimum>,
+    /// The studies beyond the paper written beside ([`STUDIES`]): their files must be
+    /// there.
+    pub studies: Vec<String>,
 }
+
+/// The studies beyond the paper whose summary a results folder may hold, and the file.
+pub const STUDIES: [(&str, &str); 3] = [
+    ("identification", "identification/summary.json"),
+    ("variants", VARIANTS_FILE),
+    ("four-bar", "four-bar/summary.json"),
+];
 
 /// One scenario of [`Index`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +69,8 @@ pub struct IndexedScenario {
     pub paper_form: Option<PaperForm>,
     /// Where the paper's reported design stands under our model (none without one).
     pub paper_check: Option<PaperDesignCheck>,
+    /// Whether `paper-designs/<name>.csv` holds our response at the paper's design.
+    pub paper_response: bool,
 }
 
 /// One scenario as its files hold it.
@@ -115,8 +127,18 @@ pub const VARIANTS_FILE: &str = "variants/summary.json";
 /// The folder of the responses at the paper's designs.
 pub const PAPER_DESIGNS_DIR: &str = "paper-designs";
 
-/// Write `reproduction.json` and `paper-designs/<name>.csv` of `rep` under `dir`.
-pub fn write_index(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
+/// Write `reproduction.json` and `paper-designs/<name>.csv` of `rep` under `dir`;
+/// `beside` names the studies of [`STUDIES`] beyond `rep`'s identification whose files
+/// are written into `dir` too (`variants`, `four-bar`).
+pub fn write_index(dir: &Path, rep: &Reproduction, beside: &[&str]) -> std::io::Result<()> {
+    let studies = rep
+        .identification
+        .as_ref()
+        .map(|_| "identification")
+        .into_iter()
+        .chain(beside.iter().copied())
+        .map(str::to_string)
+        .collect();
     let index = Index {
         budget: rep.budget.clone(),
         landscape_scenario: rep.budget.landscape_scenario.clone(),
@@ -128,6 +150,7 @@ pub fn write_index(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
                 meta: s.experiment.meta.clone(),
                 paper_form: s.experiment.paper_form.clone(),
                 paper_check: s.paper_check.clone(),
+                paper_response: s.paper_response.is_some(),
             })
             .collect(),
         compared: rep
@@ -136,6 +159,7 @@ pub fn write_index(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
             .map(|c| c.comparison.manifest.experiment.clone())
             .collect(),
         local_minima: rep.local_minima.clone(),
+        studies,
     };
     let sub = dir.join(PAPER_DESIGNS_DIR);
     for s in &rep.scenarios {
@@ -192,9 +216,25 @@ fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
     serde_json::from_str(&read_text(path)?).map_err(|e| file_error(path, e))
 }
 
-/// `path` as JSON if the file exists.
-fn read_json_if<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, ExperimentError> {
-    path.is_file().then(|| read_json(path)).transpose()
+/// The identification study's grids of the sizes its figures draw.
+fn check_identification(
+    path: &Path,
+    s: IdentificationStudy,
+) -> Result<IdentificationStudy, ExperimentError> {
+    let p = &s.profile;
+    let profiles = p.x.len() == p.designs.len()
+        && p.x.len() == p.profiles.len()
+        && p.profiles.iter().all(|q| q.values.len() == q.cost.len());
+    let valleys = s.valleys.iter().all(|v| {
+        v.cost.len() == v.l2.len() * v.p3.len() && (v.span.is_none() || v.floor.len() >= 2)
+    });
+    if !(profiles && valleys) {
+        return Err(file_error(
+            path,
+            "its profile and valley grids must have one value per design, per point and per cell",
+        ));
+    }
+    Ok(s)
 }
 
 /// A CSV file as its header and rows of fields; every row as wide as the header.
@@ -313,7 +353,13 @@ type Responses = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
 fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
     let (header, _) = read_csv(path)?;
     let cols: Vec<&str> = header.iter().skip(1).map(String::as_str).collect();
-    if header.first().map(String::as_str) != Some("t") || cols.is_empty() || cols.len() % 2 != 0 {
+    let paired = cols.chunks(2).all(|p| {
+        p.len() == 2
+            && p[0]
+                .strip_prefix("target_")
+                .is_some_and(|c| p[1].strip_prefix("best_") == Some(c))
+    });
+    if header.first().map(String::as_str) != Some("t") || cols.is_empty() || !paired {
         return Err(file_error(
             path,
             "must have the columns t, then target_<column>, best_<column> per response column",
@@ -366,13 +412,21 @@ fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
 }
 
 fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, ExperimentError> {
+    crate::experiment::file::experiment::validate_name(&s.name)
+        .map_err(|e| file_error(&dir.join(INDEX_FILE), e))?;
     let sub = dir.join("scenarios").join(&s.name);
-    let summary: ScenarioSummary = read_json(&sub.join("summary.json"))?;
+    let summary_path = sub.join("summary.json");
+    let summary: ScenarioSummary = read_json(&summary_path)?;
+    let mut experiment = summary.settings;
+    experiment.meta = s.meta.clone();
+    experiment.paper_form = s.paper_form.clone();
+    check_scenario(&experiment, &summary.best, &summary.rig, &s.name)
+        .map_err(|e| file_error(&summary_path, e))?;
     let (times, target, best_response) = read_response(&sub.join("response.csv"))?;
     let history = read_history(&sub.join("history.csv"), summary.best.len())?;
     let robustness = read_robustness(&dir.join("robustness").join(format!("{}.csv", s.name)))?;
-    let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
-    let paper_response = if paper.is_file() {
+    let paper_response = if s.paper_response {
+        let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
         let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;
         if c[0] != times {
             return Err(file_error(
@@ -384,18 +438,29 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
     } else {
         None
     };
-    let mut experiment = summary.settings;
-    if experiment.name != s.name {
+    if let Some(pc) = &s.paper_check {
+        let n = experiment.population_size();
+        if pc.nearest_initial >= n || pc.best_initial >= n {
+            return Err(file_error(
+                &dir.join(INDEX_FILE),
+                format!(
+                    "scenario {:?}: paper_check names chromosomes {} and {}, its population has {n}",
+                    s.name, pc.nearest_initial, pc.best_initial
+                ),
+            ));
+        }
+    }
+    if times.is_empty()
+        || target
+            .iter()
+            .chain(&best_response)
+            .any(|c| c.len() != times.len())
+    {
         return Err(file_error(
-            &sub.join("summary.json"),
-            format!(
-                "names the experiment {:?}, expected {:?}",
-                experiment.name, s.name
-            ),
+            &sub.join("response.csv"),
+            "must have at least one sample",
         ));
     }
-    experiment.meta = s.meta.clone();
-    experiment.paper_form = s.paper_form.clone();
     Ok(ScenarioRecord {
         experiment,
         rig: summary.rig,
@@ -420,6 +485,31 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
     })
 }
 
+/// A scenario's summary as `reproduce` writes it: a valid experiment with the paper's
+/// two design variables, its best design of that size, a slider-crank rig.
+fn check_scenario(e: &Experiment, best: &[f64], rig: &AnyRig, name: &str) -> Result<(), String> {
+    if e.name != name {
+        return Err(format!(
+            "names the experiment {:?}, expected {name:?}",
+            e.name
+        ));
+    }
+    e.validate().map_err(|err| err.to_string())?;
+    if !e.is_paper_design() || best.len() != e.design.len() || rig.slider_crank().is_none() {
+        return Err(format!(
+            "must hold a slider-crank scenario over {} with one best value per key ({} given)",
+            crate::experiment::file::experiment::PAPER_KEYS.join(" and "),
+            best.len()
+        ));
+    }
+    if let Some(initial) = e.initial_chromosomes() {
+        if initial.iter().any(|c| c.len() != best.len()) {
+            return Err("every initial design must have one value per key".into());
+        }
+    }
+    Ok(())
+}
+
 fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
     let c = columns::<f64>(path, &["l1_mm", "l2_mm", "error_m"])?;
     let (l1, l2, error_m) = (&c[0], &c[1], c[2].clone());
@@ -431,8 +521,15 @@ fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
         .map_or(l1.len(), |k| k + 1);
     let l1_mm: Vec<f64> = l1.iter().take(n1).copied().collect();
     let l2_mm: Vec<f64> = l2.iter().step_by(n1.max(1)).copied().collect();
-    if l1_mm.len() * l2_mm.len() != error_m.len() {
-        return Err(file_error(path, "is not a full l1 x l2 grid"));
+    let ascending =
+        |v: &[f64]| v.iter().all(|x| x.is_finite()) && v.windows(2).all(|w| w[0] < w[1]);
+    let full = l1_mm.len() >= 2 && l2_mm.len() >= 2 && l1_mm.len() * l2_mm.len() == error_m.len();
+    let grid = full && (0..error_m.len()).all(|k| l1[k] == l1_mm[k % n1] && l2[k] == l2_mm[k / n1]);
+    if !(grid && ascending(&l1_mm) && ascending(&l2_mm)) {
+        return Err(file_error(
+            path,
+            "must be a full l1 x l2 grid (l1 fastest, at least 2 finite ascending values per axis)",
+        ));
     }
     Ok(Landscape {
         l1_mm,
@@ -446,6 +543,25 @@ impl Results {
     /// wrong with it.
     pub fn load(dir: &Path) -> Result<Results, ExperimentError> {
         let index: Index = read_json(&dir.join(INDEX_FILE))?;
+        if let Some(bad) = index
+            .studies
+            .iter()
+            .find(|s| !STUDIES.iter().any(|(n, _)| n == s))
+        {
+            return Err(file_error(
+                &dir.join(INDEX_FILE),
+                format!(
+                    "studies names {bad:?}; known: {}",
+                    STUDIES.map(|(n, _)| n).join(", ")
+                ),
+            ));
+        }
+        // the file of a study the index lists (None: not run)
+        let study = |name: &str| {
+            let listed = index.studies.iter().any(|s| s == name);
+            let file = STUDIES.iter().find(|(n, _)| *n == name).map(|(_, f)| *f);
+            file.filter(|_| listed).map(|f| dir.join(f))
+        };
         let scenarios: Vec<ScenarioRecord> = index
             .scenarios
             .iter()
@@ -480,10 +596,21 @@ impl Results {
                         format!("compared scenario {name:?} is not a scenario with [meta]"),
                     ));
                 };
+                let sub = dir.join("compare").join(name);
+                let comparison = crate::experiment::compare::read(&sub)?;
+                if comparison.manifest.experiment != *name {
+                    return Err(file_error(
+                        &sub.join("manifest.json"),
+                        format!(
+                            "names the experiment {:?}, expected {name:?}",
+                            comparison.manifest.experiment
+                        ),
+                    ));
+                }
                 Ok(ComparedProblem {
                     family,
                     scenario: i,
-                    comparison: crate::experiment::compare::read(&dir.join("compare").join(name))?,
+                    comparison,
                 })
             })
             .collect::<Result<_, ExperimentError>>()?;
@@ -495,9 +622,11 @@ impl Results {
             target,
             comparisons,
             local_minima: index.local_minima,
-            identification: read_json_if(&dir.join("identification").join("summary.json"))?,
-            variants: read_json_if(&dir.join(VARIANTS_FILE))?,
-            four_bar: read_json_if(&dir.join("four-bar").join("summary.json"))?,
+            identification: study("identification")
+                .map(|p| read_json(&p).and_then(|s| check_identification(&p, s)))
+                .transpose()?,
+            variants: study("variants").map(|p| read_json(&p)).transpose()?,
+            four_bar: study("four-bar").map(|p| read_json(&p)).transpose()?,
         })
     }
 }

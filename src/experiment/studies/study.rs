@@ -94,12 +94,15 @@ pub struct SeedOutcome {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PaperDesignCheck {
     /// Our eq. 7 error at the paper's reported (l1, l2), in m.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub our_error_m: f64,
     /// Index (0-based) of the initial chromosome nearest to the paper's design.
     pub nearest_initial: usize,
     /// Its distance from the paper's design (mm, Euclidean in (l1, l2)).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub nearest_distance_mm: f64,
     /// Our error of the best chromosome of the initial population (m).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
     pub best_initial_error_m: f64,
     /// Index of that chromosome.
     pub best_initial: usize,
