@@ -9,7 +9,7 @@
 //! names (files) or a staging folder (result folders), and swapped in at the end.
 
 use crate::experiment::{
-    studies::describe, studies::output, studies::study, studies::synth, verdicts::variants,
+    results::output, studies::describe, studies::study, studies::synth, verdicts::variants,
     LoadedExperiment,
 };
 use crate::io::{self, Staging};
@@ -365,7 +365,7 @@ pub fn reproduce(
     stage("writing the data", &mut || {
         output::write_reproduction(staging.path(), &rep).map_err(|e| fail(e.to_string()))?;
         if let Some(vs) = &variant_results {
-            crate::experiment::studies::results::write_variants(staging.path(), vs)
+            crate::experiment::results::write_variants(staging.path(), vs)
                 .map_err(|e| fail(e.to_string()))?;
         }
         if let Some(r) = &four_bar {
@@ -379,7 +379,7 @@ pub fn reproduce(
         .into_iter()
         .flatten()
         .collect();
-        crate::experiment::studies::results::write_index(staging.path(), &rep, &beside)
+        crate::experiment::results::write_index(staging.path(), &rep, &beside)
             .map_err(|e| fail(e.to_string()))
     })?;
     // the figures and the report are made from the files just written, and from nothing else

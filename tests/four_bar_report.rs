@@ -168,8 +168,8 @@ fn the_report_shows_every_four_bar_figure_in_its_section() {
     let r = four_bar::run(&study).unwrap();
     four_bar::write(&out, &r).unwrap();
     // as `reproduce` makes it: from the files
-    flexcrank::experiment::studies::output::write_reproduction(&out, &rep).unwrap();
-    flexcrank::experiment::studies::results::write_index(&out, &rep, &["four-bar"]).unwrap();
+    flexcrank::experiment::results::output::write_reproduction(&out, &rep).unwrap();
+    flexcrank::experiment::results::write_index(&out, &rep, &["four-bar"]).unwrap();
     let files = flexcrank::report::render(&out).unwrap();
     let report = std::fs::read_to_string(&files.report).unwrap();
     let section = &report[report.find("A second mechanism").unwrap()..];

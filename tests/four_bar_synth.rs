@@ -48,7 +48,7 @@ fn every_four_bar_file_recovers_its_lengths_at_a_verified_optimum() {
             synth::run_with(&exp, &rig, &problem, exp.experiment.seed, &mut NoopObserver).unwrap();
         let d =
             flexcrank::experiment::studies::describe::describe(&problem, r.best(), r.solution.cost);
-        let summary = flexcrank::experiment::studies::output::Summary::new(&exp.experiment, &r, d);
+        let summary = flexcrank::experiment::results::output::Summary::new(&exp.experiment, &r, d);
         let json = serde_json::to_value(&summary).unwrap();
         assert_eq!(json["at_optimum"], true, "{name}: {json}");
         assert_eq!(json["warnings"].as_array().unwrap().len(), 0, "{name}");

@@ -424,7 +424,7 @@ fn tree(dir: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
 
 #[test]
 fn the_report_is_made_from_the_result_files_and_they_hold_the_reproduction() {
-    use flexcrank::experiment::studies::results::Results;
+    use flexcrank::experiment::results::Results;
     let rep = small();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();

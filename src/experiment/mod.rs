@@ -3,9 +3,12 @@
 //!
 //! - [`file`](mod@file): experiment and study files, read and checked (the paper's form in
 //!   millimetres, as in its Tables I and II, becomes `[[design]]` tables in SI on load);
-//! - [`studies`]: one synthesis run and its honest description, its result files, the
-//!   studies over the paper scenarios and the identification studies;
-//! - [`compare`]: the optimiser comparison over problem instances, and its merge;
+//! - [`studies`]: one synthesis run and its honest description, the studies over the
+//!   paper scenarios and the identification studies;
+//! - [`results`]: the result files, written and read back (the report is made from them
+//!   alone);
+//! - [`compare`]: the optimiser comparison over problem instances, its merge and its
+//!   report section;
 //! - [`verdicts`]: the paper's claims as data and their verdicts across rig assumptions;
 //! - [`model`]: the report as data (numbers, tables, figure specs) that `report` renders.
 //!
@@ -15,6 +18,7 @@
 pub mod compare;
 pub mod file;
 pub mod model;
+pub mod results;
 pub mod studies;
 pub mod verdicts;
 

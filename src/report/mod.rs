@@ -92,8 +92,8 @@ pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, Repor
         path: dir.to_path_buf(),
         source,
     };
-    crate::experiment::studies::output::write_reproduction(dir, rep).map_err(io)?;
-    crate::experiment::studies::results::write_index(dir, rep, &[]).map_err(io)?;
+    crate::experiment::results::output::write_reproduction(dir, rep).map_err(io)?;
+    crate::experiment::results::write_index(dir, rep, &[]).map_err(io)?;
     render(dir)
 }
 

@@ -165,15 +165,15 @@ pub fn model_from_files(
     variants: Option<&flexcrank::experiment::verdicts::variants::VariantStudy>,
 ) -> flexcrank::experiment::model::ReportModel {
     let tmp = tempfile::tempdir().unwrap();
-    flexcrank::experiment::studies::output::write_reproduction(tmp.path(), rep).unwrap();
+    flexcrank::experiment::results::output::write_reproduction(tmp.path(), rep).unwrap();
     if let Some(v) = variants {
-        flexcrank::experiment::studies::results::write_variants(tmp.path(), v).unwrap();
+        flexcrank::experiment::results::write_variants(tmp.path(), v).unwrap();
     }
     let beside: &[&str] = if variants.is_some() {
         &["variants"]
     } else {
         &[]
     };
-    flexcrank::experiment::studies::results::write_index(tmp.path(), rep, beside).unwrap();
+    flexcrank::experiment::results::write_index(tmp.path(), rep, beside).unwrap();
     flexcrank::experiment::model::ReportModel::load(tmp.path()).unwrap()
 }

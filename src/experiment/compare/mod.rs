@@ -23,6 +23,7 @@
 //! shards computed.
 
 pub mod figures;
+pub mod section;
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

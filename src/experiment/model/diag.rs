@@ -7,7 +7,7 @@ use crate::experiment::file::meta::{Family, Kind};
 use crate::experiment::model::{
     chromosomes, of_family, COINCIDENT_MM, SEC_V_L1_MIN_MM, SENSITIVITY_STEP_MM,
 };
-use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::verdicts::claims::ClaimsFile;
 use serde::Serialize;
 

@@ -10,7 +10,7 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, short};
-use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::SUCCESS_MM;
 use serde::Serialize;
 

@@ -6,7 +6,6 @@
 //! Adding a report section is one field here (an `Option<...>` that is `None` when the
 //! section does not apply) plus one `{% if model.field %}` block in the template.
 
-pub mod compare;
 pub mod diag;
 pub mod figures;
 pub mod format;
@@ -14,7 +13,7 @@ pub mod four_bar_figures;
 pub mod identification_figures;
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
-use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::{is_success, RobustnessSummary, SUCCESS_MM};
 use crate::experiment::verdicts::claims::{ClaimsFile, DISCORDANCE_DISTANCE_FACTOR};
 use crate::experiment::{Experiment, PaperResult};
@@ -64,7 +63,7 @@ pub struct ReportModel {
     pub identification:
         Option<crate::experiment::studies::identification_report::IdentificationStudy>,
     /// "Which optimiser?"; `None` without a comparison.
-    pub optimisers: Option<crate::experiment::model::compare::OptimiserSection>,
+    pub optimisers: Option<crate::experiment::compare::section::OptimiserSection>,
     /// The second mechanism's section (none without a four-bar study).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub four_bar: Option<crate::experiment::studies::four_bar::FourBarResults>,
@@ -398,7 +397,7 @@ impl ReportModel {
             .map(|s| scenario_view(s, &mut remarks))
             .collect();
         let mut claims = ClaimsFile::new(rep);
-        let optimisers = crate::experiment::model::compare::section(rep);
+        let optimisers = crate::experiment::compare::section::section(rep);
         claims.beyond = crate::experiment::verdicts::claims::Beyond::of(
             optimisers.as_ref(),
             rep.identification.as_ref(),
@@ -443,11 +442,11 @@ impl ReportModel {
                     [
                         crate::experiment::compare::figures::ecdf_figure(
                             &c.comparison,
-                            &crate::experiment::model::compare::ecdf_file(name),
+                            &crate::experiment::compare::section::ecdf_file(name),
                         ),
                         crate::experiment::compare::figures::error_figure(
                             &c.comparison,
-                            &crate::experiment::model::compare::error_file(name),
+                            &crate::experiment::compare::section::error_file(name),
                         ),
                     ]
                 }))

@@ -1,9 +1,8 @@
 //! What `synth` and `reproduce` compute: one synthesis run and its honest description,
-//! its result files, and the studies over the paper scenarios and beyond them.
+//! and the studies over the paper scenarios and beyond them.
 //!
 //! - [`synth`]: one run, experiment -> problem -> method -> result;
 //! - [`describe`]: whether its best design is a verified optimum, its warnings and intervals;
-//! - [`output`]: the result files of `synth`;
 //! - [`study`], [`runs`]: the paper scenarios' seeded runs, robustness and landscape;
 //! - [`stats`]: the statistics behind the verdicts;
 //! - [`identification`], [`identification_report`]: the identification studies.
@@ -12,8 +11,6 @@ pub mod describe;
 pub mod four_bar;
 pub mod identification;
 pub mod identification_report;
-pub mod output;
-pub mod results;
 pub mod runs;
 pub mod stats;
 pub mod study;

@@ -9,7 +9,7 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
-use crate::experiment::studies::results::{Results, ScenarioRecord};
+use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::SUCCESS_MM;
 use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
@@ -720,7 +720,7 @@ pub struct IdentifiabilityVerdict {
 impl Beyond {
     /// The verdicts of the comparison section and the identification study.
     pub fn of(
-        optimisers: Option<&crate::experiment::model::compare::OptimiserSection>,
+        optimisers: Option<&crate::experiment::compare::section::OptimiserSection>,
         identification: Option<
             &crate::experiment::studies::identification_report::IdentificationStudy,
         >,

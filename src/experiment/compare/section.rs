@@ -9,7 +9,7 @@
 //! evaluation count at which 1 mm is first reached is not known; the error target is its
 //! proxy, and the report says so.
 
-use crate::experiment::studies::results::{ComparedProblem, Results};
+use crate::experiment::results::{ComparedProblem, Results};
 use serde::Serialize;
 
 /// Success fraction a method needs to be called "reaches 1 mm".

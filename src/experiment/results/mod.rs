@@ -12,9 +12,12 @@
 //! | `compare/<name>/` | the optimiser comparison (read as `merge` reads a shard) |
 //! | `identification/summary.json`, `variants/summary.json`, `four-bar/summary.json` | the studies beyond the paper |
 //!
-//! [`write_index`] writes the files of this list that only `reproduce` has. Numbers are
+//! [`output`] writes the files of a synthesis run (`synth` and each scenario);
+//! [`write_index`] the files of this list that only `reproduce` has. Numbers are
 //! written in their shortest round-trip form, so a loaded value has the bits of the
 //! computed one.
+
+pub mod output;
 
 use crate::experiment::compare::Comparison;
 use crate::experiment::file::meta::{Family, Meta};
