@@ -396,7 +396,6 @@ pub fn reproduce(
     output::write_stage_timing(
         staging.path(),
         &rep,
-        None,
         &later,
         started.elapsed().as_secs_f64(),
     )

@@ -287,6 +287,16 @@ fn columns<T: std::str::FromStr>(
     names: &[&str],
 ) -> Result<Vec<Vec<T>>, ExperimentError> {
     let (header, rows) = read_csv(path)?;
+    columns_of(path, &header, &rows, names)
+}
+
+/// [`columns`] of a CSV file already read (`path` names it in errors).
+fn columns_of<T: std::str::FromStr>(
+    path: &Path,
+    header: &[String],
+    rows: &[Vec<String>],
+    names: &[&str],
+) -> Result<Vec<Vec<T>>, ExperimentError> {
     let at: Vec<usize> = names
         .iter()
         .map(|n| {
@@ -302,7 +312,7 @@ fn columns<T: std::str::FromStr>(
         .map(|&k| {
             rows.iter()
                 .enumerate()
-                .map(|(i, r)| field(path, &header, r, i, k))
+                .map(|(i, r)| field(path, header, r, i, k))
                 .collect()
         })
         .collect()
@@ -354,7 +364,7 @@ fn read_history(path: &Path, keys: usize) -> Result<Vec<GenerationRecord>, Exper
 type Responses = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
 
 fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
-    let (header, _) = read_csv(path)?;
+    let (header, rows) = read_csv(path)?;
     let cols: Vec<&str> = header.iter().skip(1).map(String::as_str).collect();
     let paired = cols.chunks(2).all(|p| {
         p.len() == 2
@@ -370,7 +380,7 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
     }
     let mut all: Vec<&str> = vec!["t"];
     all.extend(&cols);
-    let mut v = columns::<f64>(path, &all)?.into_iter();
+    let mut v = columns_of::<f64>(path, &header, &rows, &all)?.into_iter();
     let times = v.next().unwrap_or_default();
     let (mut target, mut best) = (Vec::new(), Vec::new());
     while let (Some(a), Some(b)) = (v.next(), v.next()) {
@@ -382,15 +392,7 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
 
 fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
     let (header, rows) = read_csv(path)?;
-    let want = [
-        "seed",
-        "best_l1_mm",
-        "best_l2_mm",
-        "best_error_m",
-        "convergence_generation",
-        "evaluations",
-        "within_1mm",
-    ];
+    let want = output::ROBUSTNESS_HEADER;
     if header != want {
         return Err(file_error(
             path,

@@ -195,18 +195,21 @@ pub fn write_all(
 
 use crate::experiment::studies::study::{Reproduction, RobustnessSummary};
 
+/// The columns of `robustness/<scenario>.csv`.
+pub(crate) const ROBUSTNESS_HEADER: [&str; 7] = [
+    "seed",
+    "best_l1_mm",
+    "best_l2_mm",
+    "best_error_m",
+    "convergence_generation",
+    "evaluations",
+    "within_1mm",
+];
+
 /// `robustness/<scenario>.csv`: one row per seed.
 pub(crate) fn robustness_csv(runs: &[crate::experiment::studies::study::SeedOutcome]) -> Vec<u8> {
     csv_bytes(
-        &strings(&[
-            "seed",
-            "best_l1_mm",
-            "best_l2_mm",
-            "best_error_m",
-            "convergence_generation",
-            "evaluations",
-            "within_1mm",
-        ]),
+        &strings(&ROBUSTNESS_HEADER),
         runs.iter().map(|r| {
             vec![
                 r.seed.to_string(),
@@ -246,9 +249,6 @@ pub(crate) struct ReproductionTiming {
     /// Every stage in the order it ran, with its wall time.
     pub stages: Vec<StageTiming>,
     pub landscape_s: f64,
-    /// Drawing the report's figures (s); None until the report is written.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub figures_s: Option<f64>,
     pub threads: usize,
     pub scenarios: Vec<ScenarioTiming>,
 }
@@ -312,7 +312,7 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         )?;
     }
     write_comparisons(dir, rep)?;
-    write_timing(dir, rep, None)
+    write_timing(dir, rep)
 }
 
 /// `compare/<problem>/` (the comparison's own files) for each compared scenario, and its
@@ -333,8 +333,8 @@ fn write_comparisons(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
 
 /// `timing.json` of a reproduction (wall times only; never compared), with the figures'
 /// drawing time once the report is written.
-pub fn write_timing(dir: &Path, rep: &Reproduction, figures_s: Option<f64>) -> std::io::Result<()> {
-    write_stage_timing(dir, rep, figures_s, &[], rep.wall_total_s)
+pub fn write_timing(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
+    write_stage_timing(dir, rep, &[], rep.wall_total_s)
 }
 
 /// `timing.json` of a whole `reproduce`: the study's stages, then `later` (the stages
@@ -343,7 +343,6 @@ pub fn write_timing(dir: &Path, rep: &Reproduction, figures_s: Option<f64>) -> s
 pub fn write_stage_timing(
     dir: &Path,
     rep: &Reproduction,
-    figures_s: Option<f64>,
     later: &[(String, f64)],
     total_s: f64,
 ) -> std::io::Result<()> {
@@ -359,7 +358,6 @@ pub fn write_stage_timing(
             })
             .collect(),
         landscape_s: rep.landscape_s,
-        figures_s,
         threads: rayon::current_num_threads(),
         scenarios: rep
             .scenarios
