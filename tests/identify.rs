@@ -405,6 +405,7 @@ fn valley_maps_tell_the_identifiable_third_parameter_from_the_other() {
     };
     let e = valley_map(
         &rig,
+        &common::study_lengths(),
         third("rod.youngs_modulus", [1.6e11, 2.4e11], 2.0e11),
         &f,
     )
@@ -423,7 +424,13 @@ fn valley_maps_tell_the_identifiable_third_parameter_from_the_other() {
         (floor_at_truth[2] / 2.0e11 - 1.0).abs() < 1e-6,
         "{floor_at_truth:?}"
     );
-    let m = valley_map(&rig, third("slider.mass_ratio", [0.3, 0.7], 0.5), &f).unwrap();
+    let m = valley_map(
+        &rig,
+        &common::study_lengths(),
+        third("slider.mass_ratio", [0.3, 0.7], 0.5),
+        &f,
+    )
+    .unwrap();
     let [lo, hi] = m.span.expect("the truth is on the grid");
     assert!(
         (lo - 0.350).abs() < 1e-12 && (hi - 0.350).abs() < 1e-12,

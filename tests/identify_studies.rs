@@ -374,7 +374,7 @@ fn report_study_time_and_valleys() {
         flexcrank::rig::Rig::load(std::path::Path::new("experiments/rigs/paper-rig.toml"), &[])
             .unwrap();
     let t = std::time::Instant::now();
-    let p = figures::profile_study(&rig, &Default::default()).unwrap();
+    let p = figures::profile_study(&rig, &common::study_lengths(), &Default::default()).unwrap();
     println!(
         "profile study {:.3} s, x {:?}, cost {:e}",
         t.elapsed().as_secs_f64(),
@@ -407,7 +407,13 @@ fn report_study_time_and_valleys() {
     }
     let t = std::time::Instant::now();
     for v in &s.valleys {
-        figures::valley_map(&rig, v.design.clone(), &Default::default()).unwrap();
+        figures::valley_map(
+            &rig,
+            &common::study_lengths(),
+            v.design.clone(),
+            &Default::default(),
+        )
+        .unwrap();
     }
     println!("valley maps alone {:.3} s", t.elapsed().as_secs_f64());
     let dir = std::path::Path::new("/tmp/ident-figs");

@@ -11,6 +11,43 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The `[[design]]` rewrite of the paper-form scenario `paper` (its text `text`): SI
+/// lengths, the Table I chromosomes as initial values, the paper GA named in
+/// `[optimizer]`, the success tolerance `tolerance` (m, as written in the file).
+fn design_rewrite(paper: &Path, text: &str, tolerance: &str) -> String {
+    let loaded = LoadedExperiment::load(paper, &[]).unwrap();
+    let e = &loaded.experiment;
+    let mm = |v: f64| v * 1e-3;
+    let table1: Vec<[f64; 2]> = e.chromosomes_mm().unwrap();
+    let b = e.bounds_mm();
+    let r = e.reference_mm();
+    let mut design = String::new();
+    for (j, key) in ["crank.length", "rod.length"].iter().enumerate() {
+        let initial: Vec<String> = table1.iter().map(|c| format!("{:?}", mm(c[j]))).collect();
+        design += &format!(
+            "[[design]]\nkey = \"{key}\"\nbounds = [{:?}, {:?}]\nreference = {:?}\ndisplay_unit = \"mm\"\ndisplay_scale = 1000.0\ntolerance = {tolerance}\ninitial = [{}]\n\n",
+            mm(b[j][0]),
+            mm(b[j][1]),
+            mm(r[j]),
+            initial.join(", ")
+        );
+    }
+    // Drop the paper's three fields (the reference line, the [bounds_mm] and
+    // [population] tables) and keep everything else, notes included.
+    let reference_line = text
+        .lines()
+        .find(|l| l.starts_with("reference_mm"))
+        .unwrap();
+    let kept = text.replacen(&format!("{reference_line}\n"), "", 1);
+    let start = kept.find("[bounds_mm]").unwrap();
+    let end = kept.find("[ga]").unwrap();
+    format!(
+        "{}{design}[optimizer]\nmethod = \"ga-paper\"\n\n{}",
+        &kept[..start],
+        &kept[end..]
+    )
+}
+
 /// A paper scenario in the paper's form and the same scenario written with `[[design]]`
 /// tables (SI lengths, the Table I chromosomes as initial values, the paper GA named in
 /// `[optimizer]`): every result file has the same bytes.
@@ -28,37 +65,7 @@ fn the_paper_form_and_its_design_rewrite_give_the_same_bytes() {
         );
     let paper = dir.path().join("paper.toml");
     std::fs::write(&paper, &text).unwrap();
-    let loaded = LoadedExperiment::load(&paper, &[]).unwrap();
-    let e = &loaded.experiment;
-    let mm = |v: f64| v * 1e-3;
-    let table1: Vec<[f64; 2]> = e.chromosomes_mm().unwrap();
-    let b = e.bounds_mm();
-    let r = e.reference_mm();
-    let mut design = String::new();
-    for (j, key) in ["crank.length", "rod.length"].iter().enumerate() {
-        let initial: Vec<String> = table1.iter().map(|c| format!("{:?}", mm(c[j]))).collect();
-        design += &format!(
-            "[[design]]\nkey = \"{key}\"\nbounds = [{:?}, {:?}]\nreference = {:?}\ndisplay_unit = \"mm\"\ndisplay_scale = 1000.0\ntolerance = 0.001\ninitial = [{}]\n\n",
-            mm(b[j][0]),
-            mm(b[j][1]),
-            mm(r[j]),
-            initial.join(", ")
-        );
-    }
-    // Drop the paper's three fields (the reference line, the [bounds_mm] and
-    // [population] tables) and keep everything else, notes included.
-    let reference_line = text
-        .lines()
-        .find(|l| l.starts_with("reference_mm"))
-        .unwrap();
-    let kept = text.replacen(&format!("{reference_line}\n"), "", 1);
-    let start = kept.find("[bounds_mm]").unwrap();
-    let end = kept.find("[ga]").unwrap();
-    let rewrite_text = format!(
-        "{}{design}[optimizer]\nmethod = \"ga-paper\"\n\n{}",
-        &kept[..start],
-        &kept[end..]
-    );
+    let rewrite_text = design_rewrite(&paper, &text, "0.001");
     let rewrite = dir.path().join("rewrite.toml");
     std::fs::write(&rewrite, &rewrite_text).unwrap();
     let set = vec!["ga.generations=6".to_string()];
@@ -73,6 +80,56 @@ fn the_paper_form_and_its_design_rewrite_give_the_same_bytes() {
     let s = summary(&out[0]);
     assert_eq!(s["method"], "ga-paper");
     assert!(s["best_l1_mm"].as_f64().is_some());
+}
+
+/// The success test is the design's tolerance (the paper's form sets 1 mm); the scenarios
+/// of one reproduction share one tolerance, and a folder whose files differ is refused
+/// before any run, naming the file's scenario, the variable and both values.
+#[test]
+fn success_follows_the_design_tolerance_and_the_scenarios_share_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let fix = |t: String| {
+        t.replace(
+            "rig = \"../rigs/paper-rig.toml\"",
+            &format!(
+                "rig = {:?}",
+                common::rig_path("paper-rig.toml").display().to_string()
+            ),
+        )
+    };
+    for f in std::fs::read_dir(root().join("experiments/paper")).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let text = fix(std::fs::read_to_string(&p).unwrap());
+            std::fs::write(dir.path().join(p.file_name().unwrap()), text).unwrap();
+        }
+    }
+    let paper = dir.path().join("reduced-10x50.toml");
+    let text = std::fs::read_to_string(&paper).unwrap();
+    let near = [0.0505, 0.3505]; // 0.5 mm from the reference (50, 350) mm
+    let e = LoadedExperiment::load(&paper, &[]).unwrap().experiment;
+    assert!(e.is_success(&near), "within the paper form's 1 mm");
+    let tight = dir.path().join("tight.toml");
+    std::fs::write(&tight, design_rewrite(&paper, &text, "0.0002")).unwrap();
+    let t = LoadedExperiment::load(&tight, &[]).unwrap().experiment;
+    assert_eq!(t.tolerances(), vec![0.0002, 0.0002]);
+    assert!(!t.is_success(&near), "0.5 mm is outside a 0.2 mm tolerance");
+    assert!(t.is_success(&[0.0501, 0.3499]));
+    // the scenario folder with that file in place of the paper-form one
+    std::fs::remove_file(&tight).unwrap();
+    std::fs::write(&paper, design_rewrite(&paper, &text, "0.0002")).unwrap();
+    let e = flexcrank::experiment::studies::study::scenario_files(dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("reduced-10x50")
+            && e.contains("design tolerance (crank.length)")
+            && e.contains("0.0002")
+            && e.contains("one success tolerance")
+            && e.contains("0.001"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
 }
 
 use common::LENGTHS_DESIGN as LENGTHS;
@@ -275,7 +332,9 @@ fn studies_are_thread_independent_and_match_the_notes() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| identification::noise_row(&rig, 30.0, 0, 20).unwrap())
+            .install(|| {
+                identification::noise_row(&rig, &common::study_lengths(), 30.0, 0, 20).unwrap()
+            })
     };
     let (one, two) = (run(1), run(2));
     assert_eq!(one, two);
@@ -290,8 +349,12 @@ fn studies_are_thread_independent_and_match_the_notes() {
             "rod.lateral_modes=4",
         ],
     );
-    let row = identification::model_form_row(&peer, &root().join("golden/peer/w_mid_omega300.csv"))
-        .unwrap();
+    let row = identification::model_form_row(
+        &peer,
+        &common::study_lengths(),
+        &root().join("golden/peer/w_mid_omega300.csv"),
+    )
+    .unwrap();
     assert!(row.bias.iter().all(|b| b.abs() < 1e-4), "{row:?}");
     assert_eq!(row.stiffening, "nonlinear");
 }

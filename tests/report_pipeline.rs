@@ -516,7 +516,7 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
     assert!(
         e.contains(&robustness.display().to_string())
             && e.contains("line 2")
-            && e.contains("within_1mm"),
+            && e.contains("success"),
         "{e}"
     );
     fs::write(&robustness, &text).unwrap();

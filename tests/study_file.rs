@@ -61,6 +61,26 @@ fn a_bad_field_is_an_error_naming_it() {
             "figures.profile_points = 2",
         ),
         (
+            "start = [0.0485, 0.3519]",
+            "start = [0.0485, 0.3600]",
+            "lengths.start (l2) = 0.36: must lie within lengths.bounds [0.345, 0.355] m",
+        ),
+        (
+            "tolerance = 0.001",
+            "tolerance = 0",
+            "lengths.tolerance = 0",
+        ),
+        (
+            "bounds = [[0.045, 0.055]",
+            "bounds = [[0.055, 0.045]",
+            "lengths.bounds (l1)",
+        ),
+        (
+            "reference = [0.050, 0.350]",
+            "reference = [0.050, 0.350, 1.0]",
+            "lengths.reference",
+        ),
+        (
             "budget = 3000",
             "budget = 3000\ncolour = 1",
             "unknown field `colour`",

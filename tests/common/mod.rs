@@ -177,3 +177,14 @@ pub fn model_from_files(
     flexcrank::experiment::results::write_index(tmp.path(), rep, beside).unwrap();
     flexcrank::experiment::model::ReportModel::load(tmp.path()).unwrap()
 }
+
+/// The lengths of the shipped identification study (`experiments/studies/identification.toml`,
+/// `[lengths]`): the paper's reduced interval, its reference and the fits' start.
+pub fn study_lengths() -> flexcrank::experiment::file::study_file::Lengths {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments/studies/identification.toml");
+    flexcrank::experiment::file::study_file::LoadedStudy::load(&path)
+        .expect("the shipped identification study loads")
+        .study
+        .lengths
+}

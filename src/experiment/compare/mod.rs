@@ -32,7 +32,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::file::spec;
+use crate::experiment::file::spec::{self, within_tolerances};
 use crate::experiment::{invalid, studies::synth, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::io::atomic_write;
@@ -480,7 +480,7 @@ pub fn run_watched(
         experiment_digest: format!("{digest:016x}"),
         keys: e.keys().iter().map(|k| k.to_string()).collect(),
         reference: e.reference(),
-        tolerances: e.design.iter().map(|d| d.success_tolerance()).collect(),
+        tolerances: e.tolerances(),
         bounds: e.bounds().iter().map(|b| [b.lower, b.upper]).collect(),
         budget: plan.budget,
         seeds: plan.seeds,
@@ -635,12 +635,10 @@ fn run_row(
     dim: usize,
 ) -> RunRow {
     let (x, cost) = out.best.unwrap_or_else(|| (vec![f64::NAN; dim], f64::NAN));
-    let success = instance.reference.as_ref().is_some_and(|r| {
-        e.design
-            .iter()
-            .zip(r.iter().zip(&x))
-            .all(|(d, (r, x))| (x - r).abs() <= d.success_tolerance())
-    });
+    let success = instance
+        .reference
+        .as_ref()
+        .is_some_and(|r| within_tolerances(&x, r, &e.tolerances()));
     RunRow {
         method: m.name.to_string(),
         instance: instance.label.to_string(),
@@ -1222,13 +1220,10 @@ fn check_runs(dir: &Path, c: &Comparison) -> Result<(), ExperimentError> {
         // The experiment's own instance: success is decided by the manifest's
         // reference and tolerances.
         if !r.seeded() {
-            let success = m.reference.as_ref().is_some_and(|reference| {
-                reference
-                    .iter()
-                    .zip(&r.best)
-                    .zip(&m.tolerances)
-                    .all(|((r, x), t)| (x - r).abs() <= *t)
-            });
+            let success = m
+                .reference
+                .as_ref()
+                .is_some_and(|reference| within_tolerances(&r.best, reference, &m.tolerances));
             if success != r.success {
                 return Err(invalid(
                     &field("success"),

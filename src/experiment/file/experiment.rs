@@ -136,6 +136,19 @@ impl Experiment {
         self.design.iter().map(|d| d.reference).collect()
     }
 
+    /// The success tolerance (SI) per design variable: the file's `tolerance`, else 1 %
+    /// of the bound width.
+    pub fn tolerances(&self) -> Vec<f64> {
+        self.design.iter().map(|d| d.success_tolerance()).collect()
+    }
+
+    /// Whether `x` (SI) succeeds: every design variable within its tolerance of the
+    /// reference ([`super::spec::within_tolerances`]); false without a reference.
+    pub fn is_success(&self, x: &[f64]) -> bool {
+        self.reference()
+            .is_some_and(|r| super::spec::within_tolerances(x, &r, &self.tolerances()))
+    }
+
     /// Bounds `[[l1], [l2]]` in mm of a paper design (as written in the paper's form).
     pub fn bounds_mm(&self) -> [[f64; 2]; 2] {
         match &self.paper_form {

@@ -339,6 +339,17 @@ impl DesignSpec {
     }
 }
 
+/// The success test, the only one (robustness runs, the optimiser comparison, the
+/// report): every design variable within its tolerance of the reference (all SI).
+pub fn within_tolerances(x: &[f64], reference: &[f64], tolerances: &[f64]) -> bool {
+    x.len() == reference.len()
+        && x.len() == tolerances.len()
+        && x.iter()
+            .zip(reference)
+            .zip(tolerances)
+            .all(|((x, r), t)| (x - r).abs() <= *t)
+}
+
 /// Load the experiment's rig, resolve its design keys, read or simulate the target, add
 /// the noise and build the identification problem. Nothing is written.
 pub fn build(exp: &LoadedExperiment) -> Result<(AnyRig, Identification), IdentifyError> {

@@ -35,7 +35,7 @@
 use crate::experiment::{invalid, ExperimentError};
 use crate::identify::Design;
 use crate::problem::Bound;
-use crate::rig::Stiffening;
+use crate::rig::{fmt_num, Stiffening};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -50,6 +50,7 @@ pub struct StudyFile {
     pub study: String,
     /// The rig of every fit (path relative to the file).
     pub rig: PathBuf,
+    pub lengths: Lengths,
     pub model_form: ModelForm,
     pub noise: Noise,
     pub more: More,
@@ -167,6 +168,68 @@ pub struct More {
     pub parameter: Vec<ThirdParameter>,
 }
 
+/// The two lengths (l1 = `crank.length`, l2 = `rod.length`) every fit identifies, in m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lengths {
+    /// Search interval per length.
+    pub bounds: [[f64; 2]; 2],
+    /// The true design: where the simulated targets are made, and the design of the
+    /// peer curves the model-form fits read.
+    pub reference: [f64; 2],
+    /// Where every least-squares fit starts.
+    pub start: [f64; 2],
+    /// A fit succeeds when both lengths lie within this of the reference.
+    pub tolerance: f64,
+}
+
+impl Lengths {
+    /// The two design variables, shown in mm.
+    pub fn designs(&self) -> Vec<Design> {
+        Design::paper_lengths(
+            [
+                Bound::new(self.bounds[0][0], self.bounds[0][1]),
+                Bound::new(self.bounds[1][0], self.bounds[1][1]),
+            ],
+            self.reference,
+        )
+    }
+
+    fn validate(&self) -> Result<(), ExperimentError> {
+        for (j, name) in ["l1", "l2"].iter().enumerate() {
+            let [lo, hi] = self.bounds[j];
+            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
+                return Err(invalid(
+                    &format!("lengths.bounds ({name})"),
+                    format!("[{}, {}]", fmt_num(lo), fmt_num(hi)),
+                    "must be finite with 0 < lower < upper (m)",
+                ));
+            }
+            for (field, v) in [("reference", self.reference[j]), ("start", self.start[j])] {
+                if !(lo..=hi).contains(&v) {
+                    return Err(invalid(
+                        &format!("lengths.{field} ({name})"),
+                        fmt_num(v),
+                        &format!(
+                            "must lie within lengths.bounds [{}, {}] m",
+                            fmt_num(lo),
+                            fmt_num(hi)
+                        ),
+                    ));
+                }
+            }
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(invalid(
+                "lengths.tolerance",
+                fmt_num(self.tolerance),
+                "must be a finite length > 0 (m)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A third design variable of (c), beside l1 and l2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -238,6 +301,7 @@ impl StudyFile {
                 "an identification study file says study = \"identification\"",
             ));
         }
+        self.lengths.validate()?;
         let m = &self.model_form;
         if m.omegas.is_empty() || m.omegas.iter().any(|&w| w == 0 || w > 10_000) {
             return Err(invalid(

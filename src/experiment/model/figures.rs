@@ -11,7 +11,6 @@
 use crate::experiment::file::meta::{Family, Kind, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, short};
 use crate::experiment::results::{Results, ScenarioRecord};
-use crate::experiment::studies::study::SUCCESS_MM;
 use serde::Serialize;
 
 // ---------------------------------------------------------------------------
@@ -945,6 +944,7 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
 }
 
 fn fig18(rep: &Results) -> Option<FigureSpec> {
+    let success = rep.success_mm();
     let mut c = tall_chart(
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
@@ -978,8 +978,8 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
         return None;
     }
     c.series.push(Series::new(
-        format!("success limit ({SUCCESS_MM} mm)"),
-        vec![(0.0, SUCCESS_MM), (100.0, SUCCESS_MM)],
+        format!("success limit ({success} mm)"),
+        vec![(0.0, success), (100.0, success)],
         SeriesStyle::solid(6),
     ));
     let reference = references
@@ -991,7 +991,7 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
         name: "fig18_robustness_deviation.png".into(),
         drawing: Drawing::Line(c),
         caption: format!(
-            "New: largest deviation max(|l1 - l1_ref|, |l2 - l2_ref|) from the reference {reference} (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {SUCCESS_MM} mm are successes (the success test of the robustness table: deviation at most {SUCCESS_MM} mm); the success fraction is where a curve crosses the line. Worst runs: {}.",
+            "New: largest deviation max(|l1 - l1_ref|, |l2 - l2_ref|) from the reference {reference} (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {success} mm are successes (the success test of the robustness table: deviation at most {success} mm); the success fraction is where a curve crosses the line. Worst runs: {}.",
             words.join(", ")
         ),
     })

@@ -14,12 +14,11 @@
 //!   sigma sqrt(chi2_{0.95,1} / n) (the RSS increase n cost^2 / sigma^2 of a design that
 //!   the noise cannot reject), means that l2 cannot be told apart there.
 
-use crate::experiment::file::study_file::Figures;
+use crate::experiment::file::study_file::{Figures, Lengths};
 use crate::experiment::model::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
-use crate::experiment::model::format::{error_m, fixed};
-use crate::experiment::studies::identification::{self, START};
+use crate::experiment::model::format::{error_m, fixed, mm_pair};
 use crate::identify::lsq::{levenberg_marquardt, LmOptions};
 use crate::identify::uncertainty::{self, Profile};
 use crate::identify::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
@@ -81,22 +80,23 @@ pub struct ValleyMap {
 }
 
 /// The profile scenario: the paper problem at `f.snr_db`, noise seed `f.profile_seed`.
-pub fn profile_study(rig: &Rig, f: &Figures) -> Result<ProfileStudy, IdentifyError> {
-    let clean = Identification::simulated(
-        rig,
-        identification::paper_designs(),
-        &[0.050, 0.350],
-        &["w_mid".into()],
-    )?;
+pub fn profile_study(
+    rig: &Rig,
+    lengths: &Lengths,
+    f: &Figures,
+) -> Result<ProfileStudy, IdentifyError> {
+    let clean = crate::experiment::studies::identification::clean_lengths(rig, lengths)?;
     let mut target = clean.target().clone();
     target.add_noise(&noise(f.snr_db, f.profile_seed));
-    let p = Identification::new(rig, identification::paper_designs(), target, None)?;
-    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(failed)?;
+    let p = Identification::new(rig, lengths.designs(), target, None)?;
+    let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default()).map_err(failed)?;
     let profiles = uncertainty::profiles(&p, p.designs(), &fit.x, f.profile_points);
     Ok(ProfileStudy {
         scenario: format!(
-            "paper problem (l1, l2), simulated target at (50, 350) mm with {} dB noise (seed {})",
-            f.snr_db, f.profile_seed
+            "paper problem (l1, l2), simulated target at {} mm with {} dB noise (seed {})",
+            mm_pair([lengths.reference[0] * 1e3, lengths.reference[1] * 1e3]),
+            f.snr_db,
+            f.profile_seed
         ),
         designs: p.designs().to_vec(),
         x: fit.x,
@@ -125,12 +125,18 @@ pub(crate) fn grid(b: Bound, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The valley map of (l1, l2, `third`) with the truth (50 mm, 350 mm, reference).
-pub fn valley_map(rig: &Rig, third: Design, f: &Figures) -> Result<ValleyMap, IdentifyError> {
+/// The valley map of (l1, l2, `third`) with the truth (`lengths.reference`, the third's
+/// reference).
+pub fn valley_map(
+    rig: &Rig,
+    lengths: &Lengths,
+    third: Design,
+    f: &Figures,
+) -> Result<ValleyMap, IdentifyError> {
     let p3_ref = third.reference.unwrap_or(third.bound.lower);
-    let mut designs = identification::paper_designs();
+    let mut designs = lengths.designs();
     designs.push(third.clone());
-    let truth = [0.050, 0.350, p3_ref];
+    let truth = [lengths.reference[0], lengths.reference[1], p3_ref];
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
     let (l2, p3) = (
         grid(designs[1].bound, f.map_cells[0]),

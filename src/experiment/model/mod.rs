@@ -14,7 +14,7 @@ pub mod identification_figures;
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::results::{Results, ScenarioRecord};
-use crate::experiment::studies::study::{is_success, RobustnessSummary, SUCCESS_MM};
+use crate::experiment::studies::study::RobustnessSummary;
 use crate::experiment::verdicts::claims::{ClaimsFile, DISCORDANCE_DISTANCE_FACTOR};
 use crate::experiment::{Experiment, PaperResult};
 use crate::rig::{IntegratorKind, Rig};
@@ -174,7 +174,7 @@ fn scenario_view(s: &ScenarioRecord, remarks: &mut Vec<String>) -> ScenarioView 
         paper: e.paper.clone(),
         best_mm,
         best_error_m: g.best_cost,
-        success: is_success(best_mm, e.reference_mm()),
+        success: e.is_success(&g.best_chromosome),
         convergence_generation: g.convergence_generation,
         evaluations: g.totals.evaluations,
         robustness: RobustnessSummary::new(&s.robustness),
@@ -410,7 +410,7 @@ impl ReportModel {
                 max_generations: b.max_generations,
                 landscape: b.landscape,
             },
-            success_mm: SUCCESS_MM,
+            success_mm: rep.success_mm(),
             reference_mm: rep.scenarios.first().map_or_else(String::new, |s| {
                 crate::experiment::model::format::mm_pair(s.experiment.reference_mm())
             }),

@@ -410,7 +410,7 @@ fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
                 best_error_m: f(3)?,
                 convergence_generation: field(path, &header, r, i, 4)?,
                 evaluations: field(path, &header, r, i, 5)?,
-                within_1mm: field(path, &header, r, i, 6)?,
+                success: field(path, &header, r, i, 6)?,
             })
         })
         .collect()
@@ -544,6 +544,13 @@ fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
 }
 
 impl Results {
+    /// The scenarios' success limit (mm): the one tolerance of their design variables
+    /// (checked when the folder is read); NaN for no scenarios.
+    pub fn success_mm(&self) -> f64 {
+        crate::experiment::studies::study::success_mm(self.scenarios.iter().map(|s| &s.experiment))
+            .unwrap_or(f64::NAN)
+    }
+
     /// Read the results folder `dir` (module docs); an error names the file and what is
     /// wrong with it.
     pub fn load(dir: &Path) -> Result<Results, ExperimentError> {
@@ -572,6 +579,8 @@ impl Results {
             .iter()
             .map(|s| read_scenario(dir, s))
             .collect::<Result<_, _>>()?;
+        crate::experiment::studies::study::success_mm(scenarios.iter().map(|s| &s.experiment))
+            .map_err(|e| file_error(&dir.join(INDEX_FILE), e.to_string()))?;
         let mapped = scenarios
             .iter()
             .find(|s| s.experiment.name == index.landscape_scenario)

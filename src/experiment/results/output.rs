@@ -203,7 +203,7 @@ pub(crate) const ROBUSTNESS_HEADER: [&str; 7] = [
     "best_error_m",
     "convergence_generation",
     "evaluations",
-    "within_1mm",
+    "success",
 ];
 
 /// `robustness/<scenario>.csv`: one row per seed.
@@ -218,7 +218,7 @@ pub(crate) fn robustness_csv(runs: &[crate::experiment::studies::study::SeedOutc
                 r.best_error_m.to_string(),
                 r.convergence_generation.to_string(),
                 r.evaluations.to_string(),
-                r.within_1mm.to_string(),
+                r.success.to_string(),
             ]
         }),
     )

@@ -2,32 +2,19 @@
 //! "Identification beyond the paper" is to be built from these; see the notes): (a)
 //! model-form error, (l1, l2) from an ANCF peer curve with one stiffening model and mode
 //! count ([`model_form_row`]); (b) noise, the paper problem at one SNR over seeds 0..n
-//! ([`noise_row`]). Least squares ([`crate::identify::lsq`]) from the paper's sec. IV result
-//! (48.5, 351.9) mm; seeds run in parallel with rayon, results kept in seed order, so
+//! ([`noise_row`]). Least squares ([`crate::identify::lsq`]) over the lengths, their truth
+//! and start the study file declares (`[lengths]`: the paper's reduced interval, Table I's
+//! reference, the sec. IV GA result as the start); seeds run in parallel with rayon, results kept in seed order, so
 //! the numbers do not depend on the thread count.
 
+use crate::experiment::file::study_file::Lengths;
 use crate::identify::lsq::{levenberg_marquardt, LmOptions};
 use crate::identify::uncertainty::{self, ParameterEstimate};
-use crate::identify::{Design, Identification, IdentifyError, NoiseSpec, Target};
-use crate::problem::Bound;
+use crate::identify::{Identification, IdentifyError, NoiseSpec, Target};
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-/// The paper's reduced interval (sec. IV, eq. 8) and Table I reference, in m.
-pub fn paper_designs() -> Vec<Design> {
-    Design::paper_lengths(
-        [Bound::new(0.045, 0.055), Bound::new(0.345, 0.355)],
-        [0.050, 0.350],
-    )
-}
-
-/// Start of every fit: the paper's sec. IV GA result (48.5, 351.9) mm.
-pub const START: [f64; 2] = [0.0485, 0.3519];
-
-/// "Success": both lengths within 1 mm of the truth.
-pub const WITHIN_M: f64 = 1e-3;
 
 fn covers(p: &ParameterEstimate) -> bool {
     matches!((p.ci95, p.reference), (Some([lo, hi]), Some(r)) if lo <= r && r <= hi)
@@ -39,7 +26,7 @@ pub struct ModelFormRow {
     pub omega: f64,
     pub stiffening: String,
     pub modes: usize,
-    /// Identified (l1, l2) and their bias from the peer's (50, 350) mm, in m.
+    /// Identified (l1, l2) and their bias from the peer's design (`lengths.reference`), in m.
     #[serde(deserialize_with = "crate::io::nan::array")]
     pub x: [f64; 2],
     #[serde(deserialize_with = "crate::io::nan::array")]
@@ -56,16 +43,20 @@ pub struct ModelFormRow {
 }
 
 /// (l1, l2) from the peer curve `peer_csv` (columns t, w_mid) with `rig` (its speed,
-/// stiffening model and mode count set by the caller).
-pub fn model_form_row(rig: &Rig, peer_csv: &Path) -> Result<ModelFormRow, IdentifyError> {
+/// stiffening model and mode count set by the caller), over `lengths`.
+pub fn model_form_row(
+    rig: &Rig,
+    lengths: &Lengths,
+    peer_csv: &Path,
+) -> Result<ModelFormRow, IdentifyError> {
     let times = crate::mechanism::Simulator::new(rig).times;
     let target = Target::from_csv(peer_csv, "t", &["w_mid".into()], &times)?;
     let rms_peer = crate::identify::target::rms(&target.values[0]);
-    let p = Identification::new(rig, paper_designs(), target, None)?;
+    let p = Identification::new(rig, lengths.designs(), target, None)?;
     let failed = |e: crate::problem::CostError| {
         crate::identify::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
     };
-    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(failed)?;
+    let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default()).map_err(failed)?;
     let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(failed)?;
     let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
     Ok(ModelFormRow {
@@ -73,7 +64,7 @@ pub fn model_form_row(rig: &Rig, peer_csv: &Path) -> Result<ModelFormRow, Identi
         stiffening: format!("{:?}", rig.rod.stiffening).to_lowercase(),
         modes: rig.rod.lateral_modes,
         x: [fit.x[0], fit.x[1]],
-        bias: [fit.x[0] - 0.050, fit.x[1] - 0.350],
+        bias: bias(&fit.x, lengths),
         cost: fit.cost,
         relative_cost: fit.cost / rms_peer,
         std_error: [se(0), se(1)],
@@ -99,7 +90,7 @@ pub struct NoiseRow {
     /// Mean Gauss-Newton standard error per length (m).
     #[serde(deserialize_with = "crate::io::nan::array")]
     pub mean_std_error: [f64; 2],
-    /// Seeds with both lengths within [`WITHIN_M`] of the truth.
+    /// Seeds with both lengths within `lengths.tolerance` of the truth.
     pub within: u64,
     /// Seeds whose 95 % interval covers the truth, per length.
     pub coverage: [u64; 2],
@@ -108,37 +99,59 @@ pub struct NoiseRow {
 /// One fit of the noise study: (error l1, error l2, se l1, se l2, covers l1, covers l2).
 type SeedFit = ([f64; 2], [f64; 2], [bool; 2]);
 
-fn noise_fit(rig: &Rig, clean: &Target, snr_db: f64, seed: u64) -> Result<SeedFit, String> {
+/// The lengths problem with its noise-free target: w_mid simulated at `lengths.reference`.
+pub(crate) fn clean_lengths(rig: &Rig, lengths: &Lengths) -> Result<Identification, IdentifyError> {
+    Identification::simulated(
+        rig,
+        lengths.designs(),
+        &lengths.reference,
+        &["w_mid".into()],
+    )
+}
+
+/// Identified minus true lengths (m).
+fn bias(x: &[f64], lengths: &Lengths) -> [f64; 2] {
+    [x[0] - lengths.reference[0], x[1] - lengths.reference[1]]
+}
+
+fn noise_fit(
+    rig: &Rig,
+    lengths: &Lengths,
+    clean: &Target,
+    snr_db: f64,
+    seed: u64,
+) -> Result<SeedFit, String> {
     let mut target = clean.clone();
     target.add_noise(&NoiseSpec {
         sigma_m: None,
         snr_db: Some(snr_db),
         seed,
     });
-    let p = Identification::new(rig, paper_designs(), target, None).map_err(|e| e.to_string())?;
-    let fit = levenberg_marquardt(&p, &START, &LmOptions::default()).map_err(|e| e.to_string())?;
+    let p = Identification::new(rig, lengths.designs(), target, None).map_err(|e| e.to_string())?;
+    let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default())
+        .map_err(|e| e.to_string())?;
     let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(|e| e.to_string())?;
     let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
     Ok((
-        [fit.x[0] - 0.050, fit.x[1] - 0.350],
+        bias(&fit.x, lengths),
         [se(0), se(1)],
         [covers(&u.parameters[0]), covers(&u.parameters[1])],
     ))
 }
 
-/// The paper problem (the rig at 50, 350 mm) with noise at `snr_db`, noise seeds
-/// `first_seed..first_seed + seeds`.
+/// The lengths problem (the rig at `lengths.reference`) with noise at `snr_db`, noise
+/// seeds `first_seed..first_seed + seeds`.
 pub fn noise_row(
     rig: &Rig,
+    lengths: &Lengths,
     snr_db: f64,
     first_seed: u64,
     seeds: u64,
 ) -> Result<NoiseRow, IdentifyError> {
-    let clean =
-        Identification::simulated(rig, paper_designs(), &[0.050, 0.350], &["w_mid".into()])?;
+    let clean = clean_lengths(rig, lengths)?;
     let fits: Vec<SeedFit> = (first_seed..first_seed + seeds)
         .into_par_iter()
-        .map(|s| noise_fit(rig, clean.target(), snr_db, s))
+        .map(|s| noise_fit(rig, lengths, clean.target(), snr_db, s))
         .collect::<Result<_, _>>()
         .map_err(|e| crate::identify::invalid("noise study", snr_db, &e))?;
     let mut probe = clean.target().clone();
@@ -162,7 +175,7 @@ pub fn noise_row(
         bias: [mean(&|f| f.0[0]), mean(&|f| f.0[1])],
         spread: [sd(&|f| f.0[0]), sd(&|f| f.0[1])],
         mean_std_error: [mean(&|f| f.1[0]), mean(&|f| f.1[1])],
-        within: count(&|f| f.0.iter().all(|e| e.abs() <= WITHIN_M)),
+        within: count(&|f| f.0.iter().all(|e| e.abs() <= lengths.tolerance)),
         coverage: [count(&|f| f.2[0]), count(&|f| f.2[1])],
     })
 }

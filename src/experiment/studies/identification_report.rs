@@ -6,8 +6,8 @@
 //! (l1, l2, p3), from the noise-free and the noisy target, multi-start least squares
 //! checked at the optimum.
 
-use crate::experiment::file::study_file::{More, StudyFile};
-use crate::experiment::model::format::{error_m, fixed};
+use crate::experiment::file::study_file::{Lengths, More, StudyFile};
+use crate::experiment::model::format::{error_m, fixed, num};
 use crate::experiment::model::identification_figures::{self, ProfileStudy, ValleyMap};
 use crate::experiment::studies::identification::{self, ModelFormRow, NoiseRow};
 use crate::identify::{
@@ -95,7 +95,7 @@ pub fn study(
             r.rod.stiffening = m.stiffening;
             r.rod.lateral_modes = m.modes;
             let csv = peer_dir.join(format!("w_mid_omega{omega}.csv"));
-            model_form.push(identification::model_form_row(&r, &csv)?);
+            model_form.push(identification::model_form_row(&r, &f.lengths, &csv)?);
         }
     }
     // Level i draws its own noise: seeds i n .. i n + n - 1.
@@ -105,18 +105,20 @@ pub fn study(
         .snr_db
         .iter()
         .zip(0u64..)
-        .map(|(&s, i)| identification::noise_row(rig, s, i * n, n))
+        .map(|(&s, i)| identification::noise_row(rig, &f.lengths, s, i * n, n))
         .collect::<Result<Vec<_>, _>>()?;
     let mut more = Vec::new();
     let mut valleys = Vec::new();
     for p in &f.more.parameter {
         let design = p.design();
         for snr in [None, Some(f.more.snr_db)] {
-            more.push(more_row(rig, &design, p.start, snr, &f.more)?);
+            more.push(more_row(rig, &f.lengths, &design, p.start, snr, &f.more)?);
         }
-        valleys.push(identification_figures::valley_map(rig, design, &f.figures)?);
+        valleys.push(identification_figures::valley_map(
+            rig, &f.lengths, design, &f.figures,
+        )?);
     }
-    let profile = identification_figures::profile_study(rig, &f.figures)?;
+    let profile = identification_figures::profile_study(rig, &f.lengths, &f.figures)?;
     let mut figure_files = vec![identification_figures::PROFILE_FIGURE.to_string()];
     figure_files.extend(
         valleys
@@ -125,7 +127,7 @@ pub fn study(
     );
     let sentences = vec![
         model_form_sentence(&model_form),
-        noise_sentence(&noise),
+        noise_sentence(&noise, f.lengths.tolerance),
         more_sentence(&more),
         valley_sentence(&valleys),
     ];
@@ -178,15 +180,16 @@ fn valley_sentence(valleys: &[ValleyMap]) -> String {
 
 fn more_row(
     rig: &Rig,
+    lengths: &Lengths,
     third: &Design,
     start: f64,
     snr: Option<f64>,
     spec: &More,
 ) -> Result<MoreRow, IdentifyError> {
     let (key, reference) = (third.key.as_str(), third.reference.unwrap_or(f64::NAN));
-    let mut designs = identification::paper_designs();
+    let mut designs = lengths.designs();
     designs.push(third.clone());
-    let truth = [0.050, 0.350, reference];
+    let truth = [lengths.reference[0], lengths.reference[1], reference];
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
     let mut target = clean.target().clone();
     if let Some(db) = snr {
@@ -204,7 +207,7 @@ fn more_row(
         stop_cost: 0.0,
         ..MultistartOptions::default()
     };
-    let m = multistart(&p, &more_starts(&p, start), &opts)?;
+    let m = multistart(&p, &more_starts(&p, lengths.start, start), &opts)?;
     let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default())?;
     let x = &a.polished_x;
     let u = uncertainty::at_optimum(&p, p.designs(), x).map_err(failed)?;
@@ -236,17 +239,12 @@ fn more_row(
     })
 }
 
-/// The starts of a three-parameter fit: the paper's sec. IV result with the third
-/// parameter at `third`, then the 8 corners of the box at a quarter and three quarters of
-/// each bound.
-fn more_starts(p: &Identification, third: f64) -> Vec<Vec<f64>> {
+/// The starts of a three-parameter fit: the lengths' start with the third parameter at
+/// `third`, then the 8 corners of the box at a quarter and three quarters of each bound.
+fn more_starts(p: &Identification, lengths: [f64; 2], third: f64) -> Vec<Vec<f64>> {
     let b = p.bounds();
     let at = |j: usize, f: f64| b[j].lower + f * (b[j].upper - b[j].lower);
-    let mut v = vec![vec![
-        identification::START[0],
-        identification::START[1],
-        third,
-    ]];
+    let mut v = vec![vec![lengths[0], lengths[1], third]];
     for k in 0..8 {
         let f = |bit: usize| if k >> bit & 1 == 0 { 0.25 } else { 0.75 };
         v.push(vec![at(0, f(0)), at(1, f(1)), at(2, f(2))]);
@@ -274,7 +272,7 @@ fn model_form_sentence(rows: &[ModelFormRow]) -> String {
     )
 }
 
-fn noise_sentence(rows: &[NoiseRow]) -> String {
+fn noise_sentence(rows: &[NoiseRow], tolerance: f64) -> String {
     let n = rows.first().map_or(0, |r| r.seeds);
     let cov: Vec<String> = rows
         .iter()
@@ -289,12 +287,13 @@ fn noise_sentence(rows: &[NoiseRow]) -> String {
         .collect();
     let worst = rows.iter().map(|r| r.within).min().unwrap_or(0);
     format!(
-        "Coverage of the 95 % intervals for l1 / l2 over {} seeds per SNR, new draws at each SNR: {} (binomial sd of a 95 % coverage over {} fits: {:.1} %); at least {worst} of {} fits lie within 1 mm at every SNR.",
+        "Coverage of the 95 % intervals for l1 / l2 over {} seeds per SNR, new draws at each SNR: {} (binomial sd of a 95 % coverage over {} fits: {:.1} %); at least {worst} of {} fits lie within {} mm at every SNR.",
         n,
         cov.join(", "),
         n,
         (0.95 * 0.05 / n as f64).sqrt() * 100.0,
-        n
+        n,
+        num(tolerance * 1e3)
     )
 }
 

@@ -133,13 +133,13 @@ fn ga_runs(
 /// The outcomes of scenario `l` from the (at least as long) runs of its group.
 fn outcomes(l: &Loaded, runs: &[GaResult]) -> Result<Vec<SeedOutcome>, ExperimentError> {
     let e = &l.0.experiment;
-    let reference = e.reference().ok_or_else(|| {
-        invalid(
+    if e.reference().is_none() {
+        return Err(invalid(
             "design[].reference",
             "none",
             "the robustness study needs the reference design",
-        )
-    })?;
+        ));
+    }
     runs.iter()
         .enumerate()
         .map(|(seed, ga)| {
@@ -150,7 +150,7 @@ fn outcomes(l: &Loaded, runs: &[GaResult]) -> Result<Vec<SeedOutcome>, Experimen
                     "longer than the run it is cut from (internal)",
                 )
             })?;
-            Ok(seed_outcome(seed as u64, &reference, &cut))
+            Ok(seed_outcome(seed as u64, e, &cut))
         })
         .collect()
 }

@@ -10,6 +10,7 @@ use crate::experiment::studies::synth::{self, SynthResult};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::problem::{evaluate_all, Problem, Want};
+use crate::rig::fmt_num;
 use crate::solve::ga::{GaResult, NoopObserver, Observer};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -49,8 +50,34 @@ pub struct CompareBudget {
     pub scenarios: Vec<String>,
 }
 
-/// Distance (mm) within which an identified design counts as the reference.
-pub const SUCCESS_MM: f64 = 1.0;
+/// The success limit (mm) of the scenarios' robustness runs: the one tolerance every
+/// design variable of every scenario declares (the paper's form sets 1 mm), since the
+/// report draws one success line and states one rule. `Err` names the first scenario
+/// and variable that differ; NaN for no scenarios.
+pub(crate) fn success_mm<'a>(
+    scenarios: impl IntoIterator<Item = &'a Experiment>,
+) -> Result<f64, ExperimentError> {
+    let mut common: Option<(f64, String)> = None;
+    for e in scenarios {
+        for (d, t) in e.design.iter().zip(e.tolerances()) {
+            match &common {
+                None => common = Some((t, format!("{} {}", e.name, d.key))),
+                Some((c, first)) if c.to_bits() != t.to_bits() => {
+                    return Err(crate::experiment::invalid(
+                        &format!("{}: design tolerance ({})", e.name, d.key),
+                        fmt_num(t),
+                        &format!(
+                            "the scenarios share one success tolerance (that of {first}: {})",
+                            fmt_num(*c)
+                        ),
+                    ))
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    Ok(common.map_or(f64::NAN, |(t, _)| t * 1e3))
+}
 
 /// Largest length deviation max(|l1 - l1_ref|, |l2 - l2_ref|) (mm) of a design from the
 /// reference (mm); NaN if either length is NaN.
@@ -66,15 +93,9 @@ pub fn deviation_mm(l_mm: [f64; 2], reference_mm: [f64; 2]) -> f64 {
     }
 }
 
-/// The success test, the only one: both lengths (mm) within [`SUCCESS_MM`] of
-/// the reference (mm), i.e. [`deviation_mm`] <= [`SUCCESS_MM`].
-pub fn is_success(l_mm: [f64; 2], reference_mm: [f64; 2]) -> bool {
-    deviation_mm(l_mm, reference_mm) <= SUCCESS_MM
-}
-
-/// Fraction of runs that succeed ([`is_success`]); 0 for no runs.
+/// Fraction of runs that succeed ([`Experiment::is_success`]); 0 for no runs.
 pub fn success_fraction(runs: &[SeedOutcome]) -> f64 {
-    runs.iter().filter(|r| r.within_1mm).count() as f64 / runs.len().max(1) as f64
+    runs.iter().filter(|r| r.success).count() as f64 / runs.len().max(1) as f64
 }
 
 /// One robustness run.
@@ -86,8 +107,9 @@ pub struct SeedOutcome {
     pub best_error_m: f64,
     pub convergence_generation: usize,
     pub evaluations: u64,
-    /// Both lengths within [`SUCCESS_MM`] of the reference.
-    pub within_1mm: bool,
+    /// Every design variable within its tolerance of the reference
+    /// ([`Experiment::is_success`]; both lengths within 1 mm for the paper's form).
+    pub success: bool,
 }
 
 /// Where the paper's reported design stands under our model.
@@ -147,7 +169,7 @@ fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
     exp
 }
 
-pub(super) fn seed_outcome(seed: u64, reference: &[f64], ga: &GaResult) -> SeedOutcome {
+pub(super) fn seed_outcome(seed: u64, exp: &Experiment, ga: &GaResult) -> SeedOutcome {
     let b = &ga.best_chromosome;
     let (l1, l2) = (b[0] * 1e3, b[1] * 1e3);
     SeedOutcome {
@@ -157,7 +179,7 @@ pub(super) fn seed_outcome(seed: u64, reference: &[f64], ga: &GaResult) -> SeedO
         best_error_m: ga.best_cost,
         convergence_generation: ga.convergence_generation,
         evaluations: ga.totals.evaluations,
-        within_1mm: is_success([l1, l2], [reference[0] * 1e3, reference[1] * 1e3]),
+        success: exp.is_success(b),
     }
 }
 
@@ -599,9 +621,10 @@ pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, Experiment
                 path: f.display().to_string(),
                 reason: e.to_string(),
             })?;
-        keyed.push((meta.order_key(), exp.name.clone(), f));
+        keyed.push((meta.order_key(), exp.name.clone(), f, exp));
     }
-    keyed.sort();
+    keyed.sort_by(|a, b| (&a.0, &a.1, &a.2).cmp(&(&b.0, &b.1, &b.2)));
+    success_mm(keyed.iter().map(|k| &k.3))?;
     if let Some(w) = keyed.windows(2).find(|w| w[0].1 == w[1].1) {
         return Err(crate::experiment::invalid(
             "name",
@@ -609,7 +632,7 @@ pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, Experiment
             "two experiment files use the same scenario name",
         ));
     }
-    Ok(keyed.into_iter().map(|(_, _, f)| f).collect())
+    Ok(keyed.into_iter().map(|(_, _, f, _)| f).collect())
 }
 
 /// Run every scenario under `experiments_dir`, their robustness study, the landscape of

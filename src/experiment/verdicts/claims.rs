@@ -11,7 +11,6 @@ use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
-use crate::experiment::studies::study::SUCCESS_MM;
 use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -188,6 +187,9 @@ pub struct ScenarioRuns {
     pub bounds_mm: [[f64; 2]; 2],
     /// The target design (l1, l2) in mm: the success test's reference.
     pub reference_mm: [f64; 2],
+    /// The success test's limit (mm): the tolerance of both lengths (the scenarios share
+    /// one, checked when the scenario files are read).
+    pub success_mm: f64,
     pub runs: Vec<SeedOutcome>,
 }
 
@@ -207,6 +209,8 @@ impl ScenarioRuns {
             meta: s.experiment.meta.clone()?,
             bounds_mm: b,
             reference_mm: s.experiment.reference_mm(),
+            success_mm: crate::experiment::studies::study::success_mm([&s.experiment])
+                .unwrap_or(f64::NAN),
             runs: s.robustness.clone(),
         })
     }
@@ -248,7 +252,7 @@ struct Target<'a> {
     picked: Vec<(String, Option<&'a ScenarioRuns>)>,
 }
 
-fn rule_text(spec: &ClaimSpec, names: &[String], reference: &str) -> String {
+fn rule_text(spec: &ClaimSpec, names: &[String], reference: &str, success: &str) -> String {
     let gens: Vec<usize> = spec.sizes.iter().map(|s| s.1).collect();
     let (short, long) = (
         gens.iter().min().copied().unwrap_or(0),
@@ -262,7 +266,7 @@ fn rule_text(spec: &ClaimSpec, names: &[String], reference: &str) -> String {
         .replace("{names}", &names.join(" and "))
         .replace("{first}", names.first().map_or("", String::as_str))
         .replace("{threshold}", &spec.threshold.to_string())
-        .replace("{success_mm}", &SUCCESS_MM.to_string())
+        .replace("{success_mm}", success)
         .replace("{reference}", reference)
         .replace("{short}", &short.to_string())
         .replace("{long}", &long.to_string())
@@ -277,16 +281,14 @@ fn result(
     statistics: Vec<Statistic>,
 ) -> ClaimResult {
     let names: Vec<String> = t.picked.iter().map(|p| p.0.clone()).collect();
-    let reference = t
-        .picked
-        .iter()
-        .find_map(|p| p.1)
-        .map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
+    let found = t.picked.iter().find_map(|p| p.1);
+    let reference = found.map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
+    let success = found.map_or_else(|| "their tolerance in".into(), |s| s.success_mm.to_string());
     ClaimResult {
         id: spec.id.into(),
         claim: spec.statement.into(),
         family: t.family.clone(),
-        rule: rule_text(spec, &names, &reference),
+        rule: rule_text(spec, &names, &reference, &success),
         verdict,
         summary,
         statistics,
@@ -485,16 +487,18 @@ pub struct Thresholds {
     pub discordance_distance_factor: f64,
 }
 
-/// The thresholds in force.
-pub(crate) const THRESHOLDS: Thresholds = Thresholds {
-    success_mm: SUCCESS_MM,
-    c1_success_min: C1_SUCCESS_MIN,
-    c3_success_max: C3_SUCCESS_MAX,
-    c4_success_min: C4_SUCCESS_MIN,
-    c5_alpha: C5_ALPHA,
-    calibration_factor: CALIBRATION_FACTOR,
-    discordance_distance_factor: DISCORDANCE_DISTANCE_FACTOR,
-};
+/// The thresholds in force, with the scenarios' success limit (mm).
+pub(crate) const fn thresholds(success_mm: f64) -> Thresholds {
+    Thresholds {
+        success_mm,
+        c1_success_min: C1_SUCCESS_MIN,
+        c3_success_max: C3_SUCCESS_MAX,
+        c4_success_min: C4_SUCCESS_MIN,
+        c5_alpha: C5_ALPHA,
+        calibration_factor: CALIBRATION_FACTOR,
+        discordance_distance_factor: DISCORDANCE_DISTANCE_FACTOR,
+    }
+}
 
 /// One paper scenario in the calibration check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -780,7 +784,7 @@ impl ClaimsFile {
         Self {
             flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
             budget: rep.budget.clone(),
-            thresholds: THRESHOLDS,
+            thresholds: thresholds(rep.success_mm()),
             claims: evaluate(&ScenarioRuns::of(rep)),
             calibration: calibration(rep),
             robustness: rep
@@ -810,7 +814,7 @@ mod tests {
             best_error_m: error,
             convergence_generation: 10,
             evaluations: 100,
-            within_1mm: within,
+            success: within,
         }
     }
 
@@ -845,6 +849,7 @@ mod tests {
             },
             bounds_mm: [l1, l2],
             reference_mm: [50.0, 350.0],
+            success_mm: 1.0,
             runs: r,
         }
     }

@@ -232,6 +232,7 @@ fn run_variant(
                 meta,
                 bounds_mm: e.bounds_mm(),
                 reference_mm: e.reference_mm(),
+                success_mm: study::success_mm([e])?,
                 runs,
             });
         }
