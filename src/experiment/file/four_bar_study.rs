@@ -109,8 +109,8 @@ impl FourBarStudy {
         let text = crate::io::read_input_to_string("study file", path, 1 << 20)
             .map_err(|e| invalid(&e.field, e.value, &e.rule))?;
         let field = |f: &str| format!("{}: {f}", path.display());
-        let mut s: FourBarStudy = toml::from_str(&text)
-            .map_err(|e| invalid(&field("file"), "(toml)", e.message().trim()))?;
+        let mut s: FourBarStudy =
+            super::from_toml(&text).map_err(|e| invalid(&field("file"), "(toml)", e.trim()))?;
         if s.study != "four-bar" {
             return Err(invalid(&field("study"), &s.study, "must be \"four-bar\""));
         }

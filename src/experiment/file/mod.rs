@@ -22,3 +22,14 @@ pub mod study_file;
 pub use experiment::{Experiment, LoadedExperiment, PaperResult};
 pub use optimizer::OptimizerSpec;
 pub use spec::{DesignSpec, TargetKind, TargetSpec};
+
+/// A study file's text as `T`, read as the experiment and rig files are: the TOML parsed
+/// first (a syntax error names its line and column), then deserialised from the table,
+/// so that a fixed-size array with more values than its field holds (`[a, b, c]` for a
+/// pair) is an error naming the field, never silently cut.
+pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| crate::rig::syntax_error(text, &e))?;
+    serde_path_to_error::deserialize(table).map_err(|e| crate::rig::describe(&e))
+}

@@ -270,11 +270,11 @@ impl LoadedStudy {
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
         let text = crate::io::read_input_to_string("identification study", path, MAX_BYTES)
             .map_err(|e| invalid(&e.field, e.value, &e.rule))?;
-        let study: StudyFile = toml::from_str(&text).map_err(|e| {
+        let study: StudyFile = super::from_toml(&text).map_err(|e| {
             invalid(
                 "identification study",
                 path.display(),
-                &e.message().replace('\n', " "),
+                &e.replace('\n', " "),
             )
         })?;
         study.validate()?;

@@ -945,6 +945,7 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
 
 fn fig18(rep: &Results) -> Option<FigureSpec> {
     let success = rep.success_mm();
+    let limit = crate::experiment::model::format::short(success);
     let mut c = tall_chart(
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
@@ -978,7 +979,7 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
         return None;
     }
     c.series.push(Series::new(
-        format!("success limit ({success} mm)"),
+        format!("success limit ({limit} mm)"),
         vec![(0.0, success), (100.0, success)],
         SeriesStyle::solid(6),
     ));
@@ -991,7 +992,7 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
         name: "fig18_robustness_deviation.png".into(),
         drawing: Drawing::Line(c),
         caption: format!(
-            "New: largest deviation max(|l1 - l1_ref|, |l2 - l2_ref|) from the reference {reference} (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {success} mm are successes (the success test of the robustness table: deviation at most {success} mm); the success fraction is where a curve crosses the line. Worst runs: {}.",
+            "New: largest deviation max(|l1 - l1_ref|, |l2 - l2_ref|) from the reference {reference} (mm, log scale) of the final design of every robustness run, sorted, per paper scenario (styles as in the previous figure). Runs below the black line at {limit} mm are successes (the success test of the robustness table: deviation at most {limit} mm); the success fraction is where a curve crosses the line. Worst runs: {}.",
             words.join(", ")
         ),
     })

@@ -57,6 +57,8 @@ pub struct MoreRow {
 /// The section's data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IdentificationStudy {
+    /// The lengths every fit identifies: bounds, truth, start, success tolerance (m).
+    pub lengths: Lengths,
     pub noise_seeds: u64,
     pub more_seed: u64,
     pub more_snr_db: f64,
@@ -132,6 +134,7 @@ pub fn study(
         valley_sentence(&valleys),
     ];
     Ok(IdentificationStudy {
+        lengths: f.lengths,
         noise_seeds: n,
         more_seed: f.more.noise_seed,
         more_snr_db: f.more.snr_db,

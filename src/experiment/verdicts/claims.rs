@@ -283,7 +283,10 @@ fn result(
     let names: Vec<String> = t.picked.iter().map(|p| p.0.clone()).collect();
     let found = t.picked.iter().find_map(|p| p.1);
     let reference = found.map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
-    let success = found.map_or_else(|| "their tolerance in".into(), |s| s.success_mm.to_string());
+    let success = found.map_or_else(
+        || "their tolerance in".into(),
+        |s| crate::experiment::model::format::short(s.success_mm),
+    );
     ClaimResult {
         id: spec.id.into(),
         claim: spec.statement.into(),

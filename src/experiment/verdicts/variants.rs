@@ -93,7 +93,8 @@ pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
     let mut out: Vec<RigVariant> = Vec::new();
     for f in files {
         let text = std::fs::read_to_string(&f).map_err(|e| file_error(&f, e.to_string()))?;
-        let v: RigVariant = toml::from_str(&text).map_err(|e| file_error(&f, e.to_string()))?;
+        let v: RigVariant =
+            crate::experiment::file::from_toml(&text).map_err(|e| file_error(&f, e))?;
         if out.iter().any(|o| o.name == v.name) {
             return Err(invalid(
                 "name",
