@@ -352,6 +352,7 @@ fn studies_are_thread_independent_and_match_the_notes() {
     let row = identification::model_form_row(
         &peer,
         &common::study_lengths(),
+        [0.050, 0.350],
         &root().join("golden/peer/w_mid_omega300.csv"),
     )
     .unwrap();

@@ -519,6 +519,23 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
             && e.contains("success"),
         "{e}"
     );
+    // a success flag the lengths beside it contradict: the line and both lengths
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let cut = rows[1].rfind(',').unwrap();
+    let flipped = if rows[1].ends_with("true") {
+        "false"
+    } else {
+        "true"
+    };
+    rows[1] = format!("{},{flipped}", &rows[1][..cut]);
+    fs::write(&robustness, rows.join("\n") + "\n").unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(&robustness.display().to_string())
+            && e.contains(&format!("line 2: success = {flipped}, but ("))
+            && e.contains("within the tolerance of the reference"),
+        "{e}"
+    );
     fs::write(&robustness, &text).unwrap();
 
     let history = dir.join("scenarios").join(name).join("history.csv");

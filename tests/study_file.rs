@@ -66,9 +66,24 @@ fn a_bad_field_is_an_error_naming_it() {
             "lengths.start (l2) = 0.36: must lie within lengths.bounds [0.345, 0.355] m",
         ),
         (
+            "peer_design = [0.050, 0.350]",
+            "peer_design = [0.050, 0.36]",
+            "model_form.peer_design (l2) = 0.36: must lie within lengths.bounds",
+        ),
+        (
             "tolerance = 0.001",
             "tolerance = 0",
             "lengths.tolerance = 0",
+        ),
+        (
+            "bounds = [[0.045, 0.055], [0.345, 0.355]]",
+            "bounds = [[0.045, 0.4], [0.345, 0.355]]",
+            "lengths.bounds = l1 up to 0.4 m, l2 from 0.345 m: every crank length l1 must be shorter",
+        ),
+        (
+            "bounds = [[0.045, 0.055], [0.345, 0.355]]",
+            "bounds = [[0.045, 0.055], [0.345, 355.0]]",
+            "lengths.bounds (l2) = [0.345, 355]: must be lower < upper within the rig's lengths",
         ),
         (
             "bounds = [[0.045, 0.055]",

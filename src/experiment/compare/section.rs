@@ -3,18 +3,19 @@
 //! Runtimes are counted in simulations; ERT and its bootstrap interval are the COCO
 //! statistics of [`crate::solve::stats`] (Hansen et al., Optim. Methods Softw. 36, 2021).
 //!
-//! "Cheapest method" is the method, among those whose runs end within 1 mm of the
-//! reference in at least [`CHEAPEST_MIN_SUCCESS`] of the seeds, with the smallest ERT to
+//! "Cheapest method" is the method, among those whose runs succeed (end within the
+//! tolerance of the reference: 1 mm per length in the paper's form) in at least [`CHEAPEST_MIN_SUCCESS`] of the seeds, with the smallest ERT to
 //! the error target [`CHEAPEST_TARGET_M`]. The trace records errors, not lengths, so the
-//! evaluation count at which 1 mm is first reached is not known; the error target is its
+//! evaluation count at which the tolerance is first reached is not known; the error target is its
 //! proxy, and the report says so.
 
 use crate::experiment::results::{ComparedProblem, Results};
 use serde::Serialize;
 
-/// Success fraction a method needs to be called "reaches 1 mm".
+/// Success fraction a method needs to be called "reaches the reference".
 pub const CHEAPEST_MIN_SUCCESS: f64 = 0.95;
-/// The error target (m) whose ERT ranks the methods that reach 1 mm (proxy, see above).
+/// The error target (m) whose ERT ranks the methods that reach the reference (proxy, see
+/// above).
 pub const CHEAPEST_TARGET_M: f64 = 1e-4;
 /// How each method of the registry uses the experiment's initial population (N
 /// chromosomes), as its module documents it.
@@ -98,7 +99,7 @@ pub struct TargetCell {
     pub reached_fraction: f64,
 }
 
-/// The cheapest method that reaches 1 mm, against the paper's GA.
+/// The cheapest method that reaches the reference, against the paper's GA.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cheapest {
     pub method: String,

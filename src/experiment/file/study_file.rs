@@ -1,6 +1,7 @@
 //! The identification study file, `experiments/studies/identification.toml`: what
 //! `reproduce` runs for the report section "Identification beyond the paper", declared
-//! as data (the rig, the peer curves and their speeds, the model variants of (a), the
+//! as data (the rig, the two lengths every fit identifies, the peer curves, their design
+//! and speeds, the model variants of (a), the
 //! SNRs and noise seeds of (b), the third parameters, the noise seed and the budget of
 //! (c)). Paths are relative to the file. Every field is checked on load; an error names
 //! it, its value and the rule.
@@ -8,8 +9,14 @@
 //! ```toml
 //! study = "identification"
 //! rig = "../rigs/paper-rig.toml"
+//! [lengths]                             # crank.length, rod.length (m)
+//! bounds = [[0.045, 0.055], [0.345, 0.355]]
+//! reference = [0.050, 0.350]            # the truth of the simulated targets
+//! start = [0.0485, 0.3519]              # every least-squares fit starts here
+//! tolerance = 0.001                     # "within": both lengths within 1 mm
 //! [model_form]
 //! peer_dir = "../../golden/peer"        # w_mid_omega<speed>.csv
+//! peer_design = [0.050, 0.350]          # the (l1, l2) of the peer curves
 //! omegas = [50, 100, 150, 200, 250, 300]
 //! models = [{ stiffening = "rigid", modes = 2 }, { stiffening = "nonlinear", modes = 4 }]
 //! [noise]
@@ -35,7 +42,7 @@
 use crate::experiment::{invalid, ExperimentError};
 use crate::identify::Design;
 use crate::problem::Bound;
-use crate::rig::{fmt_num, Stiffening};
+use crate::rig::{fmt_num, Stiffening, LENGTH};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -73,10 +80,11 @@ pub struct Figures {
     /// Points per parameter of each profile, across its bounds (default: 41).
     pub profile_points: usize,
     /// Cells of a valley map along l2 and the third parameter, one simulation each
-    /// (default: [81, 81]; odd along l2, so that the grid holds the truth 350 mm).
+    /// (default: [81, 81]; odd along l2, so that the grid holds the midpoint of the l2
+    /// bounds, the truth 350 mm of the shipped file).
     pub map_cells: [usize; 2],
     /// Values of l2 at which the floor re-fits l1 and the third parameter (default: 33;
-    /// odd, so that they hold 350 mm).
+    /// odd, so that they hold the midpoint of the l2 bounds).
     pub floor_points: usize,
 }
 
@@ -133,6 +141,9 @@ impl Figures {
 pub struct ModelForm {
     /// Folder of the peer curves `w_mid_omega<speed>.csv` (relative to the file).
     pub peer_dir: PathBuf,
+    /// The (l1, l2) (m) the peer curves were computed at: the truth of the model-form
+    /// fits, what their bias is measured from and their intervals are checked against.
+    pub peer_design: [f64; 2],
     /// Crank speeds (rad/s) of the peer curves.
     pub omegas: Vec<u32>,
     /// Stiffening model and mode count of each fit.
@@ -184,40 +195,67 @@ pub struct Lengths {
 }
 
 impl Lengths {
-    /// The two design variables, shown in mm.
+    /// The two design variables, shown in mm, with `reference` as their truth.
     pub fn designs(&self) -> Vec<Design> {
+        self.designs_at(self.reference)
+    }
+
+    /// The two design variables with another truth (e.g. the peer curves' design).
+    pub fn designs_at(&self, truth: [f64; 2]) -> Vec<Design> {
         Design::paper_lengths(
             [
                 Bound::new(self.bounds[0][0], self.bounds[0][1]),
                 Bound::new(self.bounds[1][0], self.bounds[1][1]),
             ],
-            self.reference,
+            truth,
         )
+    }
+
+    /// `v` (the value of `field` for length `j`) inside that length's bounds.
+    fn check_within(&self, field: &str, j: usize, v: f64) -> Result<(), ExperimentError> {
+        let [lo, hi] = self.bounds[j];
+        if (lo..=hi).contains(&v) {
+            return Ok(());
+        }
+        Err(invalid(
+            &format!("{field} ({})", ["l1", "l2"][j]),
+            fmt_num(v),
+            &format!(
+                "must lie within lengths.bounds [{}, {}] m",
+                fmt_num(lo),
+                fmt_num(hi)
+            ),
+        ))
     }
 
     fn validate(&self) -> Result<(), ExperimentError> {
         for (j, name) in ["l1", "l2"].iter().enumerate() {
             let [lo, hi] = self.bounds[j];
-            if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
+            if !(LENGTH.0 <= lo && lo < hi && hi <= LENGTH.1) {
                 return Err(invalid(
                     &format!("lengths.bounds ({name})"),
                     format!("[{}, {}]", fmt_num(lo), fmt_num(hi)),
-                    "must be finite with 0 < lower < upper (m)",
+                    &format!(
+                        "must be lower < upper within the rig's lengths [{}, {}] m",
+                        fmt_num(LENGTH.0),
+                        fmt_num(LENGTH.1)
+                    ),
                 ));
             }
             for (field, v) in [("reference", self.reference[j]), ("start", self.start[j])] {
-                if !(lo..=hi).contains(&v) {
-                    return Err(invalid(
-                        &format!("lengths.{field} ({name})"),
-                        fmt_num(v),
-                        &format!(
-                            "must lie within lengths.bounds [{}, {}] m",
-                            fmt_num(lo),
-                            fmt_num(hi)
-                        ),
-                    ));
-                }
+                self.check_within(&format!("lengths.{field}"), j, v)?;
             }
+        }
+        if self.bounds[0][1] >= self.bounds[1][0] {
+            return Err(invalid(
+                "lengths.bounds",
+                format!(
+                    "l1 up to {} m, l2 from {} m",
+                    fmt_num(self.bounds[0][1]),
+                    fmt_num(self.bounds[1][0])
+                ),
+                "every crank length l1 must be shorter than every rod length l2, so that the crank turns",
+            ));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(invalid(
@@ -302,6 +340,9 @@ impl StudyFile {
             ));
         }
         self.lengths.validate()?;
+        for (j, &v) in self.model_form.peer_design.iter().enumerate() {
+            self.lengths.check_within("model_form.peer_design", j, v)?;
+        }
         let m = &self.model_form;
         if m.omegas.is_empty() || m.omegas.iter().any(|&w| w == 0 || w > 10_000) {
             return Err(invalid(

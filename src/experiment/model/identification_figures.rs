@@ -18,7 +18,7 @@ use crate::experiment::file::study_file::{Figures, Lengths};
 use crate::experiment::model::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
-use crate::experiment::model::format::{error_m, fixed, mm_pair};
+use crate::experiment::model::format::{error_m, fixed, mm_pair, short};
 use crate::identify::lsq::{levenberg_marquardt, LmOptions};
 use crate::identify::uncertainty::{self, Profile};
 use crate::identify::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
@@ -54,6 +54,10 @@ pub struct ProfileStudy {
 pub struct ValleyMap {
     /// The third design variable.
     pub design: Design,
+    /// The true (l1, l2) (m): l1 is held there, the truth marker sits at l2.
+    pub truth: [f64; 2],
+    /// The SNR (dB) of the measurement whose 95 % threshold is `threshold`.
+    pub snr_db: f64,
     /// Grid centres: l2 (m) and p3 (SI).
     pub l2: Vec<f64>,
     pub p3: Vec<f64>,
@@ -174,6 +178,8 @@ pub fn valley_map(
     Ok(ValleyMap {
         exponent: slope(&along),
         design: third,
+        truth: lengths.reference,
+        snr_db: f.snr_db,
         l2,
         p3,
         cost,
@@ -313,7 +319,11 @@ pub fn valley_figure(v: &ValleyMap) -> FigureSpec {
         .map(|f| (mm(f[0]), display(d, f[1])))
         .collect();
     let map = Heatmap {
-        title: format!("Noise-free cost over (l2, {}), l1 = 50 mm", d.key),
+        title: format!(
+            "Noise-free cost over (l2, {}), l1 = {} mm",
+            d.key,
+            short(mm(v.truth[0]))
+        ),
         x_label: "Rod length l2 (mm)".into(),
         y_label: format!("{} ({})", d.key, unit(d)),
         x: v.l2.iter().map(|&l| mm(l)).collect(),
@@ -327,7 +337,7 @@ pub fn valley_figure(v: &ValleyMap) -> FigureSpec {
             SeriesStyle::dashed(0),
         )],
         markers: vec![Marker {
-            x: 350.0,
+            x: mm(v.truth[1]),
             y: display(d, d.reference.unwrap_or(f64::NAN)),
             label: "truth".into(),
         }],
@@ -347,10 +357,12 @@ pub fn valley_figure(v: &ValleyMap) -> FigureSpec {
     FigureSpec {
         name: valley_figure_name(&d.key),
         caption: format!(
-            "New: noise-free cost (eq. 7, m, log colour) over l2 and {} with l1 fixed at 50 mm, one simulation per cell on a {nx} x {ny} grid over the bounds ({} simulations); cells below {} m, the 95 % threshold of a 30 dB measurement (sigma sqrt(chi2_0.95,1 / n)), get the lowest colour. Dashed: the floor of this slice, the {} of least cost at each l2. The span quoted in the text is of the profile, where l1 is re-fitted too: its cost stays below the threshold for {span} (identification/summary.json, `floor`).",
+            "New: noise-free cost (eq. 7, m, log colour) over l2 and {} with l1 fixed at {} mm, one simulation per cell on a {nx} x {ny} grid over the bounds ({} simulations); cells below {} m, the 95 % threshold of a {} dB measurement (sigma sqrt(chi2_0.95,1 / n)), get the lowest colour. Dashed: the floor of this slice, the {} of least cost at each l2. The span quoted in the text is of the profile, where l1 is re-fitted too: its cost stays below the threshold for {span} (identification/summary.json, `floor`).",
             d.key,
+            short(mm(v.truth[0])),
             nx * ny,
             error_m(v.threshold),
+            v.snr_db,
             d.key
         ),
         drawing: Drawing::Map(map),

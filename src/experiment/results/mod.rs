@@ -390,7 +390,10 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
     Ok((times, target, best))
 }
 
-fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
+/// The robustness runs of `path`, each `success` flag checked against the experiment's
+/// own test (its reference and tolerances; the file holds the lengths in mm, so a design
+/// within 1e-9 mm of a tolerance's edge may carry either flag).
+fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, ExperimentError> {
     let (header, rows) = read_csv(path)?;
     let want = output::ROBUSTNESS_HEADER;
     if header != want {
@@ -412,8 +415,40 @@ fn read_robustness(path: &Path) -> Result<Vec<SeedOutcome>, ExperimentError> {
                 evaluations: field(path, &header, r, i, 5)?,
                 success: field(path, &header, r, i, 6)?,
             })
+            .and_then(|o| check_success(path, i, exp, o))
         })
         .collect()
+}
+
+/// `o` if its `success` flag is what `exp`'s success test says of its lengths.
+fn check_success(
+    path: &Path,
+    row: usize,
+    exp: &Experiment,
+    o: SeedOutcome,
+) -> Result<SeedOutcome, ExperimentError> {
+    let (reference, tolerance) = (exp.reference_mm(), exp.tolerances());
+    let l = [o.best_l1_mm, o.best_l2_mm];
+    let margin: Vec<f64> = (0..2)
+        .map(|j| tolerance.get(j).map_or(f64::NAN, |t| t * 1e3) - (l[j] - reference[j]).abs())
+        .collect();
+    let within = margin.iter().all(|m| *m >= 0.0);
+    let on_edge = margin.iter().any(|m| m.abs() <= 1e-9);
+    if o.success == within || on_edge {
+        return Ok(o);
+    }
+    Err(file_error(
+        path,
+        format!(
+            "line {}: success = {}, but ({}, {}) mm is {}within the tolerance of the reference {} mm",
+            row + 2,
+            o.success,
+            o.best_l1_mm,
+            o.best_l2_mm,
+            if within { "" } else { "not " },
+            crate::experiment::model::format::mm_pair(reference)
+        ),
+    ))
 }
 
 fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, ExperimentError> {
@@ -429,7 +464,10 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
         .map_err(|e| file_error(&summary_path, e))?;
     let (times, target, best_response) = read_response(&sub.join("response.csv"))?;
     let history = read_history(&sub.join("history.csv"), summary.best.len())?;
-    let robustness = read_robustness(&dir.join("robustness").join(format!("{}.csv", s.name)))?;
+    let robustness = read_robustness(
+        &dir.join("robustness").join(format!("{}.csv", s.name)),
+        &experiment,
+    )?;
     let paper_response = if s.paper_response {
         let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
         let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;

@@ -26,7 +26,7 @@ pub struct ModelFormRow {
     pub omega: f64,
     pub stiffening: String,
     pub modes: usize,
-    /// Identified (l1, l2) and their bias from the peer's design (`lengths.reference`), in m.
+    /// Identified (l1, l2) and their bias from the peer's design (`model_form.peer_design`), in m.
     #[serde(deserialize_with = "crate::io::nan::array")]
     pub x: [f64; 2],
     #[serde(deserialize_with = "crate::io::nan::array")]
@@ -43,16 +43,18 @@ pub struct ModelFormRow {
 }
 
 /// (l1, l2) from the peer curve `peer_csv` (columns t, w_mid) with `rig` (its speed,
-/// stiffening model and mode count set by the caller), over `lengths`.
+/// stiffening model and mode count set by the caller), over `lengths`, against the
+/// peer's design `peer_design` (m).
 pub fn model_form_row(
     rig: &Rig,
     lengths: &Lengths,
+    peer_design: [f64; 2],
     peer_csv: &Path,
 ) -> Result<ModelFormRow, IdentifyError> {
     let times = crate::mechanism::Simulator::new(rig).times;
     let target = Target::from_csv(peer_csv, "t", &["w_mid".into()], &times)?;
     let rms_peer = crate::identify::target::rms(&target.values[0]);
-    let p = Identification::new(rig, lengths.designs(), target, None)?;
+    let p = Identification::new(rig, lengths.designs_at(peer_design), target, None)?;
     let failed = |e: crate::problem::CostError| {
         crate::identify::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
     };
@@ -64,7 +66,7 @@ pub fn model_form_row(
         stiffening: format!("{:?}", rig.rod.stiffening).to_lowercase(),
         modes: rig.rod.lateral_modes,
         x: [fit.x[0], fit.x[1]],
-        bias: bias(&fit.x, lengths),
+        bias: bias(&fit.x, peer_design),
         cost: fit.cost,
         relative_cost: fit.cost / rms_peer,
         std_error: [se(0), se(1)],
@@ -110,8 +112,8 @@ pub(crate) fn clean_lengths(rig: &Rig, lengths: &Lengths) -> Result<Identificati
 }
 
 /// Identified minus true lengths (m).
-fn bias(x: &[f64], lengths: &Lengths) -> [f64; 2] {
-    [x[0] - lengths.reference[0], x[1] - lengths.reference[1]]
+fn bias(x: &[f64], truth: [f64; 2]) -> [f64; 2] {
+    [x[0] - truth[0], x[1] - truth[1]]
 }
 
 fn noise_fit(
@@ -133,7 +135,7 @@ fn noise_fit(
     let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(|e| e.to_string())?;
     let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
     Ok((
-        bias(&fit.x, lengths),
+        bias(&fit.x, lengths.reference),
         [se(0), se(1)],
         [covers(&u.parameters[0]), covers(&u.parameters[1])],
     ))

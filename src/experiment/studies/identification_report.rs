@@ -19,7 +19,7 @@ use crate::rig::Rig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// One three-parameter fit: least squares from the sec. IV result and 8 box corners
+/// One three-parameter fit: least squares from the lengths' start and 8 box corners
 /// (then uniform points) within the study's budget, its best design checked
 /// ([`crate::identify::assess_identification`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +59,8 @@ pub struct MoreRow {
 pub struct IdentificationStudy {
     /// The lengths every fit identifies: bounds, truth, start, success tolerance (m).
     pub lengths: Lengths,
+    /// The (l1, l2) the peer curves of (a) were computed at (m).
+    pub peer_design: [f64; 2],
     pub noise_seeds: u64,
     pub more_seed: u64,
     pub more_snr_db: f64,
@@ -97,7 +99,12 @@ pub fn study(
             r.rod.stiffening = m.stiffening;
             r.rod.lateral_modes = m.modes;
             let csv = peer_dir.join(format!("w_mid_omega{omega}.csv"));
-            model_form.push(identification::model_form_row(&r, &f.lengths, &csv)?);
+            model_form.push(identification::model_form_row(
+                &r,
+                &f.lengths,
+                f.model_form.peer_design,
+                &csv,
+            )?);
         }
     }
     // Level i draws its own noise: seeds i n .. i n + n - 1.
@@ -135,6 +142,7 @@ pub fn study(
     ];
     Ok(IdentificationStudy {
         lengths: f.lengths,
+        peer_design: f.model_form.peer_design,
         noise_seeds: n,
         more_seed: f.more.noise_seed,
         more_snr_db: f.more.snr_db,
@@ -175,7 +183,8 @@ fn valley_sentence(valleys: &[ValleyMap]) -> String {
         })
         .collect();
     format!(
-        "The valleys of the noise-free cost (figures below; threshold of a 30 dB measurement {} m): {}.",
+        "The valleys of the noise-free cost (figures below; threshold of a {} dB measurement {} m): {}.",
+        valleys.first().map_or_else(String::new, |v| v.snr_db.to_string()),
         valleys.first().map_or_else(String::new, |v| error_m(v.threshold)),
         words.join("; ")
     )

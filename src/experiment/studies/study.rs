@@ -349,7 +349,8 @@ pub struct RobustnessSummary {
     pub median_error_m: f64,
     pub q1_error_m: f64,
     pub q3_error_m: f64,
-    /// Fraction of runs ending within 1 mm of the reference in both lengths.
+    /// Fraction of runs that succeed (every design variable within its tolerance of the
+    /// reference; both lengths within 1 mm in the paper's form).
     pub success_fraction: f64,
     pub median_convergence_generation: f64,
     pub median_evaluations: f64,
