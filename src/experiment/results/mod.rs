@@ -391,8 +391,7 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
 }
 
 /// The robustness runs of `path`, each `success` flag checked against the experiment's
-/// own test (its reference and tolerances; the file holds the lengths in mm, so a design
-/// within 1e-9 mm of a tolerance's edge may carry either flag).
+/// own test (its reference and tolerances).
 fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, ExperimentError> {
     let (header, rows) = read_csv(path)?;
     let want = output::ROBUSTNESS_HEADER;
@@ -420,20 +419,21 @@ fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, Ex
         .collect()
 }
 
-/// `o` if its `success` flag is what `exp`'s success test says of its lengths.
+/// `o` if its `success` flag is what `exp`'s success test ([`Experiment::is_success`])
+/// says of its lengths.
 fn check_success(
     path: &Path,
     row: usize,
     exp: &Experiment,
     o: SeedOutcome,
 ) -> Result<SeedOutcome, ExperimentError> {
-    let (reference, tolerance) = (exp.reference_mm(), exp.tolerances());
-    let l = [o.best_l1_mm, o.best_l2_mm];
-    let margin: Vec<f64> = (0..2)
-        .map(|j| tolerance.get(j).map_or(f64::NAN, |t| t * 1e3) - (l[j] - reference[j]).abs())
-        .collect();
-    let within = margin.iter().all(|m| *m >= 0.0);
-    let on_edge = margin.iter().any(|m| m.abs() <= 1e-9);
+    let x = [o.best_l1_mm * 1e-3, o.best_l2_mm * 1e-3];
+    let within = exp.is_success(&x);
+    // the file holds the lengths in mm: within 1e-12 m of a tolerance's edge, either flag
+    let on_edge = exp.reference().is_some_and(|r| {
+        (x.iter().zip(&r).zip(exp.tolerances()))
+            .any(|((x, r), t)| ((x - r).abs() - t).abs() <= 1e-12)
+    });
     if o.success == within || on_edge {
         return Ok(o);
     }
@@ -446,7 +446,7 @@ fn check_success(
             o.best_l1_mm,
             o.best_l2_mm,
             if within { "" } else { "not " },
-            crate::experiment::model::format::mm_pair(reference)
+            crate::experiment::model::format::mm_pair(exp.reference_mm())
         ),
     ))
 }
