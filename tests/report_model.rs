@@ -36,6 +36,7 @@ fn small_variant_study(known: &mut KnownRuns) -> VariantStudy {
     let vb = VariantBudget {
         seeds: 2,
         max_generations: Some(5),
+        claims: common::study_budget().rules.unwrap().claims,
     };
     variants::run(
         Path::new("experiments/paper"),
@@ -250,6 +251,7 @@ fn a_bad_variant_is_an_error_naming_it() {
     let vb = VariantBudget {
         seeds: 1,
         max_generations: Some(1),
+        claims: common::study_budget().rules.unwrap().claims,
     };
     let err = variants::run(
         Path::new("experiments/paper"),

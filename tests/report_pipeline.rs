@@ -568,7 +568,35 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
         e.contains("reproduction.json") && e.contains("landscape_scenario"),
         "{e}"
     );
+    // the verdict rules are the folder's: a rule without its comparison's rule is an
+    // error, and a changed threshold is what the report states and applies
+    let cheapest = i
+        .find("\"cheapest\": {")
+        .expect("the index holds the cheapest rule");
+    let end = cheapest + i[cheapest..].find('}').unwrap() + 1;
+    fs::write(
+        &index,
+        format!("{}\"cheapest\": null{}", &i[..cheapest], &i[end..]),
+    )
+    .unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains("reproduction.json") && e.contains("rules.cheapest is null"),
+        "{e}"
+    );
+    fs::write(
+        &index,
+        i.replacen("\"c5_alpha\": 0.05", "\"c5_alpha\": 0.01", 1),
+    )
+    .unwrap();
+    flexcrank::report::render(dir).unwrap();
+    let claims = fs::read_to_string(dir.join("claims.json")).unwrap();
+    assert!(claims.contains("\"c5_alpha\": 0.01"), "{claims}");
+    assert!(claims.contains("gives p >= 0.01"));
+    assert!(!claims.contains("gives p >= 0.05"));
     fs::write(&index, &i).unwrap();
+    flexcrank::report::render(dir).unwrap();
+    assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), report);
 
     // a study the index lists, without its file
     let ident = dir.join("identification").join("summary.json");

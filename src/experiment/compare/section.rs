@@ -4,19 +4,16 @@
 //! statistics of [`crate::solve::stats`] (Hansen et al., Optim. Methods Softw. 36, 2021).
 //!
 //! "Cheapest method" is the method, among those whose runs succeed (end within the
-//! tolerance of the reference: 1 mm per length in the paper's form) in at least [`CHEAPEST_MIN_SUCCESS`] of the seeds, with the smallest ERT to
-//! the error target [`CHEAPEST_TARGET_M`]. The trace records errors, not lengths, so the
-//! evaluation count at which the tolerance is first reached is not known; the error target is its
-//! proxy, and the report says so.
+//! tolerance of the reference: 1 mm per length in the paper's form) in at least
+//! `min_success` of the instances, with the smallest ERT to the error `target_m`: the
+//! comparison study's `[cheapest]` ([`CheapestRule`]). The trace records errors, not
+//! lengths, so the evaluation count at which the tolerance is first reached is not
+//! known; the error target is its proxy, and the report says so.
 
+use crate::experiment::file::plan::CheapestRule;
 use crate::experiment::results::{ComparedProblem, Results};
 use serde::Serialize;
 
-/// Success fraction a method needs to be called "reaches the reference".
-pub const CHEAPEST_MIN_SUCCESS: f64 = 0.95;
-/// The error target (m) whose ERT ranks the methods that reach the reference (proxy, see
-/// above).
-pub const CHEAPEST_TARGET_M: f64 = 1e-4;
 /// How each method of the registry uses the experiment's initial population (N
 /// chromosomes), as its module documents it.
 pub(crate) const INITIAL_USE: &[(&str, &str)] = &[
@@ -86,7 +83,7 @@ pub struct MethodRow {
     pub success_fraction: f64,
     pub median_error_m: f64,
     pub cells: Vec<TargetCell>,
-    /// ERT (simulations) to [`CHEAPEST_TARGET_M`]; `None` if no run reached it.
+    /// ERT (simulations) to the `[cheapest]` error target; `None` if no run reached it.
     pub ert_cheapest_target: Option<f64>,
 }
 
@@ -114,7 +111,7 @@ fn is_decade(t: f64) -> bool {
     (t.log10() - t.log10().round()).abs() < 1e-9
 }
 
-fn row(m: &crate::experiment::compare::MethodSummary) -> MethodRow {
+fn row(m: &crate::experiment::compare::MethodSummary, rule: &CheapestRule) -> MethodRow {
     let cell = |t: &crate::solve::stats::TargetStat| TargetCell {
         target_m: t.target_m,
         ert: t.ert_evaluations,
@@ -134,21 +131,21 @@ fn row(m: &crate::experiment::compare::MethodSummary) -> MethodRow {
         ert_cheapest_target: m
             .targets
             .iter()
-            .find(|t| (t.target_m / CHEAPEST_TARGET_M - 1.0).abs() < 1e-9)
+            .find(|t| (t.target_m / rule.target_m - 1.0).abs() < 1e-9)
             .and_then(|t| t.ert_evaluations),
     }
 }
 
-fn problem(rep: &Results, c: &ComparedProblem) -> ProblemComparison {
+fn problem(rep: &Results, c: &ComparedProblem, rule: &CheapestRule) -> ProblemComparison {
     let s = &rep.scenarios[c.scenario];
     let name = c.comparison.manifest.experiment.clone();
     let summary = c.comparison.summary();
-    let rows: Vec<MethodRow> = summary.methods.iter().map(row).collect();
+    let rows: Vec<MethodRow> = summary.methods.iter().map(|m| row(m, rule)).collect();
     let paper_ga = rows.iter().find(|r| r.method == PAPER_METHOD).cloned();
     let paper_run_evaluations = s.ga.totals.evaluations;
     let cheapest = rows
         .iter()
-        .filter(|r| r.success_fraction >= CHEAPEST_MIN_SUCCESS)
+        .filter(|r| r.success_fraction >= rule.min_success)
         .filter_map(|r| r.ert_cheapest_target.map(|e| (r, e)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(r, ert)| Cheapest {
@@ -187,15 +184,20 @@ pub(crate) fn error_file(problem: &str) -> String {
     format!("error_vs_budget_{problem}.png")
 }
 
-/// The section, or `None` when the reproduction ran no comparison.
+/// The section, or `None` when the reproduction ran no comparison (a results folder
+/// with comparisons has the rule: [`Results::load`] checks it).
 pub fn section(rep: &Results) -> Option<OptimiserSection> {
     let first = rep.comparisons.first()?;
+    let rule = rep.rules.cheapest.as_ref()?;
     let decades: Vec<f64> = crate::solve::stats::targets()
         .into_iter()
         .filter(|t| is_decade(*t))
         .collect();
-    let problems: Vec<ProblemComparison> =
-        rep.comparisons.iter().map(|c| problem(rep, c)).collect();
+    let problems: Vec<ProblemComparison> = rep
+        .comparisons
+        .iter()
+        .map(|c| problem(rep, c, rule))
+        .collect();
     // A target column whose ERT is one value for every method on every problem says
     // nothing about the methods: left out, and named.
     let same = |k: usize| -> Option<f64> {
@@ -230,8 +232,8 @@ pub fn section(rep: &Results) -> Option<OptimiserSection> {
         seeds: first.comparison.manifest.seeds,
         budget: first.comparison.manifest.budget,
         methods: methods.len(),
-        min_success: CHEAPEST_MIN_SUCCESS,
-        cheapest_target_m: CHEAPEST_TARGET_M,
+        min_success: rule.min_success,
+        cheapest_target_m: rule.target_m,
         targets_m: decades
             .iter()
             .zip(&keep)

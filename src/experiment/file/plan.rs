@@ -3,10 +3,10 @@
 //!
 //! | `study`            | fields                                                       |
 //! |--------------------|--------------------------------------------------------------|
-//! | `"scenarios"`      | `experiments` (folder), `robustness_seeds`                   |
+//! | `"scenarios"`      | `experiments` (folder), `robustness_seeds`, `[claims]` (verdict thresholds), `[local_minima]` (methods, budget) |
 //! | `"landscape"`      | `scenario`, `grid = [n1, n2]`, `paths` (scenario)            |
 //! | `"variants"`       | `rigs` (folder of rig variant files), `seeds`                |
-//! | `"comparison"`     | `scenarios` (names), `seeds` (instances), `budget`           |
+//! | `"comparison"`     | `scenarios` (names), `seeds` (instances), `budget`, `[cheapest]` (the rule of "cheapest method") |
 //! | `"identification"` | see [`crate::experiment::file::study_file`]                          |
 //!
 //! Paths are relative to the study file. A folder holds at most one file of each kind;
@@ -19,7 +19,7 @@ use crate::experiment::file::study_file::LoadedStudy;
 use crate::experiment::studies::study::{Budget, CompareBudget};
 use crate::experiment::verdicts::variants::VariantBudget;
 use crate::experiment::{invalid, ExperimentError};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Largest study file read (bytes).
@@ -54,6 +54,66 @@ pub struct ScenariosStudy {
     pub experiments: PathBuf,
     /// GA seeds 0..N-1 per scenario.
     pub robustness_seeds: u64,
+    /// The thresholds of the claims' verdicts and of the calibration check.
+    pub claims: ClaimRules,
+    /// The local methods run from each initial chromosome alone.
+    pub local_minima: LocalMinimaStudy,
+}
+
+/// The rules of the report's verdicts and of the local-minima runs, as the study files
+/// declare them; `reproduction.json` holds them, so that the report reads them from the
+/// results folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rules {
+    pub claims: ClaimRules,
+    pub local_minima: LocalMinimaStudy,
+    /// None without a comparison study.
+    pub cheapest: Option<CheapestRule>,
+}
+
+/// `[claims]` of the scenarios study: the thresholds behind the verdicts on the paper's
+/// claims (C1-C5) and the calibration check. The paper states its claims in words; these
+/// numbers are ours, and the report prints them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimRules {
+    /// C1 holds if the success fraction of both reduced 50-generation runs is at least this.
+    pub c1_success_min: f64,
+    /// C3 holds if the success fraction of both enlarged 10-chromosome runs is below this.
+    pub c3_success_max: f64,
+    /// C4 holds if the success fraction of the enlarged 20 x 250 run is at least this.
+    pub c4_success_min: f64,
+    /// C5 holds if the two-sided Mann-Whitney p value is at least this.
+    pub c5_alpha: f64,
+    /// Calibration: our errors at the paper's designs should lie within this factor of
+    /// the paper's.
+    pub calibration_factor: f64,
+    /// A design at least this many times farther from the reference than another should
+    /// not have the lower error (the error-against-distance check of the paper's numbers).
+    pub discordance_distance_factor: f64,
+}
+
+/// `[local_minima]` of the scenarios study: where each local method ends when started
+/// from one initial chromosome alone.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocalMinimaStudy {
+    /// Registry methods, in report order.
+    pub methods: Vec<String>,
+    /// Simulations per run.
+    pub budget: u64,
+}
+
+/// `[cheapest]` of the comparison study: "cheapest method" is the method, among those
+/// whose runs succeed in at least `min_success` of the instances, with the smallest ERT
+/// to the error `target_m` (one of the comparison's recorded targets).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheapestRule {
+    pub min_success: f64,
+    /// m.
+    pub target_m: f64,
 }
 
 /// `study = "landscape"`.
@@ -88,6 +148,8 @@ pub struct ComparisonStudy {
     pub seeds: u64,
     /// Simulations per run.
     pub budget: u64,
+    /// The rule of "cheapest method".
+    pub cheapest: CheapestRule,
 }
 
 /// Every study file of a folder, checked, with paths resolved against it.
@@ -133,6 +195,105 @@ fn in_range<T: PartialOrd + std::fmt::Display + Copy>(
     }
 }
 
+/// `v` finite and `ok`, else an error naming the file, the field and `rule`.
+fn check_fraction(
+    path: &Path,
+    field: &str,
+    v: f64,
+    ok: bool,
+    rule: &str,
+) -> Result<(), ExperimentError> {
+    if ok && v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(
+            &format!("{}: {field}", path.display()),
+            crate::rig::fmt_num(v),
+            rule,
+        ))
+    }
+}
+
+fn check_claims(path: &Path, c: &ClaimRules) -> Result<(), ExperimentError> {
+    for (field, v) in [
+        ("claims.c1_success_min", c.c1_success_min),
+        ("claims.c3_success_max", c.c3_success_max),
+        ("claims.c4_success_min", c.c4_success_min),
+    ] {
+        check_fraction(
+            path,
+            field,
+            v,
+            (0.0..=1.0).contains(&v),
+            "must be a success fraction in [0, 1]",
+        )?;
+    }
+    check_fraction(
+        path,
+        "claims.c5_alpha",
+        c.c5_alpha,
+        c.c5_alpha > 0.0 && c.c5_alpha < 1.0,
+        "must be a significance level in (0, 1)",
+    )?;
+    for (field, v) in [
+        ("claims.calibration_factor", c.calibration_factor),
+        (
+            "claims.discordance_distance_factor",
+            c.discordance_distance_factor,
+        ),
+    ] {
+        check_fraction(path, field, v, v > 1.0, "must be a finite factor > 1")?;
+    }
+    Ok(())
+}
+
+fn check_local(path: &Path, l: &LocalMinimaStudy) -> Result<(), ExperimentError> {
+    in_range(path, "local_minima.budget", l.budget, 1..=MAX_BUDGET)?;
+    for (i, m) in l.methods.iter().enumerate() {
+        if !crate::solve::METHODS.iter().any(|r| r.name == m) {
+            return Err(invalid(
+                &format!("{}: local_minima.methods[{i}]", path.display()),
+                m,
+                &format!(
+                    "must be a method of the registry: {}",
+                    crate::solve::METHODS
+                        .iter()
+                        .map(|r| r.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+        if l.methods[..i].contains(m) {
+            return Err(invalid(
+                &format!("{}: local_minima.methods[{i}]", path.display()),
+                m,
+                "is listed twice",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_cheapest(path: &Path, c: &CheapestRule) -> Result<(), ExperimentError> {
+    check_fraction(
+        path,
+        "cheapest.min_success",
+        c.min_success,
+        c.min_success > 0.0 && c.min_success <= 1.0,
+        "must be a success fraction in (0, 1]",
+    )?;
+    let targets = crate::solve::stats::targets();
+    if !targets.iter().any(|t| (c.target_m / t - 1.0).abs() < 1e-9) {
+        return Err(invalid(
+            &format!("{}: cheapest.target_m", path.display()),
+            crate::rig::fmt_num(c.target_m),
+            "must be one of the comparison's error targets 10^(-3 - k/5) m, k = 0..=25 (1e-3 to 1e-8 m)",
+        ));
+    }
+    Ok(())
+}
+
 impl StudyPlan {
     /// Read and check every `*.toml` of `dir`.
     pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
@@ -176,6 +337,8 @@ impl StudyPlan {
                 "scenarios" => {
                     let mut s: ScenariosStudy = parse(f, &text)?;
                     in_range(f, "robustness_seeds", s.robustness_seeds, 1..=MAX_SEEDS)?;
+                    check_claims(f, &s.claims)?;
+                    check_local(f, &s.local_minima)?;
                     s.experiments = dir.join(&s.experiments);
                     scenarios = Some(s);
                 }
@@ -202,6 +365,7 @@ impl StudyPlan {
                             "names at least one scenario",
                         ));
                     }
+                    check_cheapest(f, &s.cheapest)?;
                     comparison = Some(s);
                 }
                 "identification" => {
@@ -253,6 +417,11 @@ impl StudyPlan {
             paths_scenario: self.landscape.paths.clone(),
             compare,
             identification: self.identification.clone(),
+            rules: Some(Rules {
+                claims: self.scenarios.claims,
+                local_minima: self.scenarios.local_minima.clone(),
+                cheapest: self.comparison.as_ref().map(|c| c.cheapest),
+            }),
         }
     }
 
@@ -264,6 +433,7 @@ impl StudyPlan {
                 VariantBudget {
                     seeds: v.seeds,
                     max_generations: None,
+                    claims: self.scenarios.claims,
                 },
             )
         })

@@ -176,6 +176,13 @@ pub struct More {
     pub snr_db: f64,
     /// Simulations per multi-start fit.
     pub budget: usize,
+    /// The fractions of each bound's width where the start corners lie: the 2^3 corners
+    /// of the box [lo + f0 w, lo + f1 w] per parameter are the starts after the first.
+    pub corner_fractions: [f64; 2],
+    /// Identifiable needs every |correlation| of the three estimates below this.
+    pub max_abs_correlation: f64,
+    /// Identifiable needs the condition number of the bound-scaled J^T J below this.
+    pub max_condition_number: f64,
     pub parameter: Vec<ThirdParameter>,
 }
 
@@ -390,6 +397,28 @@ impl StudyFile {
                 "more.budget",
                 c.budget,
                 "must lie in 20..=100000 simulations",
+            ));
+        }
+        let [f0, f1] = c.corner_fractions;
+        if !(0.0 <= f0 && f0 < f1 && f1 <= 1.0) {
+            return Err(invalid(
+                "more.corner_fractions",
+                format!("[{}, {}]", fmt_num(f0), fmt_num(f1)),
+                "must be two fractions of the bound width with 0 <= first < second <= 1",
+            ));
+        }
+        if !(c.max_abs_correlation > 0.0 && c.max_abs_correlation <= 1.0) {
+            return Err(invalid(
+                "more.max_abs_correlation",
+                fmt_num(c.max_abs_correlation),
+                "must lie in (0, 1]",
+            ));
+        }
+        if !(c.max_condition_number.is_finite() && c.max_condition_number > 1.0) {
+            return Err(invalid(
+                "more.max_condition_number",
+                fmt_num(c.max_condition_number),
+                "must be finite and > 1 (a condition number is at least 1)",
             ));
         }
         for (i, p) in c.parameter.iter().enumerate() {

@@ -851,8 +851,8 @@ fn local_minima_words(rep: &Results) -> String {
     format!(
         " Local minima (rings labelled \"local end\"): {} runs of {} from each initial chromosome alone ({} simulations each, not checked for convergence) end at the marked points, {near} of them within {LABEL_MERGE_MM} mm of the reference; the largest final error is {} m.",
         m.len(),
-        crate::experiment::studies::study::LOCAL_METHODS.join(" and "),
-        crate::experiment::studies::study::LOCAL_BUDGET,
+        rep.rules.local_minima.methods.join(" and "),
+        rep.rules.local_minima.budget,
         error_m(worst)
     )
 }

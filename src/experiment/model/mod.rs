@@ -15,7 +15,7 @@ pub mod identification_figures;
 use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::RobustnessSummary;
-use crate::experiment::verdicts::claims::{ClaimsFile, DISCORDANCE_DISTANCE_FACTOR};
+use crate::experiment::verdicts::claims::ClaimsFile;
 use crate::experiment::{Experiment, PaperResult};
 use crate::rig::{IntegratorKind, Rig};
 use crate::solve::ga::options::FitnessTransform;
@@ -415,7 +415,7 @@ impl ReportModel {
                 crate::experiment::model::format::mm_pair(s.experiment.reference_mm())
             }),
             coincident_mm: COINCIDENT_MM.min(0.1),
-            discordance_factor: DISCORDANCE_DISTANCE_FACTOR,
+            discordance_factor: rep.rules.claims.discordance_distance_factor,
             n_paper: scenarios.iter().filter(|s| s.is_paper).count(),
             scenarios,
             rig: rig_table(rep),

@@ -4,7 +4,7 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `reproduction.json` ([`Index`]) | the budget, the scenarios in report order with their `[meta]`, the landscape's scenario, the compared scenarios, the local ends from the Table II chromosomes, where the paper's designs stand |
+//! | `reproduction.json` ([`Index`]) | the budget, the verdict rules of the study files, the scenarios in report order with their `[meta]`, the landscape's scenario, the compared scenarios, the local ends from the Table II chromosomes, where the paper's designs stand |
 //! | `scenarios/<name>/summary.json`, `history.csv`, `response.csv` | each scenario's seeded run (the files `synth` writes) |
 //! | `robustness/<name>.csv` | its runs over the seeds |
 //! | `paper-designs/<name>.csv` | our response (t, w_mid) at the paper's reported design |
@@ -22,6 +22,7 @@ pub mod output;
 use crate::experiment::compare::Comparison;
 use crate::experiment::file::meta::{Family, Meta};
 use crate::experiment::file::paper_form::PaperForm;
+use crate::experiment::file::plan::Rules;
 use crate::experiment::studies::four_bar::FourBarResults;
 use crate::experiment::studies::identification_report::IdentificationStudy;
 use crate::experiment::studies::study::{
@@ -41,6 +42,8 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct Index {
     pub budget: Budget,
+    /// The verdict rules and the local-minima runs, as the study files declare them.
+    pub rules: Rules,
     /// The scenario whose box and target the landscape maps.
     pub landscape_scenario: String,
     /// Every scenario in report order.
@@ -111,6 +114,8 @@ pub struct ComparedProblem {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Results {
     pub budget: Budget,
+    /// The verdict rules and the local-minima runs of the study files.
+    pub rules: Rules,
     pub scenarios: Vec<ScenarioRecord>,
     pub landscape: Landscape,
     /// Sample times (s) and target w_mid (m) of the landscape's scenario (Fig. 2).
@@ -142,8 +147,11 @@ pub fn write_index(dir: &Path, rep: &Reproduction, beside: &[&str]) -> std::io::
         .chain(beside.iter().copied())
         .map(str::to_string)
         .collect();
+    let rules = crate::experiment::studies::study::rules(&rep.budget)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e.to_string()))?;
     let index = Index {
         budget: rep.budget.clone(),
+        rules: rules.clone(),
         landscape_scenario: rep.budget.landscape_scenario.clone(),
         scenarios: rep
             .scenarios
@@ -635,6 +643,12 @@ impl Results {
             mapped.times.clone(),
             mapped.target.first().cloned().unwrap_or_default(),
         );
+        if !index.compared.is_empty() && index.rules.cheapest.is_none() {
+            return Err(file_error(
+                &dir.join(INDEX_FILE),
+                "rules.cheapest is null, but the folder holds an optimiser comparison (its rule of the cheapest method is needed)",
+            ));
+        }
         let comparisons = index
             .compared
             .iter()
@@ -668,6 +682,7 @@ impl Results {
             .collect::<Result<_, ExperimentError>>()?;
         Ok(Results {
             budget: index.budget,
+            rules: index.rules,
             landscape: read_landscape(&dir.join("landscape.csv"))?,
             scenarios,
             times,

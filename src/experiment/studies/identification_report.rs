@@ -65,6 +65,12 @@ pub struct IdentificationStudy {
     pub more_seed: u64,
     pub more_snr_db: f64,
     pub more_budget: usize,
+    /// Where the start corners of (c) lie, as fractions of each bound's width.
+    pub more_corner_fractions: [f64; 2],
+    /// The identifiability rule of (c): every |correlation| and the condition number
+    /// below these.
+    pub more_max_abs_correlation: f64,
+    pub more_max_condition_number: f64,
     pub model_form: Vec<ModelFormRow>,
     pub noise: Vec<NoiseRow>,
     pub more: Vec<MoreRow>,
@@ -147,6 +153,9 @@ pub fn study(
         more_seed: f.more.noise_seed,
         more_snr_db: f.more.snr_db,
         more_budget: f.more.budget,
+        more_corner_fractions: f.more.corner_fractions,
+        more_max_abs_correlation: f.more.max_abs_correlation,
+        more_max_condition_number: f.more.max_condition_number,
         model_form,
         noise,
         more,
@@ -219,7 +228,8 @@ fn more_row(
         stop_cost: 0.0,
         ..MultistartOptions::default()
     };
-    let m = multistart(&p, &more_starts(&p, lengths.start, start), &opts)?;
+    let starts = more_starts(&p, lengths.start, start, spec.corner_fractions);
+    let m = multistart(&p, &starts, &opts)?;
     let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default())?;
     let x = &a.polished_x;
     let u = uncertainty::at_optimum(&p, p.designs(), x).map_err(failed)?;
@@ -236,9 +246,10 @@ fn more_row(
         warnings: a.warnings.clone(),
         identifiable: a.at_optimum
             && on_bound.is_empty()
-            // |corr| < 0.99 and condition < 1e4 (bound-scaled J^T J).
-            && correlation.iter().all(|r| r.abs() < 0.99)
-            && condition_number < 1e4,
+            && correlation
+                .iter()
+                .all(|r| r.abs() < spec.max_abs_correlation)
+            && condition_number < spec.max_condition_number,
         on_bound,
         starts: m.starts,
         reached: m.reached_best,
@@ -252,13 +263,18 @@ fn more_row(
 }
 
 /// The starts of a three-parameter fit: the lengths' start with the third parameter at
-/// `third`, then the 8 corners of the box at a quarter and three quarters of each bound.
-fn more_starts(p: &Identification, lengths: [f64; 2], third: f64) -> Vec<Vec<f64>> {
+/// `third`, then the 8 corners of the box at the fractions `corners` of each bound.
+fn more_starts(
+    p: &Identification,
+    lengths: [f64; 2],
+    third: f64,
+    corners: [f64; 2],
+) -> Vec<Vec<f64>> {
     let b = p.bounds();
     let at = |j: usize, f: f64| b[j].lower + f * (b[j].upper - b[j].lower);
     let mut v = vec![vec![lengths[0], lengths[1], third]];
     for k in 0..8 {
-        let f = |bit: usize| if k >> bit & 1 == 0 { 0.25 } else { 0.75 };
+        let f = |bit: usize| corners[k >> bit & 1];
         v.push(vec![at(0, f(0)), at(1, f(1)), at(2, f(2))]);
     }
     v

@@ -5,6 +5,7 @@
 //! Everything here is deterministic for a given budget; wall-clock times are kept in
 //! separate fields that never reach snapshot or result files other than `timing.json`.
 
+use crate::experiment::file::plan::{LocalMinimaStudy, Rules};
 use crate::experiment::studies::runs;
 use crate::experiment::studies::synth::{self, SynthResult};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment};
@@ -39,6 +40,10 @@ pub struct Budget {
     /// The identification study file (none: not run).
     #[serde(skip)]
     pub identification: Option<PathBuf>,
+    /// The verdict rules and the local-minima runs of the study files (`reproduce`
+    /// needs them; stored in `reproduction.json` beside the budget).
+    #[serde(skip)]
+    pub rules: Option<Rules>,
 }
 
 /// The optimiser comparison inside `reproduce`: the scenarios, the problem instances
@@ -406,12 +411,6 @@ pub struct Reproduction {
         Option<crate::experiment::studies::identification_report::IdentificationStudy>,
 }
 
-/// Simulations per local run from one chromosome (small: LM converges in ~10, NM in
-/// ~60 on this problem, from the optimiser comparison).
-pub(crate) const LOCAL_BUDGET: u64 = 80;
-/// The local methods started from each chromosome.
-pub(crate) const LOCAL_METHODS: [&str; 2] = ["levenberg-marquardt", "nelder-mead"];
-
 /// Where a local method ends from one initial chromosome.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LocalMinimum {
@@ -423,16 +422,17 @@ pub struct LocalMinimum {
     pub error_m: f64,
 }
 
-/// Run each of [`LOCAL_METHODS`] from each initial chromosome of `s` alone.
-fn local_minima(s: &ScenarioOutcome) -> Vec<LocalMinimum> {
+/// Run each method of `study` from each initial chromosome of `s` alone.
+fn local_minima(s: &ScenarioOutcome, study: &LocalMinimaStudy) -> Vec<LocalMinimum> {
     let e = &s.experiment;
     let Some(initial) = e.initial_chromosomes() else {
         return Vec::new();
     };
     let problem = &s.problem;
-    let tasks: Vec<(&str, usize)> = LOCAL_METHODS
+    let tasks: Vec<(&str, usize)> = study
+        .methods
         .iter()
-        .flat_map(|&m| (0..initial.len()).map(move |k| (m, k)))
+        .flat_map(|m| (0..initial.len()).map(move |k| (m.as_str(), k)))
         .collect();
     tasks
         .par_iter()
@@ -449,7 +449,7 @@ fn local_minima(s: &ScenarioOutcome) -> Vec<LocalMinimum> {
                 m,
                 problem,
                 &setup,
-                LOCAL_BUDGET,
+                study.budget,
                 &mut crate::solve::Silent,
             );
             let (x, cost) = out.best?;
@@ -654,6 +654,13 @@ pub fn reproduce(
         .map(|l| l.0.experiment.name.as_str())
         .collect();
     check_names(&names, budget)?;
+    if budget.compare.is_some() && rules(budget)?.cheapest.is_none() {
+        return Err(crate::experiment::invalid(
+            "budget.rules.cheapest",
+            "(none)",
+            "the optimiser comparison needs the rule of its cheapest method ([cheapest] of the comparison study)",
+        ));
+    }
     let mut stage_s = Vec::new();
     let mut clock = Instant::now();
     let mut done = |name: &str, clock: &mut Instant| {
@@ -687,7 +694,7 @@ pub fn reproduce(
     done("optimiser comparison", &mut clock);
     progress.stage("local minima");
     let paths = scenario_index(&scenarios, "landscape: paths", &budget.paths_scenario)?;
-    let local_minima = local_minima(&scenarios[paths]);
+    let local_minima = local_minima(&scenarios[paths], &rules(budget)?.local_minima);
     done("local minima", &mut clock);
     Ok(Reproduction {
         budget: budget.clone(),
@@ -701,6 +708,18 @@ pub fn reproduce(
         wall_total_s: start.elapsed().as_secs_f64(),
         stage_s,
         identification,
+    })
+}
+
+/// The study files' rules in `budget` (a budget made by
+/// [`crate::experiment::file::plan::StudyPlan::budget`] has them).
+pub(crate) fn rules(budget: &Budget) -> Result<&Rules, ExperimentError> {
+    budget.rules.as_ref().ok_or_else(|| {
+        crate::experiment::invalid(
+            "budget.rules",
+            "(none)",
+            "a reproduction needs the rules of its study files (StudyPlan::budget)",
+        )
     })
 }
 

@@ -1,5 +1,6 @@
-//! The paper's claims C1-C5 as data: [`CLAIMS`] declares each claim
-//! (statement, paper section, scenarios, statistic, threshold, rule text) and one function
+//! The paper's claims C1-C5 as data: [`claims`] declares each claim
+//! (statement, paper section, scenarios, statistic, rule text, and its threshold from the
+//! scenarios study's `[claims]`, [`ClaimRules`]) and one function
 //! per kind of statistic evaluates it ([`Stat`]). The rule text shown in the report is
 //! filled in from the same declaration, so text and test cannot drift. Scenarios are
 //! chosen by their `[meta]` (family, population size, generations), never by name.
@@ -8,25 +9,12 @@
 //! paper's errors) and `claims.json` ([`ClaimsFile`]).
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
+pub use crate::experiment::file::plan::ClaimRules;
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
 use serde::{Deserialize, Serialize};
-
-/// C1 holds if the success fraction of both reduced 50-generation runs is at least this.
-pub(crate) const C1_SUCCESS_MIN: f64 = 0.9;
-/// C3 holds if the success fraction of both enlarged 10-chromosome runs is below this.
-pub(crate) const C3_SUCCESS_MAX: f64 = 0.5;
-/// C4 holds if the success fraction of the enlarged 20 x 250 run is at least this.
-pub(crate) const C4_SUCCESS_MIN: f64 = 0.9;
-/// C5 holds if the two-sided Mann-Whitney p value is at least this.
-pub(crate) const C5_ALPHA: f64 = 0.05;
-/// Calibration check: our errors at the paper's designs should lie within this factor.
-pub(crate) const CALIBRATION_FACTOR: f64 = 2.0;
-/// A design at least this many times farther from the reference than another should
-/// not have the lower error (the error-against-distance check of the paper's numbers).
-pub const DISCORDANCE_DISTANCE_FACTOR: f64 = 4.0;
 
 /// How a claim is tested: one evaluation function per kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -65,8 +53,9 @@ pub struct ClaimSpec {
     pub rule: &'static str,
 }
 
-/// The claims C1-C5, in the report's order.
-pub const CLAIMS: [ClaimSpec; 5] = [
+/// The claims C1-C5, in the report's order, with the thresholds of `rules`.
+pub fn claims(rules: &ClaimRules) -> [ClaimSpec; 5] {
+    [
     ClaimSpec {
         id: "C1",
         statement: "reduced interval converges even at 50 generations",
@@ -75,7 +64,7 @@ pub const CLAIMS: [ClaimSpec; 5] = [
         joint_label: None,
         sizes: &[(10, 50), (20, 50)],
         stat: Stat::SuccessAtLeast,
-        threshold: C1_SUCCESS_MIN,
+        threshold: rules.c1_success_min,
         rule: "holds if the success fraction (both lengths within {success_mm} mm of {reference} mm) of {names} is >= {threshold}",
     },
     ClaimSpec {
@@ -97,7 +86,7 @@ pub const CLAIMS: [ClaimSpec; 5] = [
         joint_label: None,
         sizes: &[(10, 50), (10, 250)],
         stat: Stat::SuccessBelow,
-        threshold: C3_SUCCESS_MAX,
+        threshold: rules.c3_success_max,
         rule: "holds if the success fraction of {names} is < {threshold}; partially if only that of {first} is",
     },
     ClaimSpec {
@@ -108,7 +97,7 @@ pub const CLAIMS: [ClaimSpec; 5] = [
         joint_label: None,
         sizes: &[(20, 250)],
         stat: Stat::SuccessAtLeast,
-        threshold: C4_SUCCESS_MIN,
+        threshold: rules.c4_success_min,
         rule: "holds if the success fraction of {names} is >= {threshold}",
     },
     ClaimSpec {
@@ -119,10 +108,11 @@ pub const CLAIMS: [ClaimSpec; 5] = [
         joint_label: None,
         sizes: &[(10, 50), (20, 50)],
         stat: Stat::RankTest,
-        threshold: C5_ALPHA,
+        threshold: rules.c5_alpha,
         rule: "holds if a two-sided Mann-Whitney U test (normal approximation, tie and continuity corrections) of the final errors of {names_against} gives p >= {threshold}",
     },
-];
+]
+}
 
 /// Outcome of a claim under our model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -454,11 +444,11 @@ fn target<'a>(
     }
 }
 
-/// Every claim of [`CLAIMS`] on `all`: once per family (the first always, the others
-/// when the reproduction has scenarios of that family), or once jointly.
-pub fn evaluate(all: &[ScenarioRuns]) -> Vec<ClaimResult> {
+/// Every claim of [`claims`] under `rules` on `all`: once per family (the first always,
+/// the others when the reproduction has scenarios of that family), or once jointly.
+pub fn evaluate(all: &[ScenarioRuns], rules: &ClaimRules) -> Vec<ClaimResult> {
     let mut out = Vec::new();
-    for spec in &CLAIMS {
+    for spec in &claims(rules) {
         if let Some(label) = spec.joint_label {
             out.push(evaluate_one(
                 spec,
@@ -478,29 +468,13 @@ pub fn evaluate(all: &[ScenarioRuns]) -> Vec<ClaimResult> {
     out
 }
 
-/// The thresholds behind the verdicts (printed in the report, stored in `claims.json`).
+/// The thresholds behind the verdicts (printed in the report, stored in `claims.json`):
+/// the scenarios' success limit (mm) and the study file's [`ClaimRules`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Thresholds {
     pub success_mm: f64,
-    pub c1_success_min: f64,
-    pub c3_success_max: f64,
-    pub c4_success_min: f64,
-    pub c5_alpha: f64,
-    pub calibration_factor: f64,
-    pub discordance_distance_factor: f64,
-}
-
-/// The thresholds in force, with the scenarios' success limit (mm).
-pub(crate) const fn thresholds(success_mm: f64) -> Thresholds {
-    Thresholds {
-        success_mm,
-        c1_success_min: C1_SUCCESS_MIN,
-        c3_success_max: C3_SUCCESS_MAX,
-        c4_success_min: C4_SUCCESS_MIN,
-        c5_alpha: C5_ALPHA,
-        calibration_factor: CALIBRATION_FACTOR,
-        discordance_distance_factor: DISCORDANCE_DISTANCE_FACTOR,
-    }
+    #[serde(flatten)]
+    pub rules: ClaimRules,
 }
 
 /// One paper scenario in the calibration check.
@@ -533,7 +507,7 @@ pub struct Calibration {
     pub geometric_mean_ratio: f64,
     pub min_ratio: f64,
     pub max_ratio: f64,
-    /// How many ratios lie within [1 / CALIBRATION_FACTOR, CALIBRATION_FACTOR].
+    /// How many ratios lie within [1 / f, f], f = [`ClaimRules::calibration_factor`].
     pub within_factor: usize,
     /// Spearman correlation of the paper's errors and ours at the paper's designs.
     pub spearman_paper_vs_ours: f64,
@@ -542,7 +516,8 @@ pub struct Calibration {
     pub spearman_paper_vs_distance: f64,
     /// The same for our errors at the paper's designs.
     pub spearman_ours_vs_distance: f64,
-    /// Pairs (a, b) where a's design is at least [`DISCORDANCE_DISTANCE_FACTOR`] times
+    /// Pairs (a, b) where a's design is at least
+    /// [`ClaimRules::discordance_distance_factor`] times
     /// farther from the reference than b's, yet the paper reports a lower error for a.
     pub paper_discordant_pairs: Vec<[String; 2]>,
     /// The same pairs under our model (our errors at the paper's designs).
@@ -553,13 +528,12 @@ pub struct Calibration {
     pub outlier: Option<String>,
 }
 
-/// Pairs (a, b) with `dist[a] >= DISCORDANCE_DISTANCE_FACTOR * dist[b]` but
-/// `err[a] < err[b]`.
-fn discordant(names: &[&str], dist: &[f64], err: &[f64]) -> Vec<[String; 2]> {
+/// Pairs (a, b) with `dist[a] >= factor * dist[b]` but `err[a] < err[b]`.
+fn discordant(names: &[&str], dist: &[f64], err: &[f64], factor: f64) -> Vec<[String; 2]> {
     let mut out = Vec::new();
     for a in 0..names.len() {
         for b in 0..names.len() {
-            if dist[a] >= DISCORDANCE_DISTANCE_FACTOR * dist[b] && err[a] < err[b] {
+            if dist[a] >= factor * dist[b] && err[a] < err[b] {
                 out.push([names[a].to_string(), names[b].to_string()]);
             }
         }
@@ -606,6 +580,7 @@ fn mark_copies(rows: &mut [CalibrationRow]) {
 /// The calibration check over the paper scenarios (`[meta] kind = "paper"`) that have a
 /// paper result; the [30, 80] mm variants repeat the same designs and are left out.
 pub fn calibration(rep: &Results) -> Calibration {
+    let rules = &rep.rules.claims;
     let rows: Vec<CalibrationRow> = rep
         .scenarios
         .iter()
@@ -636,15 +611,20 @@ pub fn calibration(rep: &Results) -> Calibration {
         .map(|(n, _)| n);
     let within_factor = ratios
         .iter()
-        .filter(|r| **r <= CALIBRATION_FACTOR && **r >= 1.0 / CALIBRATION_FACTOR)
+        .filter(|r| **r <= rules.calibration_factor && **r >= 1.0 / rules.calibration_factor)
         .count();
     Calibration {
         n: used.len(),
         geometric_mean_ratio: gm,
         median_ratio: median(&ratios),
         outlier,
-        paper_discordant_pairs: discordant(&names, &dist, &paper),
-        our_discordant_pairs: discordant(&names, &dist, &ours),
+        paper_discordant_pairs: discordant(
+            &names,
+            &dist,
+            &paper,
+            rules.discordance_distance_factor,
+        ),
+        our_discordant_pairs: discordant(&names, &dist, &ours, rules.discordance_distance_factor),
         min_ratio: ratios.iter().copied().fold(f64::NAN, f64::min),
         max_ratio: ratios.iter().copied().fold(f64::NAN, f64::max),
         within_factor,
@@ -787,8 +767,11 @@ impl ClaimsFile {
         Self {
             flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
             budget: rep.budget.clone(),
-            thresholds: thresholds(rep.success_mm()),
-            claims: evaluate(&ScenarioRuns::of(rep)),
+            thresholds: Thresholds {
+                success_mm: rep.success_mm(),
+                rules: rep.rules.claims,
+            },
+            claims: evaluate(&ScenarioRuns::of(rep), &rep.rules.claims),
             calibration: calibration(rep),
             robustness: rep
                 .scenarios
@@ -877,9 +860,17 @@ mod tests {
         d
     }
 
+    /// The thresholds the shipped scenarios study declares.
+    fn shipped() -> ClaimRules {
+        crate::experiment::file::plan::StudyPlan::load(std::path::Path::new("experiments/studies"))
+            .unwrap()
+            .scenarios
+            .claims
+    }
+
     fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
         let label = family.name();
-        evaluate(d)
+        evaluate(d, &shipped())
             .into_iter()
             .find(|c| c.id == id && (id == "C2" || c.family.starts_with(&format!("{label} "))))
             .unwrap()
@@ -887,7 +878,7 @@ mod tests {
 
     #[test]
     fn all_claims_hold_on_the_synthetic_set_and_rules_read_as_declared() {
-        let v = evaluate(&all_hold());
+        let v = evaluate(&all_hold(), &shipped());
         assert_eq!(v.len(), 5, "no variants -> one verdict per claim");
         for c in &v {
             assert_eq!(c.verdict, Verdict::Holds, "{}: {}", c.id, c.summary);
@@ -979,7 +970,7 @@ mod tests {
         assert_eq!(c.summary, "no runs for reduced-20x50");
         let mut d = all_hold();
         d.push(entry(Family::Enlarged30, (10, 50), runs(10, 10, 1e-4)));
-        let v = evaluate(&d);
+        let v = evaluate(&d, &shipped());
         assert_eq!(v.len(), 8);
         let c3: Vec<_> = v.iter().filter(|c| c.id == "C3").collect();
         assert_eq!(
@@ -991,10 +982,43 @@ mod tests {
     }
 
     #[test]
+    fn the_thresholds_are_the_study_files() {
+        let d = all_hold();
+        let c1 = |rules: &ClaimRules| {
+            evaluate(&d, rules)
+                .into_iter()
+                .find(|c| c.id == "C1")
+                .unwrap()
+        };
+        let shipped = shipped();
+        assert_eq!(c1(&shipped).verdict, Verdict::Holds);
+        // reduced-20x50 succeeds in 9 of 10 runs: not enough for a threshold of 1
+        let strict = ClaimRules {
+            c1_success_min: 1.0,
+            ..shipped
+        };
+        let c = c1(&strict);
+        assert_eq!(c.verdict, Verdict::DoesNotHold);
+        assert!(c.rule.ends_with(">= 1"), "{}", c.rule);
+        let c5 = |rules: &ClaimRules| {
+            evaluate(&d, rules)
+                .into_iter()
+                .find(|c| c.id == "C5")
+                .unwrap()
+                .rule
+        };
+        let loose = ClaimRules {
+            c5_alpha: 0.01,
+            ..shipped
+        };
+        assert!(c5(&loose).ends_with("p >= 0.01"), "{}", c5(&loose));
+    }
+
+    #[test]
     fn discordant_pairs_need_four_times_the_distance() {
         let names = ["near", "mid", "far"];
         let dist = [1.0, 1.5, 8.0];
-        let d = discordant(&names, &dist, &[3.0, 2.0, 1.0]);
+        let d = discordant(&names, &dist, &[3.0, 2.0, 1.0], 4.0);
         assert_eq!(
             d,
             vec![
@@ -1002,6 +1026,6 @@ mod tests {
                 ["far".to_string(), "mid".to_string()]
             ]
         );
-        assert!(discordant(&names, &dist, &[1.0, 2.0, 3.0]).is_empty());
+        assert!(discordant(&names, &dist, &[1.0, 2.0, 3.0], 4.0).is_empty());
     }
 }

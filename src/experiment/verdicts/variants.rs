@@ -3,14 +3,14 @@
 //! `experiments/rigs/paper-rig.toml` is our assumption. Each rig variant
 //! (`experiments/variants/rigs/*.toml`) is a documented override set on the rig the
 //! paper scenarios use; for each variant this study reruns the paper scenarios at seeds
-//! 0..N and evaluates the claims C1-C5 with the same declaration ([`CLAIMS`]) and code
+//! 0..N and evaluates the claims C1-C5 with the same declaration ([`claims`], with the thresholds of the scenarios study) and code
 //! ([`claims::evaluate`]) as REPORT.md sec. 5. The result is a verdict matrix (claims x
 //! variants), a figure and one sentence per claim, all computed from the runs.
 //!
 //! Deterministic: the (variant, scenario, seed) runs are collected in order, so the
 //! bytes do not depend on the thread count.
 //!
-//! [`CLAIMS`]: crate::experiment::verdicts::claims::CLAIMS
+//! [`claims`]: crate::experiment::verdicts::claims::claims
 
 use crate::experiment::file::meta::Kind;
 use crate::experiment::model::figures::{Category, Drawing, FigureSpec, Heatmap};
@@ -44,6 +44,8 @@ pub struct VariantBudget {
     pub seeds: u64,
     /// Cap on the generations (as [`study::Budget::max_generations`]).
     pub max_generations: Option<usize>,
+    /// The claims' thresholds (the scenarios study's `[claims]`).
+    pub claims: claims::ClaimRules,
 }
 
 /// One cell of the matrix: the verdict and its key statistic.
@@ -293,7 +295,7 @@ pub fn run_with(
         if all_known {
             shared.push(v.name.clone());
         }
-        results.push(claims::evaluate(&runs));
+        results.push(claims::evaluate(&runs, &budget.claims));
     }
     let scenarios = files
         .iter()
@@ -304,7 +306,7 @@ pub fn run_with(
                 .into_owned()
         })
         .collect();
-    let rows = matrix(&variants, &results);
+    let rows = matrix(&variants, &results, &budget.claims);
     Ok((
         VariantStudy {
             seeds: budget.seeds,
@@ -318,12 +320,13 @@ pub fn run_with(
     ))
 }
 
-/// The key statistic of a claim result, by the kind of its statistic in [`CLAIMS`]:
+/// The key statistic of a claim result, by the kind of its statistic in [`claims::claims`]:
 /// the success fractions, the pairs whose median error dropped, or the p value.
-///
-/// [`CLAIMS`]: crate::experiment::verdicts::claims::CLAIMS
-fn key_statistic(c: &claims::ClaimResult) -> String {
-    let kind = claims::CLAIMS.iter().find(|s| s.id == c.id).map(|s| s.stat);
+fn key_statistic(c: &claims::ClaimResult, rules: &claims::ClaimRules) -> String {
+    let kind = claims::claims(rules)
+        .iter()
+        .find(|s| s.id == c.id)
+        .map(|s| s.stat);
     let named = |prefix: &'static str| {
         c.statistics
             .iter()
@@ -350,16 +353,20 @@ fn key_statistic(c: &claims::ClaimResult) -> String {
     }
 }
 
-fn cell(c: &claims::ClaimResult) -> VariantCell {
+fn cell(c: &claims::ClaimResult, rules: &claims::ClaimRules) -> VariantCell {
     VariantCell {
         verdict: c.verdict,
-        statistic: key_statistic(c),
+        statistic: key_statistic(c, rules),
     }
 }
 
 /// Rows of the matrix: claim k of every variant's evaluation (the same claims and
 /// families in every column, since every variant runs the same scenarios).
-fn matrix(variants: &[RigVariant], results: &[Vec<claims::ClaimResult>]) -> Vec<VariantRow> {
+fn matrix(
+    variants: &[RigVariant],
+    results: &[Vec<claims::ClaimResult>],
+    rules: &claims::ClaimRules,
+) -> Vec<VariantRow> {
     let Some(first) = results.first() else {
         return Vec::new();
     };
@@ -367,7 +374,7 @@ fn matrix(variants: &[RigVariant], results: &[Vec<claims::ClaimResult>]) -> Vec<
         .iter()
         .enumerate()
         .map(|(k, c0)| {
-            let cells: Vec<VariantCell> = results.iter().map(|r| cell(&r[k])).collect();
+            let cells: Vec<VariantCell> = results.iter().map(|r| cell(&r[k], rules)).collect();
             VariantRow {
                 id: c0.id.clone(),
                 claim: c0.claim.clone(),
