@@ -310,6 +310,24 @@ mod plan {
             ),
             (
                 "four-bar.toml",
+                "recovered_relative = 1e-6 ",
+                "recovered_relative = 2 ",
+                "four-bar.toml: recovered_relative = 2: must be a relative error in (0, 1)",
+            ),
+            (
+                "four-bar.toml",
+                "energy_samples = 4801 ",
+                "energy_samples = 2 ",
+                "four-bar.toml: validation.energy_samples = 2: must lie in 3..=200001",
+            ),
+            (
+                "four-bar.toml",
+                "energy_span_s = 0.03 ",
+                "",
+                "missing field `energy_span_s`",
+            ),
+            (
+                "four-bar.toml",
                 "preset_250rpm.csv",
                 "preset_999rpm.csv",
                 "must name an existing file",

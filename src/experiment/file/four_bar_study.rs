@@ -48,12 +48,25 @@ pub struct FourBarStudy {
     pub experiments: Vec<PathBuf>,
     /// Synthesis runs per experiment: seeds 0..seeds-1.
     pub seeds: u64,
+    /// A synthesis run recovers its reference when every design variable lies within
+    /// this relative error of it.
+    pub recovered_relative: f64,
+    pub validation: FourBarValidation,
     pub comparison: FourBarComparison,
     /// The converged nonlinear FE peer's curves the rig is compared with.
     pub peer: Vec<PeerCase>,
     /// The cost over 2-D slices of design spaces (default: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub landscape: Option<FourBarLandscape>,
+}
+
+/// `[validation]`: the energy-balance check of the rig (undamped, RK4 at 2 steps per
+/// sample) over [0, `energy_span_s`] with `energy_samples` samples.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FourBarValidation {
+    pub energy_span_s: f64,
+    pub energy_samples: usize,
 }
 
 /// `[landscape]`: the synthesis cost of an experiment (its identification's cost, as
@@ -129,6 +142,28 @@ impl FourBarStudy {
             if !(1..=max).contains(&v) {
                 return Err(invalid(&field(name), v, &format!("must lie in 1..={max}")));
             }
+        }
+        if !(s.recovered_relative > 0.0 && s.recovered_relative < 1.0) {
+            return Err(invalid(
+                &field("recovered_relative"),
+                crate::rig::fmt_num(s.recovered_relative),
+                "must be a relative error in (0, 1)",
+            ));
+        }
+        let v = &s.validation;
+        if !(v.energy_span_s > 0.0 && v.energy_span_s <= 10.0) {
+            return Err(invalid(
+                &field("validation.energy_span_s"),
+                crate::rig::fmt_num(v.energy_span_s),
+                "must be a span in (0, 10] s",
+            ));
+        }
+        if !(3..=200_001).contains(&v.energy_samples) {
+            return Err(invalid(
+                &field("validation.energy_samples"),
+                v.energy_samples,
+                "must lie in 3..=200001",
+            ));
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         s.rig = dir.join(&s.rig);

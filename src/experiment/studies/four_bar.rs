@@ -10,7 +10,7 @@
 //! ([`crate::experiment::model::four_bar_figures`]).
 
 use crate::experiment::compare::{self, Comparison, Flags, Plan};
-use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy};
+use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy, FourBarValidation};
 use crate::experiment::studies::{describe, synth};
 use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
 use crate::mechanism::four_bar::{checks, FourBarRig};
@@ -18,14 +18,6 @@ use crate::solve::ga::NoopObserver;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-/// Span (s) and samples of the energy-balance check (RK4, 2 steps per sample: the finest
-/// level of the engine's energy test of the stiffened coupler, a quarter crank turn at
-/// 500 rpm; steps 8 x finer than the preset's, which damp its axial field's ringing).
-pub const ENERGY_SPAN_S: f64 = 0.03;
-pub const ENERGY_SAMPLES: usize = 4801;
-/// Relative error below which a synthesis run counts as recovering its reference.
-pub const RECOVERED_RELATIVE: f64 = 1e-6;
 
 /// What the study computed (written as `four-bar/summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +29,8 @@ pub struct FourBarResults {
     /// The engine against the FE peer's curves.
     pub peer: Vec<PeerGap>,
     pub seeds: u64,
+    /// "Recovered": every design variable within this relative error of the truth.
+    pub recovered_relative: f64,
     pub synthesis: Vec<SynthRow>,
     pub comparison: ComparisonSummary,
     /// The comparison's runs (`four-bar/compare/`); none when read back from
@@ -89,8 +83,8 @@ pub struct Validation {
     /// Largest angle gap to the closed-form analysis, coupler 1e6 x stiffer (rad).
     #[serde(deserialize_with = "crate::io::nan::f64")]
     pub rigid_limit_error_rad: f64,
-    /// Largest |W - (E - E0)| / max |E - E0| undamped, [`ENERGY_SAMPLES`] samples over
-    /// [0, [`ENERGY_SPAN_S`]].
+    /// Largest |W - (E - E0)| / max |E - E0| undamped, `energy_samples` samples over
+    /// [0, `energy_span_s`] (the study file's `[validation]`).
     #[serde(deserialize_with = "crate::io::nan::f64")]
     pub energy_residual: f64,
     pub energy_samples: usize,
@@ -170,7 +164,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     // the validated coupler model costs seconds per run: the checks, the peer cases and
     // the preset's response run side by side (each result kept in the study's order)
     let (validation, (compared_to_peer, engine)) = rayon::join(
-        || validate(&rig),
+        || validate(&rig, &study.validation),
         || {
             rayon::join(
                 || {
@@ -211,7 +205,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         .collect::<Result<_, ExperimentError>>()?;
     let synthesis = jobs
         .par_iter()
-        .map(|&(i, seed)| synthesis_row(&loaded[i], seed))
+        .map(|&(i, seed)| synthesis_row(&loaded[i], seed, study.recovered_relative))
         .collect::<Result<Vec<_>, _>>()?;
     let landscape = match &study.landscape {
         Some(l) => cost_slices(l, &study, &loaded)?,
@@ -227,6 +221,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         validation,
         peer,
         seeds: study.seeds,
+        recovered_relative: study.recovered_relative,
         synthesis,
         comparison: ComparisonSummary {
             experiment: exp.experiment.name.clone(),
@@ -332,17 +327,17 @@ fn cost_slices(
     Ok(out)
 }
 
-fn validate(rig: &FourBarRig) -> Result<Validation, ExperimentError> {
+fn validate(rig: &FourBarRig, v: &FourBarValidation) -> Result<Validation, ExperimentError> {
     let named = |what: &str, e: crate::mechanism::four_bar::FourBarError| {
         invalid("four-bar: rig", &rig.name, &format!("{what} failed: {e}"))
     };
     Ok(Validation {
         rigid_limit_error_rad: checks::rigid_limit_error(rig)
             .map_err(|e| named("the rigid-limit check", e))?,
-        energy_residual: checks::energy_balance(rig, ENERGY_SPAN_S, ENERGY_SAMPLES)
+        energy_residual: checks::energy_balance(rig, v.energy_span_s, v.energy_samples)
             .map_err(|e| named("the energy check", e))?,
-        energy_samples: ENERGY_SAMPLES,
-        energy_span_s: ENERGY_SPAN_S,
+        energy_samples: v.energy_samples,
+        energy_span_s: v.energy_span_s,
     })
 }
 
@@ -401,6 +396,7 @@ fn peer_gap(
 fn synthesis_row(
     (exp, rig, problem): &super::runs::Loaded,
     seed: u64,
+    recovered_relative: f64,
 ) -> Result<SynthRow, ExperimentError> {
     let r = synth::run_with(exp, rig, problem, seed, &mut NoopObserver)?;
     let d = describe::describe(problem, r.best(), r.solution.cost);
@@ -434,7 +430,7 @@ fn synthesis_row(
             .iter()
             .map(|k| k.to_string())
             .collect(),
-        recovered: max_relative_error < RECOVERED_RELATIVE,
+        recovered: max_relative_error < recovered_relative,
         reference,
         best: r.best().to_vec(),
         max_relative_error,
