@@ -47,8 +47,9 @@ pub struct ClaimSpec {
     pub sizes: &'static [(usize, usize)],
     pub stat: Stat,
     pub threshold: f64,
-    /// The rule; `{names}` (joined by "and"), `{first}`, `{threshold}`, `{success_mm}`,
-    /// `{reference}` (the scenarios' target design, e.g. "(50, 350)"),
+    /// The rule; `{names}` (joined by "and"), `{first}`, `{threshold}`, `{success}` (the
+    /// success test, e.g. "1 mm of (50, 350) mm"), `{reference}` (the scenarios' target
+    /// design, e.g. "(50, 350)"),
     /// `{short}`/`{long}` (generations) and `{pairs}` are filled in.
     pub rule: &'static str,
 }
@@ -65,7 +66,7 @@ pub fn claims(rules: &ClaimRules) -> [ClaimSpec; 5] {
         sizes: &[(10, 50), (20, 50)],
         stat: Stat::SuccessAtLeast,
         threshold: rules.c1_success_min,
-        rule: "holds if the success fraction (both lengths within {success_mm} mm of {reference} mm) of {names} is >= {threshold}",
+        rule: "holds if the success fraction (both lengths within {success}) of {names} is >= {threshold}",
     },
     ClaimSpec {
         id: "C2",
@@ -256,7 +257,7 @@ fn rule_text(spec: &ClaimSpec, names: &[String], reference: &str, success: &str)
         .replace("{names}", &names.join(" and "))
         .replace("{first}", names.first().map_or("", String::as_str))
         .replace("{threshold}", &spec.threshold.to_string())
-        .replace("{success_mm}", success)
+        .replace("{success}", success)
         .replace("{reference}", reference)
         .replace("{short}", &short.to_string())
         .replace("{long}", &long.to_string())
@@ -272,11 +273,18 @@ fn result(
 ) -> ClaimResult {
     let names: Vec<String> = t.picked.iter().map(|p| p.0.clone()).collect();
     let found = t.picked.iter().find_map(|p| p.1);
-    let reference = found.map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
+    // without a scenario the rule names no number: "within their tolerance of the reference"
     let success = found.map_or_else(
-        || "their tolerance in".into(),
-        |s| crate::experiment::model::format::short(s.success_mm),
+        || "their tolerance".into(),
+        |s| {
+            format!(
+                "{} mm of {} mm",
+                crate::experiment::model::format::short(s.success_mm),
+                mm_pair(s.reference_mm)
+            )
+        },
     );
+    let reference = found.map_or_else(|| "the reference".into(), |s| mm_pair(s.reference_mm));
     ClaimResult {
         id: spec.id.into(),
         claim: spec.statement.into(),
@@ -1012,6 +1020,34 @@ mod tests {
             ..shipped
         };
         assert!(c5(&loose).ends_with("p >= 0.01"), "{}", c5(&loose));
+    }
+
+    #[test]
+    fn a_rule_without_its_scenarios_names_no_number() {
+        let c1 = |d: &[ScenarioRuns]| {
+            evaluate(d, &shipped())
+                .into_iter()
+                .find(|c| c.id == "C1")
+                .unwrap()
+        };
+        let d: Vec<ScenarioRuns> = all_hold()
+            .into_iter()
+            .filter(|s| s.meta.family != Family::Reduced)
+            .collect();
+        let missing = c1(&d);
+        assert_eq!(missing.verdict, Verdict::NotTested);
+        assert!(
+            missing.rule.contains(
+                "(both lengths within their tolerance) of reduced-10x50 and reduced-20x50"
+            ),
+            "{}",
+            missing.rule
+        );
+        let held = c1(&all_hold()).rule;
+        assert!(
+            held.contains("(both lengths within 1 mm of (50, 350) mm) of"),
+            "{held}"
+        );
     }
 
     #[test]
