@@ -329,8 +329,13 @@ pub fn reproduce(
     if let Some((dir, vb)) = variant_study {
         let clock = std::time::Instant::now();
         let mut known = variants::KnownRuns::of(&rep);
+        // the matrix is decided by the reproduction's own thresholds
+        let vb = variants::VariantBudget {
+            claims: study::rules(budget).map_err(input)?.claims,
+            ..*vb
+        };
         let (vs, _) =
-            variants::run_with(experiments, dir, vb, &mut known, progress).map_err(input)?;
+            variants::run_with(experiments, dir, &vb, &mut known, progress).map_err(input)?;
         for name in &vs.shared {
             eprintln!("[variant] {name}: every run shared with the main study (no new simulation)");
         }

@@ -584,6 +584,19 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
         e.contains("reproduction.json") && e.contains("rules.cheapest is null"),
         "{e}"
     );
+    // a rule out of its range in the folder: the index, the field and the rule
+    fs::write(
+        &index,
+        i.replacen("\"c3_success_max\": 0.5", "\"c3_success_max\": 0.95", 1),
+    )
+    .unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(
+            "reproduction.json: claims.c3_success_max = 0.95: must not exceed c1_success_min (0.9)"
+        ),
+        "{e}"
+    );
     fs::write(
         &index,
         i.replacen("\"c5_alpha\": 0.05", "\"c5_alpha\": 0.01", 1),

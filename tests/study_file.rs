@@ -198,13 +198,31 @@ mod plan {
                 "scenarios.toml",
                 "c1_success_min = 0.9",
                 "c1_success_min = 90",
-                "claims.c1_success_min = 90: must be a success fraction in [0, 1]",
+                "claims.c1_success_min = 90: must be a success fraction in (0, 1]",
             ),
             (
                 "scenarios.toml",
                 "c4_success_min = 0.9",
                 "",
                 "missing field `c4_success_min`",
+            ),
+            (
+                "scenarios.toml",
+                "c3_success_max = 0.5",
+                "c3_success_max = 0.95",
+                "claims.c3_success_max = 0.95: must not exceed c1_success_min (0.9) or c4_success_min (0.9)",
+            ),
+            (
+                "scenarios.toml",
+                "methods = [\"levenberg-marquardt\", \"nelder-mead\"]",
+                "methods = [\"random\"]",
+                "local_minima.methods[0] = random: must be a method that runs from one given design",
+            ),
+            (
+                "four-bar.toml",
+                "peer_goal = 0.001 ",
+                "peer_goal = 0 ",
+                "four-bar.toml: validation.peer_goal = 0: must be a relative RMS gap in (0, 1)",
             ),
             (
                 "scenarios.toml",
@@ -216,7 +234,7 @@ mod plan {
                 "scenarios.toml",
                 "\"nelder-mead\"]",
                 "\"nelder-mead\", \"gradient\"]",
-                "local_minima.methods[2] = gradient: must be a method of the registry",
+                "local_minima.methods[2] = gradient: must be a method that runs from one given design",
             ),
             (
                 "scenarios.toml",

@@ -1,7 +1,8 @@
 //! The four-bar study file, `experiments/studies/four-bar.toml`: what `reproduce` runs
 //! for the report section on the second mechanism, declared as data (the rig, the
-//! synthesis experiments and their seeds, the experiment of the optimiser comparison,
-//! its overrides, instances and budget). Paths are relative to the file; every field is
+//! synthesis experiments, their seeds and the tolerance of "recovered", the validation's
+//! energy check and peer goal, the experiment of the optimiser comparison, its
+//! overrides, instances and budget). Paths are relative to the file; every field is
 //! checked on load, and an error names it, its value and the rule.
 //!
 //! ```toml
@@ -9,6 +10,11 @@
 //! rig = "../rigs/four-bar.toml"
 //! experiments = ["../four-bar/lengths-reduced.toml"]
 //! seeds = 2                          # synthesis runs per experiment: seeds 0..seeds-1
+//! recovered_relative = 1e-6          # "recovered": every variable within this of the truth
+//! [validation]
+//! energy_span_s = 0.03               # the energy balance over [0, span]
+//! energy_samples = 4801
+//! peer_goal = 0.001                  # validated: within 0.1 % RMS of the preset's peer curves
 //! [comparison]
 //! experiment = "../four-bar/lengths-reduced.toml"
 //! set = ['rig_set=["simulation.t_end=0.03", "simulation.samples=301"]']
@@ -67,6 +73,9 @@ pub struct FourBarStudy {
 pub struct FourBarValidation {
     pub energy_span_s: f64,
     pub energy_samples: usize,
+    /// The preset is validated when its coupler midpoint deflection lies within this
+    /// relative RMS gap of every preset peer curve's.
+    pub peer_goal: f64,
 }
 
 /// `[landscape]`: the synthesis cost of an experiment (its identification's cost, as
@@ -156,6 +165,13 @@ impl FourBarStudy {
                 &field("validation.energy_span_s"),
                 crate::rig::fmt_num(v.energy_span_s),
                 "must be a span in (0, 10] s",
+            ));
+        }
+        if !(v.peer_goal > 0.0 && v.peer_goal < 1.0) {
+            return Err(invalid(
+                &field("validation.peer_goal"),
+                crate::rig::fmt_num(v.peer_goal),
+                "must be a relative RMS gap in (0, 1)",
             ));
         }
         if !(3..=200_001).contains(&v.energy_samples) {

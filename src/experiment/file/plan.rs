@@ -224,9 +224,20 @@ fn check_claims(path: &Path, c: &ClaimRules) -> Result<(), ExperimentError> {
             path,
             field,
             v,
-            (0.0..=1.0).contains(&v),
-            "must be a success fraction in [0, 1]",
+            v > 0.0 && v <= 1.0,
+            "must be a success fraction in (0, 1]",
         )?;
+    }
+    if c.c3_success_max > c.c1_success_min.min(c.c4_success_min) {
+        return Err(invalid(
+            &format!("{}: claims.c3_success_max", path.display()),
+            crate::rig::fmt_num(c.c3_success_max),
+            &format!(
+                "must not exceed c1_success_min ({}) or c4_success_min ({}): a success fraction cannot count as failing and as succeeding",
+                crate::rig::fmt_num(c.c1_success_min),
+                crate::rig::fmt_num(c.c4_success_min)
+            ),
+        ));
     }
     check_fraction(
         path,
@@ -247,29 +258,33 @@ fn check_claims(path: &Path, c: &ClaimRules) -> Result<(), ExperimentError> {
     Ok(())
 }
 
+/// The registry methods that run from one given design (a descent, a simplex, a search
+/// distribution centred on it): those `[local_minima]` may start from a chromosome alone.
+pub const LOCAL_METHODS: [&str; 3] = ["levenberg-marquardt", "nelder-mead", "cma-es"];
+
 fn check_local(path: &Path, l: &LocalMinimaStudy) -> Result<(), ExperimentError> {
-    in_range(path, "local_minima.budget", l.budget, 1..=MAX_BUDGET)?;
+    in_range(path, "local_minima.budget", l.budget, 1..=10_000)?;
+    if l.methods.is_empty() {
+        return Err(invalid(
+            &format!("{}: local_minima.methods", path.display()),
+            "[]",
+            &format!("names at least one of {}", LOCAL_METHODS.join(", ")),
+        ));
+    }
     for (i, m) in l.methods.iter().enumerate() {
-        if !crate::solve::METHODS.iter().any(|r| r.name == m) {
+        let field = format!("{}: local_minima.methods[{i}]", path.display());
+        if !LOCAL_METHODS.contains(&m.as_str()) {
             return Err(invalid(
-                &format!("{}: local_minima.methods[{i}]", path.display()),
+                &field,
                 m,
                 &format!(
-                    "must be a method of the registry: {}",
-                    crate::solve::METHODS
-                        .iter()
-                        .map(|r| r.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    "must be a method that runs from one given design: {}",
+                    LOCAL_METHODS.join(", ")
                 ),
             ));
         }
         if l.methods[..i].contains(m) {
-            return Err(invalid(
-                &format!("{}: local_minima.methods[{i}]", path.display()),
-                m,
-                "is listed twice",
-            ));
+            return Err(invalid(&field, m, "is listed twice"));
         }
     }
     Ok(())
@@ -288,10 +303,27 @@ fn check_cheapest(path: &Path, c: &CheapestRule) -> Result<(), ExperimentError> 
         return Err(invalid(
             &format!("{}: cheapest.target_m", path.display()),
             crate::rig::fmt_num(c.target_m),
-            "must be one of the comparison's error targets 10^(-3 - k/5) m, k = 0..=25 (1e-3 to 1e-8 m)",
+            &format!(
+                "must be one of the comparison's error targets, {} per decade from {} to {} m",
+                crate::solve::stats::TARGETS_PER_DECADE,
+                crate::rig::fmt_num(targets[0]),
+                crate::rig::fmt_num(targets[targets.len() - 1])
+            ),
         ));
     }
     Ok(())
+}
+
+impl Rules {
+    /// Every rule within its range; `path` is where they were read (a study folder or a
+    /// results folder's index), named in the error with the field.
+    pub fn check(&self, path: &Path) -> Result<(), ExperimentError> {
+        check_claims(path, &self.claims)?;
+        check_local(path, &self.local_minima)?;
+        self.cheapest
+            .as_ref()
+            .map_or(Ok(()), |c| check_cheapest(path, c))
+    }
 }
 
 impl StudyPlan {

@@ -2,8 +2,8 @@
 //! `reproduce` runs for the report section "Identification beyond the paper", declared
 //! as data (the rig, the two lengths every fit identifies, the peer curves, their design
 //! and speeds, the model variants of (a), the
-//! SNRs and noise seeds of (b), the third parameters, the noise seed and the budget of
-//! (c)). Paths are relative to the file. Every field is checked on load; an error names
+//! SNRs and noise seeds of (b), the third parameters, the noise seed, the budget, the
+//! start corners and the identifiability thresholds of (c)). Paths are relative to the file. Every field is checked on load; an error names
 //! it, its value and the rule.
 //!
 //! ```toml
@@ -26,6 +26,9 @@
 //! noise_seed = 1
 //! snr_db = 30.0
 //! budget = 3000
+//! corner_fractions = [0.25, 0.75]       # the 8 start corners, fractions of each bound width
+//! max_abs_correlation = 0.99            # identifiable: every |correlation| below this
+//! max_condition_number = 1e4            # and the condition number below this
 //! [[more.parameter]]
 //! key = "slider.mass_ratio"
 //! bounds = [0.3, 0.7]

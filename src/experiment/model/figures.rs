@@ -335,11 +335,7 @@ fn fig02(rep: &Results) -> Option<FigureSpec> {
     if pts.is_empty() {
         return None;
     }
-    let reference = rep
-        .scenarios
-        .first()
-        .map(|s| s.experiment.reference_mm())
-        .unwrap_or([50.0, 350.0]);
+    let reference = rep.landscape_reference_mm()?;
     let mut c = chart(
         format!(
             "Fig. 2: target response, reference design ({}, {}) mm",
@@ -632,8 +628,7 @@ fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
             points.push((x, y, vec![label]));
         }
     };
-    if let Some(s) = rep.scenarios.first() {
-        let r = s.experiment.reference_mm();
+    if let Some(r) = rep.landscape_reference_mm() {
         add(r[0], r[1], "reference".into());
     }
     for s in enlarged {
@@ -827,9 +822,8 @@ fn landscape_caption(
         short(y0),
         short(y1),
         path_words.join(", "),
-        rep.scenarios
-            .first()
-            .map_or_else(String::new, |s| crate::experiment::model::format::mm_pair(s.experiment.reference_mm())),
+        rep.landscape_reference_mm()
+            .map_or_else(String::new, crate::experiment::model::format::mm_pair),
         marker_words.join(", ")
     )
 }
@@ -838,15 +832,10 @@ fn landscape_caption(
 fn local_minima_words(rep: &Results) -> String {
     let m = &rep.local_minima;
     let worst = m.iter().map(|m| m.error_m).fold(f64::NAN, f64::max);
+    let r = rep.landscape_reference_mm().unwrap_or([f64::NAN; 2]);
     let near = m
         .iter()
-        .filter(|m| {
-            let r = rep
-                .scenarios
-                .first()
-                .map_or([50.0, 350.0], |s| s.experiment.reference_mm());
-            (m.l1_mm - r[0]).hypot(m.l2_mm - r[1]) < LABEL_MERGE_MM
-        })
+        .filter(|m| (m.l1_mm - r[0]).hypot(m.l2_mm - r[1]) < LABEL_MERGE_MM)
         .count();
     format!(
         " Local minima (rings labelled \"local end\"): {} runs of {} from each initial chromosome alone ({} simulations each, not checked for convergence) end at the marked points, {near} of them within {LABEL_MERGE_MM} mm of the reference; the largest final error is {} m.",

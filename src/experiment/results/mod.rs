@@ -589,6 +589,24 @@ fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
     })
 }
 
+/// The variant study decided its verdicts by the reproduction's thresholds.
+fn check_variants(
+    path: &Path,
+    v: VariantStudy,
+    rules: &Rules,
+) -> Result<VariantStudy, ExperimentError> {
+    if v.claims != rules.claims {
+        return Err(file_error(
+            path,
+            format!(
+                "claims = {:?}: the variant verdicts were decided by other thresholds than those of {INDEX_FILE} ({:?})",
+                v.claims, rules.claims
+            ),
+        ));
+    }
+    Ok(v)
+}
+
 impl Results {
     /// The scenarios' success limit (mm): the one tolerance of their design variables
     /// (checked when the folder is read); NaN for no scenarios.
@@ -597,10 +615,20 @@ impl Results {
             .unwrap_or(f64::NAN)
     }
 
+    /// The reference design (mm) of the landscape's scenario: the design Fig. 2's target
+    /// is simulated at and the landscape maps are centred on (none without it).
+    pub fn landscape_reference_mm(&self) -> Option<[f64; 2]> {
+        self.scenarios
+            .iter()
+            .find(|s| s.experiment.name == self.budget.landscape_scenario)
+            .map(|s| s.experiment.reference_mm())
+    }
+
     /// Read the results folder `dir` (module docs); an error names the file and what is
     /// wrong with it.
     pub fn load(dir: &Path) -> Result<Results, ExperimentError> {
         let index: Index = read_json(&dir.join(INDEX_FILE))?;
+        index.rules.check(&dir.join(INDEX_FILE))?;
         if let Some(bad) = index
             .studies
             .iter()
@@ -680,9 +708,13 @@ impl Results {
                 })
             })
             .collect::<Result<_, ExperimentError>>()?;
+        let budget = Budget {
+            landscape_scenario: index.landscape_scenario.clone(),
+            ..index.budget
+        };
         Ok(Results {
-            budget: index.budget,
-            rules: index.rules,
+            budget,
+            rules: index.rules.clone(),
             landscape: read_landscape(&dir.join("landscape.csv"))?,
             scenarios,
             times,
@@ -692,8 +724,49 @@ impl Results {
             identification: study("identification")
                 .map(|p| read_json(&p).and_then(|s| check_identification(&p, s)))
                 .transpose()?,
-            variants: study("variants").map(|p| read_json(&p)).transpose()?,
+            variants: study("variants")
+                .map(|p| {
+                    read_json::<VariantStudy>(&p).and_then(|v| check_variants(&p, v, &index.rules))
+                })
+                .transpose()?,
             four_bar: study("four-bar").map(|p| read_json(&p)).transpose()?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_variant_matrix_decided_by_other_thresholds_is_refused() {
+        let rules =
+            crate::experiment::file::plan::StudyPlan::load(Path::new("experiments/studies"))
+                .unwrap()
+                .budget()
+                .rules
+                .unwrap();
+        let study = |claims| VariantStudy {
+            seeds: 1,
+            max_generations: None,
+            claims,
+            scenarios: Vec::new(),
+            variants: Vec::new(),
+            rows: Vec::new(),
+            shared: Vec::new(),
+        };
+        let path = Path::new("variants/summary.json");
+        assert!(check_variants(path, study(rules.claims), &rules).is_ok());
+        let other = crate::experiment::file::plan::ClaimRules {
+            c5_alpha: 0.01,
+            ..rules.claims
+        };
+        let e = check_variants(path, study(other), &rules)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("variants/summary.json") && e.contains("other thresholds"),
+            "{e}"
+        );
     }
 }

@@ -31,6 +31,8 @@ pub struct FourBarResults {
     pub seeds: u64,
     /// "Recovered": every design variable within this relative error of the truth.
     pub recovered_relative: f64,
+    /// The preset is validated within this relative RMS gap of the peer's deflection.
+    pub peer_goal: f64,
     pub synthesis: Vec<SynthRow>,
     pub comparison: ComparisonSummary,
     /// The comparison's runs (`four-bar/compare/`); none when read back from
@@ -222,6 +224,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         peer,
         seeds: study.seeds,
         recovered_relative: study.recovered_relative,
+        peer_goal: study.validation.peer_goal,
         synthesis,
         comparison: ComparisonSummary {
             experiment: exp.experiment.name.clone(),

@@ -654,6 +654,7 @@ pub fn reproduce(
         .map(|l| l.0.experiment.name.as_str())
         .collect();
     check_names(&names, budget)?;
+    rules(budget)?.check(Path::new("budget.rules"))?;
     if budget.compare.is_some() && rules(budget)?.cheapest.is_none() {
         return Err(crate::experiment::invalid(
             "budget.rules.cheapest",

@@ -990,7 +990,30 @@ mod tests {
     }
 
     #[test]
-    fn the_thresholds_are_the_study_files() {
+    fn each_threshold_decides_its_own_claim() {
+        // enlarged-20x250 succeeds in 9 of 10 runs, reduced-20x50 in 9 of 10
+        let d = replace(all_hold(), "enlarged-20x250", runs(10, 9, 1e-5));
+        let verdicts = |rules: &ClaimRules| {
+            let v = evaluate(&d, rules);
+            let of = |id: &str| v.iter().find(|c| c.id == id).unwrap().verdict;
+            (of("C1"), of("C4"))
+        };
+        let shipped = shipped();
+        assert_eq!(verdicts(&shipped), (Verdict::Holds, Verdict::Holds));
+        let c1 = ClaimRules {
+            c1_success_min: 1.0,
+            ..shipped
+        };
+        assert_eq!(verdicts(&c1), (Verdict::DoesNotHold, Verdict::Holds));
+        let c4 = ClaimRules {
+            c4_success_min: 1.0,
+            ..shipped
+        };
+        assert_eq!(verdicts(&c4), (Verdict::Holds, Verdict::DoesNotHold));
+    }
+
+    #[test]
+    fn the_thresholds_decide_the_verdicts_and_their_rule_text() {
         let d = all_hold();
         let c1 = |rules: &ClaimRules| {
             evaluate(&d, rules)

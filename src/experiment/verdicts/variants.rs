@@ -72,6 +72,9 @@ pub struct VariantRow {
 pub struct VariantStudy {
     pub seeds: u64,
     pub max_generations: Option<usize>,
+    /// The claims' thresholds the verdicts were decided by (those of the reproduction:
+    /// a results folder whose index states others is refused).
+    pub claims: claims::ClaimRules,
     /// The paper scenarios run under every variant.
     pub scenarios: Vec<String>,
     pub variants: Vec<RigVariant>,
@@ -311,6 +314,7 @@ pub fn run_with(
         VariantStudy {
             seeds: budget.seeds,
             max_generations: budget.max_generations,
+            claims: budget.claims,
             scenarios,
             variants,
             rows,
