@@ -268,6 +268,12 @@ mod plan {
             ),
             (
                 "identification.toml",
+                "same_optimum = 1e-6 ",
+                "same_optimum = 1 ",
+                "more.same_optimum = 1: must be a fraction of the bound width in (0, 1)",
+            ),
+            (
+                "identification.toml",
                 "corner_fractions = [0.25, 0.75]",
                 "corner_fractions = [0.75, 0.25]",
                 "more.corner_fractions = [0.75, 0.25]: must be two fractions",

@@ -29,6 +29,7 @@
 //! corner_fractions = [0.25, 0.75]       # the 8 start corners, fractions of each bound width
 //! max_abs_correlation = 0.99            # identifiable: every |correlation| below this
 //! max_condition_number = 1e4            # and the condition number below this
+//! same_optimum = 1e-6                   # a start reached the best: within this of each bound width
 //! [[more.parameter]]
 //! key = "slider.mass_ratio"
 //! bounds = [0.3, 0.7]
@@ -186,6 +187,9 @@ pub struct More {
     pub max_abs_correlation: f64,
     /// Identifiable needs the condition number of the bound-scaled J^T J below this.
     pub max_condition_number: f64,
+    /// A start "ended at the best design" when its end lies within this fraction of each
+    /// bound's width of the best end.
+    pub same_optimum: f64,
     pub parameter: Vec<ThirdParameter>,
 }
 
@@ -415,6 +419,13 @@ impl StudyFile {
                 "more.max_abs_correlation",
                 fmt_num(c.max_abs_correlation),
                 "must lie in (0, 1]",
+            ));
+        }
+        if !(c.same_optimum > 0.0 && c.same_optimum < 1.0) {
+            return Err(invalid(
+                "more.same_optimum",
+                fmt_num(c.same_optimum),
+                "must be a fraction of the bound width in (0, 1)",
             ));
         }
         if !(c.max_condition_number.is_finite() && c.max_condition_number > 1.0) {

@@ -143,6 +143,9 @@ pub struct ComparisonSummary {
     pub set: Vec<String>,
     pub seeds: u64,
     pub budget: u64,
+    /// The success tolerance of each design variable, in its display unit, e.g.
+    /// "crank.length 0.1 mm" (a run succeeds when every variable is within its own).
+    pub tolerances: Vec<String>,
     pub methods: Vec<MethodRow>,
 }
 
@@ -231,6 +234,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
             set: c.set.clone(),
             seeds: c.seeds,
             budget: c.budget,
+            tolerances: tolerance_words(&exp.experiment),
             methods: method_rows(&compared),
         },
         compared: Some(compared),
@@ -338,7 +342,14 @@ fn validate(rig: &FourBarRig, v: &FourBarValidation) -> Result<Validation, Exper
         rigid_limit_error_rad: checks::rigid_limit_error(rig)
             .map_err(|e| named("the rigid-limit check", e))?,
         energy_residual: checks::energy_balance(rig, v.energy_span_s, v.energy_samples)
-            .map_err(|e| named("the energy check", e))?,
+            .map_err(|e| {
+                let what = format!(
+                    "the energy check of the study file's [validation] (energy_span_s = {}, energy_samples = {})",
+                    crate::rig::fmt_num(v.energy_span_s),
+                    v.energy_samples
+                );
+                named(&what, e)
+            })?,
         energy_samples: v.energy_samples,
         energy_span_s: v.energy_span_s,
     })
@@ -392,6 +403,26 @@ fn peer_gap(
         theta3: th.clone(),
     };
     Ok((gap, curve))
+}
+
+/// Each design variable's success tolerance in its display unit ("crank.length 0.1 mm").
+fn tolerance_words(e: &crate::experiment::Experiment) -> Vec<String> {
+    e.design
+        .iter()
+        .zip(e.tolerances())
+        .map(|(d, t)| {
+            let scale = d.display_scale.unwrap_or(1.0);
+            let unit = d
+                .display_unit
+                .as_deref()
+                .map_or(String::new(), |u| format!(" {u}"));
+            format!(
+                "{} {}{unit}",
+                d.key,
+                crate::experiment::model::format::short(t * scale)
+            )
+        })
+        .collect()
 }
 
 /// The experiment's method at `seed` (the seed draws the initial designs), its best
@@ -647,4 +678,26 @@ fn synthesis_csv(rows: &[SynthRow]) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tolerances_are_the_experiments_in_its_units() {
+        let path = Path::new("experiments/four-bar/lengths-reduced.toml");
+        let mut exp = LoadedExperiment::load(path, &[]).unwrap().experiment;
+        let words = tolerance_words(&exp);
+        assert_eq!(
+            words,
+            [
+                "crank.length 0.1 mm",
+                "coupler.length 0.1 mm",
+                "rocker.length 0.1 mm"
+            ]
+        );
+        exp.design[1].tolerance = Some(0.002);
+        assert_eq!(tolerance_words(&exp)[1], "coupler.length 2 mm");
+    }
 }

@@ -71,6 +71,8 @@ pub struct IdentificationStudy {
     /// below these.
     pub more_max_abs_correlation: f64,
     pub more_max_condition_number: f64,
+    /// A start of (c) reached the best design within this fraction of each bound's width.
+    pub more_same_optimum: f64,
     pub model_form: Vec<ModelFormRow>,
     pub noise: Vec<NoiseRow>,
     pub more: Vec<MoreRow>,
@@ -156,6 +158,7 @@ pub fn study(
         more_corner_fractions: f.more.corner_fractions,
         more_max_abs_correlation: f.more.max_abs_correlation,
         more_max_condition_number: f.more.max_condition_number,
+        more_same_optimum: f.more.same_optimum,
         model_form,
         noise,
         more,
@@ -226,6 +229,7 @@ fn more_row(
     let opts = MultistartOptions {
         budget: spec.budget,
         stop_cost: 0.0,
+        same_optimum: spec.same_optimum,
         ..MultistartOptions::default()
     };
     let starts = more_starts(&p, lengths.start, start, spec.corner_fractions);
