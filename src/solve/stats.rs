@@ -24,6 +24,12 @@ pub const TARGETS_PER_DECADE: usize = 5;
 /// Largest and smallest target error (m): 1e-3 to 1e-8 m.
 pub const TARGET_RANGE_M: (i32, i32) = (-3, -8);
 
+/// Whether two target errors are the same target (to 1e-9 relative: a target written
+/// in a file against one of [`targets`], which are computed by powers of ten).
+pub fn same_target(a: f64, b: f64) -> bool {
+    (a / b - 1.0).abs() < 1e-9
+}
+
 /// The target errors (m), largest first: 10^(-3 - k / 5), k = 0..=25.
 pub fn targets() -> Vec<f64> {
     let (hi, lo) = TARGET_RANGE_M;

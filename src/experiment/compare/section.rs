@@ -131,7 +131,7 @@ fn row(m: &crate::experiment::compare::MethodSummary, rule: &CheapestRule) -> Me
         ert_cheapest_target: m
             .targets
             .iter()
-            .find(|t| (t.target_m / rule.target_m - 1.0).abs() < 1e-9)
+            .find(|t| crate::solve::stats::same_target(t.target_m, rule.target_m))
             .and_then(|t| t.ert_evaluations),
     }
 }

@@ -299,7 +299,10 @@ fn check_cheapest(path: &Path, c: &CheapestRule) -> Result<(), ExperimentError> 
         "must be a success fraction in (0, 1]",
     )?;
     let targets = crate::solve::stats::targets();
-    if !targets.iter().any(|t| (c.target_m / t - 1.0).abs() < 1e-9) {
+    if !targets
+        .iter()
+        .any(|t| crate::solve::stats::same_target(c.target_m, *t))
+    {
         return Err(invalid(
             &format!("{}: cheapest.target_m", path.display()),
             crate::rig::fmt_num(c.target_m),

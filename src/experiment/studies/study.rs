@@ -654,8 +654,9 @@ pub fn reproduce(
         .map(|l| l.0.experiment.name.as_str())
         .collect();
     check_names(&names, budget)?;
-    rules(budget)?.check(Path::new("budget.rules"))?;
-    if budget.compare.is_some() && rules(budget)?.cheapest.is_none() {
+    let rules = rules(budget)?;
+    rules.check(Path::new("budget.rules"))?;
+    if budget.compare.is_some() && rules.cheapest.is_none() {
         return Err(crate::experiment::invalid(
             "budget.rules.cheapest",
             "(none)",
@@ -695,7 +696,7 @@ pub fn reproduce(
     done("optimiser comparison", &mut clock);
     progress.stage("local minima");
     let paths = scenario_index(&scenarios, "landscape: paths", &budget.paths_scenario)?;
-    let local_minima = local_minima(&scenarios[paths], &rules(budget)?.local_minima);
+    let local_minima = local_minima(&scenarios[paths], &rules.local_minima);
     done("local minima", &mut clock);
     Ok(Reproduction {
         budget: budget.clone(),
