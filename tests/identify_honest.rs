@@ -1,15 +1,18 @@
 //! Honest identification results: an interval only at a verified least-squares optimum
-//! (`identify::assess`), restarts against local minima (`identify::multistart`), bounds
-//! flagged. Reviewer findings 1-3 (see the module docs of `identify::assess`).
+//! (`identify::assess`), restarts against local minima (the least squares with restarts
+//! that `synth` runs: `solve::restart`, `solve::lm`), bounds flagged. Reviewer findings 1-3 (see the module docs of `identify::assess`).
 mod common;
 use flexcrank::experiment::file::spec;
 use flexcrank::experiment::LoadedExperiment;
 use flexcrank::identify::lsq::{levenberg_marquardt, LmOptions};
 use flexcrank::identify::{
-    assess_identification, multistart, AssessOptions, Assessment, Design, Identification, Levels,
-    MultistartOptions, MultistartResult, Side, Target,
+    assess_identification, AssessOptions, Assessment, Design, Identification, Levels, Side, Target,
 };
 use flexcrank::problem::{Bound, Problem};
+use flexcrank::solve::ga::GaOptions;
+use flexcrank::solve::lm::LmRun;
+use flexcrank::solve::restart::{run_recorded, LocalRecord};
+use flexcrank::solve::{Ending, RunOutcome, Setup, Silent};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -31,16 +34,47 @@ fn mm(x: &[f64]) -> String {
     format!("({}) mm", v.join(", "))
 }
 
-fn report(name: &str, m: &MultistartResult, a: &Assessment, secs: f64) {
+/// The least squares with restarts of `synth` (a `[[design]]` experiment's default):
+/// the registry's Levenberg-Marquardt from `initial`, then from uniform points, until
+/// `budget` simulations are spent or a descent ends with the best cost at `stop_cost`.
+struct Fit {
+    out: RunOutcome,
+    runs: Vec<LocalRecord>,
+    x: Vec<f64>,
+    cost: f64,
+}
+
+fn least_squares(
+    p: &Identification,
+    initial: Vec<Vec<f64>>,
+    stop_cost: Option<f64>,
+    budget: u64,
+) -> Fit {
+    let setup = Setup {
+        bounds: p.bounds().to_vec(),
+        initial,
+        seed: 1,
+        ga: GaOptions::default(),
+        stop_cost,
+    };
+    let (out, runs) = run_recorded::<LmRun, _>(p, &setup, budget, &mut Silent);
+    let (x, cost) = out.best.clone().expect("a design was simulated");
+    Fit { out, runs, x, cost }
+}
+
+/// Stopped at the target's level (not on the budget).
+fn stopped(m: &Fit) -> bool {
+    m.out.ending == Ending::SolverDone
+}
+
+fn report(name: &str, m: &Fit, a: &Assessment, secs: f64) {
     println!(
-        "{name}: multistart {} starts, {} simulations ({} reached the best), {secs:.1} s: best {} cost {:.4e}, converged {}, stop {:?}",
-        m.starts,
-        m.evaluations,
-        m.reached_best,
+        "{name}: least squares {} descents, {} simulations, {secs:.1} s: best {} cost {:.4e}, stopped at the target's level {}",
+        m.runs.len(),
+        m.out.totals.evaluations,
         mm(&m.x),
         m.cost,
-        m.converged,
-        m.stop
+        stopped(m)
     );
     println!(
         "{name}: assess at_optimum {} polished {} cost {:.4e} ({} simulations), GN step {:?}, warnings {:?}",
@@ -63,17 +97,21 @@ fn report(name: &str, m: &MultistartResult, a: &Assessment, secs: f64) {
 }
 
 #[test]
-fn multistart_recovers_the_paper_lengths_and_assess_confirms() {
+fn least_squares_recovers_the_paper_lengths_and_assess_confirms() {
     let p = paper_lengths();
     let levels = Levels::of(&p);
     assert!(levels.noise.is_none());
     let t0 = Instant::now();
     let start = flexcrank::identify::run::default_start(&p);
-    let m = multistart(&p, &[start], &MultistartOptions::for_target(&levels)).unwrap();
+    let m = least_squares(&p, vec![start], Some(levels.stop_cost()), 1000);
     let secs = t0.elapsed().as_secs_f64();
     let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default()).unwrap();
     report("paper-lengths", &m, &a, secs);
-    assert!(m.converged && m.evaluations <= 1000);
+    assert!(
+        stopped(&m) && m.out.totals.evaluations <= 1000,
+        "{:?}",
+        m.out
+    );
     for (d, v) in p.designs().iter().zip(&m.x) {
         let r = d.reference.unwrap();
         assert!((v / r - 1.0).abs() < 1e-6, "{}: {v} vs {r}", d.key);
@@ -95,7 +133,7 @@ fn a_noisy_target_keeps_its_intervals() {
     let s = levels.noise.expect("30 dB noise");
     let t0 = Instant::now();
     let start = flexcrank::identify::run::default_start(&p);
-    let m = multistart(&p, &[start], &MultistartOptions::for_target(&levels)).unwrap();
+    let m = least_squares(&p, vec![start], Some(levels.stop_cost()), 1000);
     let secs = t0.elapsed().as_secs_f64();
     let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default()).unwrap();
     report("lengths-30db", &m, &a, secs);
@@ -104,7 +142,7 @@ fn a_noisy_target_keeps_its_intervals() {
         m.cost / s,
         a.residual_autocorrelation
     );
-    assert_eq!(m.stop, flexcrank::identify::MultistartStop::StopCost);
+    assert!(stopped(&m), "{:?}", m.out);
     assert!(
         a.at_optimum && !a.residual_warning && !a.systematic_residual,
         "{a:?}"
@@ -183,29 +221,29 @@ fn near_45_366(x: &[f64]) -> bool {
 }
 
 #[test]
-fn enlarged_interval_peer_target_multistart_or_warning() {
+fn enlarged_interval_peer_target_least_squares_or_warning() {
     let p = enlarged_peer();
     let levels = Levels::of(&p);
     for (name, initial) in [("C1", table_ii()[..1].to_vec()), ("C1-C10", table_ii())] {
         let t0 = Instant::now();
-        let m = multistart(&p, &initial, &MultistartOptions::for_target(&levels)).unwrap();
+        let m = least_squares(&p, initial, Some(levels.stop_cost()), 1000);
         let secs = t0.elapsed().as_secs_f64();
         let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default()).unwrap();
         report(&format!("enlarged peer from {name}"), &m, &a, secs);
-        for r in &m.records {
+        for r in &m.runs {
             println!(
-                "  start {} -> {} cost {:?} sims {} converged {}",
+                "  start {} (given {}) -> {} cost {:?}",
                 mm(&r.start),
-                r.end.as_deref().map_or("-".into(), mm),
-                r.cost,
-                r.evaluations,
-                r.converged
+                r.given,
+                r.best.as_ref().map_or("-".into(), |(x, _)| mm(x)),
+                r.best.as_ref().map(|(_, c)| *c),
             );
         }
-        assert!(m.evaluations <= 1000);
+        assert!(m.out.totals.evaluations <= 1000);
         assert!(
             near_45_366(&m.x) || !a.warnings.is_empty(),
-            "{name}: {m:?} {a:?}"
+            "{name}: {:?} {a:?}",
+            m.out.best
         );
         if near_45_366(&m.x) {
             assert!(a.at_optimum && !a.residual_warning, "{name}: {a:?}");
@@ -275,29 +313,26 @@ fn a_fit_on_a_bound_is_flagged_and_gets_no_interval_for_it() {
 }
 
 #[test]
-fn multistart_is_bit_identical_for_one_and_two_threads() {
+fn least_squares_with_restarts_is_bit_identical_for_one_and_two_threads() {
     let p = paper_lengths();
-    // No given starts and no stop level: random starts until the budget is spent.
-    let opts = MultistartOptions {
-        budget: 120,
-        ..MultistartOptions::default()
-    };
+    // No given starts and no stop level: uniform starts until the budget is spent.
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| multistart(&p, &[], &opts).unwrap())
+        pool.install(|| least_squares(&p, Vec::new(), None, 120))
     };
     let (one, two) = (run(1), run(2));
-    assert!(one.starts >= 2, "{one:?}");
-    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    assert!(one.runs.len() >= 2, "{:?}", one.runs);
+    assert!(one.runs.iter().all(|r| !r.given));
+    assert_eq!(format!("{:?}", one.out), format!("{:?}", two.out));
+    assert_eq!(one.runs, two.runs);
     assert_eq!(
         one.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         two.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
-    assert_eq!(one.evaluations, two.evaluations);
-    assert!(one.evaluations <= 120);
+    assert_eq!(one.out.totals.evaluations, 120);
 }
 
 #[test]
@@ -311,14 +346,4 @@ fn bad_options_and_inputs_are_errors_naming_the_field() {
     assert!(e.to_string().contains("assess.step_tolerance"), "{e}");
     let e = assess_identification(&p, &[0.06, 0.35], 0.0, &AssessOptions::default()).unwrap_err();
     assert!(e.to_string().contains("x[0] (crank.length)"), "{e}");
-    let e = multistart(&p, &[vec![0.05]], &MultistartOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("initial[0]"), "{e}");
-    let zero = MultistartOptions {
-        budget: 0,
-        ..MultistartOptions::default()
-    };
-    assert!(multistart(&p, &[], &zero)
-        .unwrap_err()
-        .to_string()
-        .contains("multistart.budget"));
 }

@@ -269,3 +269,41 @@ fn a_batch_that_overruns_the_budget_is_cut() {
     assert_eq!(out.totals.evaluations, 25);
     assert_eq!(problem.calls.load(Ordering::Relaxed), 25);
 }
+
+/// The record of a restarting method's local runs: one per descent, the given starts
+/// first in order of their cost, each run's best a design it was told of, and the run
+/// that found the overall best holds it. Freudenstein and Roth from one start in each
+/// basin: the descent from (4, 3) reaches the global minimum (cost 0), the one from
+/// (12, -1) the local one (cost 4.949), and uniform restarts follow until the budget.
+#[test]
+fn restarts_record_each_local_run() {
+    use flexcrank::solve::lm::LmRun;
+    use flexcrank::solve::restart::run_recorded;
+    let bounds = vec![Bound::new(0.0, 20.0), Bound::new(-2.0, 6.0)];
+    let p = LeastSquares::new(bounds.clone(), freudenstein_roth);
+    let setup = Setup {
+        bounds,
+        initial: vec![vec![12.0, -1.0], vec![4.0, 3.0]],
+        seed: 3,
+        ga: GaOptions::default(),
+        stop_cost: None,
+    };
+    let (out, runs) = run_recorded::<LmRun, _>(&p, &setup, 400, &mut Silent);
+    assert!(runs.len() >= 3, "{runs:?}");
+    // ranked by cost: (12, -1) has the lower one (5.39 against 22.1)
+    let start = |k: usize| (runs[k].start.clone(), runs[k].given);
+    assert_eq!(start(0), (vec![12.0, -1.0], true));
+    assert_eq!(start(1), (vec![4.0, 3.0], true));
+    assert!(runs[2..].iter().all(|r| !r.given));
+    let (_, c0) = runs[0].best.clone().unwrap();
+    assert!((c0 - 4.949).abs() < 1e-3, "{c0}");
+    let (x1, c1) = runs[1].best.clone().unwrap();
+    let global = (x1[0] - 5.0).abs() < 1e-6 && (x1[1] - 4.0).abs() < 1e-6;
+    assert!(c1 < 1e-8 && global, "{x1:?} {c1}");
+    let (best, cost) = out.best.unwrap();
+    assert!(runs.iter().all(|r| r.best.as_ref().unwrap().1 >= cost));
+    assert!(runs
+        .iter()
+        .any(|r| r.best.as_ref().unwrap() == &(best.clone(), cost)));
+    assert_eq!(out.totals.evaluations, 400);
+}

@@ -1,7 +1,8 @@
 //! [`Levels`]: the two scales of a target that say what cost a fit should reach, the
 //! noise level (when known) and the RMS of the weighted target. [`super::assess()`] warns
-//! when a fit's cost is far above them and [`super::multistart()`] stops restarting once
-//! the best cost is down to [`Levels::stop_cost`].
+//! when a fit's cost is far above them and the least squares with restarts of
+//! `synth` (`solve::Setup::stop_cost`) stops restarting once the best cost is down to
+//! [`Levels::stop_cost`].
 //!
 //! - noise level s = sqrt(1/C sum_c (w_c sigma_c)^2), the weighted noise standard
 //!   deviation as an RMS over the C columns (all columns have the same number of
@@ -14,7 +15,7 @@
 use super::{invalid, Identification, IdentifyError};
 use serde::{Deserialize, Serialize};
 
-/// Factor on the noise level s of the multistart stop level: the cost at the
+/// Factor on the noise level s of the restarts' stop level: the cost at the
 /// least-squares optimum is s (1 +- 1 / sqrt(2 N)) to first order for N residuals
 /// (chi-square with N - p degrees of freedom), so 1.1 s is more than 4 of those
 /// standard deviations above it for N >= 1000, and 2.2 for N = 250.

@@ -5,8 +5,9 @@
 //! ([`jacobian`], its 2 p evaluations in batches of [`Problem::batch_width`], batches in
 //! parallel with rayon, order preserving, so that the result does not depend on the
 //! thread count) and no restarts: it stops on its own rule, an iteration limit or a
-//! budget of simulations. Restarts are [`super::multistart()`]; whether the end point is
-//! an optimum is decided by [`super::assess()`].
+//! budget of simulations. It is the polish of [`super::assess()`], which decides whether
+//! an end point is an optimum; restarts are the registry method's
+//! ([`crate::solve::restart`]).
 
 use crate::problem::{par_batches, CostError, Problem};
 use crate::solve::lm::{central_plan, jacobian_from, Descent, Differences, Rules, Status};

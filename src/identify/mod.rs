@@ -18,8 +18,6 @@
 //!   intervals, correlations, the bound-scaled condition number and cost profiles;
 //! - [`mod@assess`]: whether a method's best design is a verified least-squares optimum
 //!   (polish, projected gradient, bounds, residual level) before any interval is given;
-//! - [`mod@multistart`]: the LM fit with restarts from given and random starts, on a
-//!   simulation budget;
 //! - [`levels`]: the target's noise and signal scales those two judge costs by;
 //! - [`count`]: a problem wrapper that counts simulations (the budgets);
 //! - [`run`]: one fit of a built problem with its uncertainty and profiles;
@@ -30,7 +28,6 @@ pub mod count;
 pub mod design;
 pub mod levels;
 pub mod lsq;
-pub mod multistart;
 pub mod problem;
 pub mod run;
 pub mod stats;
@@ -41,9 +38,6 @@ pub use assess::{assess, assess_identification, ActiveBound, AssessOptions, Asse
 pub use design::Design;
 pub use levels::Levels;
 pub use lsq::{LeastSquares, LmOptions, LmResult};
-pub use multistart::{
-    multistart, MultistartOptions, MultistartResult, MultistartStop, StartRecord,
-};
 pub use problem::Identification;
 pub use run::IdentifySummary;
 pub use target::{NoiseSpec, Target};

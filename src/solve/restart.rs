@@ -4,13 +4,37 @@
 //! from uniform points ([`super::starts::Starts`]); whenever a run ends on its own rule
 //! the next start is taken, so that the method spends any budget, unless the setup
 //! names a stop cost ([`Setup::stop_cost`]) and a local run has ended with the best cost
-//! at or below it.
+//! at or below it. Each local run is recorded ([`LocalRecord`]: where it began and the
+//! best design it was told of), for the statistics of multi-start fits ("how many
+//! starts reached the best design"; [`run_recorded`]).
 
-use crate::problem::Bound;
+use crate::problem::{Bound, Problem};
 use crate::rng::Streams;
 
 use super::starts::Starts;
-use super::{Evaluated, Setup, Solver, Told};
+use super::unit::from_unit;
+use super::{Evaluated, RunObserver, RunOutcome, Runner, Setup, Solver, Told};
+
+/// One local run of a [`Restarting`] method: its start (SI) and the best design it was
+/// told of with its cost (`None` while every design it asked for was penalised).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalRecord {
+    pub start: Vec<f64>,
+    /// Whether the start was one of the initial designs (false: a uniform point).
+    pub given: bool,
+    pub best: Option<(Vec<f64>, f64)>,
+}
+
+impl LocalRecord {
+    fn tell(&mut self, x: &[f64], e: &Evaluated) {
+        if e.penalised || !e.cost.is_finite() {
+            return;
+        }
+        if self.best.as_ref().is_none_or(|(_, c)| e.cost < *c) {
+            self.best = Some((x.to_vec(), e.cost));
+        }
+    }
+}
 
 /// One local run from a start point.
 pub trait LocalRun: Sized {
@@ -37,6 +61,9 @@ pub struct Restarting<L: LocalRun> {
     /// Best cost told so far.
     best: f64,
     done: bool,
+    /// The designs of the last `ask`.
+    asked: Vec<Vec<f64>>,
+    runs: Vec<LocalRecord>,
 }
 
 impl<L: LocalRun> Restarting<L> {
@@ -51,6 +78,8 @@ impl<L: LocalRun> Restarting<L> {
             stop_cost: setup.stop_cost,
             best: f64::INFINITY,
             done: false,
+            asked: Vec::new(),
+            runs: Vec::new(),
         };
         if s.initial.is_empty() {
             s.starts = Some(Starts::new(&[], &[], &s.bounds, s.streams.clone()));
@@ -64,12 +93,40 @@ impl<L: LocalRun> Restarting<L> {
         let starts = self.starts.as_mut().expect("starts");
         loop {
             let (u, known) = starts.next(&self.bounds);
+            let start = from_unit(&u, &self.bounds);
+            let mut record = LocalRecord {
+                given: known.is_some(),
+                start,
+                best: None,
+            };
+            if let Some(e) = &known {
+                record.tell(&record.start.clone(), e);
+            }
             if let Some(run) = L::begin(&self.bounds, u, known) {
                 self.run = Some(run);
+                self.runs.push(record);
                 return;
             }
         }
     }
+
+    /// The local runs begun so far, in order (the last one possibly cut by the budget).
+    pub fn runs(&self) -> &[LocalRecord] {
+        &self.runs
+    }
+}
+
+/// Run a restarting method on `problem` with `budget` simulations (as
+/// [`super::run_method`] does) and return its outcome with the record of its local runs.
+pub fn run_recorded<L: LocalRun, P: Problem + ?Sized>(
+    problem: &P,
+    setup: &Setup,
+    budget: u64,
+    observer: &mut dyn RunObserver,
+) -> (RunOutcome, Vec<LocalRecord>) {
+    let mut solver = Restarting::<L>::new(setup);
+    let out = Runner::new(problem, budget, setup.ga.penalty_cost).run(&mut solver, observer);
+    (out, solver.runs)
 }
 
 impl<L: LocalRun> Solver for Restarting<L> {
@@ -77,10 +134,11 @@ impl<L: LocalRun> Solver for Restarting<L> {
         if self.done {
             return None;
         }
-        match &self.run {
-            None => Some(self.initial.clone()),
-            Some(run) => Some(run.ask()),
-        }
+        self.asked = match &self.run {
+            None => self.initial.clone(),
+            Some(run) => run.ask(),
+        };
+        Some(self.asked.clone())
     }
 
     fn tell(&mut self, told: &Told<'_>) {
@@ -101,6 +159,11 @@ impl<L: LocalRun> Solver for Restarting<L> {
                 self.restart();
             }
             Some(run) => {
+                if let Some(record) = self.runs.last_mut() {
+                    for (x, e) in self.asked.iter().zip(told.results) {
+                        record.tell(x, e);
+                    }
+                }
                 if !run.tell(told.results) {
                     if self.stop_cost.is_some_and(|s| self.best <= s) {
                         self.done = true;

@@ -24,6 +24,7 @@
 //! seeds_per_level = 100                 # level i uses seeds i n .. i n + n - 1
 //! [more]
 //! noise_seed = 1
+//! restart_seed = 1                      # the uniform restarts after the given starts
 //! snr_db = 30.0
 //! budget = 3000
 //! corner_fractions = [0.25, 0.75]       # the 8 start corners, fractions of each bound width
@@ -176,6 +177,8 @@ pub struct Noise {
 pub struct More {
     /// Noise seed of the noisy target.
     pub noise_seed: u64,
+    /// Seed of the uniform restarts that follow the given starts.
+    pub restart_seed: u64,
     /// SNR of the noisy target (dB); every parameter is also fitted noise-free.
     pub snr_db: f64,
     /// Simulations per multi-start fit.

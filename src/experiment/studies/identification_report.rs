@@ -11,16 +11,21 @@ use crate::experiment::model::format::{error_m, fixed, num};
 use crate::experiment::model::identification_figures::{self, ProfileStudy, ValleyMap};
 use crate::experiment::studies::identification::{self, ModelFormRow, NoiseRow};
 use crate::identify::{
-    assess_identification, invalid, multistart, uncertainty, AssessOptions, Design, Identification,
-    IdentifyError, MultistartOptions, NoiseSpec,
+    assess_identification, invalid, uncertainty, AssessOptions, Design, Identification,
+    IdentifyError, NoiseSpec,
 };
 use crate::problem::Problem;
 use crate::rig::Rig;
+use crate::solve::ga::GaOptions;
+use crate::solve::lm::LmRun;
+use crate::solve::restart::run_recorded;
+use crate::solve::{Setup, Silent};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// One three-parameter fit: least squares from the lengths' start and 8 box corners
-/// (then uniform points) within the study's budget, its best design checked
+/// One three-parameter fit: least squares with restarts (`least_squares`, as `synth` runs it) from the
+/// lengths' start and 8 box corners (then uniform points) within the study's budget,
+/// its best design checked
 /// ([`crate::identify::assess_identification`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MoreRow {
@@ -35,7 +40,8 @@ pub struct MoreRow {
     pub warnings: Vec<String>,
     /// Keys of the parameters on a bound there.
     pub on_bound: Vec<String>,
-    /// Starts run, and how many of them ended at the best design.
+    /// Local descents run (the last possibly cut by the budget), and how many of them
+    /// ended at the best design.
     pub starts: usize,
     pub reached: usize,
     pub evaluations: usize,
@@ -63,6 +69,8 @@ pub struct IdentificationStudy {
     pub peer_design: [f64; 2],
     pub noise_seeds: u64,
     pub more_seed: u64,
+    /// Seed of the uniform restarts of (c).
+    pub more_restart_seed: u64,
     pub more_snr_db: f64,
     pub more_budget: usize,
     /// Where the start corners of (c) lie, as fractions of each bound's width.
@@ -153,6 +161,7 @@ pub fn study(
         peer_design: f.model_form.peer_design,
         noise_seeds: n,
         more_seed: f.more.noise_seed,
+        more_restart_seed: f.more.restart_seed,
         more_snr_db: f.more.snr_db,
         more_budget: f.more.budget,
         more_corner_fractions: f.more.corner_fractions,
@@ -226,15 +235,13 @@ fn more_row(
     let p = Identification::new(rig, designs, target, None)?;
     let failed =
         |e: crate::problem::CostError| invalid("identification study", key, &e.to_string());
-    let opts = MultistartOptions {
-        budget: spec.budget,
-        stop_cost: 0.0,
-        same_optimum: spec.same_optimum,
-        ..MultistartOptions::default()
-    };
-    let starts = more_starts(&p, lengths.start, start, spec.corner_fractions);
-    let m = multistart(&p, &starts, &opts)?;
-    let a = assess_identification(&p, &m.x, m.cost, &AssessOptions::default())?;
+    let fit = least_squares(
+        &p,
+        more_starts(&p, lengths.start, start, spec.corner_fractions),
+        spec,
+    )
+    .ok_or_else(|| invalid("identification study", key, "no start could be simulated"))?;
+    let a = assess_identification(&p, &fit.x, fit.cost, &AssessOptions::default())?;
     let x = &a.polished_x;
     let u = uncertainty::at_optimum(&p, p.designs(), x).map_err(failed)?;
     let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
@@ -255,14 +262,58 @@ fn more_row(
                 .all(|r| r.abs() < spec.max_abs_correlation)
             && condition_number < spec.max_condition_number,
         on_bound,
-        starts: m.starts,
-        reached: m.reached_best,
-        evaluations: m.evaluations,
+        starts: fit.starts,
+        reached: fit.reached,
+        evaluations: fit.evaluations,
         value: [x[0], x[1], x[2]],
         std_error: [se(0), se(1), se(2)],
         relative_se: se(2) / reference,
         condition_number,
         correlation,
+    })
+}
+
+/// A multi-start fit: its best design and cost, its local runs, how many of them
+/// reached the best design, and its simulations.
+struct Fit {
+    x: Vec<f64>,
+    cost: f64,
+    starts: usize,
+    reached: usize,
+    evaluations: usize,
+}
+
+/// Least squares with restarts as `synth` runs it (the registry's Levenberg-Marquardt:
+/// the given starts evaluated first, a descent from each in order of their cost, then
+/// from uniform points drawn from `spec.restart_seed`) with the whole budget; a local
+/// run reached the best design when its own best lies within `spec.same_optimum` of
+/// each bound's width of it. `None` if no design could be simulated.
+fn least_squares(p: &Identification, starts: Vec<Vec<f64>>, spec: &More) -> Option<Fit> {
+    let setup = Setup {
+        bounds: p.bounds().to_vec(),
+        initial: starts,
+        seed: spec.restart_seed,
+        ga: GaOptions::default(),
+        stop_cost: None,
+    };
+    let (out, runs) = run_recorded::<LmRun, _>(p, &setup, spec.budget as u64, &mut Silent);
+    let (x, cost) = out.best?;
+    let near = |y: &[f64]| {
+        y.iter()
+            .zip(&x)
+            .zip(&setup.bounds)
+            .all(|((a, b), bd)| (a - b).abs() <= spec.same_optimum * bd.width())
+    };
+    let reached = runs
+        .iter()
+        .filter(|r| r.best.as_ref().is_some_and(|(y, _)| near(y)))
+        .count();
+    Some(Fit {
+        starts: runs.len(),
+        reached,
+        evaluations: out.totals.evaluations as usize,
+        x,
+        cost,
     })
 }
 
