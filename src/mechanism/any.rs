@@ -151,7 +151,7 @@ impl AnyRig {
     pub fn output_columns(&self) -> Vec<String> {
         match self {
             AnyRig::SliderCrank(r) => crate::io::trajectory_header(r),
-            AnyRig::FourBar(r) => four_bar::simulate::header(r.elastic_dofs()),
+            AnyRig::FourBar(r) => four_bar::simulate::header(r.elastic_dofs(), r.rocker_modes()),
         }
     }
 

@@ -35,6 +35,7 @@
 //! *Geometric Numerical Integration*, sec. IV.4 (coordinate projection).
 
 pub mod axial;
+pub mod body;
 pub mod checks;
 pub mod kinematics;
 pub mod model;

@@ -44,6 +44,7 @@
 //! Joint forces follow from the multipliers and Newton's law per body (`JointForces`).
 
 use super::axial::CouplerLoad;
+use super::body::Bodies;
 use super::kinematics::{Branch, Geometry};
 use crate::integrate::OdeSystem;
 use crate::linalg::cholesky_solve;
@@ -102,10 +103,11 @@ struct Stiffening<const D: usize> {
     branch: Branch,
 }
 
-/// The four-bar with D = 3 + N generalised coordinates and state size S = 2 D.
+/// The four-bar with D generalised coordinates (3 + the coupler's elastic ones, + the
+/// rocker's with a flexible rocker, `body`) and state size S = 2 D; `B` its bodies.
 #[derive(Debug, Clone)]
-pub struct FourBarModel<const D: usize, const S: usize> {
-    body: Augmented<D, S>,
+pub struct FourBarModel<const D: usize, const S: usize, B = Augmented<D, S>> {
+    body: B,
     links: Links,
     /// Coupler first moments a, b (elastic part of int rho A (s + u, v) ds), embedded.
     a: SVector<f64, D>,
@@ -131,18 +133,33 @@ pub fn coupler_load(body: &Mechanism, links: &Links) -> CouplerLoad {
 }
 
 impl<const D: usize, const S: usize> FourBarModel<D, S> {
-    /// `body` must have `m3` = the rocker's inertia J3 and no axial field, and D =
+    /// A rigid rocker: `body` must have `m3` = the rocker's inertia J3, and D =
     /// body.dofs(); `branch` is the assembly branch (for the rigid motion of the
     /// `"rigid"` stiffening model).
     pub fn new(body: &Mechanism, links: Links, branch: Branch) -> Self {
+        Self::with_bodies(body, links, branch, Augmented::new)
+    }
+}
+
+impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
+    /// The model on the bodies `make` builds from the crank-coupler body `body` (with
+    /// the slider crank's own K_g switched off where the four-bar's applies); the
+    /// coupler's coordinates are 3.. of p, any rocker coordinates follow them.
+    pub fn with_bodies(
+        body: &Mechanism,
+        links: Links,
+        branch: Branch,
+        make: impl FnOnce(&Mechanism) -> B,
+    ) -> Self {
+        let n = body.shape.a.len();
         let (mut a, mut b) = (SVector::<f64, D>::zeros(), SVector::<f64, D>::zeros());
-        a.rows_mut(3, D - 3).copy_from(&body.shape.a);
-        b.rows_mut(3, D - 3).copy_from(&body.shape.b);
+        a.rows_mut(3, n).copy_from(&body.shape.a);
+        b.rows_mut(3, n).copy_from(&body.shape.b);
         let rigid_kg = body.geometric_stiffening && !body.nonlinear();
         let geometric = rigid_kg.then(|| {
             let embed = |m: &nalgebra::DMatrix<f64>| {
                 let mut out = SMatrix::<f64, D, D>::zeros();
-                out.view_mut((3, 3), (D - 3, D - 3)).copy_from(m);
+                out.view_mut((3, 3), (m.nrows(), m.ncols())).copy_from(m);
                 out
             };
             let g = &body.shape.geometric;
@@ -164,7 +181,7 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
             plain.geometric_stiffening = false;
         }
         Self {
-            body: Augmented::new(&plain),
+            body: make(&plain),
             links,
             a,
             b,
@@ -352,6 +369,17 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         self.body.w_mid(p)
     }
 
+    /// Rocker midpoint deflection from its chord O4 -> B (positive to its left);
+    /// `None` for a rigid rocker.
+    pub fn rocker_w_mid(&self, p: &SVector<f64, D>) -> Option<f64> {
+        self.body.rocker_w_mid(p)
+    }
+
+    /// Elastic coordinates of the coupler and of the rocker.
+    pub fn elastic(&self) -> (usize, usize) {
+        self.body.elastic()
+    }
+
     /// Joint forces from the accelerations and multipliers at (p, v). The constraint
     /// force -G^T lambda puts -(lambda_1, lambda_2) on the coupler at B and +(lambda_1,
     /// lambda_2) on the rocker; the rest is Newton's law per body:
@@ -379,10 +407,12 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
             h3 * (-s3 * a3 - c3 * w3 * w3),
             h3 * (c3 * a3 - s3 * w3 * w3),
         ];
-        let o4 = [
-            l.m3 * ag3[0] - lam[0],
-            l.m3 * ag3[1] - lam[1] + l.m3 * l.gravity,
-        ];
+        // a flexible rocker: its momentum rate d/dt R(th3) (S3, c.r), as the coupler's
+        let dp3 = match self.body.rocker_moment_rates(p, v, acc) {
+            Some(m) => momentum_rate((s3, c3), w3, a3, m),
+            None => [l.m3 * ag3[0], l.m3 * ag3[1]],
+        };
+        let o4 = [dp3[0] - lam[0], dp3[1] - lam[1] + l.m3 * l.gravity];
         let b = [-lam[0], -lam[1]];
         // coupler momentum rate: m2 r_A'' + d^2/dt^2 (R c), c = (S2 + a.q, b.q)
         let mom = self.first_moment_rates(p, v, acc);
@@ -426,8 +456,8 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
         v: &SVector<f64, D>,
         acc: &SVector<f64, D>,
     ) -> ([f64; 2], [f64; 2], [f64; 2]) {
-        if let Some(e) = self.body.exact() {
-            return e.first_moment_rates(p, v, acc);
+        if let Some(m) = self.body.exact_moment_rates(p, v, acc) {
+            return m;
         }
         (
             [self.s2 + self.a.dot(p), self.b.dot(p)],
@@ -447,7 +477,7 @@ impl<const D: usize, const S: usize> FourBarModel<D, S> {
     }
 }
 
-impl<const D: usize, const S: usize> OdeSystem<S> for FourBarModel<D, S> {
+impl<const D: usize, const S: usize, B: Bodies<D>> OdeSystem<S> for FourBarModel<D, S, B> {
     #[inline]
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
         let (p, v) = Self::split(y);
@@ -471,4 +501,22 @@ impl<const D: usize, const S: usize> OdeSystem<S> for FourBarModel<D, S> {
         *y = Self::join(&p, &v);
         true
     }
+}
+
+/// d/dt of R(th) c for a body turning at rate w and acceleration a, with (c, c', c'')
+/// its first moment of mass in its frame: R c'' + 2 w R J c' + (a R J - w^2 R) c, J =
+/// [[0, -1], [1, 0]].
+fn momentum_rate(
+    (s, c): (f64, f64),
+    w: f64,
+    a: f64,
+    (m, dm, ddm): super::body::MomentRates,
+) -> [f64; 2] {
+    let rot = |x: [f64; 2]| [c * x[0] - s * x[1], s * x[0] + c * x[1]];
+    let perp = |x: [f64; 2]| [-x[1], x[0]];
+    let (t1, t2, t3, t4) = (rot(ddm), rot(perp(dm)), rot(perp(m)), rot(m));
+    [
+        t1[0] + 2.0 * w * t2[0] + a * t3[0] - w * w * t4[0],
+        t1[1] + 2.0 * w * t2[1] + a * t3[1] - w * w * t4[1],
+    ]
 }

@@ -100,10 +100,12 @@ fn nearest_turn(raw: f64, last: f64) -> f64 {
 }
 
 /// Whether the rig's coupler keeps its chord length (no axial field, no geometric
-/// stiffening) and its crank is driven: the conditions of the reduced equations.
+/// stiffening), its rocker is rigid and its crank is driven: the conditions of the
+/// reduced equations.
 pub fn reduced_allowed(rig: &FourBarRig) -> bool {
     !rig.coupler.axial
         && !rig.coupler.geometric_stiffening
+        && rig.rocker.flexible.is_none()
         && rig.drive.mode == crate::rig::DriveMode::Driven
 }
 

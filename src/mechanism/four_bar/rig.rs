@@ -25,19 +25,46 @@ pub enum MechanismKey {
     FourBar,
 }
 
-/// Rigid rocker pivoted at O4 = (l0, 0).
+/// The rocker pivoted at O4 = (l0, 0): rigid, or flexible with `[rocker.flexible]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Rocker {
     /// Rocker length l3 in m (no default).
     pub length: f64,
-    /// Mass per unit length in kg/m; the rocker mass is `mass_per_length * length`, its
-    /// centre of mass at mid-length (no default).
+    /// Mass per unit length in kg/m (rho A of a flexible rocker); the rocker mass is
+    /// `mass_per_length * length`, its centre of mass at mid-length (no default).
     pub mass_per_length: f64,
-    /// Moment of inertia about O4 in kg m^2 (default: none, meaning m3 l3^2 / 3).
+    /// Moment of inertia about O4 in kg m^2 (default: none, meaning m3 l3^2 / 3; a
+    /// flexible rocker is a uniform beam and takes no other).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia: Option<f64>,
+    /// The rocker as a flexible beam (default: none, a rigid rocker).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<FlexibleRocker>,
 }
+
+/// `[rocker.flexible]`: the rocker as a uniform Euler-Bernoulli beam in a floating frame
+/// at O4 along its chord O4 -> B, with pinned-pinned lateral modes sin(j pi s / l3) (as
+/// the coupler's), so that B stays on the chord at distance l3. Linear elastic: no
+/// axial field and no geometric stiffening of the rocker.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlexibleRocker {
+    /// Young's modulus E in Pa (no default).
+    pub youngs_modulus: f64,
+    /// Second moment of area I of the section for bending in the plane, in m^4 (no
+    /// default).
+    pub second_moment: f64,
+    /// Number of lateral modes, 1..=[`MAX_ROCKER_MODES`] (no default).
+    pub lateral_modes: usize,
+    /// Modal damping ratio of every rocker mode (default: 0).
+    #[serde(default)]
+    pub damping_ratio: f64,
+}
+
+/// Most lateral modes of a flexible rocker (our choice: each count is a compiled model
+/// size; the rocker's bending is far stiffer than the coupler's in the usual designs).
+pub const MAX_ROCKER_MODES: usize = 4;
 
 /// The ground link O2 O4 along the x axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,6 +105,21 @@ pub struct FourBarRig {
     #[serde(default)]
     pub initial: Initial,
     pub simulation: Simulation,
+}
+
+/// A modal damping ratio in [0, 1) (below critical).
+fn check_damping(field: &str, v: f64) -> Result<(), RigError> {
+    check_range(
+        field,
+        v,
+        (0.0, 1.0),
+        "",
+        "a modal damping ratio below critical",
+    )?;
+    if v >= 1.0 {
+        return Err(invalid(field, fmt_num(v), "must lie in [0, 1)"));
+    }
+    Ok(())
 }
 
 /// Smallest admissible transmission angle over a crank turn (deg): nearer a toggle the
@@ -125,6 +167,11 @@ impl FourBarRig {
         self.coupler.lateral_modes + if self.coupler.axial { 2 } else { 0 }
     }
 
+    /// Number of lateral modes of the rocker (0: rigid).
+    pub fn rocker_modes(&self) -> usize {
+        self.rocker.flexible.as_ref().map_or(0, |f| f.lateral_modes)
+    }
+
     /// The formulation actually used: `auto` is the reduced equations where they apply
     /// ([`super::reduced::reduced_allowed`]), else the index-1 (augmented) model.
     pub fn resolved_formulation(&self) -> Formulation {
@@ -157,6 +204,7 @@ impl FourBarRig {
         self.validate_lengths()?;
         self.validate_links()?;
         self.validate_coupler()?;
+        self.validate_rocker()?;
         self.validate_drive()?;
         self.validate_simulation()?;
         self.validate_assembly()
@@ -247,21 +295,32 @@ impl FourBarRig {
             return Err(invalid("coupler.axial_mass_scale", fmt_num(c.axial_mass_scale),
                 "must be 1 with coupler.axial = true under coupler.stiffening = \"nonlinear\": that model integrates the consistent axial mass"));
         }
-        check_range(
-            "coupler.damping_ratio",
-            c.damping_ratio,
-            (0.0, 1.0),
-            "",
-            "a modal damping ratio below critical",
-        )?;
-        if c.damping_ratio >= 1.0 {
+        check_damping("coupler.damping_ratio", c.damping_ratio)
+    }
+
+    fn validate_rocker(&self) -> Result<(), RigError> {
+        let Some(f) = &self.rocker.flexible else {
+            return Ok(());
+        };
+        if let Some(j) = self.rocker.inertia {
             return Err(invalid(
-                "coupler.damping_ratio",
-                fmt_num(c.damping_ratio),
-                "must lie in [0, 1)",
+                "rocker.inertia",
+                fmt_num(j),
+                "must be left out with [rocker.flexible]: a flexible rocker is a uniform beam, its inertia about O4 is mass_per_length x length^3 / 3",
             ));
         }
-        Ok(())
+        check_range("rocker.flexible.youngs_modulus", f.youngs_modulus, (1e5, 1e18), "Pa",
+            "from soft rubber to 1e6 x steel; outside it the modal frequencies leave the range the integrators can follow")?;
+        check_range("rocker.flexible.second_moment", f.second_moment, (1e-20, 1.0), "m^4",
+            "a section's second moment of area between that of a 10 um square and of a 1 m square, within f64 range")?;
+        if !(1..=MAX_ROCKER_MODES).contains(&f.lateral_modes) {
+            return Err(invalid(
+                "rocker.flexible.lateral_modes",
+                f.lateral_modes,
+                &format!("must be an integer in 1..={MAX_ROCKER_MODES}"),
+            ));
+        }
+        check_damping("rocker.flexible.damping_ratio", f.damping_ratio)
     }
 
     fn validate_drive(&self) -> Result<(), RigError> {
@@ -331,7 +390,7 @@ impl FourBarRig {
             return Err(invalid(
                 "simulation.formulation",
                 "reduced",
-                "the reduced equations need a driven crank and a coupler of constant chord length (coupler.axial = false and coupler.geometric_stiffening = false): use \"augmented\" or \"auto\"",
+                "the reduced equations need a driven crank, a coupler of constant chord length (coupler.axial = false and coupler.geometric_stiffening = false) and a rigid rocker (no [rocker.flexible]): use \"augmented\" or \"auto\"",
             ));
         }
         check_range(

@@ -16,6 +16,7 @@
 //! branch, which is separated by a toggle. Every sample checks that sin(th3 - th2) keeps
 //! the branch's sign and stays away from zero.
 
+use super::body::{Bodies, RockerModes, WithRocker};
 use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{Angles, FourBarReduced};
@@ -48,6 +49,8 @@ pub enum FourBarError {
     NonFinite { what: String, t: f64 },
     #[error("the simulation blew up: |w_mid| = {} m exceeds coupler.length = {} m at t = {} s (the small-deflection model is invalid)", fmt_num(*w), fmt_num(*l2), fmt_num(*t))]
     Deflection { w: f64, l2: f64, t: f64 },
+    #[error("the simulation blew up: |rocker_w_mid| = {} m exceeds rocker.length = {} m at t = {} s (the small-deflection model is invalid)", fmt_num(*w), fmt_num(*l3), fmt_num(*t))]
+    RockerDeflection { w: f64, l3: f64, t: f64 },
     #[error("{what} = {} exceeds its tolerance {} (tighten simulation.rtol or simulation.projection_tolerance, or add simulation.substeps)", fmt_num(*value), fmt_num(*tolerance))]
     Residual {
         what: &'static str,
@@ -76,7 +79,8 @@ pub const TOGGLE_SIN: f64 = 0.008_726_535_498_373_935; // sin(0.5 deg)
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {
     pub t: f64,
-    /// (theta1, theta2, theta3, q_1..q_N).
+    /// (theta1, theta2, theta3, q_1..q_N, r_1..r_M): the coupler's elastic coordinates,
+    /// then a flexible rocker's.
     pub p: Vec<f64>,
     /// Their rates.
     pub v: Vec<f64>,
@@ -84,6 +88,8 @@ pub struct Sample {
     pub lambda: [f64; 3],
     /// Coupler midpoint deflection from its chord (m).
     pub w_mid: f64,
+    /// A flexible rocker's midpoint deflection from its chord O4 -> B (m).
+    pub rocker_w_mid: Option<f64>,
     pub forces: JointForces,
     /// Kinetic energy (J).
     pub kinetic: f64,
@@ -103,18 +109,21 @@ pub struct Trajectory {
     /// Number of elastic coordinates of the coupler (lateral modes, plus the two axial
     /// nodes with `coupler.axial`).
     pub modes: usize,
+    /// Number of lateral modes of a flexible rocker (0: rigid).
+    pub rocker_modes: usize,
 }
 
 impl Trajectory {
     /// CSV column names, in the order of [`Trajectory::rows`] ([`header`]).
     pub fn header(&self) -> Vec<String> {
-        header(self.modes)
+        header(self.modes, self.rocker_modes)
     }
 
     /// One row of numbers per sample.
     pub fn rows(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
         self.samples.iter().map(|s| {
             let mut row = vec![s.t, s.p[0], s.p[1], s.p[2], s.w_mid];
+            row.extend(s.rocker_w_mid);
             row.extend_from_slice(&s.p[3..]);
             row.extend_from_slice(&s.v);
             row.extend_from_slice(&s.lambda);
@@ -145,15 +154,22 @@ impl Trajectory {
 }
 
 /// CSV column names of a trajectory with `modes` elastic coupler coordinates (lateral
-/// modes, then the axial nodes), in the order of [`Trajectory::rows`].
-pub fn header(modes: usize) -> Vec<String> {
-    let n = modes;
+/// modes, then the axial nodes) and `rocker_modes` of a flexible rocker (its midpoint
+/// deflection `rocker_w_mid` after `w_mid`, its coordinates r1.. after the coupler's),
+/// in the order of [`Trajectory::rows`].
+pub fn header(modes: usize, rocker_modes: usize) -> Vec<String> {
+    let (n, m) = (modes, rocker_modes);
     let mut h: Vec<String> = ["t", "theta1", "theta2", "theta3", "w_mid"]
         .map(String::from)
         .to_vec();
+    if m > 0 {
+        h.push("rocker_w_mid".into());
+    }
     h.extend((1..=n).map(|i| format!("q{i}")));
+    h.extend((1..=m).map(|i| format!("r{i}")));
     h.extend(["dtheta1", "dtheta2", "dtheta3"].map(String::from));
     h.extend((1..=n).map(|i| format!("dq{i}")));
+    h.extend((1..=m).map(|i| format!("dr{i}")));
     h.extend(
         [
             "lambda1",
@@ -250,7 +266,19 @@ pub fn highest_frequency(rig: &FourBarRig) -> f64 {
     } else {
         Vec::new()
     };
-    health::highest_frequency_under(&body, &loads)
+    let coupler = health::highest_frequency_under(&body, &loads);
+    rocker_modes(rig).map_or(coupler, |r| coupler.max(r.omega[r.omega.len() - 1]))
+}
+
+/// The modal data of a flexible rocker (`None`: rigid).
+pub fn rocker_modes(rig: &FourBarRig) -> Option<RockerModes> {
+    let f = rig.rocker.flexible.as_ref()?;
+    Some(RockerModes::new(
+        f,
+        rig.rocker.length,
+        rig.rocker.mass_per_length,
+        rig.gravity,
+    ))
 }
 
 /// Validate the rig, then check the integrator's stability limit (RK4: h omega_max <=
@@ -296,7 +324,7 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                     field: "simulation.substeps".into(),
                     value: s.substeps.to_string(),
                     rule: format!(
-                        "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the coupler's highest modal frequency); simulation.substeps >= {} would work",
+                        "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the highest modal frequency of the coupler and a flexible rocker); simulation.substeps >= {} would work",
                         s.samples,
                         fmt_num(h),
                         fmt_num(h * omega_max),
@@ -362,6 +390,12 @@ pub fn simulate(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
     check_run(rig)?;
     if rig.resolved_formulation() == Formulation::Reduced {
         return by_modes!(rig.coupler.lateral_modes, run_reduced(rig));
+    }
+    if rig.rocker_modes() > 0 {
+        return by_dofs!(rig.elastic_dofs() + rig.rocker_modes(), run_flexible(rig);
+            2 => 5, 10; 3 => 6, 12; 4 => 7, 14; 5 => 8, 16; 6 => 9, 18; 7 => 10, 20;
+            8 => 11, 22; 9 => 12, 24; 10 => 13, 26; 11 => 14, 28; 12 => 15, 30;
+            13 => 16, 32; 14 => 17, 34);
     }
     by_dofs!(rig.elastic_dofs(), run(rig);
         1 => 4, 8; 2 => 5, 10; 3 => 6, 12; 4 => 7, 14; 5 => 8, 16;
@@ -518,6 +552,20 @@ fn branch_check<const D: usize>(
     Ok(())
 }
 
+/// A flexible rocker's |w_mid| finite and at most l3; returns it.
+fn rocker_deflection_check(w: f64, l3: f64, t: f64) -> Result<f64, FourBarError> {
+    if !w.is_finite() {
+        return Err(FourBarError::NonFinite {
+            what: "rocker_w_mid".into(),
+            t,
+        });
+    }
+    if w.abs() > l3 {
+        return Err(FourBarError::RockerDeflection { w, l3, t });
+    }
+    Ok(w)
+}
+
 /// |w_mid| finite and at most l2; returns it.
 fn deflection_check(w_mid: f64, l2: f64, t: f64) -> Result<f64, FourBarError> {
     if !w_mid.is_finite() {
@@ -534,12 +582,35 @@ fn deflection_check(w_mid: f64, l2: f64, t: f64) -> Result<f64, FourBarError> {
 
 fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
     let body = body_mechanism(rig);
-    let links = links(rig, &body);
+    let model = FourBarModel::<D, S>::new(&body, links(rig, &body), rig.initial.branch);
+    integrate_model(rig, model)
+}
+
+/// [`run`] with a flexible rocker: its coordinates after the coupler's.
+fn run_flexible<const D: usize, const S: usize>(
+    rig: &FourBarRig,
+) -> Result<Trajectory, FourBarError> {
+    let body = body_mechanism(rig);
+    let rocker = rocker_modes(rig).expect("a flexible rocker");
+    let model = FourBarModel::<D, S, WithRocker<D>>::with_bodies(
+        &body,
+        links(rig, &body),
+        rig.initial.branch,
+        |plain| WithRocker::new(plain, rocker),
+    );
+    integrate_model(rig, model)
+}
+
+/// Integrate `model` from the rigid assembly on the rig's branch (elastic coordinates
+/// and rates zero) and sample every output.
+fn integrate_model<const D: usize, const S: usize, B: Bodies<D>>(
+    rig: &FourBarRig,
+    model: FourBarModel<D, S, B>,
+) -> Result<Trajectory, FourBarError> {
     let s = &rig.simulation;
     let tol = s.projection_tolerance;
     let branch = rig.initial.branch;
-    let model = FourBarModel::<D, S>::new(&body, links, branch)
-        .with_projection((tol >= 0.0).then_some(tol));
+    let model = model.with_projection((tol >= 0.0).then_some(tol));
     let g = rig.geometry();
     let th0 = rig.drive.theta0;
     let k = g
@@ -551,9 +622,9 @@ fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, F
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
     let times = sample_times(rig);
     let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
-    let y0 = FourBarModel::<D, S>::join(&p0, &v0);
+    let y0 = FourBarModel::<D, S, B>::join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
-        let (p, v) = FourBarModel::<D, S>::split(y);
+        let (p, v) = FourBarModel::<D, S, B>::split(y);
         states.push((t, p, v));
     };
     let stats = match s.integrator {
@@ -572,8 +643,8 @@ fn run<const D: usize, const S: usize>(rig: &FourBarRig) -> Result<Trajectory, F
     finish(&model, branch, states, stats)
 }
 
-fn finish<const D: usize, const S: usize>(
-    model: &FourBarModel<D, S>,
+fn finish<const D: usize, const S: usize, B: Bodies<D>>(
+    model: &FourBarModel<D, S, B>,
     branch: Branch,
     states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
     stats: Stats,
@@ -590,6 +661,10 @@ fn finish<const D: usize, const S: usize>(
         finite("lambda", sol.lambda.as_slice(), t)?;
         let forces = model.joint_forces(&p, &v, &sol);
         let w_mid = deflection_check(model.w_mid(&p), l.l2, t)?;
+        let rocker_w_mid = model
+            .rocker_w_mid(&p)
+            .map(|w| rocker_deflection_check(w, l.l3, t))
+            .transpose()?;
         pos = pos.max(model.constraints(t, &p).amax());
         vel = vel.max(model.velocity_constraints(&p, &v).amax());
         let (kinetic, potential) = model.energy(&p, &v);
@@ -599,6 +674,7 @@ fn finish<const D: usize, const S: usize>(
             v: v.as_slice().to_vec(),
             lambda: [sol.lambda[0], sol.lambda[1], sol.lambda[2]],
             w_mid,
+            rocker_w_mid,
             forces,
             kinetic,
             potential,
@@ -623,6 +699,7 @@ fn finish<const D: usize, const S: usize>(
         stats,
         max_position_residual: pos,
         max_velocity_residual: vel,
-        modes: D - 3,
+        modes: model.elastic().0,
+        rocker_modes: model.elastic().1,
     })
 }
