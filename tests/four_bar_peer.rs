@@ -220,8 +220,8 @@ fn near_rigid_coupler_removes_most_of_the_unstiffened_gap() {
     assert!(gt <= 5e-6, "theta3 gap {gt:e}");
 }
 
-/// Every committed peer curve is one of `CASES` or the diagnostic, and the preset's case
-/// is the first.
+/// Every committed peer curve is one of `CASES`, the diagnostics or the flexible rocker's
+/// (checked in `tests/four_bar_rocker.rs`), and the preset's case is the first.
 #[test]
 fn every_peer_curve_is_checked() {
     let mut found: Vec<String> = std::fs::read_dir(root().join("golden/peer/four-bar"))
@@ -235,6 +235,8 @@ fn every_peer_curve_is_checked() {
     let mut listed: Vec<String> = CASES.iter().map(|c| c.0.to_string()).collect();
     listed.push("diagnostic_preset_500rpm_E100".into());
     listed.push("diagnostic_preset_500rpm_EA100".into());
+    listed.push("flexible_rocker_500rpm".into());
+    listed.push("flexible_rocker_250rpm".into());
     listed.sort();
     assert_eq!(found, listed);
     assert_eq!(CASES[0].0, "preset_500rpm");

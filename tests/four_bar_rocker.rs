@@ -99,11 +99,11 @@ fn a_stiff_rocker_moves_as_the_rigid_one() {
 
 /// (c) The rocker's moment balance about O4: its angular momentum
 /// H = th3' (J3 + m r.r) + b.r' (m = rho A l3 / 2, b_j = rho A l3^2 (-1)^(j+1) / (j pi)) changes at the moment
-/// of the pin force at B, l3 e3 x F_B, plus gravity's, -g (S3 cos th3 - (c.r) sin th3);
+/// of the pin force at B, L3 e3 x F_B (B on the foreshortened chord), plus gravity's, -g (S3 cos th3 - (c.r) sin th3);
 /// dH/dt by 4th-order central differences of the samples (every 1e-5 s). The joint
 /// forces come from the multipliers, H from the state: a wrong mass matrix, force or
-/// multiplier term breaks the balance. Measured 1.0e-8 N m against a largest pin moment
-/// of 11.9 N m (8e-10 of it: the differences' h^4 error); bound 1e-7 of it.
+/// multiplier term breaks the balance. Measured 1.5e-8 N m against a largest pin moment
+/// of 11.7 N m (1.3e-9 of it: the differences' h^4 error); bound 1e-7 of it.
 #[test]
 fn the_flexible_rocker_balances_its_moments() {
     let rig = rig(&[
@@ -148,7 +148,13 @@ fn the_flexible_rocker_balances_its_moments() {
             .map(|(j, x)| c(j + 1) * x)
             .sum();
         let f_on_rocker = [-s.forces.b[0], -s.forces.b[1]];
-        let pin = l3 * (c3 * f_on_rocker[1] - s3 * f_on_rocker[0]);
+        // B on the chord at L3 = l3 - sum (j pi)^2 / (4 l3) r_j^2 (the foreshortening)
+        let short: f64 = s.p[3 + n..]
+            .iter()
+            .enumerate()
+            .map(|(j, x)| ((j + 1) as f64 * std::f64::consts::PI).powi(2) / (4.0 * l3) * x * x)
+            .sum();
+        let pin = (l3 - short) * (c3 * f_on_rocker[1] - s3 * f_on_rocker[0]);
         let gravity = -g * (0.5 * rho_a * l3 * l3 * c3 - cr * s3);
         worst = worst.max((dh - pin - gravity).abs());
         scale = scale.max(pin.abs());
@@ -219,4 +225,115 @@ fn bad_flexible_rocker_fields_are_named() {
         assert!(e.contains(field), "{set:?}: {e}");
         assert!(!e.contains('\n'), "one line: {e}");
     }
+}
+
+/// (t, w_mid, theta3, rocker_w_mid) of a committed peer curve of the flexible rocker.
+fn peer_curve(stem: &str) -> [Vec<f64>; 4] {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("golden/peer/four-bar/{stem}.csv"));
+    let mut r = csv::Reader::from_path(&path).expect("peer curve present");
+    let mut out: [Vec<f64>; 4] = Default::default();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        for (col, v) in out.iter_mut().zip(rec.iter()) {
+            col.push(v.parse().unwrap());
+        }
+    }
+    out
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (s / n as f64).sqrt()
+}
+
+/// (w_mid gap, rocker_w_mid gap, max theta3 gap) of the engine against a peer curve:
+/// relative RMS over the samples.
+fn gaps(t: &Trajectory, peer: &[Vec<f64>; 4]) -> (f64, f64, f64) {
+    let s = &t.samples;
+    assert_eq!(s.len(), peer[0].len());
+    assert!(s.iter().zip(&peer[0]).all(|(a, b)| (a.t - b).abs() < 1e-12));
+    let gap = |eng: &dyn Fn(usize) -> f64, col: &[f64]| {
+        rms((0..s.len()).map(|i| eng(i) - col[i])) / rms(col.iter().copied())
+    };
+    let w = gap(&|i| s[i].w_mid, &peer[1]);
+    let r = gap(&|i| s[i].rocker_w_mid.unwrap(), &peer[3]);
+    let th = (0..s.len())
+        .map(|i| (s[i].p[2] - peer[2][i]).abs())
+        .fold(0.0, f64::max);
+    (w, r, th)
+}
+
+/// The preset (its validated coupler model: nonlinear stiffening, axial field, 4 modes)
+/// with the flexible rocker of [`rig`]'s section against an Exudyn ANCF peer whose
+/// rocker is 16 cable elements pinned at O4 and B (`golden/peer/four-bar/README.md`,
+/// 60 ms from the rigid start). Measured with the rocker's foreshortening
+/// (`geometric_stiffening`, the default): rocker_w_mid 3.86 % and w_mid 1.32 % RMS off at
+/// 500 rpm, 0.99 % and 2.20 % at 250 rpm; bounds: those rounded up. Without it the
+/// rocker is 91 % off at 500 rpm (its axial load reaches 0.31 of its Euler load): the
+/// test asserts the stiffened model is at least 10 x closer.
+#[test]
+fn the_flexible_rocker_against_the_fe_peer() {
+    let peer_set = |omega: &str| {
+        vec![
+            "rocker.flexible={youngs_modulus=7.1e10, second_moment=8.58e-11, lateral_modes=2}"
+                .to_string(),
+            "simulation.t_end=0.06".to_string(),
+            "simulation.samples=601".to_string(),
+            format!("drive.omega={omega}"),
+        ]
+    };
+    let at = |set: &[String]| simulate(&FourBarRig::load(&preset_path(), set).unwrap()).unwrap();
+    let cases = [
+        (
+            "flexible_rocker_500rpm",
+            "52.35987755982988",
+            0.015,
+            0.04,
+            2e-4,
+        ),
+        (
+            "flexible_rocker_250rpm",
+            "26.17993877991494",
+            0.023,
+            0.011,
+            5e-5,
+        ),
+    ];
+    for (stem, omega, w_bound, r_bound, th_bound) in cases {
+        let peer = peer_curve(stem);
+        let (w, r, th) = gaps(&at(&peer_set(omega)), &peer);
+        println!(
+            "{stem}: w_mid {:.3} %, rocker_w_mid {:.3} %, theta3 {th:.2e} rad",
+            w * 100.0,
+            r * 100.0
+        );
+        assert!(
+            w < w_bound && r < r_bound && th < th_bound,
+            "{stem}: {w} {r} {th}"
+        );
+        if omega.starts_with("52") {
+            let mut linear = peer_set(omega);
+            linear.push("rocker.flexible.geometric_stiffening=false".into());
+            let (_, r_lin, _) = gaps(&at(&linear), &peer);
+            println!("{stem}, linear rocker: rocker_w_mid {:.1} %", r_lin * 100.0);
+            assert!(r_lin > 10.0 * r, "{r_lin} against {r}");
+        }
+    }
+}
+
+/// The report's validation numbers take a flexible rocker into account: the rigid limit
+/// stiffens it too (else its deflection would show as a gap to the closed form), and the
+/// energy balance runs it undamped. Measured 2.4e-13 rad and 1.1e-9; bounds 1e-9 rad and
+/// 1e-7.
+#[test]
+fn the_report_checks_stiffen_and_undamp_the_rocker() {
+    use flexcrank::mechanism::four_bar::checks::{energy_balance, rigid_limit_error};
+    let r = rig(&["rocker.flexible.damping_ratio=0.1"]).unwrap();
+    let gap = rigid_limit_error(&r).unwrap();
+    println!("rigid limit with a flexible rocker: {gap:.3e} rad");
+    assert!(gap < 1e-9, "{gap:e}");
+    let e = energy_balance(&r, 0.03, 1201).unwrap();
+    println!("energy balance with a flexible rocker: {e:.3e}");
+    assert!(e < 1e-7, "{e:e}");
 }

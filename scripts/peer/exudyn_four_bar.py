@@ -82,6 +82,7 @@ def load_rig(path, omega=None, l0=None, l1=None, l2=None, l3=None, t_end=None):
         width=float(c["width"]), height=float(c["height"]),
         rocker_mu=float(r["rocker"]["mass_per_length"]),
         rocker_inertia=r["rocker"].get("inertia"),
+        rocker_flexible=r["rocker"].get("flexible"),
         omega=float(r["drive"]["omega"]), theta0=float(r["drive"].get("theta0", 0.0)),
         branch=r.get("initial", {}).get("branch", "open"),
         t_end=float(r["simulation"]["t_end"]), samples=int(r["simulation"]["samples"]),
@@ -126,7 +127,7 @@ def assemble(p, th1):
 
 
 def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbose=False,
-                    e_factor=1.0, ea_factor=1.0):
+                    e_factor=1.0, ea_factor=1.0, rocker_elements=8):
     """Build the Exudyn model, integrate it and return the sampled outputs
     (t, w_mid, theta2, theta3, chord, xA, yA, xB, yB) plus wall time."""
     l0, l1, l2, l3 = p["l0"], p["l1"], p["l2"], p["l3"]
@@ -194,20 +195,48 @@ def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbos
     mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[m_ground, mA_y],
                                             offsetUserFunction=uy, offsetUserFunction_t=uy_t))
 
-    # ---- rigid rocker, pinned at O4 and to the coupler end B ----
-    h3 = 0.5 * l3
-    n_rocker = mbs.AddNode(NodeRigidBody2D(
-        referenceCoordinates=[l0 + h3 * c3, h3 * s3, th3],
-        initialCoordinates=[0.0, 0.0, 0.0],
-        initialVelocities=[-h3 * s3 * dth3, h3 * c3 * dth3, dth3]))
-    o_rocker = mbs.AddObject(ObjectRigidBody2D(mass=m3, inertia=j3_cm,
-                                               nodeNumber=n_rocker))
     m_o4 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_ground, localPosition=[l0, 0.0, 0.0]))
-    m_r0 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_rocker, localPosition=[-h3, 0.0, 0.0]))
-    m_r1 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_rocker, localPosition=[h3, 0.0, 0.0]))
     m_b = mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1]))
-    mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_o4, m_r0]))
-    mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_r1, m_b]))
+    flex = p.get("rocker_flexible")
+    r_nodes, r_elements = [], []
+    if flex is None:
+        # ---- rigid rocker, pinned at O4 and to the coupler end B ----
+        h3 = 0.5 * l3
+        n_rocker = mbs.AddNode(NodeRigidBody2D(
+            referenceCoordinates=[l0 + h3 * c3, h3 * s3, th3],
+            initialCoordinates=[0.0, 0.0, 0.0],
+            initialVelocities=[-h3 * s3 * dth3, h3 * c3 * dth3, dth3]))
+        o_rocker = mbs.AddObject(ObjectRigidBody2D(mass=m3, inertia=j3_cm,
+                                                   nodeNumber=n_rocker))
+        m_r0 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_rocker, localPosition=[-h3, 0.0, 0.0]))
+        m_r1 = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_rocker, localPosition=[h3, 0.0, 0.0]))
+        mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_o4, m_r0]))
+        mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_r1, m_b]))
+    else:
+        # ---- flexible rocker: ANCF cable from O4 to B, pinned at both ends (slopes free),
+        # straight with the rigid rotation's velocity field at t = 0. Its E I is the rig's
+        # (youngs_modulus x second_moment); its E A is p["rocker_ea"] (the engine's rocker
+        # has no axial field: a large E A approximates it).
+        if p["rocker_inertia"] is not None:
+            raise ValueError("a flexible rocker takes no rocker.inertia")
+        ei_r = float(flex["youngs_modulus"]) * float(flex["second_moment"])
+        ea_r = p["rocker_ea"]
+        le3 = l3 / rocker_elements
+        for i in range(rocker_elements + 1):
+            s = i * le3
+            r_nodes.append(mbs.AddNode(NodePoint2DSlope1(
+                referenceCoordinates=[l0 + s * c3, s * s3, c3, s3],
+                initialCoordinates=[0.0, 0.0, 0.0, 0.0],
+                initialVelocities=[-dth3 * s * s3, dth3 * s * c3, -dth3 * s3, dth3 * c3])))
+        for i in range(rocker_elements):
+            r_elements.append(mbs.AddObject(ObjectANCFCable2D(
+                length=le3, massPerLength=p["rocker_mu"], bendingStiffness=ei_r,
+                axialStiffness=ea_r, bendingDamping=0.0, axialDamping=0.0,
+                nodeNumbers=[r_nodes[i], r_nodes[i + 1]], useReducedOrderIntegration=0)))
+        m_r0 = mbs.AddMarker(MarkerNodePosition(nodeNumber=r_nodes[0]))
+        m_r1 = mbs.AddMarker(MarkerNodePosition(nodeNumber=r_nodes[-1]))
+        mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_o4, m_r0]))
+        mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_r1, m_b]))
 
     # ---- sensors (every step, in memory) ----
     s_mid = 0.5 * l2
@@ -220,8 +249,14 @@ def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbos
                                   outputVariableType=pos))
     sM = mbs.AddSensor(SensorBody(bodyNumber=elements[k_mid], localPosition=[x_loc, 0.0, 0.0],
                                   storeInternal=True, writeToFile=False, outputVariableType=pos))
-    sR = mbs.AddSensor(SensorNode(nodeNumber=n_rocker, storeInternal=True, writeToFile=False,
-                                  outputVariableType=exu.OutputVariableType.Coordinates))
+    if flex is None:
+        sR = mbs.AddSensor(SensorNode(nodeNumber=n_rocker, storeInternal=True, writeToFile=False,
+                                      outputVariableType=exu.OutputVariableType.Coordinates))
+    else:
+        k3 = min(int(math.floor(0.5 * l3 / le3 + 1e-12)), rocker_elements - 1)
+        sR = mbs.AddSensor(SensorBody(bodyNumber=r_elements[k3],
+                                      localPosition=[0.5 * l3 - k3 * le3, 0.0, 0.0],
+                                      storeInternal=True, writeToFile=False, outputVariableType=pos))
 
     mbs.Assemble()
 
@@ -278,7 +313,16 @@ def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbos
     if np.any(idx >= len(t_all)) or np.max(np.abs(t_all[idx] - t_out)) > 1e-3 * h:
         raise RuntimeError("could not resample sensor data at output times")
     rA, rB, rM = dA[idx, 1:3], dB[idx, 1:3], dM[idx, 1:3]
-    theta3 = th3 + dR[idx, 3]
+    rocker_w_mid = None
+    if flex is None:
+        theta3 = th3 + dR[idx, 3]
+    else:
+        # the chord O4 -> B's angle, and the rocker midpoint's deflection from it
+        c3v = rB - np.array([l0, 0.0])
+        theta3 = th3 + np.unwrap(np.arctan2(c3v[:, 1], c3v[:, 0]) - th3)
+        e3 = c3v / np.linalg.norm(c3v, axis=1)[:, None]
+        n3 = np.column_stack([-e3[:, 1], e3[:, 0]])
+        rocker_w_mid = np.sum((dR[idx, 1:3] - np.array([l0, 0.0])) * n3, axis=1)
     chord = rB - rA
     length = np.linalg.norm(chord, axis=1)
     e = chord / length[:, None]
@@ -289,6 +333,7 @@ def build_and_solve(p, n_el, h, newton_rel_tol=1e-6, newton_abs_tol=None, verbos
     tip = np.column_stack([l0 + l3 * np.cos(theta3), l3 * np.sin(theta3)])
     joint_b = np.max(np.linalg.norm(tip - rB, axis=1))
     return dict(t=t_out, w_mid=w_mid, theta2=theta2, theta3=theta3, chord=length,
+                rocker_w_mid=rocker_w_mid,
                 xA=rA[:, 0], yA=rA[:, 1], xB=rB[:, 0], yB=rB[:, 1], wall=wall,
                 n_steps=n_steps, joint_b=joint_b, th2_0=th2, th3_0=th3)
 
@@ -308,17 +353,31 @@ def main(argv=None):
     ap.add_argument("--e-factor", type=float, default=1.0, help="multiply E (near-rigid check)")
     ap.add_argument("--ea-factor", type=float, default=1.0,
                     help="multiply the axial stiffness EA only (near-inextensible check)")
-    ap.add_argument("--out", required=True, help="CSV t,w_mid,theta3")
+    ap.add_argument("--rocker-elements", type=int, default=8,
+                    help="ANCF elements of a flexible rocker ([rocker.flexible])")
+    ap.add_argument("--rocker-ea", type=float, default=None,
+                    help="axial stiffness E A of a flexible rocker [N] (default: its E x "
+                         "rocker.mass_per_length / coupler.density, the coupler's material)")
+    ap.add_argument("--out", required=True,
+                    help="CSV t,w_mid,theta3 (and rocker_w_mid with a flexible rocker)")
     ap.add_argument("--full-out", default=None,
                     help="optional CSV t,w_mid,theta2,theta3,chord,xA,yA,xB,yB")
     ap.add_argument("--verbose", type=int, default=0)
     a = ap.parse_args(argv)
     p = load_rig(a.rig, omega=a.omega, l0=a.l0, l1=a.l1, l2=a.l2, l3=a.l3, t_end=a.t_end)
+    if p.get("rocker_flexible") is not None:
+        f = p["rocker_flexible"]
+        p["rocker_ea"] = (a.rocker_ea if a.rocker_ea is not None
+                          else float(f["youngs_modulus"]) * p["rocker_mu"] / p["rho"])
     r = build_and_solve(p, a.elements, a.step, newton_rel_tol=a.newton_rtol,
                         newton_abs_tol=a.newton_atol, verbose=a.verbose, e_factor=a.e_factor,
-                        ea_factor=a.ea_factor)
-    np.savetxt(a.out, np.column_stack([r["t"], r["w_mid"], r["theta3"]]), delimiter=",",
-               header="t,w_mid,theta3", comments="", fmt="%.12e")
+                        ea_factor=a.ea_factor, rocker_elements=a.rocker_elements)
+    cols, names = [r["t"], r["w_mid"], r["theta3"]], "t,w_mid,theta3"
+    if r["rocker_w_mid"] is not None:
+        cols.append(r["rocker_w_mid"])
+        names += ",rocker_w_mid"
+    np.savetxt(a.out, np.column_stack(cols), delimiter=",",
+               header=names, comments="", fmt="%.12e")
     if a.full_out:
         np.savetxt(a.full_out, np.column_stack([r["t"], r["w_mid"], r["theta2"], r["theta3"],
                                                 r["chord"], r["xA"], r["yA"], r["xB"], r["yB"]]),

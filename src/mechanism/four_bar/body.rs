@@ -24,7 +24,12 @@
 //! / (j pi), c_j = int rho A phi_j ds = rho A l3 (1 - (-1)^j) / (j pi), the stiffness
 //! k_j = E I (j pi / l3)^4 l3 / 2 and the modal damping d_j = 2 zeta omega_j m; the strain
 //! energy is 1/2 sum k_j r_j^2 and the rocker's elastic gravity potential g (c.r) cos
-//! th3. No axial field and no geometric stiffening of the rocker.
+//! th3. No axial field. With `geometric_stiffening` (default) the chord O4 -> B
+//! foreshortens, L3 = l3 - 1/2 r^T G0 r (the inextensible beam's, to second order), in
+//! the loop closure: the multipliers then load the rocker along its chord and the
+//! constraint force -lambda . dphi/dr = N_B G0 r is the geometric stiffness of the load
+//! at B (the distributed axial inertia of the rocker, whose kinematics keep u = 0, is
+//! left out).
 
 use super::rig::FlexibleRocker;
 use crate::mechanism::augmented::Augmented;
@@ -69,6 +74,15 @@ pub trait Bodies<const D: usize>: Clone + std::fmt::Debug + Send + Sync {
     ) -> Option<MomentRates>;
     /// The rocker's midpoint deflection from its chord (`None`: rigid).
     fn rocker_w_mid(&self, p: &SVector<f64, D>) -> Option<f64>;
+    /// A foreshortening rocker's chord O4 -> B: its length L3 and gradient (`None`: the
+    /// constant l3).
+    fn rocker_chord(&self, _p: &SVector<f64, D>) -> Option<(f64, SVector<f64, D>)> {
+        None
+    }
+    /// L3' and the part of L3'' that is not its gradient times p''.
+    fn rocker_chord_rates(&self, _p: &SVector<f64, D>, _v: &SVector<f64, D>) -> (f64, f64) {
+        (0.0, 0.0)
+    }
     /// Elastic coordinates of the coupler (lateral, then axial) and of the rocker.
     fn elastic(&self) -> (usize, usize);
 }
@@ -208,6 +222,10 @@ pub struct RockerModes {
     /// Natural frequencies omega_j (rad/s), pinned-pinned.
     pub omega: Vec<f64>,
     pub gravity: f64,
+    pub l3: f64,
+    /// With geometric stiffening, the foreshortening weights a_j = (j pi)^2 / (4 l3) of
+    /// L3 = l3 - sum a_j r_j^2 (1/2 r^T G0 r, G0_jj = int phi_j'^2 ds).
+    pub shortening: Option<Vec<f64>>,
 }
 
 impl RockerModes {
@@ -243,6 +261,10 @@ impl RockerModes {
             mid: js.iter().map(|&j| (0.5 * j * PI).sin()).collect(),
             omega,
             gravity,
+            l3,
+            shortening: f
+                .geometric_stiffening
+                .then(|| js.iter().map(|&j| (j * PI).powi(2) / (4.0 * l3)).collect()),
         }
     }
 }
@@ -383,6 +405,31 @@ impl<const D: usize> Bodies<D> for WithRocker<D> {
 
     fn rocker_w_mid(&self, p: &SVector<f64, D>) -> Option<f64> {
         Some(dot(&self.rocker.mid, self.r(p)))
+    }
+
+    fn rocker_chord(&self, p: &SVector<f64, D>) -> Option<(f64, SVector<f64, D>)> {
+        let a = self.rocker.shortening.as_ref()?;
+        let r = self.r(p);
+        let mut grad = SVector::<f64, D>::zeros();
+        let mut short = 0.0;
+        for (j, (aj, rj)) in a.iter().zip(r).enumerate() {
+            short += aj * rj * rj;
+            grad[self.at + j] = -2.0 * aj * rj;
+        }
+        Some((self.rocker.l3 - short, grad))
+    }
+
+    fn rocker_chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
+        let Some(a) = self.rocker.shortening.as_ref() else {
+            return (0.0, 0.0);
+        };
+        let (r, rd) = (self.r(p), self.r(v));
+        let (mut rate, mut rest) = (0.0, 0.0);
+        for ((aj, rj), vj) in a.iter().zip(r).zip(rd) {
+            rate -= 2.0 * aj * rj * vj;
+            rest -= 2.0 * aj * vj * vj;
+        }
+        (rate, rest)
     }
 
     fn elastic(&self) -> (usize, usize) {

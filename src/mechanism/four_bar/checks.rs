@@ -2,7 +2,8 @@
 //! rig as the tests compute them:
 //!
 //! - rigid limit: the coupler 1e6 x stiffer (one lateral mode, no axial field or
-//!   stiffening, lightly damped), one crank turn
+//!   stiffening, lightly damped; a flexible rocker 1e6 x stiffer, one mode and lightly damped too),
+//!   one crank turn
 //!   sampled every degree; the largest gap of (th1, th2, th3) to the closed-form position
 //!   analysis ([`super::Geometry::position`], the law of cosines on triangle A B O4);
 //! - energy: undamped, the drive's work W(t) = int tau omega dt (composite Simpson on the
@@ -22,6 +23,11 @@ pub fn rigid_limit_error(rig: &FourBarRig) -> Result<f64, FourBarError> {
     stiff.coupler.axial = false;
     stiff.coupler.geometric_stiffening = false;
     stiff.coupler.damping_ratio = 0.05;
+    if let Some(f) = stiff.rocker.flexible.as_mut() {
+        f.youngs_modulus *= 1e6;
+        f.lateral_modes = 1;
+        f.damping_ratio = 0.05;
+    }
     let turn = 2.0 * std::f64::consts::PI / rig.drive.omega.abs();
     stiff.simulation.t_end = turn;
     stiff.simulation.samples = 361;
@@ -64,6 +70,9 @@ pub fn energy_residual(traj: &Trajectory, omega: f64) -> f64 {
 pub fn energy_balance(rig: &FourBarRig, t_end: f64, samples: usize) -> Result<f64, FourBarError> {
     let mut r = rig.clone();
     r.coupler.damping_ratio = 0.0;
+    if let Some(f) = r.rocker.flexible.as_mut() {
+        f.damping_ratio = 0.0;
+    }
     r.simulation.t_end = t_end;
     r.simulation.samples = samples;
     r.simulation.substeps = 2;

@@ -243,12 +243,22 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
             g.row_mut(0).copy_from(&(grad * c2).transpose());
             g.row_mut(1).copy_from(&(grad * s2).transpose());
         }
+        let len3 = match self.body.rocker_chord(p) {
+            Some((len3, grad3)) => {
+                for k in 3..D {
+                    g[(0, k)] -= c3 * grad3[k];
+                    g[(1, k)] -= s3 * grad3[k];
+                }
+                len3
+            }
+            None => l.l3,
+        };
         g[(0, 0)] = -l.l1 * s1;
         g[(0, 1)] = -len * s2;
-        g[(0, 2)] = l.l3 * s3;
+        g[(0, 2)] = len3 * s3;
         g[(1, 0)] = l.l1 * c1;
         g[(1, 1)] = len * c2;
-        g[(1, 2)] = -l.l3 * c3;
+        g[(1, 2)] = -len3 * c3;
         g[(2, 0)] = 1.0;
         g
     }
@@ -261,20 +271,35 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         let (s3, c3) = p[2].sin_cos();
         let (w1, w2, w3) = (v[0] * v[0], v[1] * v[1], v[2] * v[2]);
         let len = self.body.chord(p);
-        if self.body.chord_is_rigid() {
-            return Vector3::new(
-                l.l1 * c1 * w1 + len * c2 * w2 - l.l3 * c3 * w3,
-                l.l1 * s1 * w1 + len * s2 * w2 - l.l3 * s3 * w3,
+        // a foreshortening rocker: L3 for l3 and its rates' terms (-L3 c3, -L3 s3 in phi)
+        let (len3, rocker) = match self.body.rocker_chord(p) {
+            Some((len3, _)) => {
+                let (ld3, ldd3) = self.body.rocker_chord_rates(p, v);
+                let cor3 = 2.0 * ld3 * v[2];
+                (len3, Some([c3 * ldd3 - cor3 * s3, s3 * ldd3 + cor3 * c3]))
+            }
+            None => (l.l3, None),
+        };
+        let mut gamma = if self.body.chord_is_rigid() {
+            Vector3::new(
+                l.l1 * c1 * w1 + len * c2 * w2 - len3 * c3 * w3,
+                l.l1 * s1 * w1 + len * s2 * w2 - len3 * s3 * w3,
                 0.0,
-            );
+            )
+        } else {
+            let (ld, ldd) = self.body.chord_rates(p, v);
+            let cor = 2.0 * ld * v[1];
+            Vector3::new(
+                l.l1 * c1 * w1 + len * c2 * w2 + cor * s2 - c2 * ldd - len3 * c3 * w3,
+                l.l1 * s1 * w1 + len * s2 * w2 - cor * c2 - s2 * ldd - len3 * s3 * w3,
+                0.0,
+            )
+        };
+        if let Some([x, y]) = rocker {
+            gamma[0] += x;
+            gamma[1] += y;
         }
-        let (ld, ldd) = self.body.chord_rates(p, v);
-        let cor = 2.0 * ld * v[1];
-        Vector3::new(
-            l.l1 * c1 * w1 + len * c2 * w2 + cor * s2 - c2 * ldd - l.l3 * c3 * w3,
-            l.l1 * s1 * w1 + len * s2 * w2 - cor * c2 - s2 * ldd - l.l3 * s3 * w3,
-            0.0,
-        )
+        gamma
     }
 
     /// Position constraints phi(t, p).
@@ -284,9 +309,10 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         let (s2, c2) = p[1].sin_cos();
         let (s3, c3) = p[2].sin_cos();
         let len = self.body.chord(p);
+        let len3 = self.body.rocker_chord(p).map_or(l.l3, |(len3, _)| len3);
         Vector3::new(
-            l.l1 * c1 + len * c2 - l.l0 - l.l3 * c3,
-            l.l1 * s1 + len * s2 - l.l3 * s3,
+            l.l1 * c1 + len * c2 - l.l0 - len3 * c3,
+            l.l1 * s1 + len * s2 - len3 * s3,
             p[0] - l.theta0 - l.omega * t,
         )
     }

@@ -45,8 +45,9 @@ pub struct Rocker {
 
 /// `[rocker.flexible]`: the rocker as a uniform Euler-Bernoulli beam in a floating frame
 /// at O4 along its chord O4 -> B, with pinned-pinned lateral modes sin(j pi s / l3) (as
-/// the coupler's), so that B stays on the chord at distance l3. Linear elastic: no
-/// axial field and no geometric stiffening of the rocker.
+/// the coupler's), so that B stays on the chord. Inextensible (no axial field); with
+/// `geometric_stiffening` its chord foreshortens in the loop closure, l3 - 1/2 r^T G0 r,
+/// so that the axial load at B stiffens it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlexibleRocker {
@@ -60,6 +61,14 @@ pub struct FlexibleRocker {
     /// Modal damping ratio of every rocker mode (default: 0).
     #[serde(default)]
     pub damping_ratio: f64,
+    /// The chord's foreshortening in the loop closure, and with it the stiffening by the
+    /// axial load at B (default: true; false: a linear rocker of constant chord l3).
+    #[serde(default = "yes")]
+    pub geometric_stiffening: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Most lateral modes of a flexible rocker (our choice: each count is a compiled model
