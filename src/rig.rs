@@ -728,6 +728,13 @@ pub fn fmt_num(v: f64) -> String {
     }
 }
 
+/// A computed value (a sum of lengths, an angle, a frequency) in a message: 6
+/// significant digits (no rounding noise such as 0.40480000000000005), as [`fmt_num`]
+/// prints them.
+pub fn fmt_sig(v: f64) -> String {
+    fmt_num(format!("{v:.5e}").parse().unwrap_or(v))
+}
+
 pub(crate) fn check_finite(field: &str, v: f64) -> Result<(), RigError> {
     if v.is_finite() {
         Ok(())

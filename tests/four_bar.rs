@@ -272,6 +272,31 @@ fn rig_error(overrides: &[&str]) -> String {
     }
 }
 
+/// Computed values in a message carry no rounding noise (0.40480000000000005): at most
+/// 6 significant digits, the inputs as written.
+#[test]
+fn computed_values_in_messages_are_short() {
+    let long = |e: &str| {
+        let mut run = 0;
+        e.chars().any(|c| {
+            run = if c.is_ascii_digit() { run + 1 } else { 0 };
+            run > 8
+        })
+    };
+    for set in [
+        &["crank.length=0.3"][..],
+        &["simulation.substeps=1"],
+        &["coupler.length=0.01"],
+        &["ground.length=0.6"],
+        &["ground.length=0.1526"],
+        &["simulation.integrator=\"dopri5\"", "simulation.t_end=100"],
+    ] {
+        let e = rig_error(set);
+        println!("{set:?}: {e}");
+        assert!(!long(&e), "{set:?}: {e}");
+    }
+}
+
 /// (c) Designs that cannot assemble or turn, and bad fields: errors naming the field.
 #[test]
 fn bad_designs_and_fields_are_named() {

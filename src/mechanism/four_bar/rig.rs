@@ -11,8 +11,8 @@
 
 use super::kinematics::{Branch, Geometry, Infeasible};
 use crate::rig::{
-    apply_override, check_finite, check_range, describe, fmt_num, invalid, syntax_error, Crank,
-    Drive, DriveMode, Formulation, RigError, Rod, Simulation, Stiffening, LENGTH,
+    apply_override, check_finite, check_range, describe, fmt_num, fmt_sig, invalid, syntax_error,
+    Crank, Drive, DriveMode, Formulation, RigError, Rod, Simulation, Stiffening, LENGTH,
     MAX_LATERAL_MODES, PROJECTION_MAX,
 };
 use serde::{Deserialize, Serialize};
@@ -374,7 +374,7 @@ impl FourBarRig {
                 fmt_num(s.t_end),
                 &format!(
                     "the crank angle would reach {} rad; it must stay below 1e6 rad (|theta0| + |omega| t_end)",
-                    fmt_num(turn)
+                    fmt_sig(turn)
                 ),
             ));
         }
@@ -438,8 +438,8 @@ impl FourBarRig {
                 &l1,
                 &format!(
                     "the crank cannot turn fully: crank.length + ground.length = {} must be smaller than coupler.length + rocker.length = {} (at theta1 = pi the crank pin would be out of the coupler's and rocker's reach)",
-                    fmt_num(gap),
-                    fmt_num(reach)
+                    fmt_sig(gap),
+                    fmt_sig(reach)
                 ),
             )),
             Err(Infeasible::TooClose { gap, fold }) => Err(invalid(
@@ -447,8 +447,8 @@ impl FourBarRig {
                 &l1,
                 &format!(
                     "the crank cannot turn fully: |ground.length - crank.length| = {} must be larger than |coupler.length - rocker.length| = {} (at theta1 = 0 the crank pin would be too close to the rocker pivot for the loop to close)",
-                    fmt_num(gap),
-                    fmt_num(fold)
+                    fmt_sig(gap),
+                    fmt_sig(fold)
                 ),
             )),
             Ok((sin_mu, at)) => {
@@ -460,7 +460,7 @@ impl FourBarRig {
                         &l1,
                         &format!(
                             "the transmission angle comes within {} deg of a toggle (coupler and rocker collinear) at theta1 = {}; it must stay at least {MIN_TRANSMISSION_DEG} deg away",
-                            fmt_num((mu * 1e3).round() / 1e3),
+                            fmt_sig(mu),
                             if at == 0.0 { "0" } else { "pi" }
                         ),
                     ));

@@ -24,7 +24,9 @@ use super::rig::FourBarRig;
 use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::Mechanism;
-use crate::rig::{fmt_num, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider};
+use crate::rig::{
+    fmt_num, fmt_sig, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
+};
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -37,10 +39,10 @@ pub enum FourBarError {
     #[error("integration failed: {0}")]
     Integrate(IntegrateError),
     /// The closed-form assembly failed at the start.
-    #[error("the four-bar cannot assemble at theta1 = {} rad (crank.length, coupler.length, rocker.length, ground.length)", fmt_num(*theta1))]
+    #[error("the four-bar cannot assemble at theta1 = {} rad (crank.length, coupler.length, rocker.length, ground.length)", fmt_sig(*theta1))]
     Assembly { theta1: f64 },
     /// The coupler and rocker came (near) collinear.
-    #[error("toggle position at t = {} s: coupler and rocker within {} deg of collinear (|sin(theta3 - theta2)| = {}); the multipliers are undefined there", fmt_num(*t), fmt_num(*degrees), fmt_num(*sin))]
+    #[error("toggle position at t = {} s: coupler and rocker within {} deg of collinear (|sin(theta3 - theta2)| = {}); the multipliers are undefined there; the link lengths (crank.length, coupler.length, rocker.length, ground.length) and the deflection bring this design too near a toggle", fmt_sig(*t), fmt_sig(*degrees), fmt_sig(*sin))]
     Toggle { t: f64, sin: f64, degrees: f64 },
     /// The motion left the branch it was assembled on.
     #[error("the four-bar left the {} branch (initial.branch) at t = {} s", branch.name(), fmt_num(*t))]
@@ -51,7 +53,7 @@ pub enum FourBarError {
     Deflection { w: f64, l2: f64, t: f64 },
     #[error("the simulation blew up: |rocker_w_mid| = {} m exceeds rocker.length = {} m at t = {} s (the small-deflection model is invalid)", fmt_num(*w), fmt_num(*l3), fmt_num(*t))]
     RockerDeflection { w: f64, l3: f64, t: f64 },
-    #[error("{what} = {} exceeds its tolerance {} (tighten simulation.rtol or simulation.projection_tolerance, or add simulation.substeps)", fmt_num(*value), fmt_num(*tolerance))]
+    #[error("{what} = {} exceeds its tolerance {} (tighten simulation.rtol or simulation.projection_tolerance, or add simulation.substeps)", fmt_sig(*value), fmt_sig(*tolerance))]
     Residual {
         what: &'static str,
         value: f64,
@@ -298,8 +300,8 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                     value: fmt_num(s.t_end),
                     rule: format!(
                         "DOPRI5 would need at least {} steps (t_end x omega_max / {DOPRI5_REACH}, omega_max = {} rad/s), above its limit of {}: shorten simulation.t_end or use integrator = \"rk4\"",
-                        fmt_num(steps.ceil()),
-                        fmt_num(omega_max),
+                        fmt_sig(steps.ceil()),
+                        fmt_sig(omega_max),
                         fmt_num(DOPRI5_MAX_STEPS)
                     ),
                 });
@@ -326,11 +328,11 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                     rule: format!(
                         "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the highest modal frequency of the coupler and a flexible rocker); simulation.substeps >= {} would work",
                         s.samples,
-                        fmt_num(h),
-                        fmt_num(h * omega_max),
+                        fmt_sig(h),
+                        fmt_sig(h * omega_max),
                         health::STABILITY_MARGIN,
                         if numerov { "sqrt 6" } else { "2 sqrt 2" },
-                        fmt_num(omega_max),
+                        fmt_sig(omega_max),
                         fmt_num(need)
                     ),
                 });
