@@ -75,6 +75,7 @@ pub fn simulate(
 ) -> Result<SimulateOutcome, CommandError> {
     if let Some(path) = out {
         io::check_output_file(path).map_err(input)?;
+        refuse_overwriting("--out", path, &[("rig".into(), rig.to_path_buf())])?;
     }
     if declares_four_bar(rig) {
         return simulate_four_bar(rig, set, out);
@@ -100,7 +101,8 @@ pub fn simulate(
 /// Whether the rig file declares `mechanism = "four-bar"` (a file that cannot be read or
 /// parsed is left to the slider crank's loader, which reports it as before).
 fn declares_four_bar(rig: &Path) -> bool {
-    std::fs::read_to_string(rig)
+    // only a regular file is read (a FIFO would block); the rig's loader names the rest
+    io::read_input_to_string("rig", rig, io::MAX_TOML_BYTES)
         .ok()
         .and_then(|text| text.parse::<toml::Table>().ok())
         .and_then(|t| t.get("mechanism")?.as_str().map(|m| m == "four-bar"))
@@ -191,6 +193,7 @@ pub fn synth(
         Path::to_path_buf,
     );
     io::check_output_dir(&dir).map_err(input)?;
+    refuse_overwriting("--out-dir", &dir, &experiment_inputs(&exp))?;
     let seed = seed.unwrap_or(e.seed);
     let start = std::time::Instant::now();
     let (rig, problem) = synth::problem_for(&exp).map_err(input)?;
@@ -320,6 +323,18 @@ pub fn reproduce(
     }
     let plan = study::compare_plan(budget).map_err(input)?;
     io::check_output_dir(out_dir).map_err(input)?;
+    let mut inputs = vec![("--experiments".to_string(), experiments.to_path_buf())];
+    if let Some((dir, _)) = variant_study {
+        inputs.push(("--variants".into(), dir.to_path_buf()));
+    }
+    if let Some(path) = four_bar_study {
+        inputs.push(("four-bar study".into(), path.to_path_buf()));
+    }
+    for f in study::scenario_files(experiments).map_err(input)? {
+        let exp = LoadedExperiment::load(&f, &[]).map_err(input)?;
+        inputs.extend(experiment_inputs(&exp));
+    }
+    refuse_overwriting("--out-dir", out_dir, &inputs)?;
     if let Some(plan) = &plan {
         check_comparison_resources(experiments, budget, plan)?;
     }
@@ -528,6 +543,7 @@ pub fn check_compare(
         Path::to_path_buf,
     );
     io::check_output_dir(&dir).map_err(input)?;
+    refuse_overwriting("--out-dir", &dir, &experiment_inputs(&exp))?;
     crate::experiment::compare::check_plan(&exp, &plan).map_err(input)?;
     Ok((exp, plan, dir))
 }
@@ -561,6 +577,63 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<CompareOutcome, Command
         timing: None,
         dir: out_dir.to_path_buf(),
     })
+}
+
+/// The files an experiment's run reads: the experiment file, its rig file and its CSV
+/// target (for `kind = "csv"`), each with the field that names it.
+pub fn experiment_inputs(exp: &LoadedExperiment) -> Vec<(String, PathBuf)> {
+    let mut out = vec![
+        ("experiment".to_string(), exp.path.clone()),
+        ("rig".to_string(), exp.rig_path()),
+    ];
+    if let Some(t) = &exp.experiment.target {
+        if let Some(p) = &t.path {
+            let dir = exp.path.parent().unwrap_or(Path::new("."));
+            out.push(("target.path".to_string(), dir.join(p)));
+        }
+    }
+    out
+}
+
+/// Refuse an output (`option` = `--out` for a file, `--out-dir` for a folder, which is
+/// replaced as a whole) that is, or holds, one of the files or folders the command reads
+/// (`inputs`: the field naming each, its path): symlinks are followed and a hard link to
+/// an input counts as the input. Checked before any work.
+pub fn refuse_overwriting(
+    option: &str,
+    out: &Path,
+    inputs: &[(String, PathBuf)],
+) -> Result<(), CommandError> {
+    let out_abs = absolute(out);
+    for (field, p) in inputs {
+        if absolute(p).starts_with(&out_abs) || same_file(out, p) {
+            let what = if out_abs.is_dir() || option == "--out-dir" {
+                "holds"
+            } else {
+                "is"
+            };
+            return Err(CommandError::Input(format!(
+                "{option} {}: {what} {field} = {}, which this run reads, and the results would replace it; write them elsewhere",
+                out.display(),
+                p.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Whether two existing paths are the same file (same device and inode: a hard link or
+/// a symlink to it too).
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    let _ = (a, b);
+    false
 }
 
 /// `path` made absolute and resolved as far as it exists (symlinks followed), for

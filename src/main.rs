@@ -289,6 +289,11 @@ struct ReproduceArgs {
 /// `flexcrank reproduce`: the study files, the command line's overrides, a progress bar,
 /// [`app::reproduce`].
 fn reproduce(a: ReproduceArgs) -> Result<(), CommandError> {
+    app::refuse_overwriting(
+        "--out-dir",
+        &a.out_dir,
+        &[("--studies".to_string(), a.studies.clone())],
+    )?;
     let plan = StudyPlan::load(&a.studies).map_err(|e| CommandError::Input(e.to_string()))?;
     let experiments = a.experiments.unwrap_or(plan.scenarios.experiments.clone());
     let mut budget = plan.budget();

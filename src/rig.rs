@@ -430,10 +430,11 @@ impl Rig {
 
     /// Read a rig file, apply overrides, validate.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, RigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RigError::File {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let text = crate::io::read_input_to_string("rig", path, crate::io::MAX_TOML_BYTES)
+            .map_err(|e| RigError::File {
+                path: format!("{} = {}", e.field, e.value),
+                reason: e.rule,
+            })?;
         Self::from_toml_str(&text, overrides).map_err(|e| match e {
             RigError::File { reason, .. } => RigError::File {
                 path: path.display().to_string(),

@@ -504,12 +504,9 @@ fn checked_reader_refuses_what_is_not_a_bounded_regular_file() {
     assert!(e.to_string().contains("is not UTF-8 text"), "{e}");
 }
 
-/// The rig and experiment files go through the same reader once `Rig::load` and
-/// `LoadedExperiment::load` call `flexcrank::io::read_input_to_string` (other files
-/// than this change's; until then a FIFO blocks them, which the deadline turns into a
-/// failure).
+/// The rig and experiment files go through the same reader as a CSV target
+/// (`flexcrank::io::read_input_to_string`): a FIFO or a device is refused, never read.
 #[test]
-#[ignore = "until rig.rs and experiment/mod.rs read through flexcrank::io::read_input_to_string"]
 fn rig_and_experiment_files_must_be_regular_files() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("rig.toml");
@@ -536,4 +533,142 @@ fn rig_and_experiment_files_must_be_regular_files() {
         &["simulate", s(&big), "--out", s(&out)],
         &[s(&big), "the limit is 1 MiB"],
     );
+}
+
+/// Every input file is checked to be a regular file before it is read: the experiment of
+/// `compare --check`, an experiment's `rig`, and `simulate`'s rig file named by a
+/// symlink to a FIFO (none of them blocks).
+#[test]
+fn every_input_file_must_be_a_regular_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo1");
+    mkfifo(&fifo);
+    assert_rejected(
+        &["compare", s(&fifo), "--check"],
+        &["experiment", s(&fifo), "must be a regular file", "FIFO"],
+    );
+    let text = std::fs::read_to_string(root().join(EXP)).unwrap();
+    let rig_line = text.lines().find(|l| l.starts_with("rig =")).unwrap();
+    let exp = dir.path().join("fifo-rig.toml");
+    std::fs::write(
+        &exp,
+        text.replace(rig_line, &format!("rig = \"{}\"", fifo.display())),
+    )
+    .unwrap();
+    let before = listing(dir.path());
+    assert_rejected(
+        &["synth", s(&exp), "--out-dir", s(&dir.path().join("res"))],
+        &["rig", s(&fifo), "must be a regular file", "FIFO"],
+    );
+    assert_rejected(
+        &["compare", s(&exp), "--check"],
+        &["rig", s(&fifo), "must be a regular file", "FIFO"],
+    );
+    let link = dir.path().join("rig-link.toml");
+    std::os::unix::fs::symlink(&fifo, &link).unwrap();
+    assert_rejected(
+        &["simulate", s(&link)],
+        &["rig", s(&link), "must be a regular file", "FIFO"],
+    );
+    assert_eq!(
+        listing(dir.path()).len(),
+        before.len() + 1,
+        "something was written"
+    );
+}
+
+// ---- outputs onto inputs ------------------------------------------------------------
+
+/// `simulate RIG --out RIG` (the same path, a symlink to it or a hard link) would
+/// replace the rig file with the trajectory: refused before the simulation, the rig
+/// file unchanged.
+#[test]
+fn simulate_out_onto_its_rig_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let rig = dir.path().join("paper-rig.toml");
+    std::fs::copy(root().join(RIG), &rig).unwrap();
+    let link = dir.path().join("link.csv");
+    std::os::unix::fs::symlink(&rig, &link).unwrap();
+    let hard = dir.path().join("hard.csv");
+    std::fs::hard_link(&rig, &hard).unwrap();
+    let before = std::fs::read(&rig).unwrap();
+    for out in [&rig, &link, &hard] {
+        assert_rejected(
+            &["simulate", s(&rig), "--out", s(out)],
+            &["--out", s(out), "rig", s(&rig), "would replace"],
+        );
+    }
+    assert_eq!(std::fs::read(&rig).unwrap(), before, "the rig file changed");
+}
+
+/// `synth` and `compare` with an output folder that holds the experiment's CSV target
+/// (or the experiment itself, or its rig): the folder is replaced as a whole, so they
+/// are refused before the work, naming the field and the file; nothing changes.
+#[test]
+fn result_folder_holding_an_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let x2 = dir.path().join("x2");
+    std::fs::create_dir(&x2).unwrap();
+    let target = x2.join("response.csv");
+    std::fs::copy(root().join("golden/peer/w_mid_omega300.csv"), &target).unwrap();
+    let measured = std::fs::read(&target).unwrap();
+    let exp = identify_experiment(&x2, &target);
+    let before = listing(dir.path());
+    assert_rejected(
+        &["synth", s(&exp), "--out-dir", s(&x2)],
+        &["--out-dir", s(&x2), "holds", "would replace"],
+    );
+    assert_rejected(
+        &["compare", s(&exp), "--check", "--out-dir", s(&x2)],
+        &["--out-dir", s(&x2), "holds", "would replace"],
+    );
+    // the target alone inside the folder (the experiment elsewhere)
+    let exp2 = identify_experiment(dir.path(), &target);
+    assert_rejected(
+        &["synth", s(&exp2), "--out-dir", s(&x2)],
+        &["--out-dir", s(&x2), "target.path", s(&target)],
+    );
+    assert_eq!(listing(dir.path()).len(), before.len() + 1);
+    assert_eq!(
+        std::fs::read(&target).unwrap(),
+        measured,
+        "the target changed"
+    );
+    // the rig inside the output folder
+    let rigs = dir.path().join("rigs");
+    std::fs::create_dir(&rigs).unwrap();
+    std::fs::copy(root().join(RIG), rigs.join("paper-rig.toml")).unwrap();
+    let text = std::fs::read_to_string(root().join(EXP)).unwrap();
+    let rig_line = text.lines().find(|l| l.starts_with("rig =")).unwrap();
+    let e3 = dir.path().join("e3.toml");
+    std::fs::write(&e3, text.replace(rig_line, "rig = \"rigs/paper-rig.toml\"")).unwrap();
+    assert_rejected(
+        &["synth", s(&e3), "--out-dir", s(&rigs)],
+        &["--out-dir", "rig", "paper-rig.toml"],
+    );
+}
+
+/// `reproduce` into a folder that holds its study files or its scenario files.
+#[test]
+fn reproduce_into_its_inputs_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let studies = dir.path().join("res").join("studies");
+    std::fs::create_dir_all(&studies).unwrap();
+    for e in std::fs::read_dir(root().join("experiments/studies")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), studies.join(e.file_name())).unwrap();
+    }
+    let res = dir.path().join("res");
+    assert_rejected(
+        &["reproduce", "--studies", s(&studies), "--out-dir", s(&res)],
+        &["--out-dir", s(&res), "--studies", "would replace"],
+    );
+    let exps = dir.path().join("exps").join("paper");
+    std::fs::create_dir_all(&exps).unwrap();
+    let out = dir.path().join("exps");
+    assert_rejected(
+        &["reproduce", "--experiments", s(&exps), "--out-dir", s(&out)],
+        &["--out-dir", s(&out), "--experiments", "would replace"],
+    );
+    assert!(exps.is_dir());
 }

@@ -56,7 +56,8 @@ impl From<&FourBarRig> for AnyRig {
 /// Unreadable files and values other than a string are left to the rig's own loader,
 /// whose errors name them.
 fn declared(path: &Path, overrides: &[String]) -> Option<String> {
-    let text = std::fs::read_to_string(path).ok()?;
+    // only a regular file is read (a FIFO would block); the rig's own loader names the rest
+    let text = crate::io::read_input_to_string("rig", path, crate::io::MAX_TOML_BYTES).ok()?;
     let mut table: toml::Table = text.parse().ok()?;
     for o in overrides {
         crate::rig::apply_override(&mut table, o).ok()?;

@@ -900,7 +900,7 @@ fn read_text(dir: &Path, name: &str) -> Result<String, ExperimentError> {
             meta.len()
         )));
     }
-    std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))
+    crate::io::read_input_to_string("shard file", &path, MAX_SHARD_FILE).map_err(|e| bad(e.rule))
 }
 
 fn parse<T: std::str::FromStr>(

@@ -72,7 +72,10 @@ fn bad(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
 
 /// The rows of a CSV file whose header must be `header`.
 fn read_rows(path: &Path, header: &[&str]) -> Result<Vec<csv::StringRecord>, ExperimentError> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
+    // only a regular file is read (a FIFO would block)
+    let file = crate::io::open_input("results", path, crate::io::MAX_RESULT_BYTES)
+        .map_err(|e| bad(path, e.rule))?;
+    let mut r = csv::Reader::from_reader(file);
     let head = r.headers().map_err(|e| bad(path, e))?;
     if head.iter().ne(header.iter().copied()) {
         return Err(bad(

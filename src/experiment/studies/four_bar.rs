@@ -162,10 +162,22 @@ pub struct MethodRow {
     pub best_error: f64,
 }
 
+/// The four-bar rig of the study file: a regular file (a FIFO or a device would block
+/// the read; see [`crate::io::open_input`]), then the rig's loader.
+fn load_rig(path: &Path, set: &[String]) -> Result<FourBarRig, ExperimentError> {
+    crate::io::open_input("rig", path, crate::io::MAX_TOML_BYTES).map_err(|e| {
+        ExperimentError::File {
+            path: path.display().to_string(),
+            reason: e.rule,
+        }
+    })?;
+    Ok(FourBarRig::load(path, set)?)
+}
+
 /// Run the study of the file at `path`.
 pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     let study = FourBarStudy::load(path)?;
-    let rig = FourBarRig::load(&study.rig, &[])?;
+    let rig = load_rig(&study.rig, &[])?;
     // the validated coupler model costs seconds per run: the checks, the peer cases and
     // the preset's response run side by side (each result kept in the study's order)
     let (validation, (compared_to_peer, engine)) = rayon::join(
@@ -360,7 +372,7 @@ fn peer_gap(
     rig_path: &Path,
     case: &crate::experiment::file::four_bar_study::PeerCase,
 ) -> Result<(PeerGap, ResponseCurve), ExperimentError> {
-    let rig = FourBarRig::load(rig_path, &case.set)?;
+    let rig = load_rig(rig_path, &case.set)?;
     let shown = case.curve.display().to_string();
     let bad = |rule: String| invalid("four-bar: peer.curve", &shown, &rule);
     let traj = crate::mechanism::four_bar::simulate(&rig)

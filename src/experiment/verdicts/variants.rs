@@ -97,7 +97,8 @@ pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
     files.sort();
     let mut out: Vec<RigVariant> = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(&f).map_err(|e| file_error(&f, e.to_string()))?;
+        let text = crate::io::read_input_to_string("rig variant", &f, crate::io::MAX_TOML_BYTES)
+            .map_err(|e| file_error(&f, e.rule))?;
         let v: RigVariant =
             crate::experiment::file::from_toml(&text).map_err(|e| file_error(&f, e))?;
         if out.iter().any(|o| o.name == v.name) {
