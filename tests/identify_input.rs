@@ -316,6 +316,22 @@ fn synth_rejects_bad_identification_input_with_exit_2() {
             format!("{LENGTHS}\n[target]\n[target.noise]\nsigma_m = -1.0\nseed = 1\n"),
             &["target.noise.sigma_m = -1", "zero or positive"],
         ),
+        (
+            format!("{LENGTHS}\n[target]\n[target.noise]\nsnr_db = -1000.0\nseed = 1\n"),
+            &["target.noise.snr_db = -1000", "[-20, 120] dB"],
+        ),
+        (
+            format!("{LENGTHS}\n[target]\n[target.noise]\nsnr_db = 121.0\nseed = 1\n"),
+            &["target.noise.snr_db = 121", "[-20, 120] dB"],
+        ),
+        (
+            format!("[ga]\npenalty_cost = -5.0\n{LENGTHS}"),
+            &["ga.penalty_cost = -5", "finite and positive"],
+        ),
+        (
+            format!("[ga]\npenalty_cost = 0.0\n{LENGTHS}"),
+            &["ga.penalty_cost = 0", "finite and positive"],
+        ),
     ]
     .iter()
     .enumerate()

@@ -307,3 +307,65 @@ fn restarts_record_each_local_run() {
         .any(|r| r.best.as_ref().unwrap() == &(best.clone(), cost)));
     assert_eq!(out.totals.evaluations, 400);
 }
+
+/// Half of the box cannot be simulated (x1 > 0 fails), the other half costs at least
+/// 10: a penalty below every attainable error (1e-9, 0, -5) must not make a design that
+/// could not be simulated the best, for any method; and with a penalty above every
+/// error the best is the same as before.
+struct HalfFails {
+    bounds: Vec<Bound>,
+}
+
+impl Problem for HalfFails {
+    fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+    fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
+        if x[0] > 0.0 {
+            return Err(CostError::Failed("cannot be simulated".into()));
+        }
+        Ok(10.0 + (x[0] + 0.5).powi(2) + x[1] * x[1])
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, CostError> {
+        let c = self.cost(x)?;
+        let r = vec![c];
+        Ok(Evaluation {
+            cost: c,
+            residuals: Some(r),
+        })
+    }
+}
+
+#[test]
+fn a_penalised_design_is_never_the_best_of_a_run() {
+    let p = HalfFails {
+        bounds: vec![Bound::new(-1.0, 1.0), Bound::new(-1.0, 1.0)],
+    };
+    for penalty in [1e-9, 0.0, -5.0, 1e6] {
+        for m in METHODS {
+            let setup = Setup {
+                bounds: p.bounds().to_vec(),
+                initial: vec![
+                    vec![0.5, 0.5],
+                    vec![-0.9, 0.9],
+                    vec![0.9, -0.9],
+                    vec![-0.2, 0.1],
+                ],
+                seed: 4,
+                ga: GaOptions {
+                    penalty_cost: penalty,
+                    ..GaOptions::default()
+                },
+                stop_cost: None,
+            };
+            let out = solve::run_method(m, &p, &setup, 200, &mut Silent);
+            let (x, cost) = out.best.expect("a best design");
+            assert!(out.totals.penalised < out.totals.evaluations, "{}", m.name);
+            assert!(
+                x[0] <= 0.0 && cost >= 10.0,
+                "{} with penalty {penalty}: best {x:?} at cost {cost} could not be simulated",
+                m.name
+            );
+        }
+    }
+}

@@ -155,6 +155,8 @@ pub struct Runner<'p, P: Problem + ?Sized> {
     cache: HashMap<Vec<u64>, Evaluated>,
     totals: Totals,
     best: Option<(Vec<f64>, f64)>,
+    /// Whether `best` is a penalised design (only while no design was simulated).
+    best_penalised: bool,
     trace: Vec<TracePoint>,
     projected: u64,
 }
@@ -171,6 +173,7 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
             cache: HashMap::new(),
             totals: Totals::default(),
             best: None,
+            best_penalised: false,
             trace: Vec::new(),
             projected: 0,
         }
@@ -358,8 +361,17 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
             self.totals.penalised += 1;
             outcome.cost = self.penalty_cost;
         }
-        let improved = self.best.as_ref().is_none_or(|(_, b)| outcome.cost < *b);
+        // A design that could not be simulated is worse than any that could, whatever
+        // the penalty's value: it is the best only while nothing was simulated (with a
+        // penalty above every attainable error, as the paper's form requires, this is
+        // the plain comparison of costs).
+        let improved = match &self.best {
+            None => true,
+            Some(_) if self.best_penalised != outcome.penalised => self.best_penalised,
+            Some((_, b)) => outcome.cost < *b,
+        };
         if improved {
+            self.best_penalised = outcome.penalised;
             self.best = Some((x.to_vec(), outcome.cost));
             self.trace.push(TracePoint {
                 evaluations: self.totals.evaluations,

@@ -226,6 +226,19 @@ impl Experiment {
         }
         spec::validate(&self.design, self.target.as_ref())?;
         spec::validate_initial(&self.design)?;
+        if self.paper_form.is_none() {
+            // an error is zero or positive: a penalty at or below zero would make a
+            // design that cannot be simulated the best (the paper's form has its own,
+            // stricter bound)
+            let p = self.ga.penalty_cost;
+            if !(p.is_finite() && p > 0.0) {
+                return Err(invalid(
+                    "ga.penalty_cost",
+                    crate::rig::fmt_num(p),
+                    "must be finite and positive: the cost of a design that cannot be simulated, above every error of one that can",
+                ));
+            }
+        }
         self.validate_paper()
     }
 

@@ -19,7 +19,7 @@
 //! column = "w_mid"                # default w_mid; or columns = ["w_mid", "dx"]
 //! weights = [1.0]                 # optional; default 1 for one response, 1/RMS each else
 //! [target.noise]
-//! snr_db = 30.0                   # or sigma_m (>= 0, in the columns' SI unit)
+//! snr_db = 30.0                   # in [-20, 120] dB; or sigma_m (>= 0, in the columns' SI unit)
 //! seed = 7
 //! ```
 
@@ -297,6 +297,11 @@ fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
     Ok(())
 }
 
+/// The signal-to-noise ratios a target's noise may have (dB): the range of the study
+/// files' `snr_db` fields. Below -20 dB the noise is ten times the signal and the fit
+/// tells nothing; above 120 dB the noise is below the simulation's own error.
+const SNR_DB: std::ops::RangeInclusive<f64> = -20.0..=120.0;
+
 fn validate_noise(n: &NoiseSpec) -> Result<(), IdentifyError> {
     match (n.sigma_m, n.snr_db) {
         (Some(_), Some(_)) | (None, None) => Err(invalid(
@@ -309,9 +314,11 @@ fn validate_noise(n: &NoiseSpec) -> Result<(), IdentifyError> {
             s,
             "must be zero or positive and finite",
         )),
-        (None, Some(db)) if !db.is_finite() => {
-            Err(invalid("target.noise.snr_db", db, "must be finite"))
-        }
+        (None, Some(db)) if !(db.is_finite() && SNR_DB.contains(&db)) => Err(invalid(
+            "target.noise.snr_db",
+            db,
+            "must be finite, in [-20, 120] dB",
+        )),
         _ => Ok(()),
     }
 }

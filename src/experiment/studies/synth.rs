@@ -259,9 +259,13 @@ pub fn run_with(
     let solution = optimizer::solve(e, problem, seed, observer)?;
     let none_simulated = || none_simulated(e, solution.penalised, solution.evaluations);
     check_simulated(e, solution.cost, solution.penalised, solution.evaluations)?;
-    let best_response = problem
-        .response(&solution.x)
-        .map_err(|_| none_simulated())?;
+    let best_response = problem.response(&solution.x).map_err(|_| {
+        if solution.penalised < solution.evaluations {
+            penalty_won(e, solution.penalised, solution.evaluations)
+        } else {
+            none_simulated()
+        }
+    })?;
     Ok(SynthResult {
         seed,
         rig: rig.clone(),
@@ -294,6 +298,19 @@ fn none_simulated(e: &Experiment, penalised: u64, evaluations: u64) -> Experimen
         value,
         &format!(
             "no design the method tried could be simulated ({penalised} of {evaluations} penalised)"
+        ),
+    )
+}
+
+/// The method's best design is one that could not be simulated although others could:
+/// its penalty was not above their errors.
+fn penalty_won(e: &Experiment, penalised: u64, evaluations: u64) -> ExperimentError {
+    invalid(
+        "ga.penalty_cost",
+        fmt_num(e.ga.penalty_cost),
+        &format!(
+            "the method's best design could not be simulated, while {} of its {evaluations} designs could: the penalty of a design that cannot be simulated must exceed every error a simulated design can have",
+            evaluations - penalised
         ),
     )
 }
