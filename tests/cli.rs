@@ -161,3 +161,74 @@ fn report_needs_a_results_folder_and_names_what_is_missing() {
     common::assert_rejected(&["report", empty.to_str().unwrap()], &["reproduction.json"]);
     assert_eq!(std::fs::read_dir(&empty).unwrap().count(), 1);
 }
+
+/// `synth`'s summary line states the number of warnings of the best design's
+/// description, at a verified optimum too, with the right singular or plural; it is
+/// the length of summary.json's `warnings`.
+#[test]
+fn synth_line_states_the_warnings_at_a_verified_optimum_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, err) = run(&[
+        "synth",
+        "experiments/identify/peer-omega300.toml",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let n = summary["description"]["warnings"]
+        .as_array()
+        .or_else(|| summary["warnings"].as_array())
+        .expect("warnings in summary.json")
+        .len();
+    let line = err.trim_end().lines().last().unwrap();
+    let words = format!("({n} warning{})", if n == 1 { "" } else { "s" });
+    assert!(line.contains(&words), "{line:?} lacks {words:?}");
+    assert!(n >= 1, "the peer target's fit has a warning: {summary}");
+}
+
+/// `[meta]` of a paper scenario is checked wherever its file is read: `synth` with an
+/// override that breaks it is refused, as `reproduce` refuses the file; an override of
+/// what it describes (a shorter run) drops it from the settings written.
+#[test]
+fn synth_checks_the_scenario_meta() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let o = out.to_str().unwrap();
+    for (set, expect) in [
+        ("meta.generations=49", "meta.generations = 49"),
+        ("meta.population_size=11", "meta.population_size = 11"),
+    ] {
+        check_rejected(
+            &[
+                "synth",
+                "experiments/paper/reduced-10x50.toml",
+                "--set",
+                set,
+                "--out-dir",
+                o,
+            ],
+            &out,
+            expect,
+        );
+    }
+    let (code, err) = run(&[
+        "synth",
+        "experiments/paper/reduced-10x50.toml",
+        "--set",
+        "ga.generations=2",
+        "--out-dir",
+        o,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["settings"]["meta"].is_null(),
+        "{}",
+        summary["settings"]["meta"]
+    );
+    assert_eq!(summary["settings"]["ga"]["generations"], 2);
+}

@@ -110,7 +110,32 @@ impl Experiment {
             exp.paper_form = Some(form);
         }
         exp.validate()?;
+        exp.check_meta(text, overrides)?;
         Ok(exp)
+    }
+
+    /// The `[meta]` table against the experiment it describes, wherever the file is read:
+    /// the file as written must agree with it, and so must an override of `meta.*`. An
+    /// override of what it describes (`ga.generations=5`) makes a run that is not the
+    /// scenario: its `[meta]` is dropped rather than written beside the other settings.
+    fn check_meta(&mut self, text: &str, overrides: &[String]) -> Result<(), ExperimentError> {
+        let Some(meta) = &self.meta else {
+            return Ok(());
+        };
+        let Err(e) = meta.check(self) else {
+            return Ok(());
+        };
+        let touches_meta = overrides.iter().any(|o| {
+            let key = o.split('=').next().unwrap_or("").trim();
+            key == "meta" || key.starts_with("meta.")
+        });
+        if overrides.is_empty() || touches_meta {
+            return Err(e);
+        }
+        // the file as written is checked (an error names its own field)
+        Self::from_toml_str(text, &[])?;
+        self.meta = None;
+        Ok(())
     }
 
     /// Bounds (SI), one per design variable.

@@ -88,13 +88,12 @@ impl Summary {
             .zip(&self.best)
             .map(|(k, v)| format!("{k} = {v:.6e}"))
             .collect();
+        let n = self.description.warnings.len();
+        let warnings = format!("{n} warning{}", if n == 1 { "" } else { "s" });
         let verdict = if self.description.at_optimum {
-            "at a verified optimum".to_string()
+            format!("at a verified optimum ({warnings})")
         } else {
-            format!(
-                "not at a verified optimum ({} warnings)",
-                self.description.warnings.len()
-            )
+            format!("not at a verified optimum ({warnings})")
         };
         format!(
             "{} ({}): {}, error {:.4e}, {} simulations, {verdict}",
