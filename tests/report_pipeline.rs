@@ -649,3 +649,158 @@ fn a_missing_or_broken_result_file_stops_the_report_naming_it() {
     flexcrank::report::render(dir).unwrap();
     assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), report);
 }
+
+/// Tampered robustness and history data are refused, naming the file, the row and the
+/// rule (before, the report was made from them with exit 0 and its verdicts changed):
+/// robustness rows must be the declared seeds 0..N-1 once each, with finite
+/// non-negative values, a convergence generation within the run's generations and at
+/// least one simulation; history rows the generations 0..G in order, finite, with the
+/// run's best equal to summary.json's best_error.
+#[test]
+fn tampered_robustness_and_history_rows_stop_the_report() {
+    let rep = small();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    write_report(dir, rep).unwrap();
+    let name = &rep.scenarios[0].experiment.name;
+    let err = |dir: &Path| match flexcrank::report::render(dir) {
+        Ok(_) => panic!("the report was made from a tampered folder"),
+        Err(e) => e.to_string(),
+    };
+    let robustness = dir.join("robustness").join(format!("{name}.csv"));
+    let text = fs::read_to_string(&robustness).unwrap();
+    let rows: Vec<String> = text.lines().map(str::to_string).collect();
+    assert_eq!(rows.len(), 3, "two seeds: {text}");
+    // (rows after the header, what the error must say)
+    let field = |row: &str, k: usize, v: &str| {
+        let mut f: Vec<&str> = row.split(',').collect();
+        f[k] = v;
+        f.join(",")
+    };
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (vec![], vec!["has 0 rows", "budget.seeds = 2"]),
+        (
+            vec![rows[1].clone()],
+            vec!["has 1 rows", "budget.seeds = 2"],
+        ),
+        (
+            vec![rows[1].clone(), rows[1].clone()],
+            vec!["line 3", "seed = 0", "listed twice"],
+        ),
+        (
+            vec![rows[1].clone(), rows[2].clone(), rows[2].clone()],
+            vec!["line 4", "seed = 1", "listed twice"],
+        ),
+        (
+            vec![field(&rows[1], 3, "NaN"), rows[2].clone()],
+            vec!["line 2", "best_error_m = NaN", "finite and non-negative"],
+        ),
+        (
+            vec![field(&rows[1], 3, "-1"), rows[2].clone()],
+            vec!["line 2", "best_error_m = -1", "finite and non-negative"],
+        ),
+        (
+            vec![field(&rows[1], 4, "6"), rows[2].clone()],
+            vec!["line 2", "convergence_generation = 6", "0..=5"],
+        ),
+        (
+            vec![field(&rows[1], 5, "0"), rows[2].clone()],
+            vec!["line 2", "evaluations = 0"],
+        ),
+    ];
+    for (body, expect) in cases {
+        let mut t = rows[0].clone() + "\n";
+        for r in &body {
+            t.push_str(r);
+            t.push('\n');
+        }
+        fs::write(&robustness, &t).unwrap();
+        let e = err(dir);
+        assert!(e.contains(&robustness.display().to_string()), "{e}");
+        for x in expect {
+            assert!(e.contains(x), "{t}: {e:?} lacks {x:?}");
+        }
+        assert!(!e.contains('\n'), "one line: {e}");
+    }
+    fs::write(&robustness, &text).unwrap();
+
+    // the declared seeds no longer those of the rows
+    let index = dir.join("reproduction.json");
+    let i = fs::read_to_string(&index).unwrap();
+    assert!(i.contains("\"seeds\": 2"), "{i}");
+    fs::write(&index, i.replacen("\"seeds\": 2", "\"seeds\": 3", 1)).unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains("has 2 rows") && e.contains("budget.seeds = 3"),
+        "{e}"
+    );
+    fs::write(&index, i.replacen("\"seeds\": 2", "\"seeds\": 1", 1)).unwrap();
+    let e = err(dir);
+    assert!(e.contains("line 3") && e.contains("seed = 1"), "{e}");
+    fs::write(&index, &i).unwrap();
+
+    let history = dir.join("scenarios").join(name).join("history.csv");
+    let h = fs::read_to_string(&history).unwrap();
+    let lines: Vec<String> = h.lines().map(str::to_string).collect();
+    assert_eq!(lines.len(), 7, "generations 0 to 5: {h}");
+    let first = |row: &str, v: &str| {
+        let (_, rest) = row.split_once(',').unwrap();
+        let (_, rest) = rest.split_once(',').unwrap();
+        format!("{},{v},{rest}", row.split(',').next().unwrap())
+    };
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (vec![], vec!["has 0 rows", "6 rows"]),
+        (lines[1..4].to_vec(), vec!["has 3 rows", "6 rows"]),
+        (
+            [&lines[1..3], &lines[4..7], &lines[6..7]].concat(),
+            vec!["line 4", "generation = 3", "must be 2"],
+        ),
+        (
+            [&lines[1..3], &[first(&lines[3], "NaN")][..], &lines[4..7]].concat(),
+            vec!["line 4", "best_error = NaN", "finite"],
+        ),
+    ];
+    for (body, expect) in cases {
+        let mut t = lines[0].clone() + "\n";
+        for r in &body {
+            t.push_str(r);
+            t.push('\n');
+        }
+        fs::write(&history, &t).unwrap();
+        let e = err(dir);
+        assert!(e.contains(&history.display().to_string()), "{e}");
+        for x in expect {
+            assert!(e.contains(x), "{t}: {e:?} lacks {x:?}");
+        }
+    }
+    fs::write(&history, &h).unwrap();
+
+    // summary.json's best error no longer the run's
+    let summary = dir.join("scenarios").join(name).join("summary.json");
+    let s = fs::read_to_string(&summary).unwrap();
+    let at = s
+        .find("\"best_error\": ")
+        .expect("summary.json has best_error");
+    let end = at + s[at..].find(',').unwrap();
+    let written = s[at..end].to_string();
+    let best: f64 = written["\"best_error\": ".len()..].parse().unwrap();
+    fs::write(
+        &summary,
+        s.replacen(&written, &format!("\"best_error\": {}", best * 0.5), 1),
+    )
+    .unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains(&history.display().to_string())
+            && e.contains("must equal summary.json's best_error"),
+        "{e}"
+    );
+    fs::write(&summary, s.replacen(&written, "\"best_error\": -1.0", 1)).unwrap();
+    let e = err(dir);
+    assert!(
+        e.contains("best_error = -1") && e.contains("non-negative"),
+        "{e}"
+    );
+    fs::write(&summary, &s).unwrap();
+    flexcrank::report::render(dir).expect("the folder as written is accepted");
+}

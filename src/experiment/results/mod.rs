@@ -427,6 +427,154 @@ fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, Ex
         .collect()
 }
 
+/// A seeded GA run's `history.csv` as `reproduce` writes it: one row per generation
+/// 0 to `generations` in order, finite non-negative errors, and a lowest best error
+/// (the last one where the best is kept) equal to `summary.json`'s `best_error` (the
+/// same run).
+fn check_history(
+    path: &Path,
+    history: &[GenerationRecord],
+    generations: usize,
+    best_error: f64,
+) -> Result<(), ExperimentError> {
+    if history.len() != generations + 1 {
+        return Err(file_error(
+            path,
+            format!(
+                "has {} rows; must have one per generation 0 to {generations} (settings.ga.generations of summary.json), {} rows",
+                history.len(),
+                generations + 1
+            ),
+        ));
+    }
+    for (i, r) in history.iter().enumerate() {
+        if r.generation != i {
+            return Err(file_error(
+                path,
+                format!(
+                    "line {}: generation = {}: must be {i} (generations 0 to {generations} in order, once each)",
+                    i + 2,
+                    r.generation
+                ),
+            ));
+        }
+        let bad = [
+            ("best_error", r.best),
+            ("mean_error", r.mean),
+            ("worst_error", r.worst),
+        ]
+        .into_iter()
+        .chain(r.best_chromosome.iter().map(|v| ("best design", *v)))
+        .find(|(name, v)| !v.is_finite() || (name.ends_with("_error") && *v < 0.0));
+        if let Some((name, v)) = bad {
+            return Err(file_error(
+                path,
+                format!(
+                    "line {}: {name} = {v}: must be finite{}",
+                    i + 2,
+                    if name.ends_with("_error") {
+                        " and non-negative"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+    }
+    // the run's best is the lowest generation best (first met), as the GA reports it
+    let (at, lowest) = history
+        .iter()
+        .enumerate()
+        .fold((0, f64::INFINITY), |(k, b), (i, r)| {
+            if r.best < b {
+                (i, r.best)
+            } else {
+                (k, b)
+            }
+        });
+    if lowest != best_error {
+        return Err(file_error(
+            path,
+            format!(
+                "line {}: best_error = {lowest} is the lowest of the run; it must equal summary.json's best_error = {best_error} (the same run)",
+                at + 2
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The robustness runs as `reproduce` writes them: one row per seed 0 to `seeds` - 1
+/// (`reproduction.json` budget.seeds), each once; finite lengths, a finite non-negative
+/// error, a convergence generation within 0..=`generations`, at least one simulation.
+fn check_robustness(
+    path: &Path,
+    runs: &[SeedOutcome],
+    seeds: u64,
+    generations: usize,
+) -> Result<(), ExperimentError> {
+    let declared = || {
+        format!(
+            "reproduction.json budget.seeds = {seeds} declares seeds 0 to {}, one row each",
+            seeds.saturating_sub(1)
+        )
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, o) in runs.iter().enumerate() {
+        let line = i + 2;
+        if o.seed >= seeds || !seen.insert(o.seed) {
+            return Err(file_error(
+                path,
+                format!(
+                    "line {line}: seed = {}: {}{}",
+                    o.seed,
+                    if o.seed >= seeds {
+                        "is not a declared seed; "
+                    } else {
+                        "is listed twice; "
+                    },
+                    declared()
+                ),
+            ));
+        }
+        let bad = [
+            ("best_l1_mm", o.best_l1_mm),
+            ("best_l2_mm", o.best_l2_mm),
+            ("best_error_m", o.best_error_m),
+        ]
+        .into_iter()
+        .find(|(_, v)| !(v.is_finite() && *v >= 0.0));
+        if let Some((name, v)) = bad {
+            return Err(file_error(
+                path,
+                format!("line {line}: {name} = {v}: must be finite and non-negative"),
+            ));
+        }
+        if o.convergence_generation > generations {
+            return Err(file_error(
+                path,
+                format!(
+                    "line {line}: convergence_generation = {}: must lie in 0..={generations} (the scenario's ga.generations)",
+                    o.convergence_generation
+                ),
+            ));
+        }
+        if o.evaluations == 0 {
+            return Err(file_error(
+                path,
+                format!("line {line}: evaluations = 0: a run simulates at least one design"),
+            ));
+        }
+    }
+    if runs.len() as u64 != seeds {
+        return Err(file_error(
+            path,
+            format!("has {} rows; {}", runs.len(), declared()),
+        ));
+    }
+    Ok(())
+}
+
 /// `o` if its `success` flag is what `exp`'s success test ([`Experiment::is_success`])
 /// says of its lengths.
 fn check_success(
@@ -459,7 +607,11 @@ fn check_success(
     ))
 }
 
-fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, ExperimentError> {
+fn read_scenario(
+    dir: &Path,
+    s: &IndexedScenario,
+    seeds: u64,
+) -> Result<ScenarioRecord, ExperimentError> {
     crate::experiment::file::experiment::validate_name(&s.name)
         .map_err(|e| file_error(&dir.join(INDEX_FILE), e))?;
     let sub = dir.join("scenarios").join(&s.name);
@@ -471,11 +623,28 @@ fn read_scenario(dir: &Path, s: &IndexedScenario) -> Result<ScenarioRecord, Expe
     check_scenario(&experiment, &summary.best, &summary.rig, &s.name)
         .map_err(|e| file_error(&summary_path, e))?;
     let (times, target, best_response) = read_response(&sub.join("response.csv"))?;
-    let history = read_history(&sub.join("history.csv"), summary.best.len())?;
-    let robustness = read_robustness(
-        &dir.join("robustness").join(format!("{}.csv", s.name)),
-        &experiment,
-    )?;
+    let generations = experiment.ga.generations;
+    if !(summary.best_error.is_finite() && summary.best_error >= 0.0) {
+        return Err(file_error(
+            &summary_path,
+            format!(
+                "best_error = {}: must be finite and non-negative (an RMS error in m)",
+                summary.best_error
+            ),
+        ));
+    }
+    if let Some(g) = summary.convergence_generation.filter(|g| *g > generations) {
+        return Err(file_error(
+            &summary_path,
+            format!("convergence_generation = {g}: must lie in 0..={generations} (settings.ga.generations)"),
+        ));
+    }
+    let history_path = sub.join("history.csv");
+    let history = read_history(&history_path, summary.best.len())?;
+    check_history(&history_path, &history, generations, summary.best_error)?;
+    let robustness_path = dir.join("robustness").join(format!("{}.csv", s.name));
+    let robustness = read_robustness(&robustness_path, &experiment)?;
+    check_robustness(&robustness_path, &robustness, seeds, generations)?;
     let paper_response = if s.paper_response {
         let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
         let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;
@@ -651,7 +820,7 @@ impl Results {
         let scenarios: Vec<ScenarioRecord> = index
             .scenarios
             .iter()
-            .map(|s| read_scenario(dir, s))
+            .map(|s| read_scenario(dir, s, index.budget.seeds))
             .collect::<Result<_, _>>()?;
         crate::experiment::studies::study::success_mm(scenarios.iter().map(|s| &s.experiment))
             .map_err(|e| file_error(&dir.join(INDEX_FILE), e.to_string()))?;
