@@ -110,7 +110,32 @@ impl Experiment {
             exp.paper_form = Some(form);
         }
         exp.validate()?;
+        exp.check_meta(text, overrides)?;
         Ok(exp)
+    }
+
+    /// The `[meta]` table against the experiment it describes, wherever the file is read:
+    /// the file as written must agree with it, and so must an override of `meta.*`. An
+    /// override of what it describes (`ga.generations=5`) makes a run that is not the
+    /// scenario: its `[meta]` is dropped rather than written beside the other settings.
+    fn check_meta(&mut self, text: &str, overrides: &[String]) -> Result<(), ExperimentError> {
+        let Some(meta) = &self.meta else {
+            return Ok(());
+        };
+        let Err(e) = meta.check(self) else {
+            return Ok(());
+        };
+        let touches_meta = overrides.iter().any(|o| {
+            let key = o.split('=').next().unwrap_or("").trim();
+            key == "meta" || key.starts_with("meta.")
+        });
+        if overrides.is_empty() || touches_meta {
+            return Err(e);
+        }
+        // the file as written is checked (an error names its own field)
+        Self::from_toml_str(text, &[])?;
+        self.meta = None;
+        Ok(())
     }
 
     /// Bounds (SI), one per design variable.
@@ -226,6 +251,19 @@ impl Experiment {
         }
         spec::validate(&self.design, self.target.as_ref())?;
         spec::validate_initial(&self.design)?;
+        if self.paper_form.is_none() {
+            // an error is zero or positive: a penalty at or below zero would make a
+            // design that cannot be simulated the best (the paper's form has its own,
+            // stricter bound)
+            let p = self.ga.penalty_cost;
+            if !(p.is_finite() && p > 0.0) {
+                return Err(invalid(
+                    "ga.penalty_cost",
+                    crate::rig::fmt_num(p),
+                    "must be finite and positive: the cost of a design that cannot be simulated, above every error of one that can",
+                ));
+            }
+        }
         self.validate_paper()
     }
 
@@ -305,9 +343,12 @@ pub struct LoadedExperiment {
 impl LoadedExperiment {
     /// Read an experiment file with overrides.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ExperimentError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::File {
-            path: path.display().to_string(),
-            reason: e.to_string(),
+        use crate::io::{read_input_to_string, MAX_TOML_BYTES};
+        let text = read_input_to_string("experiment", path, MAX_TOML_BYTES).map_err(|e| {
+            ExperimentError::File {
+                path: format!("{} = {}", e.field, e.value),
+                reason: e.rule,
+            }
         })?;
         let experiment = Experiment::from_toml_str(&text, overrides).map_err(|e| match e {
             ExperimentError::File { reason, .. } => ExperimentError::File {
