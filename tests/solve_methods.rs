@@ -361,6 +361,17 @@ fn a_penalised_design_is_never_the_best_of_a_run() {
             let out = solve::run_method(m, &p, &setup, 200, &mut Silent);
             let (x, cost) = out.best.expect("a best design");
             assert!(out.totals.penalised < out.totals.evaluations, "{}", m.name);
+            // the trace improves at every point and ends at the best (what a results
+            // folder's reader checks), with no penalised point in it
+            let t = &out.trace;
+            assert!(
+                t.windows(2)
+                    .all(|w| w[1].best < w[0].best && w[1].evaluations > w[0].evaluations),
+                "{} with penalty {penalty}: trace {t:?}",
+                m.name
+            );
+            assert_eq!(t.last().map(|q| q.best.to_bits()), Some(cost.to_bits()));
+            assert!(t.iter().all(|q| q.best >= 10.0), "{}: {t:?}", m.name);
             assert!(
                 x[0] <= 0.0 && cost >= 10.0,
                 "{} with penalty {penalty}: best {x:?} at cost {cost} could not be simulated",

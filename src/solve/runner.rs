@@ -371,6 +371,12 @@ impl<'p, P: Problem + ?Sized> Runner<'p, P> {
             Some((_, b)) => outcome.cost < *b,
         };
         if improved {
+            // The trace is the best error so far: the penalised points that stood for it
+            // while nothing was simulated go once a design is (the penalty is no error,
+            // and the trace must keep improving: it may lie below the first error).
+            if self.best_penalised && !outcome.penalised {
+                self.trace.clear();
+            }
             self.best_penalised = outcome.penalised;
             self.best = Some((x.to_vec(), outcome.cost));
             self.trace.push(TracePoint {
