@@ -264,7 +264,10 @@ fn emit<const S: usize, F: OdeSystem<S>>(
 }
 
 /// Integrate from `times[0]` to `times.last()`, calling `out(i, t_i, y_i)` at every
-/// output time. `times` must be ascending and start at the initial time.
+/// output time. `times` must be ascending and start at the initial time. Kept out of
+/// line: whether the step loop is inlined into its caller would otherwise depend on how
+/// the crate's monomorphs fall into codegen units, and move its instruction count.
+#[inline(never)]
 pub fn integrate<const S: usize, F: OdeSystem<S>>(
     sys: &F,
     y0: SVector<f64, S>,

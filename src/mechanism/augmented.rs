@@ -199,6 +199,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Distance crank pin -> slider pin: l2 plus the axial far-end displacement, or the
     /// chord l2 - c(q) of the inextensible rod.
+    #[inline]
     fn length(&self, p: &SVector<f64, D>) -> f64 {
         match &self.exact {
             Some(e) => e.chord(p),
@@ -208,6 +209,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Rate of `length` and the part of its second derivative that is not
     /// grad(length) . p''.
+    #[inline]
     fn length_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
         match &self.exact {
             Some(e) => e.chord_rates(p, v),
@@ -218,6 +220,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// The rod's end-to-end chord for a loop closure other than the slider's (the
     /// four-bar's): its length (`length`), its gradient with respect to p (nonzero only
     /// for the inextensible rod's foreshortening) and its rates (`length_rates`).
+    #[inline]
     pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
         self.length(p)
     }
@@ -239,6 +242,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     /// Rate of [`Augmented::chord`] and the part of its second derivative that is not
     /// its gradient times p''.
+    #[inline]
     pub fn chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
         self.length_rates(p, v)
     }
