@@ -152,6 +152,25 @@ fn csv_field(dir: &Path, file: &str, line: usize, col: usize, value: &str) {
     });
 }
 
+/// Shards whose manifests differ in what was identified (the reference, the success
+/// tolerances, the bounds) are not one comparison: each field is compared, not only the
+/// experiment's digest, the budget and the counts (other design keys are refused by the
+/// shard's own runs.csv header).
+#[test]
+fn merge_refuses_shards_of_another_problem() {
+    for (key, value, expect) in [
+        ("reference", "[0.0501, 0.35]", "manifest.json reference"),
+        ("tolerances", "[0.002, 0.002]", "manifest.json tolerances"),
+        (
+            "bounds",
+            "[[0.019, 0.08], [0.3, 0.4]]",
+            "manifest.json bounds",
+        ),
+    ] {
+        merge_refused(|_, b| manifest(b, key, value), &[expect]);
+    }
+}
+
 #[test]
 fn merge_refuses_shard_index_0() {
     merge_refused(

@@ -1240,7 +1240,8 @@ fn check_runs(dir: &Path, c: &Comparison) -> Result<(), ExperimentError> {
     Ok(())
 }
 
-/// Join shards: same experiment, budget, seeds, methods and shard count; every shard
+/// Join shards: the same manifest but for the shard index (experiment, design keys,
+/// reference, tolerances, bounds, budget, seeds, methods, shard count); every shard
 /// exactly once. Runs are put back in (method order, seed) order.
 pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
     let parts: Vec<Comparison> = dirs.iter().map(|d| read(d)).collect::<Result<_, _>>()?;
@@ -1258,6 +1259,30 @@ pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
                 m.experiment_digest != m0.experiment_digest || m.experiment != m0.experiment,
                 format!("{} ({})", m.experiment, m.experiment_digest),
                 "every shard must come from the same experiment and rig",
+            ),
+            (
+                "keys",
+                m.keys != m0.keys,
+                m.keys.join(","),
+                "every shard must identify the same design variables",
+            ),
+            (
+                "reference",
+                m.reference != m0.reference,
+                format!("{:?}", m.reference),
+                "every shard must have the same reference design",
+            ),
+            (
+                "tolerances",
+                m.tolerances != m0.tolerances,
+                format!("{:?}", m.tolerances),
+                "every shard must have the same success tolerances",
+            ),
+            (
+                "bounds",
+                m.bounds != m0.bounds,
+                format!("{:?}", m.bounds),
+                "every shard must have the same bounds",
             ),
             (
                 "budget",
