@@ -35,8 +35,9 @@ fn run(extra: &[&str]) -> Trajectory {
 }
 
 /// (a) Two revolutions, RK4 with 2 steps per sample: refining the samples by 2 divides
-/// the residual by about 16 (RK4's and Simpson's h^4), measured 5.2e-6, 3.4e-7, 2.0e-8
-/// and 1.2e-9 relative to max |E(t) - E(0)| for 1201..9601 samples. The bound 1e-8 at the
+/// the residual by 11 to 17 (RK4's and Simpson's h^4), measured 5.1e-6, 4.7e-7, 2.8e-8
+/// and 1.8e-9 relative to max |E(t) - E(0)| for 1201..9601 samples (with the rocker's
+/// foreshortening, the default). The bound 1e-8 at the
 /// finest level is about 10 x the measured value; each refinement must gain a factor 10.
 /// With gravity (the rocker's elastic potential g (c.r) cos th3 included) the same bound.
 #[test]
@@ -66,8 +67,8 @@ fn a_flexible_rocker_balances_the_drive_work() {
 
 /// (b) The rigid limit: with E 1e6 x larger (and modal damping 0.05 against the start-up
 /// ringing) the rocker's deflection (4 mm at the preset's E) falls to nanometres and the
-/// motion is the rigid rocker's over one revolution. Measured: angles 1.7e-13 rad, the
-/// coupler's w_mid 2e-14 m of its 3.8e-3 m amplitude, the rocker's w_mid 2.5e-9 m; bounds
+/// motion is the rigid rocker's over one revolution. Measured: angles 1.8e-13 rad, the
+/// coupler's w_mid 4.7e-14 m of its 3.8e-3 m amplitude, the rocker's w_mid 2.5e-9 m; bounds
 /// 1e-9 rad, 1e-9 of the amplitude and 1e-8 m.
 #[test]
 fn a_stiff_rocker_moves_as_the_rigid_one() {
