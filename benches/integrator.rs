@@ -16,7 +16,8 @@
 //!   the time per design is the time per iteration / 4);
 //! - `simeon/simeon_to_0.1`: `Simulator::run()` of the Simeon preset to t = 0.1;
 //! - `mechanisms/*`: the four-bar preset (validated and unstiffened) beside the paper
-//!   rig, one design each.
+//!   rig, one design each, and the stiffened reduced four-bar one at a time and four in
+//!   lanes beside the paper rig's four in lanes (throughput: designs per second).
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -112,6 +113,36 @@ fn four_bar(c: &mut Criterion) {
     g.bench_function("four_bar_unstiffened_3_responses", |b| {
         b.iter(|| black_box(cheap.responses(&columns).unwrap()))
     });
+    // the stiffened coupler without axial field on the reduced equations (w_mid and
+    // theta3, health check included): one design, then four designs in lanes
+    let stiffened = flexcrank::mechanism::AnyRig::from(common::four_bar_preset(
+        &common::FOUR_BAR_STIFFENED_REDUCED,
+    ));
+    g.bench_function("four_bar_stiffened_reduced_responses", |b| {
+        b.iter(|| black_box(stiffened.responses(&columns).unwrap()))
+    });
+    g.finish();
+    let mut g = c.benchmark_group("mechanisms_x4");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(4));
+    let four: Vec<_> = ["0.1524", "0.1500", "0.1550", "0.1480"]
+        .iter()
+        .map(|l1| {
+            let crank = format!("crank.length={l1}");
+            let mut set = common::FOUR_BAR_STIFFENED_REDUCED.to_vec();
+            set.push(&crank);
+            flexcrank::mechanism::AnyRig::from(common::four_bar_preset(&set))
+        })
+        .collect();
+    g.bench_function("four_bar_stiffened_reduced_responses", |b| {
+        b.iter(|| {
+            black_box(flexcrank::mechanism::AnyRig::responses_batch(
+                &four, &columns,
+            ))
+        })
+    });
+    let papers = common::paper_rig_lanes(3);
+    g.bench_function("paper_rig", |b| b.iter(|| black_box(papers.responses())));
     g.finish();
 }
 

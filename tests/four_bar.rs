@@ -6,6 +6,7 @@
 //! of crank and rocker.
 
 use flexcrank::mechanism::four_bar::{simulate, Branch, FourBarError, FourBarRig};
+use flexcrank::rig::Formulation;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -656,6 +657,11 @@ fn reduced_kinematic_responses_are_the_trajectory_columns() {
             "simulation.substeps=2",
             "coupler.damping_ratio=0.02",
         ][..],
+        &[
+            "coupler.geometric_stiffening=true",
+            "simulation.integrator=numerov",
+            "simulation.substeps=1",
+        ][..],
     ] {
         let mut set = vec!["simulation.formulation=reduced"];
         set.extend(extra);
@@ -678,24 +684,202 @@ fn reduced_kinematic_responses_are_the_trajectory_columns() {
     }
 }
 
-/// The reduced equations need a chord of constant length: an error naming the field.
+/// The reduced equations need a coupler without axial field: an error naming the
+/// field. A stiffened coupler is allowed, but `auto` keeps it on the index-1 model.
 #[test]
-fn reduced_needs_a_constant_chord() {
-    for bad in ["coupler.axial=true", "coupler.geometric_stiffening=true"] {
-        let err = preset(&[
-            "coupler.lateral_modes=3",
-            "coupler.axial=false",
-            "coupler.geometric_stiffening=false",
-            bad,
-            "simulation.formulation=reduced",
-        ])
+fn reduced_needs_a_coupler_without_axial_field() {
+    let base = [
+        "coupler.lateral_modes=3",
+        "coupler.axial=false",
+        "coupler.geometric_stiffening=false",
+    ];
+    let with = |more: &[&str]| {
+        let mut set = base.to_vec();
+        set.extend(more);
+        preset(&set)
+    };
+    let err = with(&["coupler.axial=true", "simulation.formulation=reduced"])
         .unwrap_err()
         .to_string();
-        assert!(
-            err.contains("simulation.formulation") && err.contains("constant chord"),
-            "{bad}: {err}"
+    assert!(
+        err.contains("simulation.formulation") && err.contains("without axial field"),
+        "{err}"
+    );
+    for model in ["nonlinear", "rigid"] {
+        let stiffening = format!("coupler.stiffening={model}");
+        let stiffened = ["coupler.geometric_stiffening=true", stiffening.as_str()];
+        let rig = with(&[&stiffened[..], &["simulation.formulation=reduced"]].concat()).unwrap();
+        assert_eq!(rig.resolved_formulation(), Formulation::Reduced, "{model}");
+        let rig = with(&[&stiffened[..], &["simulation.formulation=auto"]].concat()).unwrap();
+        assert_eq!(
+            rig.resolved_formulation(),
+            Formulation::Augmented,
+            "{model}"
         );
     }
+}
+
+/// RMS of a - b over the RMS of b, of one column of two trajectories.
+fn rms_gap(
+    a: &flexcrank::mechanism::four_bar::Trajectory,
+    b: &flexcrank::mechanism::four_bar::Trajectory,
+    col: Column,
+) -> f64 {
+    let (mut d, mut r) = (0.0, 0.0);
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        d += (col(x) - col(y)).powi(2);
+        r += col(y).powi(2);
+    }
+    (d / r).sqrt()
+}
+
+/// (f) The reduced equations of the stiffened coupler without axial field. With the
+/// consistent (`"nonlinear"`) model they are the index-1 model's equations expanded to
+/// second order in the deflection about the rigid four-bar (the slider crank's reduced
+/// rod equations with the rocker's circle for the slider's line): on the preset's
+/// coupler (4 modes, 500 and 250 rpm, 60 ms) Numerov with one step per sample is within
+/// 1e-4 RMS of the index-1 model's w_mid on the preset's RK4 steps (measured 1.6e-5 and
+/// 2.0e-5; over the whole 0.24 s 2.0e-5 and 2.1e-5, the same with 2 or 4 Numerov steps
+/// per sample: the gap is the expansion's), and its angles satisfy the index-1 model's
+/// loop closure with the foreshortened chord. With the `"rigid"` model (stiffness of
+/// the rigid-motion axial force alone) they are the index-1 model's ODE: 4 Numerov steps
+/// per sample are within 1e-5 (measured 2e-6).
+#[test]
+fn reduced_stiffened_coupler_is_the_index_1_model() {
+    let columns: [(&str, Column); 2] = [("w_mid", |s| s.w_mid), ("theta3", |s| s.p[2])];
+    for omega in ["52.35987755982988", "26.17993877991494"] {
+        let speed = format!("drive.omega={omega}");
+        for (model, substeps, goal) in [("nonlinear", "1", 1e-4), ("rigid", "4", 1e-5)] {
+            let stiffening = format!("coupler.stiffening={model}");
+            let steps = format!("simulation.substeps={substeps}");
+            let base = [
+                "coupler.axial=false",
+                "coupler.geometric_stiffening=true",
+                stiffening.as_str(),
+                speed.as_str(),
+                "simulation.t_end=0.06",
+                "simulation.samples=601",
+            ];
+            let index1 = simulate(&preset(&base).unwrap()).unwrap();
+            let mut set = base.to_vec();
+            set.extend([
+                "simulation.formulation=reduced",
+                "simulation.integrator=numerov",
+            ]);
+            set.push(&steps);
+            let reduced = simulate(&preset(&set).unwrap()).unwrap();
+            for (col, f) in columns {
+                let g = rms_gap(&reduced, &index1, f);
+                println!("{model} at omega {omega}: {col} reduced vs index-1 {g:.2e} RMS");
+                assert!(g < goal, "{model} at {omega}: {col} gap {g:e}");
+            }
+            assert!(
+                reduced.max_position_residual < 1e-12,
+                "{model}: loop closure {:e}",
+                reduced.max_position_residual
+            );
+        }
+    }
+}
+
+/// The stiffened reduced equations of several designs in the vector lanes are, to the
+/// bit, each design's alone.
+#[test]
+fn stiffened_designs_in_lanes_are_each_alone() {
+    use flexcrank::mechanism::four_bar::reduced::{perturbed_grids, FourBarReduced};
+    use flexcrank::mechanism::four_bar::simulate::body_mechanism;
+    let rigs: Vec<FourBarRig> = ["0.1524", "0.1400", "0.1450"]
+        .iter()
+        .map(|l1| {
+            let crank = format!("crank.length={l1}");
+            preset(&[
+                "coupler.axial=false",
+                "simulation.formulation=reduced",
+                "simulation.integrator=numerov",
+                "simulation.substeps=1",
+                "simulation.t_end=0.03",
+                "simulation.samples=301",
+                crank.as_str(),
+            ])
+            .unwrap()
+        })
+        .collect();
+    let bodies: Vec<_> = rigs.iter().map(body_mechanism).collect();
+    let models: Vec<FourBarReduced<4, 8>> = rigs
+        .iter()
+        .zip(&bodies)
+        .map(|(r, b)| FourBarReduced::new(r, b))
+        .collect();
+    let (h, count) = (1e-4, 300);
+    let nls: Vec<_> = models.iter().map(|m| m.nonlinear().unwrap()).collect();
+    let setups: Vec<_> = models
+        .iter()
+        .zip(&nls)
+        .map(|(m, nl)| m.perturbed_setup(nl, h, count).unwrap())
+        .collect();
+    let together = perturbed_grids(&setups.iter().collect::<Vec<_>>(), &nls, h, count, 1);
+    assert_eq!(together.len(), 3);
+    for (i, grid) in together.iter().enumerate() {
+        let alone = perturbed_grids(&[&setups[i]], &[nls[i]], h, count, 1).remove(0);
+        assert_eq!(grid.len(), count + 1);
+        let bits = |g: &[nalgebra::SVector<f64, 4>]| {
+            g.iter()
+                .flat_map(|q| q.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(grid), bits(&alone), "design {i}");
+        assert!(grid[count].amax() > 1e-5, "design {i} deflects");
+    }
+}
+
+/// The batch simulator serves stiffened four-bars in lanes: each design's columns are
+/// to the bit its own `responses` (five designs: four in lanes, one alone), and the
+/// lane width is 4 with AVX2.
+#[test]
+fn stiffened_batch_responses_are_each_designs_own() {
+    use flexcrank::mechanism::AnyRig;
+    let rig = |l1: &str| {
+        let crank = format!("crank.length={l1}");
+        AnyRig::from(
+            preset(&[
+                "coupler.axial=false",
+                "simulation.formulation=reduced",
+                "simulation.integrator=numerov",
+                "simulation.substeps=1",
+                "simulation.t_end=0.03",
+                "simulation.samples=301",
+                crank.as_str(),
+            ])
+            .unwrap(),
+        )
+    };
+    let rigs: Vec<AnyRig> = ["0.1524", "0.1400", "0.1450", "0.2000", "0.1300"]
+        .iter()
+        .map(|l1| rig(l1))
+        .collect();
+    let cols: Vec<String> = ["w_mid", "theta3"].map(String::from).to_vec();
+    if std::arch::is_x86_feature_detected!("avx2") {
+        assert_eq!(rigs[0].lane_width(&cols), 4);
+    }
+    assert_eq!(rigs[0].lane_width(&["lambda1".to_string()]), 1);
+    let batch = AnyRig::responses_batch(&rigs, &cols);
+    assert_eq!(batch.len(), rigs.len());
+    for (i, (r, b)) in rigs.iter().zip(&batch).enumerate() {
+        let alone = r.responses(&cols);
+        match (b, &alone) {
+            (Ok(b), Ok(a)) => {
+                let bits = |c: &Vec<Vec<f64>>| {
+                    c.iter()
+                        .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(b), bits(a), "design {i}");
+            }
+            (Err(b), Err(a)) => assert_eq!(b, a, "design {i}"),
+            _ => panic!("design {i}: batch {b:?} against alone {alone:?}"),
+        }
+    }
+    assert!(batch.iter().all(Result::is_ok));
 }
 
 /// A run of a few steps (fewer grid points than the rates' 5-point differences need)

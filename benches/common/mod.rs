@@ -259,6 +259,16 @@ pub const FOUR_BAR_UNSTIFFENED: [&str; 6] = [
     "simulation.substeps=4",
 ];
 
+/// The preset's coupler without axial field on the reduced equations with the consistent
+/// stiffening (`coupler.stiffening = "nonlinear"`, the preset's; 4 modes), under fitted
+/// IMEX Numerov with one step per sample (h = 1e-4 s): the four-bar's vector-lane model.
+pub const FOUR_BAR_STIFFENED_REDUCED: [&str; 4] = [
+    "coupler.axial=false",
+    "simulation.formulation=reduced",
+    "simulation.integrator=numerov",
+    "simulation.substeps=1",
+];
+
 /// The four-bar preset (experiments/rigs/four-bar.toml) with `overrides`.
 pub fn four_bar_preset(overrides: &[&str]) -> flexcrank::mechanism::four_bar::FourBarRig {
     let path = root().join("experiments/rigs/four-bar.toml");

@@ -175,6 +175,33 @@ pub const START: usize = 4;
 /// Start values of [`integrate_perturbed`]: (q_k, q'_k), k = 0..START.
 pub type Start<const N: usize, R> = [([R; N], [R; N]); START];
 
+/// Start values of [`integrate_perturbed`] for a system at rest at t = 0 (q = q' = 0):
+/// the first-order system `sys` (state (q, q'), S = 2 N) by RK4 with `substeps` steps
+/// per grid interval h up to t = (START - 1) h; `None` if a step failed.
+pub fn rk4_start<const N: usize, const S: usize>(
+    sys: &impl super::OdeSystem<S>,
+    h: f64,
+    substeps: usize,
+) -> Option<Start<N, f64>> {
+    let zero = [0.0; N];
+    let mut start = [(zero, zero); START];
+    let times: [f64; START] = std::array::from_fn(|k| k as f64 * h);
+    super::rk4::integrate(
+        sys,
+        SVector::<f64, S>::zeros(),
+        &times,
+        substeps,
+        |k, _, y| {
+            start[k] = (
+                std::array::from_fn(|i| y[i]),
+                std::array::from_fn(|i| y[N + i]),
+            );
+        },
+    )
+    .ok()?;
+    Some(start)
+}
+
 /// The system of [`integrate_perturbed`]: its linear coefficients on the grid, generated
 /// in order (so that nothing need be tabulated), and the perturbation g at the grid point
 /// of the last coefficients, given q, q' and the linear acceleration a_lin = f_k - S_k q

@@ -91,6 +91,14 @@ impl AnyRig {
         }
     }
 
+    /// The four-bar rig, where the rig is one.
+    pub fn four_bar(&self) -> Option<&FourBarRig> {
+        match self {
+            AnyRig::SliderCrank(_) => None,
+            AnyRig::FourBar(r) => Some(r),
+        }
+    }
+
     /// The rig file's free-text name.
     pub fn name(&self) -> &str {
         match self {
@@ -180,11 +188,13 @@ impl AnyRig {
     }
 
     /// Designs per batch of the batch simulator for these response columns: the
-    /// slider crank's vector lanes for `w_mid` alone, else 1.
+    /// slider crank's vector lanes for `w_mid` alone, the four-bar's for its kinematic
+    /// columns on the stiffened reduced equations, else 1.
     pub fn lane_width(&self, columns: &[String]) -> usize {
         match self {
             AnyRig::SliderCrank(r) if w_mid_only(columns) => super::lane_width(r),
-            _ => 1,
+            AnyRig::SliderCrank(_) => 1,
+            AnyRig::FourBar(r) => four_bar::simulate::lane_width(r, columns),
         }
     }
 
@@ -220,7 +230,9 @@ impl AnyRig {
 
     /// [`Self::responses`] of several rigs, in order, each to the bit what
     /// [`Self::responses`] returns for it: slider cranks with `w_mid` alone go through
-    /// the batch simulator ([`super::responses`]), anything else rig by rig.
+    /// the batch simulator ([`super::responses`]), four-bars on the stiffened reduced
+    /// equations through theirs ([`four_bar::simulate::kinematic_responses_batch`]),
+    /// anything else rig by rig.
     pub fn responses_batch(
         rigs: &[AnyRig],
         columns: &[String],
@@ -234,13 +246,22 @@ impl AnyRig {
         } else {
             None
         };
-        match sims {
-            Some(sims) => super::responses_of(&sims)
+        if let Some(sims) = sims {
+            return super::responses_of(&sims)
                 .into_iter()
                 .map(|r| r.map(|r| vec![r.w_mid]).map_err(|e| e.to_string()))
-                .collect(),
-            _ => rigs.iter().map(|r| r.responses(columns)).collect(),
+                .collect();
         }
+        let four_bars: Option<Vec<&FourBarRig>> = rigs.iter().map(AnyRig::four_bar).collect();
+        if let Some(batch) =
+            four_bars.and_then(|fb| four_bar::simulate::kinematic_responses_batch(&fb, columns))
+        {
+            return batch
+                .into_iter()
+                .map(|r| r.map_err(|e| e.to_string()))
+                .collect();
+        }
+        rigs.iter().map(|r| r.responses(columns)).collect()
     }
 }
 

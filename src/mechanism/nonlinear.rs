@@ -188,6 +188,23 @@ pub struct Frame<R = f64> {
     pub n_bq: R,
 }
 
+/// How the chord's far end B moves, as the second-order terms need it: the angle phi
+/// of the chord from the normal of B's path (sine, cosine, rate, acceleration) and the
+/// mass that resists B's motion along that path. For the slider crank phi = th2 and the
+/// mass is the slider's m3; for the four-bar B turns about O4 on the rocker, phi =
+/// th2 - th3 - pi/2 and the mass is J3 / l3^2 (J3 the rocker's inertia about O4): the
+/// foreshortening c moves B along the rocker's tangent by -c / cos(phi), and the
+/// rocker's moment balance gives the chord's end force as the slider's horizontal
+/// balance gives it (`crate::mechanism::four_bar::reduced`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EndPath<R = f64> {
+    pub sin: R,
+    pub cos: R,
+    pub rate: R,
+    pub acceleration: R,
+    pub mass: R,
+}
+
 /// The tensors of [`SecondOrder`] for the unit rod (l2 = 1, rho A = 1, EI = 1, modes
 /// sin(i pi s)). With s = l2 sigma, k_i = i pi / l2: phi' scales as 1 / l2, phi'' as
 /// 1 / l2^2, Phi and ds as l2, G(s) as 1 / l2, so H is scale-free, C as l2^-5 and
@@ -463,22 +480,40 @@ impl<const N: usize> SecondOrder<N> {
 // The index loops follow the tensor notation of the module docs.
 #[allow(clippy::needless_range_loop)]
 impl<const N: usize, R: Real> SecondOrder<N, R> {
-    /// Time-dependent scalars at the rigid state `k` (crank length `l1`, gravity `g`).
+    /// Time-dependent scalars at the rigid state `k` (crank length `l1`, gravity `g`)
+    /// of the slider crank: B slides along the x axis, so the chord's angle from the
+    /// normal of B's path is th2, and the mass at B is the slider's.
     #[inline(always)]
     pub fn frame(&self, k: &RigidState<R>, l1: R, g: R) -> Frame<R> {
+        let end = EndPath {
+            sin: k.sin2,
+            cos: k.cos2,
+            rate: k.dth2,
+            acceleration: k.ddth2,
+            mass: self.m3,
+        };
+        self.frame_at(k, l1, g, &end)
+    }
+
+    /// Time-dependent scalars at the chord's rigid state `k` (crank length `l1`, gravity
+    /// `g`) for a far end B that moves along the path `end` (the module docs' frame with
+    /// th2 there read as `end`'s angle phi, and m3 as `end.mass`).
+    #[inline(always)]
+    pub fn frame_at(&self, k: &RigidState<R>, l1: R, g: R, end: &EndPath<R>) -> Frame<R> {
         let w2 = k.dth1 * k.dth1;
         let ax = -l1 * (w2 * k.cos1 + k.ddth1 * k.sin1);
         let ay = -l1 * (w2 * k.sin1 - k.ddth1 * k.cos1);
         // A_1: crank-pin acceleration plus gravity along the chord
         let a1 = ax * k.cos2 + (ay + g) * k.sin2;
-        // tan th2, sec th2 and their time derivatives
-        let sec = R::splat(1.0) / k.cos2;
-        let tan = k.sin2 * sec;
+        // tan phi, sec phi and their time derivatives
+        let (dphi, ddphi) = (end.rate, end.acceleration);
+        let sec = R::splat(1.0) / end.cos;
+        let tan = end.sin * sec;
         let sec2 = sec * sec;
-        let dtan = k.dth2 * sec2;
-        let ddtan = (k.ddth2 + k.dth2 * 2.0 * k.dth2 * tan) * sec2;
-        let dsec = sec * tan * k.dth2;
-        let ddsec = dsec * tan * k.dth2 + sec * (dtan * k.dth2 + tan * k.ddth2);
+        let dtan = dphi * sec2;
+        let ddtan = (ddphi + dphi * 2.0 * dphi * tan) * sec2;
+        let dsec = sec * tan * dphi;
+        let ddsec = dsec * tan * dphi + sec * (dtan * dphi + tan * ddphi);
         let inv_l = self.inv_l2;
         let t = tan * inv_l;
         // d_th = t c; d_x = -sec c
@@ -492,9 +527,9 @@ impl<const N: usize, R: Real> SecondOrder<N, R> {
             th_cd,
             t,
             b_c: a1 * t,
-            n_c: j * th_c + self.m3 * sec * ddsec,
-            n_cd: j * th_cd + self.m3 * 2.0 * sec * dsec,
-            gg: j * t + self.m3 * sec2,
+            n_c: j * th_c + end.mass * sec * ddsec,
+            n_cd: j * th_cd + end.mass * 2.0 * sec * dsec,
+            gg: j * t + end.mass * sec2,
             n_bq: -a1 * t,
         }
     }

@@ -118,6 +118,20 @@ impl<const N: usize, R: Real> Driven<N, R> {
     /// entry minus 0 is itself, signed zeros included).
     #[inline(always)]
     pub fn coefficients(&self, kin: &RigidState<R>) -> Linear<N, R> {
+        let load = if let Some((_, load)) = &self.geometric {
+            Some(load.coefficients(kin))
+        } else {
+            None
+        };
+        self.coefficients_with(kin, load)
+    }
+
+    /// [`Driven::coefficients`] with the axial load N(s) = n0 + n1 s + n2 s^2 of the
+    /// geometric stiffening given (`[n0, n1, n2]`) instead of the slider crank's: the
+    /// four-bar's coupler, whose load comes from the rocker (`four_bar::axial`). The
+    /// load is used only with geometric stiffening.
+    #[inline(always)]
+    pub fn coefficients_with(&self, kin: &RigidState<R>, load: Option<[R; 3]>) -> Linear<N, R> {
         // sin(th1 - th2) = s1 c2 - c1 s2
         let s12 = kin.sin1 * kin.cos2 - kin.cos1 * kin.sin2;
         let mut k = self.k;
@@ -125,8 +139,7 @@ impl<const N: usize, R: Real> Driven<N, R> {
         for (i, row) in k.iter_mut().enumerate() {
             row[i] -= d;
         }
-        if let Some((g, load)) = &self.geometric {
-            let [n0, n1, n2] = load.coefficients(kin);
+        if let (Some((g, _)), Some([n0, n1, n2])) = (&self.geometric, load) {
             for (i, row) in k.iter_mut().enumerate() {
                 for (j, kij) in row.iter_mut().enumerate() {
                     *kij += g[0][i][j] * n0 + g[1][i][j] * n1 + g[2][i][j] * n2;

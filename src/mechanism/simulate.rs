@@ -511,7 +511,7 @@ fn emit_grid<const N: usize, const S: usize>(
 /// RK4 steps per grid interval for the start values of the perturbed Numerov scheme (1
 /// step: max error 7.1e-9 m with 3 and 4 modes instead of 1.8e-9 m, for 1.3 % fewer
 /// instructions; measured, scripts/perf/README.md).
-const START_SUBSTEPS: usize = 2;
+pub(crate) const START_SUBSTEPS: usize = 2;
 
 /// Elastic coordinates on the grid t_k = k h, k = 0..=count, by Numerov from rest
 /// (shorter than count + 1 if the start failed; non-finite from a singular step on).
@@ -553,7 +553,7 @@ unsafe fn perturbed_grid_avx2<const N: usize, const S: usize>(
 /// Grid points whose stiffness the fitted Numerov weights are averaged over: every
 /// `MEAN_STRIDE`-th (against the full grid the max error moves by at most 6e-11 m,
 /// measured with 2, 3 and 4 modes, scripts/perf/README.md).
-const MEAN_STRIDE: usize = 16;
+pub(crate) const MEAN_STRIDE: usize = 16;
 
 /// The start values of the perturbed scheme (RK4 on the model itself, `START_SUBSTEPS`
 /// steps per grid interval) and the Numerov weights fitted to the mean of each mode's
@@ -565,20 +565,7 @@ fn perturbed_setup<const N: usize, const S: usize>(
     h: f64,
     count: usize,
 ) -> Option<(numerov::Start<N, f64>, [f64; N])> {
-    let zero = [0.0; N];
-    let mut start = [(zero, zero); numerov::START];
-    let times: [f64; numerov::START] = std::array::from_fn(|k| k as f64 * h);
-    rk4::integrate(
-        model,
-        SVector::<f64, S>::zeros(),
-        &times,
-        START_SUBSTEPS,
-        |k, _, y| {
-            let (q, v) = Reduced::<N, S>::split(y);
-            start[k] = (q.into(), v.into());
-        },
-    )
-    .ok()?;
+    let start = numerov::rk4_start::<N, S>(model, h, START_SUBSTEPS)?;
     let mean = model.mean_stiffness_diagonal(h, count, MEAN_STRIDE);
     Some((start, mean.map(|w2| numerov::fitted_weight(w2, h)).into()))
 }

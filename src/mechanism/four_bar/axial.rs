@@ -40,16 +40,45 @@ pub struct CouplerLoad {
     pub g: f64,
 }
 
-impl CouplerLoad {
-    /// The force (x, y) of the rocker on the coupler at B in the rigid motion `k`.
-    pub fn pin_force(&self, k: &State) -> [f64; 2] {
+/// The rigid four-bar's motion as [`CouplerLoad`] reads it: the sines and cosines of
+/// th1, th2, th3, their rates and accelerations (the reduced equations have these
+/// without the angles themselves).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    pub sin: [f64; 3],
+    pub cos: [f64; 3],
+    pub rate: [f64; 3],
+    pub acceleration: [f64; 3],
+}
+
+impl Motion {
+    /// The motion of the rigid state `k`.
+    pub fn of(k: &State) -> Self {
         let (s1, c1) = k.th1.sin_cos();
         let (s2, c2) = k.th2.sin_cos();
         let (s3, c3) = k.th3.sin_cos();
+        Self {
+            sin: [s1, s2, s3],
+            cos: [c1, c2, c3],
+            rate: [k.dth1, k.dth2, k.dth3],
+            acceleration: [k.ddth1, k.ddth2, k.ddth3],
+        }
+    }
+}
+
+impl CouplerLoad {
+    /// The force (x, y) of the rocker on the coupler at B in the rigid motion `k`.
+    pub fn pin_force(&self, k: &State) -> [f64; 2] {
+        self.pin_force_of(&Motion::of(k))
+    }
+
+    /// [`CouplerLoad::pin_force`] of a [`Motion`].
+    pub fn pin_force_of(&self, k: &Motion) -> [f64; 2] {
+        let ([s1, s2, s3], [c1, c2, c3]) = (k.sin, k.cos);
         let (ax, ay) = self.crank_pin_acceleration(k, s1, c1);
         let cross = c2 * ay - s2 * ax; // e1 x a_A
-        let v = (self.j2 * k.ddth2 + self.s2 * cross + self.s2 * self.g * c2) / self.l2;
-        let w = -(self.j3 * k.ddth3 + 0.5 * self.g * self.m3 * self.l3 * c3) / self.l3;
+        let v = (self.j2 * k.acceleration[1] + self.s2 * cross + self.s2 * self.g * c2) / self.l2;
+        let w = -(self.j3 * k.acceleration[2] + 0.5 * self.g * self.m3 * self.l3 * c3) / self.l3;
         // [-s2, c2; -s3, c3] F = (v, w)
         let det = c2 * s3 - s2 * c3;
         [(v * c3 - c2 * w) / det, (s3 * v - s2 * w) / det]
@@ -57,26 +86,31 @@ impl CouplerLoad {
 
     /// Coefficients [n0, n1, n2] of N(s) = n0 + n1 s + n2 s^2 (N, N/m, N/m^2).
     pub fn coefficients(&self, k: &State) -> [f64; 3] {
-        let (s1, c1) = k.th1.sin_cos();
-        let (s2, c2) = k.th2.sin_cos();
+        self.coefficients_of(&Motion::of(k))
+    }
+
+    /// [`CouplerLoad::coefficients`] of a [`Motion`].
+    pub fn coefficients_of(&self, k: &Motion) -> [f64; 3] {
+        let (s1, c1) = (k.sin[0], k.cos[0]);
+        let (s2, c2) = (k.sin[1], k.cos[1]);
         let (ax, ay) = self.crank_pin_acceleration(k, s1, c1);
-        let [fx, fy] = self.pin_force(k);
+        let [fx, fy] = self.pin_force_of(k);
         let n_end = fx * c2 + fy * s2;
         along_rod(
             self.rho_a,
             self.l2,
             ax * c2 + ay * s2 + self.g * s2,
-            k.dth2,
+            k.rate[1],
             n_end,
         )
     }
 
     /// a_A = l1 (th1'' e_perp - th1'^2 e_crank).
-    fn crank_pin_acceleration(&self, k: &State, s1: f64, c1: f64) -> (f64, f64) {
-        let w2 = k.dth1 * k.dth1;
+    fn crank_pin_acceleration(&self, k: &Motion, s1: f64, c1: f64) -> (f64, f64) {
+        let w2 = k.rate[0] * k.rate[0];
         (
-            -self.l1 * (w2 * c1 + k.ddth1 * s1),
-            -self.l1 * (w2 * s1 - k.ddth1 * c1),
+            -self.l1 * (w2 * c1 + k.acceleration[0] * s1),
+            -self.l1 * (w2 * s1 - k.acceleration[0] * c1),
         )
     }
 }
@@ -122,7 +156,7 @@ mod tests {
                 let k = g.state(th1, 52.36, 3.0, Branch::Open).unwrap();
                 let (s1, c1) = th1.sin_cos();
                 let (s2, c2) = k.th2.sin_cos();
-                let (ax, ay) = cl.crank_pin_acceleration(&k, s1, c1);
+                let (ax, ay) = cl.crank_pin_acceleration(&Motion::of(&k), s1, c1);
                 let h = 0.5 * g.l2;
                 let agx = ax + h * (-s2 * k.ddth2 - c2 * k.dth2 * k.dth2);
                 let agy = ay + h * (c2 * k.ddth2 - s2 * k.dth2 * k.dth2);

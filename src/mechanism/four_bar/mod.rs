@@ -23,8 +23,10 @@
 //! - `axial`: the coupler's axial force in the rigid motion (geometric stiffening);
 //! - `model`: the index-1 system (M and f from the slider crank's `augmented` model,
 //!   the four-bar's G and gamma, Schur-complement solve, projection, energy, joint forces);
-//! - `reduced`: for a coupler of constant chord length, the elastic rows alone with the
-//!   rigid motion in closed form (the slider crank's reduced rod equations);
+//! - `reduced`: for a coupler without axial field, the elastic rows alone with the
+//!   rigid motion in closed form (the slider crank's reduced rod equations; with the
+//!   consistent stiffening, their second-order terms with the rocker's circle for the
+//!   slider's line), four designs at a time in vector lanes;
 //! - `rig`: the rig file (`mechanism = "four-bar"`) and its validation;
 //! - `simulate`: integration and the sampled trajectory (CSV columns t, theta1, theta2,
 //!   theta3, w_mid, q.., rates, lambda1..3, the joint forces, the drive torque, energies).

@@ -181,11 +181,12 @@ impl FourBarRig {
         self.rocker.flexible.as_ref().map_or(0, |f| f.lateral_modes)
     }
 
-    /// The formulation actually used: `auto` is the reduced equations where they apply
-    /// ([`super::reduced::reduced_allowed`]), else the index-1 (augmented) model.
+    /// The formulation actually used: `auto` is the reduced equations for a coupler of
+    /// constant chord length ([`super::reduced::reduced_by_default`]), else the index-1
+    /// (augmented) model.
     pub fn resolved_formulation(&self) -> Formulation {
         match self.simulation.formulation {
-            Formulation::Auto if super::reduced::reduced_allowed(self) => Formulation::Reduced,
+            Formulation::Auto if super::reduced::reduced_by_default(self) => Formulation::Reduced,
             Formulation::Auto => Formulation::Augmented,
             f => f,
         }
@@ -399,7 +400,7 @@ impl FourBarRig {
             return Err(invalid(
                 "simulation.formulation",
                 "reduced",
-                "the reduced equations need a driven crank, a coupler of constant chord length (coupler.axial = false and coupler.geometric_stiffening = false) and a rigid rocker (no [rocker.flexible]): use \"augmented\" or \"auto\"",
+                "the reduced equations need a driven crank, a coupler without axial field (coupler.axial = false) and a rigid rocker (no [rocker.flexible]): use \"augmented\" or \"auto\"",
             ));
         }
         check_range(

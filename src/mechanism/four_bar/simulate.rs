@@ -4,11 +4,12 @@
 //! constraint residuals within tolerance).
 //!
 //! Two formulations (`simulation.formulation`): the index-1 model (`model`; DOPRI5, or
-//! RK4 for `rk4` and `numerov`) and, for a coupler of constant chord length, the reduced
+//! RK4 for `rk4` and `numerov`) and, for a coupler without axial field, the reduced
 //! equations (`reduced`; Numerov when undamped, else RK4, or DOPRI5), whose states give
 //! the multipliers, forces and energies through the index-1 model. A synthesis's
 //! responses (angles and w_mid) on the reduced equations skip those
-//! ([`kinematic_responses`]).
+//! ([`kinematic_responses`]; several designs of the stiffened coupler at once in vector
+//! lanes, [`kinematic_responses_batch`]).
 //!
 //! The branch is chosen once, by the closed-form assembly at t = 0
 //! (`kinematics::Geometry::position`); afterwards the integration is continuous and the
@@ -19,13 +20,14 @@
 use super::body::{Bodies, RockerModes, WithRocker};
 use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
-use super::reduced::{Angles, FourBarReduced};
+use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
 use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::Mechanism;
 use crate::rig::{
     fmt_num, fmt_sig, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
+    Stiffening,
 };
 use nalgebra::SVector;
 use thiserror::Error;
@@ -421,7 +423,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     let body = body_mechanism(rig);
     let model = FourBarModel::<D, S2>::new(&body, links(rig, &body), rig.initial.branch);
     let reduced = FourBarReduced::<N, S>::new(rig, &body);
-    let (states, stats) = reduced_states::<N, S, D>(rig, &reduced, true)?;
+    let (states, stats) = reduced_states::<N, S, D>(rig, &reduced, true, None)?;
     finish(&model, rig.initial.branch, states, stats)
 }
 
@@ -432,13 +434,14 @@ fn reduced_states<const N: usize, const S: usize, const D: usize>(
     rig: &FourBarRig,
     reduced: &FourBarReduced<N, S>,
     rates: bool,
+    grid: Option<(Vec<SVector<f64, N>>, bool)>,
 ) -> Result<(Vec<(f64, SVector<f64, D>, SVector<f64, D>)>, Stats), FourBarError> {
     let times = sample_times(rig);
     let mut states = Vec::with_capacity(times.len());
     let mut open = None;
     let mut angles = Angles::default();
-    let stats = reduced.integrate(rig, &times, rates, |_, t, q, qd| {
-        let Some(k) = reduced.rigid(t) else {
+    let mut emit = |_, t, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
+        let Some(k) = reduced.rigid_foreshortened(t, q, qd) else {
             open.get_or_insert(t);
             return;
         };
@@ -450,7 +453,18 @@ fn reduced_states<const N: usize, const S: usize, const D: usize>(
         p.fixed_rows_mut::<N>(3).copy_from(q);
         v.fixed_rows_mut::<N>(3).copy_from(qd);
         states.push((t, p, v));
-    })?;
+    };
+    let stats = match grid {
+        Some((grid, solved)) => emit_grid(
+            grid,
+            solved,
+            &times,
+            rig.simulation.substeps,
+            rates,
+            &mut emit,
+        )?,
+        None => reduced.integrate(rig, &times, rates, &mut emit)?,
+    };
     match open {
         Some(t) => Err(FourBarError::Assembly {
             theta1: rig.drive.theta0 + rig.drive.omega * t,
@@ -490,10 +504,22 @@ fn reduced_columns<const N: usize, const S: usize, const D: usize, const S2: usi
 ) -> Result<Vec<Vec<f64>>, FourBarError> {
     let body = body_mechanism(rig);
     let reduced = FourBarReduced::<N, S>::new(rig, &body);
+    let states = reduced_states::<N, S, D>(rig, &reduced, false, None)?.0;
+    pick_columns(rig, &body, states, columns)
+}
+
+/// The kinematic `columns` of the reduced samples `states` of `rig` (crank-coupler body
+/// `body`), with [`sample_checks`].
+fn pick_columns<const D: usize>(
+    rig: &FourBarRig,
+    body: &Mechanism,
+    states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
+    columns: &[String],
+) -> Result<Vec<Vec<f64>>, FourBarError> {
+    let n = body.shape.mid_weights.len();
     // the index-1 model's w_mid weights (`Augmented::w_mid`): the same bits as `simulate`
     let mut mid = SVector::<f64, D>::zeros();
-    mid.rows_mut(3, N).copy_from(&body.shape.mid_weights);
-    let (states, _) = reduced_states::<N, S, D>(rig, &reduced, false)?;
+    mid.rows_mut(3, n).copy_from(&body.shape.mid_weights);
     let mut out = vec![Vec::with_capacity(states.len()); columns.len()];
     for (t, p, _) in states {
         let w_mid = sample_checks(&p, t, rig.initial.branch, mid.dot(&p), rig.coupler.length)?;
@@ -505,6 +531,102 @@ fn reduced_columns<const N: usize, const S: usize, const D: usize, const S2: usi
                 _ => w_mid,
             });
         }
+    }
+    Ok(out)
+}
+
+/// Designs per call of [`kinematic_responses_batch`] for rigs like `rig` and these
+/// columns: 4 (the vector lanes of AVX2) where the rig runs on the stiffened reduced
+/// equations under Numerov (with the consistent stiffening, undamped) and the processor has AVX2, else 1. The
+/// results do not depend on it (lanes give the same bits).
+pub fn lane_width(rig: &FourBarRig, columns: &[String]) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && lane_ready(rig, columns) {
+        return crate::mechanism::simulate::BATCH;
+    }
+    1
+}
+
+/// Whether `rig`'s `columns` come from the vector lanes: kinematic columns of a rig on
+/// the reduced equations with the consistent stiffening model (`"nonlinear"`), undamped,
+/// under Numerov.
+fn lane_ready(rig: &FourBarRig, columns: &[String]) -> bool {
+    let c = &rig.coupler;
+    rig.resolved_formulation() == Formulation::Reduced
+        && rig.simulation.integrator == IntegratorKind::Numerov
+        && c.geometric_stiffening
+        && c.stiffening == Stiffening::Nonlinear
+        && c.damping_ratio == 0.0
+        && columns.iter().all(|c| KINEMATIC.contains(&c.as_str()))
+}
+
+/// [`kinematic_responses`] of several rigs, each to the bit what it returns for that rig,
+/// the rigs simulated four at a time in vector lanes; `None` unless there are 2 or more
+/// rigs, all on those equations with one mode count and one sample grid (then each rig goes
+/// its own way).
+pub fn kinematic_responses_batch(
+    rigs: &[&FourBarRig],
+    columns: &[String],
+) -> Option<Vec<Result<Vec<Vec<f64>>, FourBarError>>> {
+    let first = rigs.first()?;
+    let shape = |r: &FourBarRig| {
+        let s = &r.simulation;
+        (
+            r.coupler.lateral_modes,
+            s.samples,
+            s.substeps,
+            s.t_end.to_bits(),
+        )
+    };
+    let same = rigs
+        .iter()
+        .all(|r| lane_ready(r, columns) && shape(r) == shape(first));
+    if rigs.len() < 2 || !same {
+        return None;
+    }
+    let run = || by_modes!(first.coupler.lateral_modes, batch_columns(rigs, columns));
+    Some(run().unwrap_or_else(|e| rigs.iter().map(|_| Err(e.clone())).collect()))
+}
+
+/// [`kinematic_responses_batch`] for N modes.
+#[allow(clippy::type_complexity)]
+fn batch_columns<const N: usize, const S: usize, const D: usize, const S2: usize>(
+    rigs: &[&FourBarRig],
+    columns: &[String],
+) -> Result<Vec<Result<Vec<Vec<f64>>, FourBarError>>, FourBarError> {
+    let checked: Vec<Result<(), FourBarError>> = rigs
+        .iter()
+        .map(|r| check_run(r).map(|_| ()).map_err(FourBarError::from))
+        .collect();
+    let bodies: Vec<Mechanism> = rigs.iter().map(|r| body_mechanism(r)).collect();
+    let models: Vec<Option<FourBarReduced<N, S>>> = rigs
+        .iter()
+        .zip(&bodies)
+        .zip(&checked)
+        .map(|((r, b), ok)| ok.is_ok().then(|| FourBarReduced::new(r, b)))
+        .collect();
+    let ready: Vec<&FourBarReduced<N, S>> = models.iter().flatten().collect();
+    let times = sample_times(rigs[0]);
+    let (h, count, stride) = grid_shape(&times, rigs[0].simulation.substeps, false);
+    let mut grids = stiffened_grids(&ready, h, count, stride).into_iter();
+    let mut out = Vec::with_capacity(rigs.len());
+    for (((rig, body), model), ok) in rigs.iter().zip(&bodies).zip(&models).zip(checked) {
+        let one = match (ok, model) {
+            (Err(e), _) => Err(e),
+            (Ok(()), Some(model)) => {
+                let grid = grids.next().expect("one grid per checked design");
+                let solved = grid.is_some();
+                reduced_states::<N, S, D>(
+                    rig,
+                    model,
+                    false,
+                    Some((grid.unwrap_or_default(), solved)),
+                )
+                .and_then(|(states, _)| pick_columns(rig, body, states, columns))
+            }
+            (Ok(()), None) => unreachable!("a checked design has a model"),
+        };
+        out.push(one);
     }
     Ok(out)
 }
