@@ -863,15 +863,53 @@ pub fn syntax_error(text: &str, e: &toml::de::Error) -> String {
     format!("line {line}, column {column}{place}: TOML syntax error: {message}")
 }
 
-/// "field: message" for a deserialisation error, naming the dotted path.
+/// "field: message" for a deserialisation error, naming the dotted path, with the
+/// deserialiser's type names in plain words ([`plain_types`]).
 pub fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
     let path = e.path().to_string();
-    let msg = e.inner().message().to_string();
+    let msg = plain_types(e.inner().message());
     if path.is_empty() || path == "." {
         msg
     } else {
         format!("{path}: {msg}")
     }
+}
+
+/// A deserialiser's message with the Rust type names it expects in plain words:
+/// "expected f64" reads "expected a number", "expected usize" (and the other unsigned
+/// integer types) "expected a whole number (0 or more)", "expected i64" "expected a
+/// whole number", and "floating point `1.5`" "the number `1.5`".
+pub fn plain_types(msg: &str) -> String {
+    const WORDS: [(&str, &str); 10] = [
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected usize", "expected a whole number (0 or more)"),
+        ("expected u64", "expected a whole number (0 or more)"),
+        ("expected u32", "expected a whole number (0 or more)"),
+        ("expected u16", "expected a whole number (0 or more)"),
+        ("expected u8", "expected a whole number (0 or more)"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("floating point `", "the number `"),
+    ];
+    let mut out = msg.to_string();
+    for (from, to) in WORDS {
+        let mut at = 0;
+        while let Some(i) = out[at..].find(from) {
+            let start = at + i;
+            let end = start + from.len();
+            // a whole word only: "expected u8" is not the start of "expected u80"
+            let whole =
+                from.ends_with('`') || !out[end..].starts_with(|c: char| c.is_ascii_alphanumeric());
+            if whole {
+                out.replace_range(start..end, to);
+                at = start + to.len();
+            } else {
+                at = end;
+            }
+        }
+    }
+    out
 }
 
 fn parse_value(raw: &str) -> toml::Value {

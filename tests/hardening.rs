@@ -61,6 +61,38 @@ fn synth_rejected(exp: &str, set: &str, expect: &[&str]) {
 }
 
 // 1. panics
+/// A value of the wrong type is named in plain words, not by the Rust type the file
+/// reader expects ("f64", "usize").
+#[test]
+fn wrong_types_are_named_in_plain_words() {
+    for (set, expect) in [
+        ("rod.length=abc", "expected a number"),
+        (
+            "rod.lateral_modes=1.5",
+            "expected a whole number (0 or more)",
+        ),
+        (
+            "rod.lateral_modes=-1",
+            "expected a whole number (0 or more)",
+        ),
+    ] {
+        simulate_rejected(set, &[set.split('=').next().unwrap(), expect]);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out.csv");
+        let (_, err) = run(&[
+            "simulate",
+            RIG,
+            "--set",
+            set,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        for rust in ["f64", "usize", "u64", "floating point"] {
+            assert!(!err.contains(rust), "{set}: {err}");
+        }
+    }
+}
+
 #[test]
 fn tiny_section_is_rejected_not_a_panic() {
     for f in ["rod.height", "rod.width", "rod.density"] {
