@@ -682,6 +682,19 @@ impl Rig {
 
     fn validate_initial(&self) -> Result<(), RigError> {
         if self.initial.kind != InitialKind::Explicit {
+            // a state given but not used is a contradiction, not a default
+            for (field, vec) in [
+                ("initial.p", &self.initial.p),
+                ("initial.v", &self.initial.v),
+            ] {
+                if !vec.is_empty() {
+                    return Err(invalid(
+                        field,
+                        format!("[{} values]", vec.len()),
+                        "is given, but initial.kind = \"rigid\" starts from the rigid mechanism's state and would ignore it: set initial.kind = \"explicit\" or leave it out",
+                    ));
+                }
+            }
             return Ok(());
         }
         let n = 3 + self.elastic_dofs();

@@ -450,6 +450,8 @@ fn real_binary_cases() {
         ("simulation.samples=51", 2),
         ("rod={length=0.3}", 0),
         ("initial.kind=\"explicit\"", 2),
+        // a state given beside kind = "rigid", which would ignore it
+        ("initial.p=[0.0,0.0,0.4,0.0,0.0,0.0]", 2),
         ("simulation.integrator=\"rk4\"", 0),
     ] {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))

@@ -374,6 +374,46 @@ fn a_missing_output_folder_is_created_and_a_file_in_the_way_is_an_error() {
     );
 }
 
+/// A place the report writes that exists with the wrong kind (a file where its figures
+/// folder goes, a folder where REPORT.md goes) stops it before anything is written,
+/// naming the place, as a results-folder error (exit 2 from the command line).
+#[test]
+fn a_report_place_of_the_wrong_kind_is_refused_before_writing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    write_report(dir, small()).unwrap();
+    for (name, folder) in [
+        ("figures", false),
+        ("tables", false),
+        ("REPORT.md", true),
+        ("claims.json", true),
+    ] {
+        let path = dir.join(name);
+        let saved = tmp.path().join("saved");
+        fs::rename(&path, &saved).unwrap();
+        if folder {
+            fs::create_dir(&path).unwrap();
+        } else {
+            fs::write(&path, b"in the way").unwrap();
+        }
+        let before = tree(dir);
+        let err = flexcrank::report::render(dir).unwrap_err();
+        assert!(
+            matches!(err, flexcrank::report::ReportError::Results { .. }),
+            "{name}: {err}"
+        );
+        assert!(err.path().ends_with(name), "{name}: {err}");
+        assert!(err.to_string().contains("must be a"), "{name}: {err}");
+        assert_eq!(tree(dir), before, "{name}: nothing written");
+        if folder {
+            fs::remove_dir(&path).unwrap();
+        } else {
+            fs::remove_file(&path).unwrap();
+        }
+        fs::rename(&saved, &path).unwrap();
+    }
+}
+
 #[test]
 #[ignore = "full budget; set FLEXCRANK_REPORT_OUT"]
 fn full_report() {

@@ -108,8 +108,41 @@ pub fn render(dir: &Path) -> Result<ReportFiles, ReportError> {
     write_model(dir, &model)
 }
 
+/// The places the report writes (`figures/`, `tables/`, `claims.json`, `REPORT.md`)
+/// that exist with the wrong kind, a file where a folder goes or the other way round:
+/// refused before anything is written, naming the place.
+fn check_places(dir: &Path) -> Result<(), ReportError> {
+    for (name, folder) in [
+        ("figures", true),
+        ("tables", true),
+        ("claims.json", false),
+        ("REPORT.md", false),
+    ] {
+        let path = dir.join(name);
+        let Ok(meta) = fs::metadata(&path) else {
+            continue; // absent: made below
+        };
+        let fits = if folder {
+            meta.is_dir()
+        } else {
+            meta.is_file()
+        };
+        if !fits {
+            let want = if folder { "a folder" } else { "a regular file" };
+            return Err(ReportError::Results {
+                path: path.clone(),
+                reason: format!(
+                    "must be {want} (the report writes its {name} there); move it away or remove it"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// [`render`] from a model.
 pub fn write_model(dir: &Path, model: &ReportModel) -> Result<ReportFiles, ReportError> {
+    check_places(dir)?;
     let fig_dir = dir.join("figures");
     fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
         path: fig_dir.clone(),
