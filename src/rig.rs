@@ -891,9 +891,12 @@ pub fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
 /// A deserialiser's message with the Rust type names it expects in plain words:
 /// "expected f64" reads "expected a number", "expected usize" (and the other unsigned
 /// integer types) "expected a whole number (0 or more)", "expected i64" "expected a
-/// whole number", and "floating point `1.5`" "the number `1.5`".
+/// whole number", "floating point `1.5`" "the number `1.5`", and "there are no
+/// fields" (a table kind without fields given one) "this kind takes no other field".
 pub fn plain_types(msg: &str) -> String {
-    const WORDS: [(&str, &str); 10] = [
+    const WORDS: [(&str, &str); 11] = [
+        // a kind of table without fields (`kind = "random"`) given one
+        ("there are no fields", "this kind takes no other field"),
         ("expected f64", "expected a number"),
         ("expected f32", "expected a number"),
         ("expected usize", "expected a whole number (0 or more)"),

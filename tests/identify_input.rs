@@ -271,6 +271,18 @@ fn bad_targets_are_rejected_with_field_value_and_rule() {
         )),
         &["target.weights", "-1", "positive"],
     );
+    // a population given beside kind = "random" (which draws its own) was ignored
+    assert_one_line(
+        &load_error("chromosomes_mm = [[50.0, 350.0], [51.0, 351.0]]"),
+        &["population", "chromosomes_mm", "takes no other field"],
+    );
+    // a column listed twice would count twice, silently
+    assert_one_line(
+        &load_error(&format!(
+            "{LENGTHS}\n[target]\ncolumns = [\"w_mid\", \"dx\", \"w_mid\"]\n"
+        )),
+        &["target.columns", "\"w_mid\" twice", "entries 1 and 3"],
+    );
 }
 
 /// `flexcrank synth` stops on every bad input of issue 12 item 6: exit 2, one line

@@ -213,7 +213,7 @@ impl Experiment {
                 paper_form::Population::Explicit { chromosomes_mm, .. } => {
                     Some(chromosomes_mm.clone())
                 }
-                paper_form::Population::Random => None,
+                paper_form::Population::Random {} => None,
             },
             None => self
                 .initial_chromosomes()

@@ -41,7 +41,7 @@ pub enum Outside {
 }
 
 /// Initial population.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Population {
     /// Chromosomes [l1, l2] in mm, in order (paper Tables I, II).
@@ -51,8 +51,17 @@ pub enum Population {
         outside: Outside,
     },
     /// `ga.population_size` chromosomes drawn uniformly within the bounds from the seed.
-    #[default]
-    Random,
+    /// A struct variant without fields, not a unit one: serde's internally tagged unit
+    /// variants accept any other field (a `chromosomes_mm` beside `kind = "random"` was
+    /// ignored silently); this one refuses them.
+    Random {},
+}
+
+impl Default for Population {
+    /// Random (the default of a file without a population).
+    fn default() -> Self {
+        Population::Random {}
+    }
 }
 
 /// The paper-form fields of one file.
@@ -163,7 +172,7 @@ impl PaperForm {
     fn size(&self, ga: &GaOptions) -> usize {
         match &self.population {
             Population::Explicit { chromosomes_mm, .. } => chromosomes_mm.len(),
-            Population::Random => ga.population_size,
+            Population::Random {} => ga.population_size,
         }
     }
 
@@ -246,7 +255,7 @@ impl PaperForm {
                         .collect()
                 })
                 .collect(),
-            Population::Random => vec![Vec::new(), Vec::new()],
+            Population::Random {} => vec![Vec::new(), Vec::new()],
         };
         ["crank.length", "rod.length"]
             .iter()

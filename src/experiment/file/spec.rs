@@ -276,7 +276,23 @@ fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
             "give either column or columns, not both",
         ));
     }
-    let n = t.response_columns().len();
+    let columns = t.response_columns();
+    if let Some((i, c)) = columns
+        .iter()
+        .enumerate()
+        .find(|(i, c)| columns[..*i].contains(c))
+    {
+        return Err(invalid(
+            "target.columns",
+            format!("{:?}", t.columns),
+            &format!(
+                "lists {c:?} twice (entries {} and {}): each response column once (to weigh one column more, give target.weights)",
+                columns.iter().position(|x| x == c).unwrap_or(0) + 1,
+                i + 1
+            ),
+        ));
+    }
+    let n = columns.len();
     if !t.weights.is_empty() && t.weights.len() != n {
         return Err(invalid(
             "target.weights",
