@@ -53,7 +53,7 @@ fn run_and_draw(
     common::on_threads(threads, || {
         let r = four_bar::run(study).unwrap();
         four_bar::write(out, &r).unwrap();
-        let specs = four_bar_figures::figures(out).unwrap();
+        let specs = four_bar_figures::figures(out, r.landscape_slices).unwrap();
         let figs = out.join("figures");
         std::fs::create_dir_all(&figs).unwrap();
         let files = flexcrank::report::figures::write_figures(&figs, &specs).unwrap();
@@ -125,7 +125,7 @@ fn the_four_bar_figures_are_made_from_the_files_and_a_broken_file_is_an_error() 
     let landscape = out.join("four-bar/landscape.csv");
     let text = std::fs::read_to_string(&landscape).unwrap();
     // a cell's cost changed in the file changes the figure's data
-    let before = four_bar_figures::figures(&out).unwrap();
+    let before = four_bar_figures::figures(&out, r.landscape_slices).unwrap();
     let edited: String = text
         .lines()
         .enumerate()
@@ -141,16 +141,42 @@ fn the_four_bar_figures_are_made_from_the_files_and_a_broken_file_is_an_error() 
         .collect::<Vec<_>>()
         .join("\n");
     std::fs::write(&landscape, edited + "\n").unwrap();
-    let after = four_bar_figures::figures(&out).unwrap();
+    let after = four_bar_figures::figures(&out, r.landscape_slices).unwrap();
     assert_ne!(before, after);
     // a value that is not a number names the file and the line
     std::fs::write(&landscape, text.replacen(",cell,", ",cell,x", 1)).unwrap();
-    let e = four_bar_figures::figures(&out).unwrap_err().to_string();
+    let e = four_bar_figures::figures(&out, r.landscape_slices)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("landscape.csv") && e.contains("line 2"), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
     std::fs::write(&landscape, text.replace("layer", "kind")).unwrap();
-    let e = four_bar_figures::figures(&out).unwrap_err().to_string();
+    let e = four_bar_figures::figures(&out, r.landscape_slices)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("must be experiment,x_key"), "{e}");
+    // the summary records the slices: a deleted file, or one of another study, is refused
+    let n = r.landscape.len();
+    assert_eq!(r.landscape_slices, Some(n));
+    std::fs::remove_file(&landscape).unwrap();
+    let e = four_bar_figures::figures(&out, r.landscape_slices)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("landscape.csv") && e.contains(&format!("records {n} landscape slices")),
+        "{e}"
+    );
+    std::fs::write(&landscape, &text).unwrap();
+    let e = four_bar_figures::figures(&out, Some(0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("records no landscape"), "{e}");
+    let e = four_bar_figures::figures(&out, Some(n + 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(&format!("holds {n} slices")), "{e}");
+    // a folder of an older version (no record) takes the file as it is
+    assert_eq!(four_bar_figures::figures(&out, None).unwrap(), before);
 }
 
 #[test]

@@ -43,13 +43,41 @@ const COST: ErrorWords = ErrorWords {
 };
 
 /// Every figure of the four-bar section from the files under `results/four-bar/`:
-/// response, landscape slices (none without `landscape.csv`), ECDF and best-so-far cost.
-pub fn figures(results: &Path) -> Result<Vec<FigureSpec>, ExperimentError> {
+/// response, landscape slices, ECDF and best-so-far cost. `slices` is the number of
+/// landscape slices `summary.json` records: `landscape.csv` must then hold exactly
+/// these (0: no file); `None` (a folder of an older version): the file's, if any.
+pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>, ExperimentError> {
     let dir = results.join("four-bar");
     let mut out = response_figures(&read_rows(&dir.join(RESPONSE_CSV), &RESPONSE_HEADER)?)?;
     let landscape = dir.join(LANDSCAPE_CSV);
-    if landscape.is_file() {
-        let slices = slices(&read_rows(&landscape, &LANDSCAPE_HEADER)?, &landscape)?;
+    let present = landscape.exists();
+    match slices {
+        Some(0) if present => {
+            return Err(bad(
+                &landscape,
+                "is here, but four-bar/summary.json records no landscape (the study file had no [landscape])",
+            ))
+        }
+        Some(n) if n > 0 && !present => {
+            return Err(bad(
+                &landscape,
+                format!("is missing: four-bar/summary.json records {n} landscape slices"),
+            ))
+        }
+        _ => {}
+    }
+    if present {
+        let slices_read = self::slices(&read_rows(&landscape, &LANDSCAPE_HEADER)?, &landscape)?;
+        if let Some(n) = slices.filter(|&n| n != slices_read.len()) {
+            return Err(bad(
+                &landscape,
+                format!(
+                    "holds {} slices: four-bar/summary.json records {n}",
+                    slices_read.len()
+                ),
+            ));
+        }
+        let slices = slices_read;
         out.extend(
             slices
                 .iter()

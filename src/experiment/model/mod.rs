@@ -470,8 +470,10 @@ impl ReportModel {
     pub fn load(dir: &std::path::Path) -> Result<Self, crate::experiment::ExperimentError> {
         let results = Results::load(dir)?;
         let mut model = Self::new(&results);
-        if results.four_bar.is_some() {
-            model.figures.extend(four_bar_figures::figures(dir)?);
+        if let Some(f) = &results.four_bar {
+            model
+                .figures
+                .extend(four_bar_figures::figures(dir, f.landscape_slices)?);
         }
         Ok(model)
     }

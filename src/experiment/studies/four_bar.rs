@@ -35,6 +35,11 @@ pub struct FourBarResults {
     pub peer_goal: f64,
     pub synthesis: Vec<SynthRow>,
     pub comparison: ComparisonSummary,
+    /// The number of cost slices the study computed (`four-bar/landscape.csv` holds
+    /// them; 0: the study file has no `[landscape]`), so that a missing or extra file
+    /// is noticed when the folder is read; absent in folders of older versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landscape_slices: Option<usize>,
     /// The comparison's runs (`four-bar/compare/`); none when read back from
     /// `summary.json`.
     #[serde(skip)]
@@ -251,6 +256,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         },
         compared: Some(compared),
         response,
+        landscape_slices: Some(landscape.len()),
         landscape,
     })
 }
