@@ -79,6 +79,11 @@ pub trait Bodies<const D: usize>: Clone + std::fmt::Debug + Send + Sync {
     fn rocker_chord(&self, _p: &SVector<f64, D>) -> Option<(f64, SVector<f64, D>)> {
         None
     }
+    /// A foreshortening rocker's chord length L3 alone ([`Bodies::rocker_chord`]'s first
+    /// part, without building the gradient; `None`: the constant l3).
+    fn rocker_chord_length(&self, _p: &SVector<f64, D>) -> Option<f64> {
+        None
+    }
     /// L3' and the part of L3'' that is not its gradient times p''.
     fn rocker_chord_rates(&self, _p: &SVector<f64, D>, _v: &SVector<f64, D>) -> (f64, f64) {
         (0.0, 0.0)
@@ -417,6 +422,15 @@ impl<const D: usize> Bodies<D> for WithRocker<D> {
             grad[self.at + j] = -2.0 * aj * rj;
         }
         Some((self.rocker.l3 - short, grad))
+    }
+
+    fn rocker_chord_length(&self, p: &SVector<f64, D>) -> Option<f64> {
+        let a = self.rocker.shortening.as_ref()?;
+        let mut short = 0.0;
+        for (aj, rj) in a.iter().zip(self.r(p)) {
+            short += aj * rj * rj;
+        }
+        Some(self.rocker.l3 - short)
     }
 
     fn rocker_chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {

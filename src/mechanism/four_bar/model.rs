@@ -272,8 +272,8 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         let (w1, w2, w3) = (v[0] * v[0], v[1] * v[1], v[2] * v[2]);
         let len = self.body.chord(p);
         // a foreshortening rocker: L3 for l3 and its rates' terms (-L3 c3, -L3 s3 in phi)
-        let (len3, rocker) = match self.body.rocker_chord(p) {
-            Some((len3, _)) => {
+        let (len3, rocker) = match self.body.rocker_chord_length(p) {
+            Some(len3) => {
                 let (ld3, ldd3) = self.body.rocker_chord_rates(p, v);
                 let cor3 = 2.0 * ld3 * v[2];
                 (len3, Some([c3 * ldd3 - cor3 * s3, s3 * ldd3 + cor3 * c3]))
@@ -309,7 +309,7 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         let (s2, c2) = p[1].sin_cos();
         let (s3, c3) = p[2].sin_cos();
         let len = self.body.chord(p);
-        let len3 = self.body.rocker_chord(p).map_or(l.l3, |(len3, _)| len3);
+        let len3 = self.body.rocker_chord_length(p).unwrap_or(l.l3);
         Vector3::new(
             l.l1 * c1 + len * c2 - l.l0 - len3 * c3,
             l.l1 * s1 + len * s2 - len3 * s3,
