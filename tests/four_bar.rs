@@ -782,6 +782,22 @@ fn reduced_stiffened_coupler_is_the_index_1_model() {
     }
 }
 
+/// The preset's coupler without axial field on the stiffened reduced equations (one
+/// Numerov step per sample, 30 ms), with crank length `l1` (m).
+fn stiffened_reduced(l1: &str) -> FourBarRig {
+    let crank = format!("crank.length={l1}");
+    preset(&[
+        "coupler.axial=false",
+        "simulation.formulation=reduced",
+        "simulation.integrator=numerov",
+        "simulation.substeps=1",
+        "simulation.t_end=0.03",
+        "simulation.samples=301",
+        crank.as_str(),
+    ])
+    .unwrap()
+}
+
 /// The stiffened reduced equations of several designs in the vector lanes are, to the
 /// bit, each design's alone.
 #[test]
@@ -789,21 +805,8 @@ fn stiffened_designs_in_lanes_are_each_alone() {
     use flexcrank::mechanism::four_bar::reduced::{perturbed_grids, FourBarReduced};
     use flexcrank::mechanism::four_bar::simulate::body_mechanism;
     let rigs: Vec<FourBarRig> = ["0.1524", "0.1400", "0.1450"]
-        .iter()
-        .map(|l1| {
-            let crank = format!("crank.length={l1}");
-            preset(&[
-                "coupler.axial=false",
-                "simulation.formulation=reduced",
-                "simulation.integrator=numerov",
-                "simulation.substeps=1",
-                "simulation.t_end=0.03",
-                "simulation.samples=301",
-                crank.as_str(),
-            ])
-            .unwrap()
-        })
-        .collect();
+        .map(stiffened_reduced)
+        .to_vec();
     let bodies: Vec<_> = rigs.iter().map(body_mechanism).collect();
     let models: Vec<FourBarReduced<4, 8>> = rigs
         .iter()
@@ -838,25 +841,9 @@ fn stiffened_designs_in_lanes_are_each_alone() {
 #[test]
 fn stiffened_batch_responses_are_each_designs_own() {
     use flexcrank::mechanism::AnyRig;
-    let rig = |l1: &str| {
-        let crank = format!("crank.length={l1}");
-        AnyRig::from(
-            preset(&[
-                "coupler.axial=false",
-                "simulation.formulation=reduced",
-                "simulation.integrator=numerov",
-                "simulation.substeps=1",
-                "simulation.t_end=0.03",
-                "simulation.samples=301",
-                crank.as_str(),
-            ])
-            .unwrap(),
-        )
-    };
     let rigs: Vec<AnyRig> = ["0.1524", "0.1400", "0.1450", "0.2000", "0.1300"]
-        .iter()
-        .map(|l1| rig(l1))
-        .collect();
+        .map(|l1| AnyRig::from(stiffened_reduced(l1)))
+        .to_vec();
     let cols: Vec<String> = ["w_mid", "theta3"].map(String::from).to_vec();
     if std::arch::is_x86_feature_detected!("avx2") {
         assert_eq!(rigs[0].lane_width(&cols), 4);
