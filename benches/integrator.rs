@@ -90,10 +90,12 @@ fn simeon(c: &mut Criterion) {
 /// The four-bar preset against the slider crank's, one design each, side by side in one
 /// run: `paper_rig` (the paper rig's response, the GA's fast path), `four_bar_preset`
 /// (the validated coupler: nonlinear stiffening, axial field, 4 modes) and
-/// `four_bar_unstiffened_3` (the synthesis experiments' model: no stiffening or axial
-/// field, 3 modes, on the reduced equations), each one `simulate` of the rig's own
-/// samples, and `four_bar_unstiffened_3_responses`, the responses a synthesis asks of
-/// that model (w_mid and theta3, health check included, no multipliers).
+/// `four_bar_unstiffened_3` (no stiffening or axial field, 3 modes, on the reduced
+/// equations), each one `simulate` of the rig's own samples, and
+/// `four_bar_unstiffened_3_responses`, the responses a synthesis would ask of that model
+/// (w_mid and theta3, health check included, no multipliers); then the synthesis
+/// experiments' model, the stiffened coupler without axial field on the reduced
+/// equations, over the preset's two revolutions.
 fn four_bar(c: &mut Criterion) {
     let paper = common::paper_rig();
     let validated = common::four_bar_preset(&[]);
@@ -107,14 +109,15 @@ fn four_bar(c: &mut Criterion) {
     g.bench_function("four_bar_unstiffened_3", |b| {
         b.iter(|| black_box(flexcrank::mechanism::four_bar::simulate(&cheap).unwrap()))
     });
-    // what a synthesis asks of that model: w_mid and theta3 alone (no multipliers)
+    // what a synthesis would ask of that model: w_mid and theta3 alone (no multipliers)
     let cheap = flexcrank::mechanism::AnyRig::from(cheap);
     let columns = ["w_mid".to_string(), "theta3".to_string()];
     g.bench_function("four_bar_unstiffened_3_responses", |b| {
         b.iter(|| black_box(cheap.responses(&columns).unwrap()))
     });
-    // the stiffened coupler without axial field on the reduced equations (w_mid and
-    // theta3, health check included): one design, then four designs in lanes
+    // the stiffened coupler without axial field on the reduced equations, the synthesis
+    // experiments' model (w_mid and theta3, health check included): one design, then
+    // four designs in lanes
     let stiffened = flexcrank::mechanism::AnyRig::from(common::four_bar_preset(
         &common::FOUR_BAR_STIFFENED_REDUCED,
     ));

@@ -83,6 +83,28 @@ fn four_bar_data_files_and_figures_are_the_same_for_any_thread_count() {
         assert!(!a.is_empty(), "{f}");
         assert_eq!(a, std::fs::read(two.join(f)).unwrap(), "{f} differs");
     }
+    // the synthesis's and the comparison's coupler models against the preset's peer
+    // curve over their own samples: the rig without its axial field (the shipped files),
+    // a few per cent off, not the unstiffened model's 99 %
+    assert!(
+        std::fs::read(one.join("four-bar/summary.json")).unwrap()
+            == std::fs::read(two.join("four-bar/summary.json")).unwrap()
+    );
+    let used: Vec<&str> = r
+        .synthesis_models
+        .iter()
+        .flat_map(|m| m.used_by.iter().map(|u| u.as_str()))
+        .collect();
+    assert_eq!(used, ["four-bar-lengths-reduced", "comparison"]);
+    for m in &r.synthesis_models {
+        assert!(
+            m.rig_set.iter().any(|s| s == "coupler.axial=false"),
+            "{m:?}"
+        );
+        assert!(m.w_mid_gap > r.peer_goal && m.w_mid_gap < 0.03, "{m:?}");
+        assert!(m.theta3_gap_rad < 1e-3, "{m:?}");
+    }
+    assert_eq!(r.synthesis_models[0].samples, 601);
     // what was declared: 3 slices, 5 x 5 cells and the reference each
     let slices = r.landscape.len();
     assert!(slices >= 1);
@@ -215,10 +237,19 @@ fn the_report_shows_every_four_bar_figure_in_its_section() {
         );
     }
     assert!(report.contains("`four-bar/` (the four-bar: summary.json"));
-    for heading in ["Response at the preset", "The cost around the truth"] {
+    for heading in [
+        "Response at the preset",
+        "The synthesis's model",
+        "The cost around the truth",
+    ] {
         assert!(
             section.contains(&format!("\n\n**{heading}.**")),
             "{heading}: its own paragraph"
         );
     }
+    // its models are above the validated model's 0.1 %, and the section says so
+    assert!(
+        section.contains("above the validated model's 0.1 %"),
+        "{section}"
+    );
 }

@@ -22,8 +22,9 @@ fn file(name: &str) -> PathBuf {
 }
 
 /// A cheaper rig for the byte-identity runs: a quarter revolution, 301 samples, the
-/// experiments' model (no stiffening, no axial field, 3 modes).
-const SHORT: &str = r#"rig_set=["simulation.t_end=0.03", "simulation.samples=301", "coupler.geometric_stiffening=false", "coupler.axial=false", "coupler.lateral_modes=3", "simulation.formulation=reduced", "simulation.integrator=numerov", "simulation.substeps=4"]"#;
+/// experiments' model (the validated coupler without its axial field, on the reduced
+/// equations).
+const SHORT: &str = r#"rig_set=["simulation.t_end=0.03", "simulation.samples=301", "coupler.axial=false", "simulation.formulation=reduced", "simulation.integrator=numerov", "simulation.substeps=1"]"#;
 
 fn load(name: &str, set: &[&str]) -> LoadedExperiment {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();

@@ -178,6 +178,53 @@ fn massless_slider_is_rejected_with_a_reason() {
     );
 }
 
+/// A link inertia below what its mass and modes allow (the mass matrix would not be
+/// positive definite; the run failed at t = 0 with a non-finite pin force) names the
+/// field and the bound; just above the bound the rig runs.
+#[test]
+fn link_inertia_below_its_mass_and_modes_is_rejected_with_the_bound() {
+    // the paper rod: m l^2 / 4 = 0.00540 kg m^2, with its 3 modes 0.006493
+    for v in ["0.005", "0.00649"] {
+        simulate_rejected(
+            &format!("rod.inertia={v}"),
+            &[
+                &format!("rod.inertia = {v}"),
+                "must exceed 0.006493 kg m^2",
+                "3 lateral modes",
+            ],
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ok.csv");
+    let (code, err) = run(&[
+        "simulate",
+        RIG,
+        "--set",
+        "rod.inertia=0.006493",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    rejected(
+        &[
+            "simulate",
+            "experiments/rigs/four-bar.toml",
+            "--set",
+            "coupler.inertia=0.0009",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+        &[
+            "coupler.inertia = 0.0009",
+            "must exceed 0.0009979 kg m^2",
+            "4 lateral modes",
+        ],
+    );
+}
+
 #[test]
 fn soft_rod_and_huge_angle_are_rejected() {
     simulate_rejected(

@@ -248,8 +248,9 @@ pub fn paper_rig() -> SimFixture {
     sim_fixture(preset("paper-rig.toml", &[]))
 }
 
-/// The four-bar's settings of the synthesis experiments (experiments/four-bar/): the
-/// coupler without stiffening or axial field, 3 lateral modes.
+/// The four-bar's coupler without stiffening or axial field, 3 lateral modes, on the
+/// reduced equations (the synthesis experiments' model until they took
+/// [`FOUR_BAR_STIFFENED_REDUCED`]; kept as the cheapest flexible four-bar).
 pub const FOUR_BAR_UNSTIFFENED: [&str; 6] = [
     "coupler.geometric_stiffening=false",
     "coupler.axial=false",
@@ -261,7 +262,8 @@ pub const FOUR_BAR_UNSTIFFENED: [&str; 6] = [
 
 /// The preset's coupler without axial field on the reduced equations with the consistent
 /// stiffening (`coupler.stiffening = "nonlinear"`, the preset's; 4 modes), under fitted
-/// IMEX Numerov with one step per sample (h = 1e-4 s): the four-bar's vector-lane model.
+/// IMEX Numerov with one step per sample (h = 1e-4 s): the four-bar's vector-lane model
+/// and the synthesis experiments' (experiments/four-bar/, over half a revolution there).
 pub const FOUR_BAR_STIFFENED_REDUCED: [&str; 4] = [
     "coupler.axial=false",
     "simulation.formulation=reduced",

@@ -90,6 +90,13 @@ pub fn responses_batch(rigs: &[AnyRig], columns: &[String]) -> Vec<Result<Vec<Ve
 
 pub use crate::mechanism::any::w_mid_only;
 
+/// How many data rows a target file must have against the rig's sample times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rows {
+    Exactly,
+    AtLeast,
+}
+
 impl Target {
     /// The rig at `reference` (one value per design), simulated.
     pub fn simulated(
@@ -123,6 +130,27 @@ impl Target {
         time_column: &str,
         columns: &[String],
         times: &[f64],
+    ) -> Result<Self, IdentifyError> {
+        Self::read_csv(path, time_column, columns, times, Rows::Exactly)
+    }
+
+    /// [`Target::from_csv`] on the file's first `times.len()` rows: a longer file (a
+    /// curve over a longer run) is read up to the last of `times`.
+    pub fn from_csv_leading(
+        path: &Path,
+        time_column: &str,
+        columns: &[String],
+        times: &[f64],
+    ) -> Result<Self, IdentifyError> {
+        Self::read_csv(path, time_column, columns, times, Rows::AtLeast)
+    }
+
+    fn read_csv(
+        path: &Path,
+        time_column: &str,
+        columns: &[String],
+        times: &[f64],
+        rows_rule: Rows,
     ) -> Result<Self, IdentifyError> {
         let shown = path.display().to_string();
         let file = crate::io::open_input("target.path", path, crate::io::MAX_CSV_BYTES)
@@ -169,12 +197,17 @@ impl Target {
                 v.push(get(k, name)?);
             }
         }
-        if rows != times.len() {
+        let short = rows < times.len();
+        if short || (rows > times.len() && rows_rule == Rows::Exactly) {
+            let rule = match rows_rule {
+                Rows::Exactly => "",
+                Rows::AtLeast => ", and the file must have at least as many",
+            };
             return Err(invalid(
                 "target.path",
                 &shown,
                 &format!(
-                    "has {rows} data rows; the rig has {} sample times (simulation.samples)",
+                    "has {rows} data rows; the rig has {} sample times (simulation.samples){rule}",
                     times.len()
                 ),
             ));

@@ -20,7 +20,7 @@
 //!   (release build, measured in the issue-9 notes; within about a factor 2).
 
 use super::Mechanism;
-use crate::rig::{fmt_num, Formulation, IntegratorKind, Rig, RigError};
+use crate::rig::{fmt_num, fmt_sig, Formulation, IntegratorKind, Rig, RigError};
 use nalgebra::DMatrix;
 
 /// What a run keeps: the full trajectory (`simulate`) or w_mid only (the GA).
@@ -177,6 +177,12 @@ pub fn fmt_seconds(s: f64) -> String {
 /// to change and says what would work or what the run would need.
 pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     rig.validate()?;
+    check_inertia(
+        "rod.inertia",
+        rig.rod.inertia,
+        &Mechanism::from_rig(rig),
+        "crank pin",
+    )?;
     let est = estimate(rig, output);
     let s = &rig.simulation;
     let bad = |field: &str, value: String, rule: String| RigError::Invalid {
@@ -223,6 +229,44 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     }
     check_budget(&est, "simulation.samples", &s.samples.to_string())?;
     Ok(est)
+}
+
+/// A flexible link's inertia about its pin end, where the rig gives one (`given`),
+/// against the least its mass and modes allow ([`super::shape::RodShape::least_inertia`]
+/// of `mech`'s rod): below it the link's mass matrix is not positive definite and the
+/// first step would divide by a non-positive pivot. `pin` names the end.
+pub(crate) fn check_inertia(
+    field: &str,
+    given: Option<f64>,
+    mech: &Mechanism,
+    pin: &str,
+) -> Result<(), RigError> {
+    let Some(j) = given else { return Ok(()) };
+    let least = mech.shape.least_inertia(mech.m2, mech.s2);
+    if least.is_some_and(|least| j > least) {
+        return Ok(());
+    }
+    let modes = match mech.shape.lateral {
+        1 => "its lateral mode".to_string(),
+        n => format!("its {n} lateral modes"),
+    };
+    // rounded up to 4 significant digits: any value the message shows as allowed is
+    let up = |l: f64| {
+        let scale = 10f64.powi(3 - l.abs().log10().floor() as i32);
+        (l * scale).ceil() / scale
+    };
+    let bound = least.map_or("the least".to_string(), |l| {
+        format!("{} kg m^2, the least", fmt_num(up(l)))
+    });
+    Err(RigError::Invalid {
+        field: field.to_string(),
+        value: fmt_num(j),
+        rule: format!(
+            "must exceed {bound} inertia about the {pin} that the link's mass ({} kg) and {modes} allow (m l^2 / 4 for a rigid uniform link, by the parallel-axis theorem; the modes raise it); below it the mass matrix is not positive definite (leave the field out for the uniform link's m l^2 / 3 = {} kg m^2)",
+            fmt_sig(mech.m2),
+            fmt_sig(mech.m2 * mech.l2 * mech.l2 / 3.0),
+        ),
+    })
 }
 
 /// Memory and time of an estimate against the limits; `field` is the one to lower.

@@ -191,6 +191,40 @@ impl RodShape {
         self.lateral + if self.axial { 2 } else { 0 }
     }
 
+    /// The least inertia about the pin end that a rod of mass `mass`, first moment
+    /// `first_moment` about the pin and these modes can be given: the rod's mass matrix
+    /// in its floating frame, over (pin x, pin y, angle, q) at q = 0,
+    ///
+    /// ```text
+    /// [ m   0   0   a^T  ]
+    /// [ 0   m   s   b^T  ]
+    /// [ 0   s   J   sv^T ]
+    /// [ a   b   sv  M    ]
+    /// ```
+    ///
+    /// is positive definite exactly when J > w^T N^-1 w, with w = (0, s, sv) and N the
+    /// matrix without the angle's row and column (its Schur complement). A rigid rod
+    /// gives s^2 / m (the parallel-axis theorem: m l^2 / 4 for a uniform one); the modes
+    /// carry part of the rotation's inertia and raise it. `None` if N is singular.
+    pub fn least_inertia(&self, mass: f64, first_moment: f64) -> Option<f64> {
+        let n = self.dofs();
+        let mut big = DMatrix::zeros(n + 2, n + 2);
+        big[(0, 0)] = mass;
+        big[(1, 1)] = mass;
+        let mut w = DVector::zeros(n + 2);
+        w[1] = first_moment;
+        for k in 0..n {
+            big[(0, 2 + k)] = self.a[k];
+            big[(2 + k, 0)] = self.a[k];
+            big[(1, 2 + k)] = self.b[k];
+            big[(2 + k, 1)] = self.b[k];
+            w[2 + k] = self.sv[k];
+        }
+        big.view_mut((2, 2), (n, n)).copy_from(&self.mass);
+        let x = big.cholesky()?.solve(&w);
+        Some(w.dot(&x))
+    }
+
     /// Index (among the elastic coordinates) of the axial far-end node, if any.
     pub fn axial_end(&self) -> Option<usize> {
         self.axial.then_some(self.lateral + 1)
@@ -214,6 +248,42 @@ mod tests {
             height: 0.008,
         };
         RodShape::new(&sec, 2, true, 15.0, SIMEON_PI)
+    }
+
+    /// The least inertia: m l^2 / 4 for a rigid rod (the parallel-axis theorem), raised
+    /// by every antisymmetric mode (even i: they carry part of the rotation about the
+    /// rod's centre; the symmetric ones carry none) and below the uniform rod's
+    /// m l^2 / 3, which the modes approach.
+    #[test]
+    fn least_inertia_runs_from_parallel_axis_towards_the_uniform_rod() {
+        let sec = RodSection {
+            length: 0.35,
+            density: 2770.0,
+            youngs_modulus: 7.1e10,
+            width: 0.008,
+            height: 0.008,
+        };
+        let (m, l) = (sec.mass(), sec.length);
+        let least = |n: usize, axial: bool| {
+            RodShape::new(&sec, n, axial, 1.0, std::f64::consts::PI)
+                .least_inertia(m, m * l / 2.0)
+                .unwrap()
+        };
+        assert!((least(0, false) / (m * l * l / 4.0) - 1.0).abs() < 1e-12);
+        let mut last = least(0, false);
+        for n in 1..=12 {
+            let j = least(n, false);
+            let raised = if n % 2 == 0 {
+                j > last * (1.0 + 1e-6)
+            } else {
+                (j / last - 1.0).abs() < 1e-12
+            };
+            assert!(raised && j < m * l * l / 3.0, "{n} modes: {j} after {last}");
+            // the axial field carries no rotation: the same bound
+            assert!((least(n, true) / j - 1.0).abs() < 1e-9, "{n} modes, axial");
+            last = j;
+        }
+        assert!(last > 0.97 * m * l * l / 3.0, "{last}");
     }
 
     /// The closed forms reproduce the Simeon test set's FE matrices (crank.f, 1998).

@@ -34,6 +34,11 @@ pub struct FourBarResults {
     /// The preset is validated within this relative RMS gap of the peer's deflection.
     pub peer_goal: f64,
     pub synthesis: Vec<SynthRow>,
+    /// The coupler models the synthesis and the comparison simulate, each at the preset
+    /// against the preset's peer curve over its own samples (empty without a peer case
+    /// at the preset, or in folders of older versions).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub synthesis_models: Vec<ModelGap>,
     pub comparison: ComparisonSummary,
     /// The number of cost slices the study computed (`four-bar/landscape.csv` holds
     /// them; 0: the study file has no `[landscape]`), so that a missing or extra file
@@ -109,6 +114,25 @@ pub struct PeerGap {
     #[serde(deserialize_with = "crate::io::nan::f64")]
     pub peer_rms_w_mid: f64,
     /// RMS(w_engine - w_peer) / RMS(w_peer) over every sample.
+    #[serde(deserialize_with = "crate::io::nan::f64")]
+    pub w_mid_gap: f64,
+    /// max |theta3_engine - theta3_peer| (rad).
+    #[serde(deserialize_with = "crate::io::nan::f64")]
+    pub theta3_gap_rad: f64,
+}
+
+/// One model of the synthesis (the study's rig with an experiment's `rig_set`) at the
+/// preset, against the preset's peer curve on the model's samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelGap {
+    /// The experiments that simulate with this model (`comparison` for the comparison's).
+    pub used_by: Vec<String>,
+    pub rig_set: Vec<String>,
+    /// The peer case compared with.
+    pub peer: String,
+    pub samples: usize,
+    pub t_end_s: f64,
+    /// RMS(w_engine - w_peer) / RMS(w_peer) over the model's samples.
     #[serde(deserialize_with = "crate::io::nan::f64")]
     pub w_mid_gap: f64,
     /// max |theta3_engine - theta3_peer| (rad).
@@ -235,6 +259,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     };
     let c = &study.comparison;
     let exp = LoadedExperiment::load(&c.experiment, &c.set)?;
+    let synthesis_models = model_gaps(&study, &loaded, &exp)?;
     let plan = Plan::named(None, c.budget, c.seeds, None, Flags::REPRODUCE)?;
     let (compared, _) = compare::run(&exp, &plan)?;
     Ok(FourBarResults {
@@ -246,6 +271,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         recovered_relative: study.recovered_relative,
         peer_goal: study.validation.peer_goal,
         synthesis,
+        synthesis_models,
         comparison: ComparisonSummary {
             experiment: exp.experiment.name.clone(),
             set: c.set.clone(),
@@ -380,47 +406,128 @@ fn peer_gap(
 ) -> Result<(PeerGap, ResponseCurve), ExperimentError> {
     let rig = load_rig(rig_path, &case.set)?;
     let shown = case.curve.display().to_string();
-    let bad = |rule: String| invalid("four-bar: peer.curve", &shown, &rule);
-    let traj = crate::mechanism::four_bar::simulate(&rig)
-        .map_err(|e| bad(format!("the engine's run failed: {e}")))?;
-    let times: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
-    let columns = ["w_mid".to_string(), "theta3".to_string()];
-    let peer = crate::identify::target::Target::from_csv(&case.curve, "t", &columns, &times)
-        .map_err(|e| bad(e.to_string()))?;
-    let rms = crate::identify::target::rms;
-    let (w, th) = (&peer.values[0], &peer.values[1]);
-    let peer_rms = rms(w);
-    let diff: Vec<f64> = traj
-        .samples
-        .iter()
-        .zip(w)
-        .map(|(s, p)| s.w_mid - p)
-        .collect();
-    let diff = rms(&diff);
-    let theta3_gap_rad = traj
-        .samples
-        .iter()
-        .zip(th)
-        .map(|(s, p)| (s.p[2] - p).abs())
-        .fold(0.0, f64::max);
+    let g = against_curve(&rig, case, false)?;
     let gap = PeerGap {
         name: case.name.clone(),
         curve: case
             .curve
             .file_name()
-            .map_or(shown.clone(), |n| n.to_string_lossy().into_owned()),
+            .map_or(shown, |n| n.to_string_lossy().into_owned()),
         set: case.set.clone(),
-        peer_rms_w_mid: peer_rms,
-        w_mid_gap: diff / peer_rms,
-        theta3_gap_rad,
+        peer_rms_w_mid: g.peer_rms_w_mid,
+        w_mid_gap: g.w_mid_gap,
+        theta3_gap_rad: g.theta3_gap_rad,
     };
     let curve = ResponseCurve {
         name: format!("FE peer ({})", case.name),
-        t: times,
-        w_mid: w.clone(),
-        theta3: th.clone(),
+        t: g.times,
+        w_mid: g.peer_w_mid,
+        theta3: g.peer_theta3,
     };
     Ok((gap, curve))
+}
+
+/// What [`against_curve`] finds: the gaps, and the peer's curve on the rig's times.
+struct Gaps {
+    peer_rms_w_mid: f64,
+    w_mid_gap: f64,
+    theta3_gap_rad: f64,
+    times: Vec<f64>,
+    peer_w_mid: Vec<f64>,
+    peer_theta3: Vec<f64>,
+}
+
+/// `rig` simulated on its own samples against the peer case's curve (its times must be
+/// the rig's, row for row; with `leading`, its first rows, the curve may run longer):
+/// the gaps, the times and the peer's w_mid and theta3.
+fn against_curve(
+    rig: &FourBarRig,
+    case: &crate::experiment::file::four_bar_study::PeerCase,
+    leading: bool,
+) -> Result<Gaps, ExperimentError> {
+    use crate::identify::target::Target;
+    let read = if leading {
+        Target::from_csv_leading
+    } else {
+        Target::from_csv
+    };
+    let shown = case.curve.display().to_string();
+    let bad = |rule: String| invalid("four-bar: peer.curve", &shown, &rule);
+    let traj = crate::mechanism::four_bar::simulate(rig)
+        .map_err(|e| bad(format!("the engine's run failed: {e}")))?;
+    let times: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
+    let columns = ["w_mid".to_string(), "theta3".to_string()];
+    let peer = read(&case.curve, "t", &columns, &times).map_err(|e| bad(e.to_string()))?;
+    let rms = crate::identify::target::rms;
+    let [w, th]: [Vec<f64>; 2] = peer
+        .values
+        .try_into()
+        .map_err(|_| bad("two columns expected".into()))?;
+    let peer_rms = rms(&w);
+    let diff: Vec<f64> = traj
+        .samples
+        .iter()
+        .zip(&w)
+        .map(|(s, p)| s.w_mid - p)
+        .collect();
+    let theta3_gap_rad = traj
+        .samples
+        .iter()
+        .zip(&th)
+        .map(|(s, p)| (s.p[2] - p).abs())
+        .fold(0.0, f64::max);
+    Ok(Gaps {
+        peer_rms_w_mid: peer_rms,
+        w_mid_gap: rms(&diff) / peer_rms,
+        theta3_gap_rad,
+        times,
+        peer_w_mid: w,
+        peer_theta3: th,
+    })
+}
+
+/// Each distinct model of the synthesis and of the comparison (`compared`) on the
+/// study's rig, at the preset against the preset's peer curve (the `[[peer]]` case
+/// without `set`); an experiment on another rig file has no peer here and is left out.
+fn model_gaps(
+    study: &FourBarStudy,
+    loaded: &[super::runs::Loaded],
+    compared: &LoadedExperiment,
+) -> Result<Vec<ModelGap>, ExperimentError> {
+    let Some(case) = study.peer.iter().find(|c| c.set.is_empty()) else {
+        return Ok(Vec::new());
+    };
+    let same_file = |p: &Path| match (p.canonicalize(), study.rig.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => p == study.rig,
+    };
+    let users = loaded
+        .iter()
+        .map(|(e, _, _)| (e, e.experiment.name.clone()))
+        .chain(std::iter::once((compared, "comparison".to_string())));
+    let mut out: Vec<ModelGap> = Vec::new();
+    for (exp, name) in users {
+        if !same_file(&exp.rig_path()) {
+            continue;
+        }
+        let set = &exp.experiment.rig_set;
+        if let Some(m) = out.iter_mut().find(|m| m.rig_set == *set) {
+            m.used_by.push(name);
+            continue;
+        }
+        let rig = load_rig(&study.rig, set)?;
+        let g = against_curve(&rig, case, true)?;
+        out.push(ModelGap {
+            used_by: vec![name],
+            rig_set: set.clone(),
+            peer: case.name.clone(),
+            samples: rig.simulation.samples,
+            t_end_s: rig.simulation.t_end,
+            w_mid_gap: g.w_mid_gap,
+            theta3_gap_rad: g.theta3_gap_rad,
+        });
+    }
+    Ok(out)
 }
 
 /// Each design variable's success tolerance in its display unit ("crank.length 0.1 mm").
