@@ -64,6 +64,7 @@ fn bytes_identical_for_thread_counts_reruns_and_merged_shards() {
     for file in [
         "runs.csv",
         "trace.csv",
+        "instances.csv",
         "summary.json",
         "manifest.json",
         "ecdf.png",
@@ -180,6 +181,79 @@ fn merge_rejects_shards_of_different_runs() {
     let r2 = path("r2");
     let (code, err) = cli(&["merge", &r1, &r2, "--out-dir", &o]);
     assert_eq!(code, 0, "{err}");
+}
+
+/// A shard edited after the run: a seeded run's success flipped, an instance's
+/// reference moved or its record deleted. `merge` checks each seeded run's success
+/// against the reference recorded for its instance, and that reference against the
+/// draws the instance can make, without simulating.
+#[test]
+fn merge_rechecks_each_seeded_runs_success_against_its_instance() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let exp = experiment("reduced-10x50.toml");
+    for k in ["1/2", "2/2"] {
+        let plan = Plan::new(Some("levenberg-marquardt,random"), 30, 2, Some(k)).unwrap();
+        let c = compare::run(&exp, &plan).unwrap().0;
+        assert_eq!(
+            c.instances.as_ref().unwrap().len(),
+            1,
+            "one seeded instance a shard"
+        );
+        c.write(&d(&k.replace('/', "of")), None).unwrap();
+    }
+    let out = d("out");
+    let o = out.to_str().unwrap().to_string();
+    let path = |n: &Path| n.to_str().unwrap().to_string();
+    let (a, b) = (d("1of2"), d("2of2"));
+    let (code, err) = cli(&["merge", &path(&a), &path(&b), "--out-dir", &o]);
+    assert_eq!(code, 0, "{err}");
+    let instances = std::fs::read_to_string(out.join("instances.csv")).unwrap();
+    assert_eq!(instances.lines().count(), 3, "{instances}");
+    assert!(instances.starts_with("seed,reference_crank.length,reference_rod.length\n0,"));
+    std::fs::remove_dir_all(&out).unwrap();
+    // a seeded run's success flipped (a plausible edit: the row otherwise intact)
+    let runs = std::fs::read_to_string(b.join("runs.csv")).unwrap();
+    let (n, line) = runs
+        .lines()
+        .enumerate()
+        .skip(1)
+        .find(|(_, l)| l.split(',').nth(1) == Some("seed"))
+        .unwrap();
+    let flipped = match line.rsplit_once(',') {
+        Some((head, "true")) => format!("{head},false"),
+        Some((head, _)) => format!("{head},true"),
+        None => unreachable!(),
+    };
+    let edited = runs.replace(line, &flipped);
+    std::fs::write(b.join("runs.csv"), &edited).unwrap();
+    rejected(
+        &["merge", &path(&a), &path(&b), "--out-dir", &o],
+        &out,
+        &[
+            &format!("runs.csv line {} success", n + 1),
+            "instance's reference",
+        ],
+    );
+    std::fs::write(b.join("runs.csv"), &runs).unwrap();
+    // an instance's reference moved inside the bounds
+    let inst = std::fs::read_to_string(b.join("instances.csv")).unwrap();
+    let row = inst.lines().nth(1).unwrap();
+    let mut f: Vec<String> = row.split(',').map(String::from).collect();
+    f[1] = "0.05".into();
+    std::fs::write(b.join("instances.csv"), inst.replace(row, &f.join(","))).unwrap();
+    rejected(
+        &["merge", &path(&a), &path(&b), "--out-dir", &o],
+        &out,
+        &["instances.csv line 2", "instance 1 draws"],
+    );
+    // no record: merge cannot check the shard's runs
+    std::fs::remove_file(b.join("instances.csv")).unwrap();
+    rejected(
+        &["merge", &path(&a), &path(&b), "--out-dir", &o],
+        &out,
+        &["instances.csv = (missing)", "must record"],
+    );
 }
 
 /// An error to 4 significant digits; below 1e-12 m it is round-off (the model

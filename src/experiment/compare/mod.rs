@@ -11,7 +11,9 @@
 //! labelled `paper`; the statistics are over the seeded instances only.
 //!
 //! Files: `runs.csv` (one row per method and instance: each design variable by its key,
-//! SI, plus `best_l1_mm,best_l2_mm` where the design is the paper's), `trace.csv`
+//! SI, plus `best_l1_mm,best_l2_mm` where the design is the paper's), `instances.csv`
+//! (each seeded instance's reference, SI, so that a run's success can be checked
+//! without simulating), `trace.csv`
 //! (best-so-far at every improvement), `summary.json` ([`Summary`]), `manifest.json`
 //! (what was run, for `merge`), `ecdf.png` and `error_vs_budget.png` with their data
 //! (`ecdf.csv`, `error_vs_budget.csv`), and `timing.json`
@@ -244,6 +246,17 @@ impl RunRow {
 pub struct Comparison {
     pub manifest: Manifest,
     pub runs: Vec<RunRow>,
+    /// The seeded instances of the comparison (or shard), by seed (`instances.csv`;
+    /// `None` when read from a folder of an older version, which has no such file).
+    pub instances: Option<Vec<InstanceRef>>,
+}
+
+/// A seeded instance as its runs were scored: the reference their success is decided
+/// against (the experiment's own for a measured target, none without one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstanceRef {
+    pub seed: u64,
+    pub reference: Option<Vec<f64>>,
 }
 
 /// Wall time and the comparison's own overhead (`timing.json`, not deterministic).
@@ -573,7 +586,20 @@ pub fn run_watched(
         threads,
         overhead_fraction: 1.0 - simulation_s / (wall_s * threads as f64),
     };
-    Ok((Comparison { manifest, runs }, timing))
+    let instances = instances
+        .iter()
+        .filter(|i| i.label == SEEDED_INSTANCE)
+        .map(|i| InstanceRef {
+            seed: i.seed,
+            reference: i.reference.clone(),
+        })
+        .collect();
+    let comparison = Comparison {
+        manifest,
+        runs,
+        instances: Some(instances),
+    };
+    Ok((comparison, timing))
 }
 
 /// The row of a run [`run_watched`] did not start because it was stopped (no
@@ -777,6 +803,29 @@ impl Comparison {
     }
 
     /// The header of `runs.csv`.
+    /// `instances.csv`: `seed,reference_<key>...` (SI), one row per seeded instance;
+    /// empty fields for an instance without a reference.
+    pub fn instances_csv(&self) -> Vec<u8> {
+        let mut out = self.instances_header().join(",");
+        out.push('\n');
+        for i in self.instances.iter().flatten() {
+            let mut f = vec![i.seed.to_string()];
+            match &i.reference {
+                Some(r) => f.extend(r.iter().map(|v| v.to_string())),
+                None => f.extend(self.manifest.keys.iter().map(|_| String::new())),
+            }
+            out.push_str(&f.join(","));
+            out.push('\n');
+        }
+        out.into_bytes()
+    }
+
+    fn instances_header(&self) -> Vec<String> {
+        let mut h = vec!["seed".to_string()];
+        h.extend(self.manifest.keys.iter().map(|k| format!("reference_{k}")));
+        h
+    }
+
     pub(crate) fn runs_header(&self) -> Vec<String> {
         let mut h: Vec<String> = [
             "method",
@@ -868,6 +917,7 @@ impl Comparison {
             ("manifest.json", manifest),
             ("runs.csv", self.runs_csv()),
             ("trace.csv", self.trace_csv()),
+            ("instances.csv", self.instances_csv()),
             ("summary.json", self.summary_json()),
         ] {
             atomic_write(&dir.join(name), &bytes).map_err(io)?;
@@ -1015,37 +1065,62 @@ pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
     let mut c = Comparison {
         manifest,
         runs: Vec::new(),
+        instances: None,
     };
     read_runs(dir, &mut c)?;
     read_trace(dir, &mut c)?;
+    read_instances(dir, &mut c)?;
     check_runs(dir, &c)?;
     Ok(c)
 }
 
-fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
-    let p = &dir.join("runs.csv").display().to_string();
-    let text = read_text(dir, "runs.csv")?;
-    let header = c.runs_header();
-    let mut lines = text.lines();
-    if lines.next() != Some(header.join(",").as_str()) {
+/// The shard file `name` of `dir` whose first line must be `header`: its path as
+/// messages show it, and its text.
+fn read_with_header(
+    dir: &Path,
+    name: &str,
+    header: &[String],
+) -> Result<(String, String), ExperimentError> {
+    let p = dir.join(name).display().to_string();
+    let text = read_text(dir, name)?;
+    if text.lines().next() != Some(header.join(",").as_str()) {
         return Err(invalid(
             &format!("{p} line 1"),
             "(header)",
             &format!("must be {}", header.join(",")),
         ));
     }
+    Ok((p, text))
+}
+
+/// The comma-separated fields of line `n` of the file `p`: exactly `width` of them.
+fn fields<'a>(
+    p: &str,
+    n: usize,
+    line: &'a str,
+    width: usize,
+) -> Result<Vec<&'a str>, ExperimentError> {
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != width {
+        return Err(invalid(
+            &format!("{p} line {n}"),
+            line,
+            &format!("must have {width} fields"),
+        ));
+    }
+    Ok(f)
+}
+
+fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
+    let header = c.runs_header();
+    let (p, text) = read_with_header(dir, "runs.csv", &header)?;
+    let p = &p;
+    let lines = text.lines().skip(1);
     let k = c.manifest.keys.len();
     let budget = c.manifest.budget;
     for (i, line) in lines.enumerate() {
         let n = i + 2;
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != header.len() {
-            return Err(invalid(
-                &format!("{p} line {n}"),
-                line,
-                &format!("must have {} fields", header.len()),
-            ));
-        }
+        let f = fields(p, n, line, header.len())?;
         let instance = f[1].to_string();
         if instance != PAPER_INSTANCE && instance != SEEDED_INSTANCE {
             return Err(invalid(
@@ -1104,6 +1179,91 @@ fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
         });
     }
     Ok(())
+}
+
+/// `instances.csv`, where the folder has one (folders of older versions have none):
+/// one row per seeded instance of the shard, in seed order, each reference inside the
+/// bounds and one the instance could have drawn ([`drawn_reference`]).
+fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
+    if !dir.join("instances.csv").exists() {
+        return Ok(());
+    }
+    let header = c.instances_header();
+    let (p, text) = read_with_header(dir, "instances.csv", &header)?;
+    let p = &p;
+    let lines = text.lines().skip(1);
+    let m = &c.manifest;
+    let seeds: Vec<u64> = (0..m.seeds).filter(|s| m.shard.holds(*s)).collect();
+    let mut out = Vec::with_capacity(seeds.len());
+    for (i, line) in lines.enumerate() {
+        let n = i + 2;
+        let f = fields(p, n, line, header.len())?;
+        let seed: u64 = parse(p, n, "seed", f[0])?;
+        if seeds.get(i) != Some(&seed) {
+            return Err(invalid(
+                &format!("{p} line {n} seed"),
+                seed,
+                &format!(
+                    "the shard {}/{} must list its seeded instances {seeds:?} once each, in order",
+                    m.shard.index, m.shard.count
+                ),
+            ));
+        }
+        let reference = if f[1..].iter().all(|v| v.is_empty()) {
+            None
+        } else {
+            let r = (0..m.keys.len())
+                .map(|j| parse::<f64>(p, n, &header[1 + j], f[1 + j]))
+                .collect::<Result<Vec<f64>, _>>()?;
+            if !drawn_reference(m, seed, &r) {
+                return Err(invalid(
+                    &format!("{p} line {n}"),
+                    line,
+                    &format!(
+                        "must be the experiment's reference {} or one that instance {seed} draws in the bounds {:?}",
+                        m.reference.as_ref().map_or("(none)".into(), |r| format!("{r:?}")),
+                        m.bounds
+                    ),
+                ));
+            }
+            Some(r)
+        };
+        out.push(InstanceRef { seed, reference });
+    }
+    if out.len() != seeds.len() {
+        return Err(invalid(
+            p,
+            format!("{} rows", out.len()),
+            &format!("must list the shard's {} seeded instances", seeds.len()),
+        ));
+    }
+    c.instances = Some(out);
+    Ok(())
+}
+
+/// Whether `reference` is one instance `seed` can have: the experiment's own (a
+/// measured target keeps it) or one of the [`REFERENCE_DRAWS`] draws of
+/// [`seeded_instance`] in the manifest's bounds (bit for bit; which draw simulated is
+/// not known without simulating).
+fn drawn_reference(m: &Manifest, seed: u64, reference: &[f64]) -> bool {
+    let same = |a: &[f64]| {
+        a.len() == reference.len()
+            && a.iter()
+                .zip(reference)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    if m.reference.as_deref().is_some_and(same) {
+        return true;
+    }
+    let bounds: Vec<crate::problem::Bound> = m
+        .bounds
+        .iter()
+        .map(|&[lower, upper]| crate::problem::Bound { lower, upper })
+        .collect();
+    (0..REFERENCE_DRAWS).any(|draw| {
+        let streams = Streams::new(reference_key(seed).wrapping_add(draw << 32));
+        same(&random_population(1, &bounds, &streams)[0])
+    })
 }
 
 fn read_trace(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
@@ -1217,21 +1377,31 @@ fn check_runs(dir: &Path, c: &Comparison) -> Result<(), ExperimentError> {
                 ),
             ));
         }
-        // The experiment's own instance: success is decided by the manifest's
-        // reference and tolerances.
-        if !r.seeded() {
-            let success = m
-                .reference
-                .as_ref()
+        // Success is decided by the instance's reference and the manifest's tolerances:
+        // the experiment's own for its instance, the recorded one for a seeded instance
+        // (a folder of an older version records none: its seeded runs are not checked).
+        let reference = if r.seeded() {
+            match &c.instances {
+                Some(list) => list
+                    .iter()
+                    .find(|i| i.seed == r.seed)
+                    .map(|i| i.reference.as_ref()),
+                None => None,
+            }
+        } else {
+            Some(m.reference.as_ref())
+        };
+        if let Some(reference) = reference {
+            let success = reference
                 .is_some_and(|reference| within_tolerances(&r.best, reference, &m.tolerances));
             if success != r.success {
                 return Err(invalid(
                     &field("success"),
                     r.success,
                     &format!(
-                        "must be {success}: every design variable within its tolerance {:?} of the reference {}",
+                        "must be {success}: every design variable within its tolerance {:?} of the instance's reference {}",
                         m.tolerances,
-                        m.reference.as_ref().map_or("(none)".into(), |r| format!("{r:?}"))
+                        reference.map_or("(none)".into(), |r| format!("{r:?}"))
                     ),
                 ));
             }
@@ -1344,7 +1514,26 @@ pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
             r.seed,
         )
     };
-    let mut runs: Vec<RunRow> = parts.into_iter().flat_map(|p| p.runs).collect();
+    // every shard records its instances (a single run's folder does), so the merged
+    // runs' success is checked against the references they were scored on
+    if let Some((dir, _)) = dirs.iter().zip(&parts).find(|(_, p)| p.instances.is_none()) {
+        return Err(invalid(
+            &format!("{}/instances.csv", dir.display()),
+            "(missing)",
+            "every shard must record its seeded instances' references (a folder written by this version has the file)",
+        ));
+    }
+    let mut instances: Vec<InstanceRef> = Vec::new();
+    let mut runs: Vec<RunRow> = Vec::new();
+    for p in parts {
+        instances.extend(p.instances.into_iter().flatten());
+        runs.extend(p.runs);
+    }
+    instances.sort_by_key(|i| i.seed);
     runs.sort_by_key(|r| order(r));
-    Ok(Comparison { manifest, runs })
+    Ok(Comparison {
+        manifest,
+        runs,
+        instances: Some(instances),
+    })
 }
