@@ -418,9 +418,46 @@ fn wall(seconds: f64) -> String {
     }
 }
 
+/// A command-line argument clap refuses: one line (the error, its tip, where the usage
+/// is), exit 2, like every other bad input; help and version print as clap has them.
+fn argument_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let mut parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect();
+    let usage = parts.iter().position(|l| l.starts_with("Usage:"));
+    let usage = usage.map(|i| parts.remove(i));
+    let mut line = String::new();
+    for p in parts {
+        if !line.is_empty() {
+            line.push_str(if line.ends_with(':') { " " } else { "; " });
+        }
+        line.push_str(p);
+    }
+    if let Some(u) = usage {
+        line.push_str(&format!(" ({u}; --help for more)"));
+    }
+    eprintln!("{line}");
+    ExitCode::from(2)
+}
+
 fn main() -> ExitCode {
     flexcrank::io::install_interrupt_handler();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return argument_error(e),
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

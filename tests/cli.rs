@@ -232,3 +232,42 @@ fn synth_checks_the_scenario_meta() {
     );
     assert_eq!(summary["settings"]["ga"]["generations"], 2);
 }
+
+/// An argument clap refuses is one line with exit 2, like every other bad input (it
+/// was clap's several lines of tip, usage and hint); help and version are unchanged.
+#[test]
+fn argument_errors_are_one_line_with_exit_2() {
+    for args in [
+        &[
+            "compare",
+            "experiments/paper/reduced-10x50.toml",
+            "--seeds",
+            "-1",
+        ][..],
+        &[
+            "compare",
+            "experiments/paper/reduced-10x50.toml",
+            "--budget",
+            "1e3",
+        ],
+        &["merge", "--out-dir", "x"],
+        &["simulate"],
+        &["no-such-command"],
+    ] {
+        let (code, err) = common::flexcrank(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+    }
+    let (code, err) = common::flexcrank(&["merge", "--out-dir", "x"]);
+    assert!(
+        code == 2 && err.contains("<DIRS>") && err.contains("Usage: flexcrank merge"),
+        "{err}"
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexcrank"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 5);
+}

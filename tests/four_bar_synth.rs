@@ -42,7 +42,16 @@ fn every_four_bar_file_recovers_its_lengths_at_a_verified_optimum() {
     assert!(names.len() >= 5, "{names:?}");
     for name in &names {
         let exp = load(name, &[]);
-        assert_eq!(exp.experiment.target.as_ref().unwrap().columns.len(), 2);
+        assert_eq!(
+            exp.experiment
+                .target
+                .as_ref()
+                .unwrap()
+                .columns
+                .as_ref()
+                .map(Vec::len),
+            Some(2)
+        );
         let (rig, problem) = synth::problem_for(&exp).unwrap();
         assert_eq!(rig.mechanism(), "four-bar", "{name}");
         let r =

@@ -178,6 +178,88 @@ fn massless_slider_is_rejected_with_a_reason() {
     );
 }
 
+/// Contradictions in an experiment refused before any work: a rig override of a design
+/// variable (the search sets it at every simulation, so it was ignored), in the file's
+/// rig_set, as `--set rig.*` or inside a table, and an empty list of target columns
+/// (it was taken as "w_mid alone"). A table override of another field of the same
+/// section is no contradiction.
+#[test]
+fn contradictory_identification_settings_are_refused() {
+    let four = "experiments/four-bar/lengths-reduced.toml";
+    synth_rejected(
+        four,
+        "rig.crank.length=0.2",
+        &[
+            "--set rig.crank.length = 0.2",
+            "design variable of design[0]",
+        ],
+    );
+    synth_rejected(
+        four,
+        "rig.crank={length=0.2}",
+        &["--set rig.crank = {length=0.2}", "sets crank.length"],
+    );
+    synth_rejected(
+        four,
+        r#"rig_set=["coupler.length=0.31"]"#,
+        &["rig_set = coupler.length=0.31", "design[1]"],
+    );
+    synth_rejected(
+        EXP,
+        "rig.rod.length=0.3",
+        &["sets rod.length", "reference_mm"],
+    );
+    synth_rejected(
+        four,
+        "target.columns=[]",
+        &["target.columns = []", "at least one response column"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, err) = run(&[
+        "synth",
+        four,
+        "--set",
+        "rig.crank={mass_per_length=0.2}",
+        "--set",
+        "optimizer.budget=40",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// Every design variable ending on a bound leaves no free parameter for the interval
+/// theory: a warning and no interval, not a panic in the eigen decomposition of an
+/// empty matrix (exit 101 before).
+#[test]
+fn every_variable_on_a_bound_gives_no_interval_and_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, err) = run(&[
+        "synth",
+        "experiments/identify/paper-lengths.toml",
+        "--set",
+        r#"design=[{key="crank.length",bounds=[0.045,0.05],reference=0.05}]"#,
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let p = &s["parameters"][0];
+    assert_eq!(p["key"], "crank.length");
+    assert!(p["ci95"].is_null() && p["std_error"].is_null(), "{p}");
+    assert!(s["condition_number"].is_null(), "{s}");
+    let warnings = s["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("bound")),
+        "{warnings:?}"
+    );
+}
+
 /// A link inertia below what its mass and modes allow (the mass matrix would not be
 /// positive definite; the run failed at t = 0 with a non-finite pin force) names the
 /// field and the bound; just above the bound the rig runs.

@@ -155,7 +155,8 @@ fn csv_field(dir: &Path, file: &str, line: usize, col: usize, value: &str) {
 /// Shards whose manifests differ in what was identified (the reference, the success
 /// tolerances, the bounds) are not one comparison: each field is compared, not only the
 /// experiment's digest, the budget and the counts (other design keys are refused by the
-/// shard's own runs.csv header).
+/// shard's own runs.csv header). Other bounds are caught sooner, by the shard alone: its
+/// recorded instance references are not draws in the bounds its manifest now claims.
 #[test]
 fn merge_refuses_shards_of_another_problem() {
     for (key, value, expect) in [
@@ -164,7 +165,7 @@ fn merge_refuses_shards_of_another_problem() {
         (
             "bounds",
             "[[0.019, 0.08], [0.3, 0.4]]",
-            "manifest.json bounds",
+            "b/instances.csv line 2",
         ),
     ] {
         merge_refused(|_, b| manifest(b, key, value), &[expect]);

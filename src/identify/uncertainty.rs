@@ -128,8 +128,12 @@ pub fn from_jacobian(
     })
 }
 
-/// Condition number of (J D)^T (J D), D = diag(hi - lo); None if singular.
+/// Condition number of (J D)^T (J D), D = diag(hi - lo); None if singular or without
+/// parameters (every one on a bound: nothing is free to be conditioned).
 fn scaled_condition(designs: &[Design], j: &DMatrix<f64>) -> Option<f64> {
+    if designs.is_empty() {
+        return None;
+    }
     let d = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
         designs.len(),
         designs.iter().map(|d| d.bound.width()),

@@ -101,7 +101,6 @@ impl Experiment {
                 path: "<experiment>".into(),
                 reason: crate::rig::describe(&e),
             })?;
-        exp.rig_set.extend(rig_set);
         validate_name(&exp.name)?;
         if let Some(form) = form {
             form.validate(&exp.ga)?;
@@ -109,6 +108,18 @@ impl Experiment {
             exp.optimizer = Some(paper_form::PaperForm::optimizer(exp.optimizer.take()));
             exp.paper_form = Some(form);
         }
+        // an override is named as the user wrote it (the file's entries by validate)
+        for entry in &rig_set {
+            if let Some(rule) = exp.rig_set_conflict(entry) {
+                let (key, value) = entry.split_once('=').unwrap_or((entry, ""));
+                return Err(invalid(
+                    &format!("--set rig.{}", key.trim()),
+                    value.trim(),
+                    &rule,
+                ));
+            }
+        }
+        exp.rig_set.extend(rig_set);
         exp.validate()?;
         exp.check_meta(text, overrides)?;
         Ok(exp)
@@ -238,6 +249,47 @@ impl Experiment {
         optimizer::method(self.optimizer.as_ref())
     }
 
+    /// No `rig_set` entry sets a design variable ([`Experiment::rig_set_conflict`]).
+    fn validate_rig_set(&self) -> Result<(), ExperimentError> {
+        for entry in &self.rig_set {
+            if let Some(rule) = self.rig_set_conflict(entry) {
+                return Err(invalid("rig_set", entry, &rule));
+            }
+        }
+        Ok(())
+    }
+
+    /// Why the rig override `entry` (`key=value`) contradicts the experiment, if it
+    /// does: it sets a design variable, which the search sets at every simulation (the
+    /// target takes the reference), so its value would be ignored. A table entry
+    /// (`crank={length=0.2}`) counts where it holds the variable's field.
+    fn rig_set_conflict(&self, entry: &str) -> Option<String> {
+        let (key, value) = entry.split_once('=').unwrap_or((entry, ""));
+        let (key, value) = (key.trim(), value.trim());
+        let sets = |k: &str| match k.strip_prefix(key).and_then(|r| r.strip_prefix('.')) {
+            _ if k == key => true,
+            Some(rest) => format!("v = {value}")
+                .parse::<toml::Table>()
+                .ok()
+                .and_then(|t| {
+                    rest.split('.')
+                        .try_fold(t.get("v")?, |v, part| v.as_table()?.get(part))
+                        .map(|_| ())
+                })
+                .is_some(),
+            None => false,
+        };
+        let (i, d) = self.design.iter().enumerate().find(|(_, d)| sets(&d.key))?;
+        let (whose, reference) = match &self.paper_form {
+            Some(_) => ("the paper's design".to_string(), "reference_mm".to_string()),
+            None => (format!("design[{i}]"), format!("design[{i}].reference")),
+        };
+        Some(format!(
+            "sets {}, a design variable of {whose}: the search sets it at every simulation (and the target takes {reference}), so this value would be ignored",
+            d.key
+        ))
+    }
+
     /// Static checks of the loaded experiment; errors name the field.
     pub fn validate(&self) -> Result<(), ExperimentError> {
         validate_name(&self.name)?;
@@ -251,6 +303,7 @@ impl Experiment {
         }
         spec::validate(&self.design, self.target.as_ref())?;
         spec::validate_initial(&self.design)?;
+        self.validate_rig_set()?;
         if self.paper_form.is_none() {
             // an error is zero or positive: a penalty at or below zero would make a
             // design that cannot be simulated the best (the paper's form has its own,

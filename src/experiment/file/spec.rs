@@ -145,9 +145,9 @@ pub struct TargetSpec {
     /// One response column (default: w_mid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub column: Option<String>,
-    /// Several response columns (instead of `column`).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub columns: Vec<String>,
+    /// Several response columns (instead of `column`); given, at least one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<Vec<String>>,
     /// Residual weight per response (default: 1 for one response, 1 / RMS(target) each
     /// for several).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -163,7 +163,7 @@ impl Default for TargetSpec {
             path: None,
             time_column: default_time_column(),
             column: None,
-            columns: Vec::new(),
+            columns: None,
             weights: Vec::new(),
             noise: None,
         }
@@ -173,10 +173,10 @@ impl Default for TargetSpec {
 impl TargetSpec {
     /// The response column names, in order.
     pub(crate) fn response_columns(&self) -> Vec<String> {
-        match (&self.column, self.columns.is_empty()) {
-            (_, false) => self.columns.clone(),
-            (Some(c), true) => vec![c.clone()],
-            (None, true) => vec!["w_mid".into()],
+        match (&self.column, &self.columns) {
+            (_, Some(list)) => list.clone(),
+            (Some(c), None) => vec![c.clone()],
+            (None, None) => vec!["w_mid".into()],
         }
     }
 }
@@ -269,12 +269,21 @@ fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
         }
         _ => {}
     }
-    if t.column.is_some() && !t.columns.is_empty() {
-        return Err(invalid(
-            "target.columns",
-            format!("{:?}", t.columns),
-            "give either column or columns, not both",
-        ));
+    if let Some(list) = &t.columns {
+        if t.column.is_some() {
+            return Err(invalid(
+                "target.columns",
+                format!("{list:?}"),
+                "give either column or columns, not both",
+            ));
+        }
+        if list.is_empty() {
+            return Err(invalid(
+                "target.columns",
+                "[]",
+                "needs at least one response column (leave columns out for w_mid alone)",
+            ));
+        }
     }
     let columns = t.response_columns();
     if let Some((i, c)) = columns
@@ -284,7 +293,7 @@ fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
     {
         return Err(invalid(
             "target.columns",
-            format!("{:?}", t.columns),
+            format!("{columns:?}"),
             &format!(
                 "lists {c:?} twice (entries {} and {}): each response column once (to weigh one column more, give target.weights)",
                 columns.iter().position(|x| x == c).unwrap_or(0) + 1,
