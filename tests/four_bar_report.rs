@@ -201,6 +201,90 @@ fn the_four_bar_figures_are_made_from_the_files_and_a_broken_file_is_an_error() 
     assert_eq!(four_bar_figures::figures(&out, None).unwrap(), before);
 }
 
+/// What the report reads back from `four-bar/summary.json` is checked against what it can
+/// derive: the optimiser table against `compare/runs.csv`, each synthesis verdict against
+/// its best design and reference, gaps and statistics as numbers of their kind; and a
+/// landscape cost that no RMS can be is refused.
+#[test]
+fn a_four_bar_summary_that_its_data_do_not_give_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = reduced_study(tmp.path());
+    let out = tmp.path().join("out");
+    let r = four_bar::run(&study).unwrap();
+    four_bar::write(&out, &r).unwrap();
+    let summary = out.join("four-bar/summary.json");
+    let compare = out.join("four-bar/compare");
+    let text = std::fs::read_to_string(&summary).unwrap();
+    let read = |t: &str| -> four_bar::FourBarResults { serde_json::from_str(t).unwrap() };
+    let check = |t: &str| {
+        four_bar::check_read(&summary, read(t), &compare)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert_eq!(check(&text), Ok(()));
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        f(&mut v);
+        serde_json::to_string(&v).unwrap()
+    };
+    for (what, edited, expect) in [
+        (
+            "successes",
+            edit(&|v| v["comparison"]["methods"][0]["successes"] = 2.into()),
+            "comparison.methods",
+        ),
+        (
+            "seeds",
+            edit(&|v| v["comparison"]["seeds"] = 50.into()),
+            "comparison:",
+        ),
+        (
+            "recovered",
+            edit(&|v| v["synthesis"][0]["recovered"] = false.into()),
+            "synthesis[0].recovered",
+        ),
+        (
+            "error",
+            edit(&|v| v["synthesis"][0]["max_relative_error"] = 0.5.into()),
+            "synthesis[0].max_relative_error",
+        ),
+        (
+            "best",
+            edit(&|v| v["synthesis"][0]["best"][0] = 0.2.into()),
+            "synthesis[0].max_relative_error",
+        ),
+        (
+            "correlation",
+            edit(&|v| v["synthesis"][0]["max_correlation"] = 1.7.into()),
+            "synthesis[0].condition_number",
+        ),
+        (
+            "peer gap",
+            edit(&|v| v["peer"][0]["w_mid_gap"] = (-0.01).into()),
+            "peer[0]",
+        ),
+        (
+            "model t_end",
+            edit(&|v| v["synthesis_models"][0]["t_end_s"] = 5.into()),
+            "synthesis_models[0]",
+        ),
+    ] {
+        let e = check(&edited).expect_err(what);
+        assert!(e.contains(expect), "{what}: {e}");
+        assert_eq!(e.lines().count(), 1, "{what}: {e}");
+    }
+    let landscape = out.join("four-bar/landscape.csv");
+    let csv = std::fs::read_to_string(&landscape).unwrap();
+    let row = csv.lines().nth(1).unwrap();
+    let mut f: Vec<&str> = row.split(',').collect();
+    f[6] = "-0.5";
+    std::fs::write(&landscape, csv.replacen(row, &f.join(","), 1)).unwrap();
+    let e = four_bar_figures::figures(&out, r.landscape_slices)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("finite and >= 0"), "{e}");
+}
+
 #[test]
 fn the_report_shows_every_four_bar_figure_in_its_section() {
     let tmp = tempfile::tempdir().unwrap();

@@ -270,6 +270,25 @@ fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, Experim
         s.x = c[..nx].iter().map(|v| v[0]).collect();
         s.y = c.iter().step_by(nx).map(|v| v[1]).collect();
         s.cost = c.iter().map(|v| v[2]).collect();
+        // a cost is an RMS: finite and >= 0, or NaN where the simulation failed; the
+        // reference lies on the grid's span
+        let cost_ok = |v: f64| v.is_nan() || (v.is_finite() && v >= 0.0);
+        let within = |v: f64, axis: &[f64]| {
+            let (a, b) = (axis[0], axis[axis.len() - 1]);
+            v >= a.min(b) && v <= a.max(b)
+        };
+        let reference_ok = s
+            .reference
+            .is_none_or(|[x, y, c]| within(x, &s.x) && within(y, &s.y) && cost_ok(c));
+        if !(s.cost.iter().all(|&v| cost_ok(v)) && reference_ok) {
+            return Err(bad(
+                path,
+                format!(
+                    "slice {} ({}, {}): every cost must be finite and >= 0 (NaN where the simulation failed), and the reference inside the grid",
+                    s.experiment, s.keys[0], s.keys[1]
+                ),
+            ));
+        }
     }
     Ok(out)
 }

@@ -898,7 +898,17 @@ impl Results {
                     read_json::<VariantStudy>(&p).and_then(|v| check_variants(&p, v, &index.rules))
                 })
                 .transpose()?,
-            four_bar: study("four-bar").map(|p| read_json(&p)).transpose()?,
+            four_bar: study("four-bar")
+                .map(|p| {
+                    read_json(&p).and_then(|r| {
+                        crate::experiment::studies::four_bar::check_read(
+                            &p,
+                            r,
+                            &dir.join("four-bar").join("compare"),
+                        )
+                    })
+                })
+                .transpose()?,
         })
     }
 }

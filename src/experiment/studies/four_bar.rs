@@ -602,6 +602,135 @@ fn synthesis_row(
     })
 }
 
+/// `four-bar/summary.json` (at `path`) as read back for a report, against what can be
+/// derived from it and from the checked comparison of `compare_dir`: the optimiser
+/// table is the comparison's own runs' (per method as the study makes it), each synthesis row's error and
+/// verdict follow from its best design and reference, gaps and statistics are numbers
+/// of their kind. A folder edited by hand (or by another version) is refused, naming the
+/// field, rather than shown with numbers no run produced.
+pub fn check_read(
+    path: &Path,
+    r: FourBarResults,
+    compare_dir: &Path,
+) -> Result<FourBarResults, ExperimentError> {
+    let bad = |field: String, rule: String| ExperimentError::File {
+        path: path.display().to_string(),
+        reason: format!("{field}: {rule}"),
+    };
+    let compared = crate::experiment::compare::read(compare_dir)?;
+    let m = &compared.manifest;
+    let c = &r.comparison;
+    if c.experiment != m.experiment || c.seeds != m.seeds || c.budget != m.budget {
+        return Err(bad(
+            "comparison".into(),
+            format!(
+                "experiment {:?}, {} seeds, budget {} must be the comparison's own ({:?}, {}, {} in {})",
+                c.experiment,
+                c.seeds,
+                c.budget,
+                m.experiment,
+                m.seeds,
+                m.budget,
+                compare_dir.join("manifest.json").display()
+            ),
+        ));
+    }
+    let derived = method_rows(&compared);
+    let same = |a: &[MethodRow], b: &[MethodRow]| {
+        serde_json::to_value(a).ok() == serde_json::to_value(b).ok()
+    };
+    if !same(&c.methods, &derived) {
+        return Err(bad(
+            "comparison.methods".into(),
+            format!(
+                "must be what {} gives (runs, runs within tolerance, median and best cost per method)",
+                compare_dir.join("runs.csv").display()
+            ),
+        ));
+    }
+    for (i, row) in r.synthesis.iter().enumerate() {
+        let field = |name: &str| format!("synthesis[{i}].{name}");
+        let error = row
+            .best
+            .iter()
+            .zip(&row.reference)
+            .map(|(b, t)| ((b - t) / t).abs())
+            .fold(0.0, f64::max);
+        if row.best.len() != row.keys.len() || row.reference.len() != row.keys.len() {
+            return Err(bad(
+                field("best"),
+                "one value per design variable, as its reference".into(),
+            ));
+        }
+        if error.to_bits() != row.max_relative_error.to_bits() {
+            return Err(bad(
+                field("max_relative_error"),
+                format!(
+                    "{} must be max |best - reference| / |reference| = {error}",
+                    row.max_relative_error
+                ),
+            ));
+        }
+        if row.recovered != (error < r.recovered_relative) {
+            return Err(bad(
+                field("recovered"),
+                format!(
+                    "{} must say whether that error {error} is below recovered_relative = {}",
+                    row.recovered, r.recovered_relative
+                ),
+            ));
+        }
+        let statistic = row
+            .condition_number
+            .is_none_or(|k| k.is_finite() && k >= 1.0)
+            && row.max_correlation.is_none_or(|c| (0.0..=1.0).contains(&c))
+            && (row.at_optimum
+                || (row.condition_number.is_none() && row.max_correlation.is_none()))
+            && row.cost.is_finite()
+            && row.cost >= 0.0;
+        if !statistic {
+            return Err(bad(
+                field("condition_number"),
+                "a condition number >= 1, a largest |correlation| in [0, 1] (both only at a verified optimum) and a finite cost >= 0".into(),
+            ));
+        }
+    }
+    let gap = |g: f64| g.is_finite() && g >= 0.0;
+    for (i, p) in r.peer.iter().enumerate() {
+        if !(gap(p.w_mid_gap) && gap(p.theta3_gap_rad) && p.peer_rms_w_mid > 0.0) {
+            return Err(bad(
+                format!("peer[{i}]"),
+                "gaps finite and >= 0, the peer's RMS > 0".into(),
+            ));
+        }
+    }
+    for (i, g) in r.synthesis_models.iter().enumerate() {
+        let stated = |key: &str| {
+            g.rig_set
+                .iter()
+                .filter_map(|e| e.split_once('='))
+                .filter(|(k, _)| k.trim() == key)
+                .filter_map(|(_, v)| v.trim().parse::<f64>().ok())
+                .next_back()
+        };
+        let consistent = stated("simulation.t_end").is_none_or(|t| t == g.t_end_s)
+            && stated("simulation.samples").is_none_or(|n| n == g.samples as f64);
+        if !(gap(g.w_mid_gap)
+            && gap(g.theta3_gap_rad)
+            && g.samples >= 2
+            && g.t_end_s > 0.0
+            && consistent
+            && !g.used_by.is_empty())
+        {
+            return Err(bad(
+                format!("synthesis_models[{i}]"),
+                "gaps finite and >= 0, samples and t_end_s those of its rig_set, used by an experiment".into(),
+            ));
+        }
+    }
+    Ok(r)
+}
+
 fn method_rows(c: &Comparison) -> Vec<MethodRow> {
     let mut methods: Vec<&str> = Vec::new();
     for r in &c.runs {
