@@ -128,7 +128,11 @@ fn synth_rejects_bad_input() {
         ("ga.generations=0", "ga.generations = 0"),
         ("ga.mutation_rate=0.3", "ga.mutation_rate: unknown field"),
         ("seeed=3", "seeed"),
-        ("rig.rod.length=0", "rod.length = 0: must be positive"),
+        ("rig.rod.width=0", "rig.rod.width = 0: must be positive"),
+        (
+            "rig.rod.length=0.3",
+            "--set rig.rod.length = 0.3: sets rod.length, a design variable",
+        ),
     ] {
         check_rejected(&["synth", exp, "--set", set, "--out-dir", o], &out, expect);
     }
