@@ -177,12 +177,7 @@ pub fn fmt_seconds(s: f64) -> String {
 /// to change and says what would work or what the run would need.
 pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     rig.validate()?;
-    check_inertia(
-        "rod.inertia",
-        rig.rod.inertia,
-        &Mechanism::from_rig(rig),
-        "crank pin",
-    )?;
+    check_inertia("rod.inertia", rig.rod.inertia, || Mechanism::from_rig(rig))?;
     let est = estimate(rig, output);
     let s = &rig.simulation;
     let bad = |field: &str, value: String, rule: String| RigError::Invalid {
@@ -233,15 +228,16 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
 
 /// A flexible link's inertia about its pin end, where the rig gives one (`given`),
 /// against the least its mass and modes allow ([`super::shape::RodShape::least_inertia`]
-/// of `mech`'s rod): below it the link's mass matrix is not positive definite and the
-/// first step would divide by a non-positive pivot. `pin` names the end.
+/// of the rod of `mech`, built only when an inertia is given): below it the link's mass
+/// matrix is not positive definite and the first step would divide by a non-positive
+/// pivot.
 pub(crate) fn check_inertia(
     field: &str,
     given: Option<f64>,
-    mech: &Mechanism,
-    pin: &str,
+    mech: impl FnOnce() -> Mechanism,
 ) -> Result<(), RigError> {
     let Some(j) = given else { return Ok(()) };
+    let mech = &mech();
     let least = mech.shape.least_inertia(mech.m2, mech.s2);
     if least.is_some_and(|least| j > least) {
         return Ok(());
@@ -262,7 +258,7 @@ pub(crate) fn check_inertia(
         field: field.to_string(),
         value: fmt_num(j),
         rule: format!(
-            "must exceed {bound} inertia about the {pin} that the link's mass ({} kg) and {modes} allow (m l^2 / 4 for a rigid uniform link, by the parallel-axis theorem; the modes raise it); below it the mass matrix is not positive definite (leave the field out for the uniform link's m l^2 / 3 = {} kg m^2)",
+            "must exceed {bound} inertia about the crank pin that the link's mass ({} kg) and {modes} allow (m l^2 / 4 for a rigid uniform link, by the parallel-axis theorem; the modes raise it); below it the mass matrix is not positive definite (leave the field out for the uniform link's m l^2 / 3 = {} kg m^2)",
             fmt_sig(mech.m2),
             fmt_sig(mech.m2 * mech.l2 * mech.l2 / 3.0),
         ),

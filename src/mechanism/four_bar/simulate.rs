@@ -291,12 +291,9 @@ pub fn rocker_modes(rig: &FourBarRig) -> Option<RockerModes> {
 /// `health::check_run` does for the slider crank. Returns omega_max.
 pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     rig.validate()?;
-    health::check_inertia(
-        "coupler.inertia",
-        rig.coupler.inertia,
-        &body_mechanism(rig),
-        "crank pin",
-    )?;
+    health::check_inertia("coupler.inertia", rig.coupler.inertia, || {
+        body_mechanism(rig)
+    })?;
     let omega_max = highest_frequency(rig);
     let s = &rig.simulation;
     match s.integrator {
