@@ -664,7 +664,8 @@ fn write_comparison(
     dir: &Path,
 ) -> Result<(), CommandError> {
     let fail = |e: String| io_fail(&format!("cannot write results into {}", dir.display()), e);
-    let staging = Staging::begin(dir).map_err(|e| fail(e.to_string()))?;
+    let mut staging = Staging::begin(dir).map_err(|e| fail(e.to_string()))?;
+    staging.owns("timing.json");
     comparison
         .write(staging.path(), timing)
         .map_err(|e| fail(e.to_string()))?;

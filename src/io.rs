@@ -843,6 +843,8 @@ pub struct Staging {
     dir: PathBuf,
     old: PathBuf,
     committed: bool,
+    /// Files of this kind of run that this run does not write ([`Staging::owns`]).
+    owned: Vec<PathBuf>,
 }
 
 impl Staging {
@@ -867,7 +869,15 @@ impl Staging {
             dir,
             old,
             committed: false,
+            owned: Vec::new(),
         })
+    }
+
+    /// A file this kind of run writes only at times (a merged comparison has no
+    /// `timing.json`): the target's copy is not carried over even where no manifest
+    /// lists it, so that the folder holds no file of another run.
+    pub fn owns(&mut self, rel: impl Into<PathBuf>) {
+        self.owned.push(rel.into());
     }
 
     /// Where the run writes its files.
@@ -907,7 +917,11 @@ impl Staging {
     fn carry_over(&self, written: &BTreeSet<PathBuf>) -> std::io::Result<()> {
         let previous = manifest_of(&self.target);
         for rel in files_under(&self.target)? {
-            if rel == Path::new(MANIFEST) || previous.contains(&rel) || written.contains(&rel) {
+            if rel == Path::new(MANIFEST)
+                || previous.contains(&rel)
+                || written.contains(&rel)
+                || self.owned.contains(&rel)
+            {
                 continue;
             }
             if temp_pid(&rel.file_name().unwrap_or_default().to_string_lossy()).is_some() {

@@ -47,8 +47,9 @@ enum Command {
         /// Seed of the random streams (default: the experiment's `seed`).
         #[arg(long)]
         seed: Option<u64>,
-        /// Override an experiment field (ga.generations=10) or, with the prefix `rig.`,
-        /// a rig field (rig.drive.omega=150).
+        /// Override an experiment field (ga.generations=10; a design table by its index,
+        /// design.0.bounds=[0.046,0.054]) or, with the prefix `rig.`, a rig field
+        /// (rig.drive.omega=150).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Output folder (default: results/synth/<experiment name>).

@@ -21,6 +21,14 @@ pub enum RigError {
         value: String,
         rule: String,
     },
+    /// A field outside its own admissible range (whatever the other fields are): a
+    /// range any design variable's bounds must lie in.
+    #[error("{field} = {value}: {rule}")]
+    Range {
+        field: String,
+        value: String,
+        rule: String,
+    },
     #[error("{path}: {reason}")]
     File { path: String, reason: String },
     #[error("--set {assignment}: {reason}")]
@@ -34,6 +42,13 @@ impl RigError {
         match self.clone() {
             RigError::Invalid { field, value, rule } if !field.starts_with("rig.") => {
                 RigError::Invalid {
+                    field: format!("rig.{field}"),
+                    value,
+                    rule: prefix_fields(&rule),
+                }
+            }
+            RigError::Range { field, value, rule } if !field.starts_with("rig.") => {
+                RigError::Range {
                     field: format!("rig.{field}"),
                     value,
                     rule: prefix_fields(&rule),
@@ -406,42 +421,25 @@ fn take_mechanism(table: &mut toml::Table) -> Result<(), RigError> {
     }
 }
 
+/// The range of a link's inertia field: the f64 range; the least inertia its mass and
+/// modes allow is checked with the modes ([`crate::mechanism::health`]).
+pub(crate) const INERTIA: (f64, f64) = (1e-12, 1e6);
+pub(crate) const INERTIA_WHY: &str = "an inertia within f64 range; it must also exceed the least inertia about the pin that the link's mass and lateral modes allow";
+
 /// Largest number of lateral modes (keeps the fixed-size systems bounded).
 pub const MAX_LATERAL_MODES: usize = 8;
 
 impl Rig {
     /// Parse a rig from TOML text, apply `--set` overrides, validate.
     pub fn from_toml_str(text: &str, overrides: &[String]) -> Result<Self, RigError> {
-        let mut value: toml::Table = text.parse().map_err(|e: toml::de::Error| RigError::File {
-            path: "<rig>".into(),
-            reason: syntax_error(text, &e),
-        })?;
-        for assignment in overrides {
-            apply_override(&mut value, assignment)?;
-        }
-        take_mechanism(&mut value)?;
-        let rig: Rig = serde_path_to_error::deserialize(value).map_err(|e| RigError::File {
-            path: "<rig>".into(),
-            reason: describe(&e),
-        })?;
+        let rig: Rig = parse_table(text, overrides, take_mechanism)?;
         rig.validate()?;
         Ok(rig)
     }
 
     /// Read a rig file, apply overrides, validate.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, RigError> {
-        let text = crate::io::read_input_to_string("rig", path, crate::io::MAX_TOML_BYTES)
-            .map_err(|e| RigError::File {
-                path: format!("{} = {}", e.field, e.value),
-                reason: e.rule,
-            })?;
-        Self::from_toml_str(&text, overrides).map_err(|e| match e {
-            RigError::File { reason, .. } => RigError::File {
-                path: path.display().to_string(),
-                reason,
-            },
-            other => other,
-        })
+        load_file(path, |text| Self::from_toml_str(text, overrides))
     }
 
     /// Number of elastic coordinates: lateral modes plus 2 axial nodes when enabled.
@@ -513,8 +511,7 @@ impl Rig {
         }
         for (field, v) in [("crank.inertia", c.inertia), ("rod.inertia", r.inertia)] {
             if let Some(v) = v {
-                check_range(field, v, (1e-12, 1e6), "kg m^2",
-                    "a positive inertia (the mass matrix must be positive definite) within f64 range")?;
+                check_range(field, v, INERTIA, "kg m^2", INERTIA_WHY)?;
             }
         }
         check_range("rod.axial_mass_scale", r.axial_mass_scale, (1e-3, 1e3), "",
@@ -572,21 +569,7 @@ impl Rig {
             "m/s^2",
             "|g| <= 1e4 m/s^2 (1000 g)",
         )?;
-        check_range(
-            "rod.damping_ratio",
-            self.rod.damping_ratio,
-            (0.0, 1.0),
-            "",
-            "a modal damping ratio below critical",
-        )?;
-        if self.rod.damping_ratio >= 1.0 {
-            return Err(invalid(
-                "rod.damping_ratio",
-                fmt_num(self.rod.damping_ratio),
-                "must lie in [0, 1)",
-            ));
-        }
-        Ok(())
+        check_below_critical("rod.damping_ratio", self.rod.damping_ratio)
     }
 
     fn validate_simulation(&self) -> Result<(), RigError> {
@@ -753,7 +736,16 @@ pub(crate) fn check_finite(field: &str, v: f64) -> Result<(), RigError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(invalid(field, v, "must be a finite number"))
+        Err(out_of_range(field, v, "must be a finite number"))
+    }
+}
+
+/// A [`RigError::Range`]: `v` is outside the field's own range.
+fn out_of_range(field: &str, v: impl std::fmt::Display, rule: &str) -> RigError {
+    RigError::Range {
+        field: field.to_string(),
+        value: v.to_string(),
+        rule: rule.to_string(),
     }
 }
 
@@ -782,7 +774,16 @@ pub(crate) fn check_range(
     } else {
         format!("must lie in {admissible}: {why}")
     };
-    Err(invalid(field, fmt_num(v), &rule))
+    Err(out_of_range(field, fmt_num(v), &rule))
+}
+
+/// A modal damping ratio in [0, 1): below critical damping (the modal step assumes it).
+pub(crate) fn check_below_critical(field: &str, v: f64) -> Result<(), RigError> {
+    if (0.0..1.0).contains(&v) {
+        return Ok(());
+    }
+    let rule = "must lie in [0, 1): a modal damping ratio below critical";
+    Err(out_of_range(field, fmt_num(v), rule))
 }
 
 /// Apply one `dotted.key=value` assignment to a parsed TOML table. The value is read as
@@ -807,13 +808,28 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().unwrap_or_default();
     let mut node = table;
-    for part in parts {
+    let mut parts = parts.into_iter();
+    while let Some(part) = parts.next() {
         let entry = node
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        node = entry
-            .as_table_mut()
-            .ok_or_else(|| fail(&format!("`{part}` is not a section")))?;
+        node = match entry {
+            toml::Value::Table(t) => t,
+            // `design.1.bounds`: a table of an array of tables, by its index from 0
+            toml::Value::Array(items) if items.iter().all(toml::Value::is_table) => {
+                let n = items.len();
+                let index = parts.next().and_then(|i| i.parse::<usize>().ok());
+                match index.and_then(|i| items.get_mut(i)) {
+                    Some(toml::Value::Table(t)) => t,
+                    _ => {
+                        return Err(fail(&format!(
+                            "`{part}` is a list of {n} tables: name one by its index from 0 ({part}.0.FIELD=VALUE)"
+                        )))
+                    }
+                }
+            }
+            _ => return Err(fail(&format!("`{part}` is not a section"))),
+        };
     }
     match (node.get_mut(last), value) {
         // `--set rod={length=0.3}` changes rod.length and keeps the other rod fields.
@@ -828,6 +844,95 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
         }
     }
     Ok(())
+}
+
+/// Parse a rig's TOML `text`, apply `overrides` (in order), let `prepare` take keys that
+/// are not fields (the `mechanism`), deserialise. A value that does not deserialise is
+/// blamed on the `--set` that wrote it, else on the file (`<rig>`; [`load_file`] names
+/// it).
+pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
+    text: &str,
+    overrides: &[String],
+    prepare: impl FnOnce(&mut toml::Table) -> Result<(), RigError>,
+) -> Result<T, RigError> {
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| RigError::File {
+        path: "<rig>".into(),
+        reason: syntax_error(text, &e),
+    })?;
+    for assignment in overrides {
+        apply_override(&mut table, assignment)?;
+    }
+    prepare(&mut table)?;
+    serde_path_to_error::deserialize(table).map_err(|e| {
+        let reason = describe(&e);
+        match overrides
+            .iter()
+            .rev()
+            .find(|a| wrote(a, &e.path().to_string()))
+        {
+            Some(a) => RigError::Override {
+                assignment: a.clone(),
+                reason,
+            },
+            None => RigError::File {
+                path: "<rig>".into(),
+                reason,
+            },
+        }
+    })
+}
+
+/// Whether the `--set` `assignment` wrote the value at the deserialiser's `path`
+/// (`rod.width`, `initial.p[2]`; a table value writes each of its leaves).
+pub(crate) fn wrote(assignment: &str, path: &str) -> bool {
+    let Some((key, raw)) = assignment.split_once('=') else {
+        return false;
+    };
+    let mut leaves = Vec::new();
+    collect_leaves(
+        key.trim().to_string(),
+        &parse_value(raw.trim()),
+        &mut leaves,
+    );
+    // `design[0].bounds` is the key `design.0.bounds`
+    let path = path.replace('[', ".").replace(']', "");
+    leaves.iter().any(|leaf| {
+        path.strip_prefix(leaf.as_str())
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with('.'))
+    })
+}
+
+fn collect_leaves(key: String, value: &toml::Value, out: &mut Vec<String>) {
+    match value {
+        toml::Value::Table(t) if !t.is_empty() => {
+            for (k, v) in t {
+                collect_leaves(format!("{key}.{k}"), v, out);
+            }
+        }
+        _ => out.push(key),
+    }
+}
+
+/// Read a rig file (at most [`crate::io::MAX_TOML_BYTES`]) and `parse` it; errors
+/// of the text are named by the file's path.
+pub(crate) fn load_file<T>(
+    path: &Path,
+    parse: impl FnOnce(&str) -> Result<T, RigError>,
+) -> Result<T, RigError> {
+    let text =
+        crate::io::read_input_to_string("rig", path, crate::io::MAX_TOML_BYTES).map_err(|e| {
+            RigError::File {
+                path: format!("{} = {}", e.field, e.value),
+                reason: e.rule,
+            }
+        })?;
+    parse(&text).map_err(|e| match e {
+        RigError::File { reason, .. } => RigError::File {
+            path: path.display().to_string(),
+            reason,
+        },
+        other => other,
+    })
 }
 
 /// Merge `new` into `existing`, section by section (values of `new` win).

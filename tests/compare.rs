@@ -161,8 +161,9 @@ fn merge_rejects_shards_of_different_runs() {
     let out = d("out");
     let path = |n: &str| d(n).to_str().unwrap().to_string();
     let o = out.to_str().unwrap().to_string();
+    let r1_manifest = format!("differs from {}/manifest.json", path("r1"));
     for (other, expect) in [
-        ("r2b6", vec!["budget = 6", "same budget"]),
+        ("r2b6", vec!["budget = 6", "same budget", &r1_manifest]),
         (
             "e2",
             vec!["experiment_digest = enlarged-10x50", "same experiment"],
@@ -206,12 +207,37 @@ fn merge_rechecks_each_seeded_runs_success_against_its_instance() {
     let o = out.to_str().unwrap().to_string();
     let path = |n: &Path| n.to_str().unwrap().to_string();
     let (a, b) = (d("1of2"), d("2of2"));
+    // a folder of another run without its manifest: its timing.json is not carried
+    // over beside the merged results (a merge has no timing of its own)
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("timing.json"), "{\"wall_s\": 1}\n").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine\n").unwrap();
     let (code, err) = cli(&["merge", &path(&a), &path(&b), "--out-dir", &o]);
     assert_eq!(code, 0, "{err}");
+    assert!(
+        !out.join("timing.json").exists(),
+        "a stale timing.json stays"
+    );
+    assert!(
+        out.join("notes.txt").exists(),
+        "a foreign file is carried over"
+    );
     let instances = std::fs::read_to_string(out.join("instances.csv")).unwrap();
     assert_eq!(instances.lines().count(), 3, "{instances}");
     assert!(instances.starts_with("seed,reference_crank.length,reference_rod.length\n0,"));
     std::fs::remove_dir_all(&out).unwrap();
+    // a cost of -0 (a run writes 0): refused rather than written back as -0
+    let runs = std::fs::read_to_string(b.join("runs.csv")).unwrap();
+    let line = runs.lines().nth(1).unwrap();
+    let mut f: Vec<String> = line.split(',').map(String::from).collect();
+    f[6] = "-0".into();
+    std::fs::write(b.join("runs.csv"), runs.replace(line, &f.join(","))).unwrap();
+    rejected(
+        &["merge", &path(&a), &path(&b), "--out-dir", &o],
+        &out,
+        &["runs.csv line 2 best_error = -0", "never -0"],
+    );
+    std::fs::write(b.join("runs.csv"), &runs).unwrap();
     // a seeded run's success flipped (a plausible edit: the row otherwise intact)
     let runs = std::fs::read_to_string(b.join("runs.csv")).unwrap();
     let (n, line) = runs

@@ -691,3 +691,155 @@ fn recover_finishes_a_swap_that_a_kill_cut_short() {
     );
     assert!(!staging.exists() && !old.exists());
 }
+
+const LENGTHS: &str = "experiments/identify/paper-lengths.toml";
+
+/// A design variable's bounds lie in its rig field's own range (a corner breaking a
+/// rule between fields stays a penalised design): synth and compare refuse them before
+/// any work, naming the design, the bound and the field's rule.
+#[test]
+fn design_bounds_outside_the_fields_range_are_refused() {
+    let expect = [
+        "design[0].bounds (crank.length) = [-0.1, 0.157]",
+        "the lower bound -0.1 is not an admissible crank.length, which must be positive",
+    ];
+    synth_rejected(LENGTHS, "design.0.bounds=[-0.1,0.157]", &expect);
+    // compare has no --set: the same bounds written in a copy of the file
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join(LENGTHS)).unwrap();
+    let rig = root().join("experiments/rigs/paper-rig.toml");
+    let text = text
+        .replace(
+            "\"../rigs/paper-rig.toml\"",
+            &format!("{:?}", rig.to_str().unwrap()),
+        )
+        .replace("bounds = [0.045, 0.055]", "bounds = [-0.1, 0.157]");
+    let exp = dir.path().join("e.toml");
+    std::fs::write(&exp, text).unwrap();
+    let out = dir.path().join("res");
+    common::assert_rejected(
+        &[
+            "compare",
+            exp.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+        ],
+        &expect,
+    );
+    assert!(!out.exists());
+    // the upper bound, on a field whose range is not about its sign
+    synth_rejected(
+        LENGTHS,
+        "design.1.bounds=[0.345,1000]",
+        &["the upper bound 1000 is not an admissible rod.length, which must lie in"],
+    );
+}
+
+/// An experiment's own `--set` addresses a `[[design]]` table by its index, and its
+/// errors name the `--set` as written (not the file, not a rig field).
+#[test]
+fn experiment_overrides_address_design_tables_and_are_named_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, err) = run(&[
+        "synth",
+        LENGTHS,
+        "--set",
+        "design.0.bounds=[0.046,0.054]",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("0.046") && summary.contains("0.054"),
+        "{summary}"
+    );
+    for (set, expect) in [
+        (
+            "design.2.bounds=[0.046,0.054]",
+            vec![
+                "--set design.2.bounds = [0.046,0.054]",
+                "a list of 2 tables",
+            ],
+        ),
+        (
+            "design.0.bounds=abc",
+            vec!["--set design.0.bounds = abc", "expected an array"],
+        ),
+        (
+            "ga.generations=abc",
+            vec!["--set ga.generations = abc", "expected a whole number"],
+        ),
+    ] {
+        synth_rejected(LENGTHS, set, &expect);
+        let (_, err) = run(&["synth", LENGTHS, "--set", set]);
+        assert!(
+            !err.contains("rig.design") && !err.contains(".toml"),
+            "{set}: {err}"
+        );
+    }
+    // a rig override that does not read is the override's fault, not the rig file's
+    simulate_rejected(
+        "rod.width=[",
+        &["--set rod.width=[: rod.width", "expected a number"],
+    );
+    simulate_rejected(
+        r#"rod={width="a"}"#,
+        &["--set rod={width=\"a\"}: rod.width"],
+    );
+    let (_, err) = run(&["simulate", RIG, "--set", "rod.width=["]);
+    assert!(!err.contains("paper-rig.toml"), "{err}");
+}
+
+/// A noise-free target that is 0 at every sample (the crank does not turn) identifies
+/// nothing: refused before any run, naming the target and the cause; it used to run to
+/// a result without an optimum, or to blame `target.weights`, which the file did not set.
+#[test]
+fn a_target_that_does_not_move_is_refused() {
+    for exp in [LENGTHS, "experiments/identify/two-responses.toml"] {
+        synth_rejected(
+            exp,
+            "rig.drive.omega=0",
+            &[
+                "simulated at the reference design: is 0 at every sample",
+                "drive.omega = 0",
+                "no design can be told from another",
+            ],
+        );
+        let (_, err) = run(&["synth", exp, "--set", "rig.drive.omega=0"]);
+        assert!(!err.contains("target.weights"), "{exp}: {err}");
+    }
+}
+
+/// A damping ratio must be below critical: the message states the half-open range.
+#[test]
+fn damping_ratio_states_its_half_open_range() {
+    for v in ["1", "-1", "1.5"] {
+        simulate_rejected(
+            &format!("rod.damping_ratio={v}"),
+            &[&format!("rod.damping_ratio = {v}: must lie in [0, 1)")],
+        );
+    }
+}
+
+/// A run that diverges names the settings that govern it.
+#[test]
+fn a_diverging_run_names_the_settings_to_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let (code, err) = run(&[
+        "simulate",
+        "experiments/rigs/four-bar.toml",
+        "--set",
+        "drive.omega=300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("non-finite state"), "{err}");
+    for field in ["drive.omega", "simulation.substeps"] {
+        assert!(err.contains(field), "{err}");
+    }
+    assert!(!out.exists());
+}

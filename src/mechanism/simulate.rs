@@ -30,7 +30,7 @@ macro_rules! by_size {
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum SimError {
     /// The integrator failed (non-finite state, step underflow, too many steps).
-    #[error("integration failed: {0}")]
+    #[error("integration failed: {e}: {hint}", e = .0, hint = integrate_hint(.0))]
     Integrate(IntegrateError),
     /// The rig cannot be simulated as set (stability limit, memory or time estimate).
     #[error("{0}")]
@@ -50,6 +50,17 @@ pub enum SimError {
         tolerance: f64,
         hint: &'static str,
     },
+}
+
+/// What an integrator failure says of the rig, and the fields to change (the
+/// integrator knows nothing of mechanisms).
+pub(crate) fn integrate_hint(e: &IntegrateError) -> &'static str {
+    match e {
+        IntegrateError::NonFinite { .. } => "the motion diverged (the drive, drive.omega, loads the links beyond what the model can follow, or a fixed step is too coarse for the motion: simulation.substeps, simulation.integrator)",
+        IntegrateError::StepUnderflow { .. } => "the motion is too stiff for the step control (simulation.rtol, simulation.atol, drive.omega)",
+        IntegrateError::TooManySteps { .. } => "the run needs more steps than the integrator may take (simulation.t_end, simulation.rtol, simulation.integrator)",
+        IntegrateError::BadOutputTimes => "the sample times are not ascending (simulation.t_end, simulation.samples)",
+    }
 }
 
 impl From<IntegrateError> for SimError {

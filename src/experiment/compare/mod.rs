@@ -721,8 +721,9 @@ pub struct Summary {
     pub paper_instance: Vec<PaperRun>,
 }
 
-/// How instances are made (shown in `summary.json` and the report).
-pub(crate) const INSTANCE_RULE: &str = "seed s is a problem instance: the reference design drawn uniformly inside the bounds and the target simulated there (noise, if any, with its seed offset by s), the initial population drawn uniformly in the bounds, all from s and the same for every method (a measured target stays as it is; only the population varies); the experiment's own instance is reported apart as paper";
+/// How instances are made (shown in `summary.json` and the report); 16 is
+/// [`REFERENCE_DRAWS`].
+pub(crate) const INSTANCE_RULE: &str = "seed s is a problem instance: the reference design drawn uniformly inside the bounds (the first of up to 16 draws whose target can be simulated) and the target simulated there (noise, if any, with its seed offset by s), the initial population drawn uniformly in the bounds, all from s and the same for every method (a measured target stays as it is; only the population varies); the experiment's own instance is reported apart as paper";
 
 impl Comparison {
     fn records(&self, method: &str) -> Vec<RunRecord> {
@@ -971,13 +972,14 @@ fn parse<T: std::str::FromStr>(
 /// A number of a shard file that must be finite and not negative.
 fn finite(path: &str, line: usize, field: &str, v: &str) -> Result<f64, ExperimentError> {
     let x: f64 = parse(path, line, field, v)?;
-    if x.is_finite() && x >= 0.0 {
+    // -0 is refused too: a run writes 0
+    if x.is_finite() && x.is_sign_positive() {
         Ok(x)
     } else {
         Err(invalid(
             &format!("{path} line {line} {field}"),
             v,
-            "must be finite and not negative",
+            "must be finite and not negative (a run writes 0, never -0)",
         ))
     }
 }
@@ -1423,6 +1425,8 @@ pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
     for (dir, part) in dirs.iter().zip(&parts) {
         let m = &part.manifest;
         let field = |name: &str| format!("{}/manifest.json {name}", dir.display());
+        // the rule names both shards: which one was changed cannot be told
+        let other = format!("{}/manifest.json", dirs[0].display());
         let checks = [
             (
                 "experiment_digest",
@@ -1481,7 +1485,8 @@ pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
         ];
         for (name, bad, value, rule) in checks {
             if bad {
-                return Err(invalid(&field(name), value, rule));
+                let rule = format!("differs from {other} ({rule})");
+                return Err(invalid(&field(name), value, &rule));
             }
         }
         let slot = &mut seen[(m.shard.index - 1) as usize];

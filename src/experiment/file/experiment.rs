@@ -6,7 +6,7 @@
 use super::{meta, optimizer, paper_form, spec, DesignSpec, OptimizerSpec, TargetSpec};
 use crate::experiment::{invalid, ExperimentError};
 use crate::problem::Bound;
-use crate::rig::{apply_override, fmt_num};
+use crate::rig::{apply_override, fmt_num, RigError};
 use crate::solve::ga::GaOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -78,6 +78,16 @@ pub struct Experiment {
 /// The design variables of the paper: l1 = `crank.length`, l2 = `rod.length`.
 pub const PAPER_KEYS: [&str; 2] = ["crank.length", "rod.length"];
 
+/// An error of an experiment's own `--set KEY=VALUE`, named as the user wrote it.
+fn by_override(assignment: &str, rule: String) -> ExperimentError {
+    let (key, value) = assignment.split_once('=').unwrap_or((assignment, ""));
+    ExperimentError::Invalid {
+        field: format!("--set {}", key.trim()),
+        value: value.trim().to_string(),
+        rule,
+    }
+}
+
 impl Experiment {
     /// Parse TOML text with `--set` overrides. Keys starting with `rig.` go to the rig
     /// (`rig.drive.omega=150` becomes a rig override `drive.omega=150`).
@@ -89,18 +99,33 @@ impl Experiment {
                     reason: crate::rig::syntax_error(text, &e),
                 })?;
         let mut rig_set = Vec::new();
+        let mut own = Vec::new();
         for o in overrides {
             match o.strip_prefix("rig.") {
                 Some(rest) => rig_set.push(rest.to_string()),
-                None => apply_override(&mut table, o)?,
+                None => {
+                    apply_override(&mut table, o).map_err(|e| match e {
+                        RigError::Override { assignment, reason } => {
+                            by_override(&assignment, reason)
+                        }
+                        other => other.into(),
+                    })?;
+                    own.push(o);
+                }
             }
         }
         let form = paper_form::take(&mut table)?;
-        let mut exp: Experiment =
-            serde_path_to_error::deserialize(table).map_err(|e| ExperimentError::File {
-                path: "<experiment>".into(),
-                reason: crate::rig::describe(&e),
-            })?;
+        let mut exp: Experiment = serde_path_to_error::deserialize(table).map_err(|e| {
+            let reason = crate::rig::describe(&e);
+            let path = e.path().to_string();
+            match own.iter().rev().find(|o| crate::rig::wrote(o, &path)) {
+                Some(o) => by_override(o, reason),
+                None => ExperimentError::File {
+                    path: "<experiment>".into(),
+                    reason,
+                },
+            }
+        })?;
         validate_name(&exp.name)?;
         if let Some(form) = form {
             form.validate(&exp.ga)?;

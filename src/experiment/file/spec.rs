@@ -30,6 +30,7 @@ use crate::identify::run::{self, IdentifySummary};
 use crate::identify::target::{self, NoiseSpec, Target};
 use crate::identify::{invalid, Identification, IdentifyError};
 use crate::mechanism::AnyRig;
+use crate::rig::{fmt_num, RigError};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -443,6 +444,7 @@ fn build_at(
             )?
         }
     };
+    moving(&tgt, &spec, || target_path(exp, &spec))?;
     if spec.kind == TargetKind::Csv {
         scorable(&tgt.values, &[], || {
             (
@@ -468,6 +470,48 @@ fn build_at(
         })?;
     }
     Identification::new(rig.clone(), designs, tgt, weights)
+}
+
+/// A noise-free target column that is 0 at every sample tells no design from another:
+/// refused when every column is (nothing to fit; no optimum could be verified on a
+/// relative scale), and when its default weight, 1 / RMS, would be infinite.
+fn moving(
+    tgt: &Target,
+    spec: &TargetSpec,
+    path: impl FnOnce() -> PathBuf,
+) -> Result<(), IdentifyError> {
+    let still: Vec<&str> = tgt
+        .columns
+        .iter()
+        .zip(&tgt.values)
+        .filter(|(_, v)| v.iter().all(|x| *x == 0.0))
+        .map(|(c, _)| c.as_str())
+        .collect();
+    let Some(first) = still.first() else {
+        return Ok(());
+    };
+    let all = still.len() == tgt.columns.len();
+    if !all && (!spec.weights.is_empty() || tgt.columns.len() == 1) {
+        return Ok(());
+    }
+    let (field, value, what) = match spec.kind {
+        TargetKind::Simulated => (
+            "target",
+            format!("{first} simulated at the reference design"),
+            "is 0 at every sample (the rig at the reference does not move this response: drive.omega = 0, say)".to_string(),
+        ),
+        TargetKind::Csv => (
+            "target.path",
+            path().display().to_string(),
+            format!("column {first} is 0 at every sample"),
+        ),
+    };
+    let rule = if all {
+        format!("{what}: no design can be told from another by it and no optimum can be verified")
+    } else {
+        format!("{what}: its default weight 1 / RMS is infinite; give target.weights, or leave the column out")
+    };
+    Err(invalid(field, value, &rule))
 }
 
 /// The cost (the RMS of the weighted residuals) stays a finite number for every design
@@ -496,6 +540,28 @@ fn scorable(
         value,
         rule: "makes the weighted target too large for its least-squares cost to be a finite number (no design could be scored); the weighted target's values must stay far below 1e150".into(),
     })
+}
+
+/// Both bounds of design `i` inside its rig field's own range (the rule the rig file
+/// states for the field whatever the other fields are): a design variable can then take
+/// every value of its bounds. Corners that break a rule between fields (l1 < l2, the
+/// four-bar's assembly) remain penalised designs.
+fn check_field_range(template: &RigTemplate, i: usize, d: &Design) -> Result<(), IdentifyError> {
+    let parts = [d.key.split('.').map(String::from).collect::<Vec<_>>()];
+    for (name, v) in [("lower", d.bound.lower), ("upper", d.bound.upper)] {
+        if let Err(IdentifyError::Rig(RigError::Range { field, value, rule })) =
+            template.rig_with(&parts, &[v])
+        {
+            if field == d.key {
+                return Err(invalid(
+                    &format!("design[{i}].bounds ({})", d.key),
+                    format!("[{}, {}]", fmt_num(d.bound.lower), fmt_num(d.bound.upper)),
+                    &format!("the {name} bound {value} is not an admissible {field}, which {rule}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A CSV target's path, relative to the experiment file.
@@ -528,6 +594,7 @@ pub fn check(exp: &LoadedExperiment) -> Result<(), IdentifyError> {
     let template = RigTemplate::new(rig.clone())?;
     for (i, d) in designs(e).iter().enumerate() {
         template.resolve(&format!("design[{i}].key"), &d.key)?;
+        check_field_range(&template, i, d)?;
     }
     let spec = e.target.clone().unwrap_or_default();
     let columns = spec.response_columns();

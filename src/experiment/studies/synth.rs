@@ -150,7 +150,9 @@ fn corners(e: &Experiment) -> Vec<Vec<f64>> {
 /// reference; any other field (`simulation.substeps`, ...) as the rig's.
 fn reference_error(e: &Experiment, err: RigError) -> ExperimentError {
     match err {
-        RigError::Invalid { field, value, rule } if e.keys().contains(&field.as_str()) => {
+        RigError::Invalid { field, value, rule } | RigError::Range { field, value, rule }
+            if e.keys().contains(&field.as_str()) =>
+        {
             let (f, v) = reference_field(e);
             ExperimentError::Invalid {
                 field: f,
@@ -180,11 +182,13 @@ fn corner_error(e: &Experiment, corner: &[f64], err: RigError) -> ExperimentErro
         }
     };
     match err {
-        RigError::Invalid { field, value, rule } => ExperimentError::Rig(RigError::Invalid {
-            field,
-            value,
-            rule: rule + &at,
-        }),
+        RigError::Invalid { field, value, rule } | RigError::Range { field, value, rule } => {
+            ExperimentError::Rig(RigError::Invalid {
+                field,
+                value,
+                rule: rule + &at,
+            })
+        }
         other => ExperimentError::Rig(other),
     }
 }

@@ -11,9 +11,9 @@
 
 use super::kinematics::{Branch, Geometry, Infeasible};
 use crate::rig::{
-    apply_override, check_finite, check_range, describe, fmt_num, fmt_sig, invalid, syntax_error,
-    Crank, Drive, DriveMode, Formulation, RigError, Rod, Simulation, Stiffening, LENGTH,
-    MAX_LATERAL_MODES, PROJECTION_MAX,
+    check_below_critical, check_finite, check_range, fmt_num, fmt_sig, invalid, load_file,
+    parse_table, Crank, Drive, DriveMode, Formulation, RigError, Rod, Simulation, Stiffening,
+    INERTIA, INERTIA_WHY, LENGTH, MAX_LATERAL_MODES, PROJECTION_MAX,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -116,21 +116,6 @@ pub struct FourBarRig {
     pub simulation: Simulation,
 }
 
-/// A modal damping ratio in [0, 1) (below critical).
-fn check_damping(field: &str, v: f64) -> Result<(), RigError> {
-    check_range(
-        field,
-        v,
-        (0.0, 1.0),
-        "",
-        "a modal damping ratio below critical",
-    )?;
-    if v >= 1.0 {
-        return Err(invalid(field, fmt_num(v), "must lie in [0, 1)"));
-    }
-    Ok(())
-}
-
 /// Smallest admissible transmission angle over a crank turn (deg): nearer a toggle the
 /// constraint Jacobian's (th2, th3) block, with determinant l2 l3 sin(th2 - th3), is too
 /// ill-conditioned for the multipliers to mean anything.
@@ -139,35 +124,14 @@ pub const MIN_TRANSMISSION_DEG: f64 = 1.0;
 impl FourBarRig {
     /// Parse from TOML text, apply `--set` overrides, validate.
     pub fn from_toml_str(text: &str, overrides: &[String]) -> Result<Self, RigError> {
-        let mut value: toml::Table = text.parse().map_err(|e: toml::de::Error| RigError::File {
-            path: "<rig>".into(),
-            reason: syntax_error(text, &e),
-        })?;
-        for assignment in overrides {
-            apply_override(&mut value, assignment)?;
-        }
-        let rig: FourBarRig =
-            serde_path_to_error::deserialize(value).map_err(|e| RigError::File {
-                path: "<rig>".into(),
-                reason: describe(&e),
-            })?;
+        let rig: FourBarRig = parse_table(text, overrides, |_| Ok(()))?;
         rig.validate()?;
         Ok(rig)
     }
 
     /// Read a rig file, apply overrides, validate.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, RigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RigError::File {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, overrides).map_err(|e| match e {
-            RigError::File { reason, .. } => RigError::File {
-                path: path.display().to_string(),
-                reason,
-            },
-            other => other,
-        })
+        load_file(path, |text| Self::from_toml_str(text, overrides))
     }
 
     /// Number of elastic coordinates of the coupler: its lateral modes, plus the two
@@ -254,8 +218,7 @@ impl FourBarRig {
             ("rocker.inertia", self.rocker.inertia),
         ] {
             if let Some(v) = v {
-                check_range(field, v, (1e-12, 1e6), "kg m^2",
-                    "a positive inertia (the mass matrix must be positive definite) within f64 range")?;
+                check_range(field, v, INERTIA, "kg m^2", INERTIA_WHY)?;
             }
         }
         Ok(())
@@ -305,7 +268,7 @@ impl FourBarRig {
             return Err(invalid("coupler.axial_mass_scale", fmt_num(c.axial_mass_scale),
                 "must be 1 with coupler.axial = true under coupler.stiffening = \"nonlinear\": that model integrates the consistent axial mass"));
         }
-        check_damping("coupler.damping_ratio", c.damping_ratio)
+        check_below_critical("coupler.damping_ratio", c.damping_ratio)
     }
 
     fn validate_rocker(&self) -> Result<(), RigError> {
@@ -330,7 +293,7 @@ impl FourBarRig {
                 &format!("must be an integer in 1..={MAX_ROCKER_MODES}"),
             ));
         }
-        check_damping("rocker.flexible.damping_ratio", f.damping_ratio)
+        check_below_critical("rocker.flexible.damping_ratio", f.damping_ratio)
     }
 
     fn validate_drive(&self) -> Result<(), RigError> {

@@ -38,7 +38,7 @@ pub enum FourBarError {
     /// A field is out of range, or the design cannot assemble or turn fully.
     #[error("{0}")]
     Rig(RigError),
-    #[error("integration failed: {0}")]
+    #[error("integration failed: {e}: {hint}", e = .0, hint = crate::mechanism::simulate::integrate_hint(.0))]
     Integrate(IntegrateError),
     /// The closed-form assembly failed at the start.
     #[error("the four-bar cannot assemble at theta1 = {} rad (crank.length, coupler.length, rocker.length, ground.length)", fmt_sig(*theta1))]
