@@ -67,13 +67,16 @@ impl RigError {
 
 /// Rig field names mentioned in a rule (`simulation.substeps >= 4`), prefixed `rig.`.
 fn prefix_fields(rule: &str) -> String {
-    const SECTIONS: [&str; 6] = [
+    const SECTIONS: [&str; 9] = [
         "crank.",
         "rod.",
         "slider.",
         "drive.",
         "initial.",
         "simulation.",
+        "coupler.",
+        "rocker.",
+        "ground.",
     ];
     let mut out = String::with_capacity(rule.len() + 16);
     let mut rest = rule;
@@ -808,8 +811,14 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().unwrap_or_default();
     let mut node = table;
-    let mut parts = parts.into_iter();
+    let mut parts = parts.into_iter().peekable();
+    let mut above = String::new();
     while let Some(part) = parts.next() {
+        above = if above.is_empty() {
+            part.to_string()
+        } else {
+            format!("{above}.{part}")
+        };
         let entry = node
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -818,17 +827,31 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), R
             // `design.1.bounds`: a table of an array of tables, by its index from 0
             toml::Value::Array(items) if items.iter().all(toml::Value::is_table) => {
                 let n = items.len();
-                let index = parts.next().and_then(|i| i.parse::<usize>().ok());
-                match index.and_then(|i| items.get_mut(i)) {
-                    Some(toml::Value::Table(t)) => t,
-                    _ => {
+                let index = match parts.peek() {
+                    Some(_) => parts.next(),
+                    None => Some(last),
+                };
+                let slot =
+                    index.and_then(|i| i.parse::<usize>().ok().filter(|n| n.to_string() == i));
+                let Some(toml::Value::Table(t)) = slot.and_then(|i| items.get_mut(i)) else {
+                    return Err(fail(&format!(
+                        "`{above}` is a list of {n} tables: name one by its index, 0 to {} ({above}.0.FIELD=VALUE)",
+                        n.saturating_sub(1)
+                    )));
+                };
+                if index == Some(last) {
+                    // `design.0={bounds = [...]}` merges into that table
+                    let toml::Value::Table(new) = value else {
                         return Err(fail(&format!(
-                            "`{part}` is a list of {n} tables: name one by its index from 0 ({part}.0.FIELD=VALUE)"
-                        )))
-                    }
+                            "`{above}.{last}` is a table: set one of its fields ({above}.{last}.FIELD=VALUE) or give a table {{FIELD = VALUE, ...}}"
+                        )));
+                    };
+                    merge(t, new);
+                    return Ok(());
                 }
+                t
             }
-            _ => return Err(fail(&format!("`{part}` is not a section"))),
+            _ => return Err(fail(&format!("`{above}` is not a section"))),
         };
     }
     match (node.get_mut(last), value) {
@@ -894,17 +917,22 @@ pub(crate) fn wrote(assignment: &str, path: &str) -> bool {
         &parse_value(raw.trim()),
         &mut leaves,
     );
-    // `design[0].bounds` is the key `design.0.bounds`
+    // `design[0].bounds` is the key `design.0.bounds`; a path above a leaf is a table
+    // the assignment created or left incomplete (`foo.bar=1`: unknown field `foo`)
     let path = path.replace('[', ".").replace(']', "");
-    leaves.iter().any(|leaf| {
-        path.strip_prefix(leaf.as_str())
+    let within = |a: &str, b: &str| {
+        a.strip_prefix(b)
             .is_some_and(|rest| rest.is_empty() || rest.starts_with('.'))
-    })
+    };
+    leaves
+        .iter()
+        .any(|leaf| within(&path, leaf) || within(leaf, &path))
 }
 
+/// The dotted keys a value writes: itself, or each leaf of a table (none for `{}`).
 fn collect_leaves(key: String, value: &toml::Value, out: &mut Vec<String>) {
     match value {
-        toml::Value::Table(t) if !t.is_empty() => {
+        toml::Value::Table(t) => {
             for (k, v) in t {
                 collect_leaves(format!("{key}.{k}"), v, out);
             }

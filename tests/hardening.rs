@@ -779,6 +779,44 @@ fn experiment_overrides_address_design_tables_and_are_named_as_written() {
             "{set}: {err}"
         );
     }
+    // canonical indices only; a whole table by its index merges into it
+    synth_rejected(
+        LENGTHS,
+        "design.01.reference=abc",
+        &["--set design.01.reference", "a list of 2 tables"],
+    );
+    synth_rejected(
+        LENGTHS,
+        "design.0={bounds=[0.046,0.054],reference=1}",
+        &[
+            "design[0].reference (crank.length) = 1",
+            "must lie within bounds = [0.046, 0.054]",
+        ],
+    );
+    // the paper form's fields and new tables written by --set are the --set's fault
+    synth_rejected(
+        EXP,
+        r#"reference_mm=[50,"x"]"#,
+        &[r#"--set reference_mm = [50,"x"]"#],
+    );
+    synth_rejected(
+        LENGTHS,
+        "optimizer.foo.bar=1",
+        &["--set optimizer.foo.bar = 1", "unknown field"],
+    );
+    simulate_rejected("foo.bar=1", &["--set foo.bar=1: foo: unknown field"]);
+    // a budget does not turn the paper's GA into another method
+    synth_rejected(
+        EXP,
+        "optimizer.budget=20",
+        &["optimizer.budget", "ga-paper"],
+    );
+    // a simulated target has the rig's sample times
+    synth_rejected(
+        LENGTHS,
+        "target.time_column=tt",
+        &["target.time_column = tt", "only read for kind = \"csv\""],
+    );
     // a rig override that does not read is the override's fault, not the rig file's
     simulate_rejected(
         "rod.width=[",
@@ -810,6 +848,39 @@ fn a_target_that_does_not_move_is_refused() {
         let (_, err) = run(&["synth", exp, "--set", "rig.drive.omega=0"]);
         assert!(!err.contains("target.weights"), "{exp}: {err}");
     }
+    // a response so small that its squares underflow is no better
+    synth_rejected(
+        LENGTHS,
+        "rig.drive.omega=1e-100",
+        &["is 0 at every sample, to f64 precision"],
+    );
+}
+
+/// An entry of the file's own `rig_set` that does not apply is named as `rig_set`, not
+/// as a `--set` the user never gave.
+#[test]
+fn a_files_rig_set_entry_is_named_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join(LENGTHS)).unwrap();
+    let rig = root().join("experiments/rigs/paper-rig.toml");
+    let text = text.replace(
+        "rig = \"../rigs/paper-rig.toml\"",
+        &format!(
+            "rig = {:?}\nrig_set = [\"rod.width=abc\"]",
+            rig.to_str().unwrap()
+        ),
+    );
+    let exp = dir.path().join("e.toml");
+    std::fs::write(&exp, text).unwrap();
+    let out = dir.path().join("res");
+    let (o, e) = (out.to_str().unwrap(), exp.to_str().unwrap());
+    common::assert_rejected(
+        &["synth", e, "--out-dir", o],
+        &["rig_set = rod.width=abc: rod.width"],
+    );
+    let (_, err) = run(&["synth", e, "--out-dir", o]);
+    assert!(!err.contains("--set"), "{err}");
+    assert!(!out.exists());
 }
 
 /// A damping ratio must be below critical: the message states the half-open range.

@@ -1027,7 +1027,9 @@ fn check_manifest(dir: &Path, m: &Manifest) -> Result<(), ExperimentError> {
     {
         return bad(
             "reference",
-            format!("{:?}", m.reference),
+            m.reference
+                .as_ref()
+                .map_or("none".into(), |r| format!("{r:?}")),
             "must have one finite value per key",
         );
     }
@@ -1346,7 +1348,10 @@ fn check_runs(dir: &Path, c: &Comparison) -> Result<(), ExperimentError> {
             .unwrap_or(got.len().min(expected.len()));
         return Err(invalid(
             &format!("{}/runs.csv line {}", dir.display(), first + 2),
-            got.get(first).map_or("(end of file)".to_string(), |g| format!("{} {} {:?}", g.0, g.1, g.2)),
+            got.get(first).map_or("(end of file)".to_string(), |g| {
+                let seed = g.2.map_or(String::new(), |s| format!(" seed {s}"));
+                format!("{} {}{seed}", g.0, g.1)
+            }),
             &format!(
                 "the shard {}/{} must hold exactly one run per method and instance, in order ({} rows)",
                 m.shard.index,
@@ -1443,7 +1448,9 @@ pub fn merge(dirs: &[&Path]) -> Result<Comparison, ExperimentError> {
             (
                 "reference",
                 m.reference != m0.reference,
-                format!("{:?}", m.reference),
+                m.reference
+                    .as_ref()
+                    .map_or("none".into(), |r| format!("{r:?}")),
                 "every shard must have the same reference design",
             ),
             (

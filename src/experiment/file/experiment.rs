@@ -114,8 +114,7 @@ impl Experiment {
                 }
             }
         }
-        let form = paper_form::take(&mut table)?;
-        let mut exp: Experiment = serde_path_to_error::deserialize(table).map_err(|e| {
+        let blame = |e: serde_path_to_error::Error<toml::de::Error>| {
             let reason = crate::rig::describe(&e);
             let path = e.path().to_string();
             match own.iter().rev().find(|o| crate::rig::wrote(o, &path)) {
@@ -125,7 +124,9 @@ impl Experiment {
                     reason,
                 },
             }
-        })?;
+        };
+        let form = paper_form::take(&mut table, blame)?;
+        let mut exp: Experiment = serde_path_to_error::deserialize(table).map_err(blame)?;
         validate_name(&exp.name)?;
         if let Some(form) = form {
             form.validate(&exp.ga)?;
@@ -439,7 +440,17 @@ impl LoadedExperiment {
             path: path.to_path_buf(),
             experiment,
         };
-        spec::check(&loaded)?;
+        spec::check(&loaded).map_err(|e| match e {
+            // an entry of the file's own rig_set is named as the file wrote it
+            crate::identify::IdentifyError::Rig(RigError::Override { assignment, reason })
+                if !overrides
+                    .iter()
+                    .any(|o| o.strip_prefix("rig.") == Some(&assignment)) =>
+            {
+                invalid("rig_set", assignment, &reason)
+            }
+            other => other.into(),
+        })?;
         loaded.experiment.validate_solver()?;
         Ok(loaded)
     }

@@ -80,7 +80,10 @@ pub(crate) const FIELDS: [&str; 3] = ["reference_mm", "bounds_mm", "population"]
 /// Take the paper-form fields out of an experiment table: `Some` when the file is in
 /// the paper's form, `None` when it has `[[design]]` tables. A file with both, or with
 /// neither, is refused naming the field.
-pub fn take(table: &mut toml::Table) -> Result<Option<PaperForm>, ExperimentError> {
+pub fn take(
+    table: &mut toml::Table,
+    blame: impl FnOnce(serde_path_to_error::Error<toml::de::Error>) -> ExperimentError,
+) -> Result<Option<PaperForm>, ExperimentError> {
     let with_design = table
         .get("design")
         .and_then(|d| d.as_array())
@@ -107,15 +110,16 @@ pub fn take(table: &mut toml::Table) -> Result<Option<PaperForm>, ExperimentErro
     if with_design {
         return Ok(None);
     }
+    // the paper form's method is its GA unless `[optimizer]` names another
+    if let Some(toml::Value::Table(o)) = table.get_mut("optimizer") {
+        o.entry("method")
+            .or_insert_with(|| toml::Value::String("ga-paper".into()));
+    }
     let mut sub = toml::Table::new();
     for field in FIELDS {
         sub.insert(field.into(), table.remove(field).expect("checked above"));
     }
-    let form: PaperForm =
-        serde_path_to_error::deserialize(sub).map_err(|e| ExperimentError::File {
-            path: "<experiment>".into(),
-            reason: crate::rig::describe(&e),
-        })?;
+    let form: PaperForm = serde_path_to_error::deserialize(sub).map_err(blame)?;
     Ok(Some(form))
 }
 

@@ -270,6 +270,13 @@ fn validate_target(t: &TargetSpec) -> Result<(), IdentifyError> {
         }
         _ => {}
     }
+    if t.kind == TargetKind::Simulated && !is_default_time_column(&t.time_column) {
+        return Err(invalid(
+            "target.time_column",
+            &t.time_column,
+            "is only read for kind = \"csv\" (a simulated target has the rig's sample times)",
+        ));
+    }
     if let Some(list) = &t.columns {
         if t.column.is_some() {
             return Err(invalid(
@@ -332,7 +339,12 @@ fn validate_noise(n: &NoiseSpec) -> Result<(), IdentifyError> {
     match (n.sigma_m, n.snr_db) {
         (Some(_), Some(_)) | (None, None) => Err(invalid(
             "target.noise",
-            format!("sigma_m = {:?}, snr_db = {:?}", n.sigma_m, n.snr_db),
+            match (n.sigma_m, n.snr_db) {
+                (Some(s), Some(db)) => {
+                    format!("sigma_m = {}, snr_db = {}", fmt_num(s), fmt_num(db))
+                }
+                _ => "neither sigma_m nor snr_db".into(),
+            },
             "give exactly one of sigma_m and snr_db",
         )),
         (Some(s), None) if !s.is_finite() || s < 0.0 => Err(invalid(
@@ -472,7 +484,8 @@ fn build_at(
     Identification::new(rig.clone(), designs, tgt, weights)
 }
 
-/// A noise-free target column that is 0 at every sample tells no design from another:
+/// A noise-free target column that is 0 at every sample (to f64 precision: its squares
+/// underflow) tells no design from another:
 /// refused when every column is (nothing to fit; no optimum could be verified on a
 /// relative scale), and when its default weight, 1 / RMS, would be infinite.
 fn moving(
@@ -484,7 +497,7 @@ fn moving(
         .columns
         .iter()
         .zip(&tgt.values)
-        .filter(|(_, v)| v.iter().all(|x| *x == 0.0))
+        .filter(|(_, v)| target::rms(v) == 0.0)
         .map(|(c, _)| c.as_str())
         .collect();
     let Some(first) = still.first() else {
@@ -498,12 +511,12 @@ fn moving(
         TargetKind::Simulated => (
             "target",
             format!("{first} simulated at the reference design"),
-            "is 0 at every sample (the rig at the reference does not move this response: drive.omega = 0, say)".to_string(),
+            "is 0 at every sample, to f64 precision (the rig at the reference does not move this response: drive.omega = 0, say)".to_string(),
         ),
         TargetKind::Csv => (
             "target.path",
             path().display().to_string(),
-            format!("column {first} is 0 at every sample"),
+            format!("column {first} is 0 at every sample, to f64 precision"),
         ),
     };
     let rule = if all {
@@ -601,12 +614,9 @@ pub fn check(exp: &LoadedExperiment) -> Result<(), IdentifyError> {
     target::check_columns(&rig, &columns)?;
     if spec.kind == TargetKind::Csv {
         let times = rig.times();
-        Target::from_csv(
-            &target_path(exp, &spec),
-            &spec.time_column,
-            &columns,
-            &times,
-        )?;
+        let path = target_path(exp, &spec);
+        let tgt = Target::from_csv(&path, &spec.time_column, &columns, &times)?;
+        moving(&tgt, &spec, || path)?;
     }
     Ok(())
 }
