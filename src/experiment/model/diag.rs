@@ -3,7 +3,7 @@
 //! paper's inconsistencies (contradicting intervals, CPU times, errors against distance).
 //! Numbers only; `templates/REPORT.md.j2` words them.
 
-use crate::experiment::file::meta::{Family, Kind};
+use crate::experiment::file::meta::Family;
 use crate::experiment::model::{
     chromosomes, of_family, COINCIDENT_MM, SEC_V_L1_MIN_MM, SENSITIVITY_STEP_MM,
 };
@@ -105,23 +105,9 @@ fn diag_row(s: &ScenarioRecord) -> Option<DiagRow> {
     })
 }
 
-fn is_paper(s: &ScenarioRecord) -> bool {
-    s.experiment
-        .meta
-        .as_ref()
-        .is_some_and(|m| m.kind == Kind::Paper)
-}
-
-fn table(s: &ScenarioRecord) -> String {
-    s.experiment
-        .meta
-        .as_ref()
-        .map_or_else(String::new, |m| m.table.clone())
-}
-
 fn coincident_fact(s: &ScenarioRecord) -> Option<CoincidentFact> {
     let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
-    if pc.nearest_distance_mm > COINCIDENT_MM || !is_paper(s) {
+    if pc.nearest_distance_mm > COINCIDENT_MM || !s.is_paper() {
         return None;
     }
     let chromosome_mm = s
@@ -131,7 +117,7 @@ fn coincident_fact(s: &ScenarioRecord) -> Option<CoincidentFact> {
     Some(CoincidentFact {
         scenario: s.experiment.name.clone(),
         paper_mm: [p.l1_mm, p.l2_mm],
-        table: table(s),
+        table: s.table(),
         chromosome: pc.nearest_initial + 1,
         chromosome_mm,
         exact: pc.nearest_distance_mm < 1e-9,
@@ -205,7 +191,7 @@ pub(crate) fn diagnostics(rep: &Results) -> Diagnostics {
     let paper: Vec<&str> = rep
         .scenarios
         .iter()
-        .filter(|s| is_paper(s))
+        .filter(|s| s.is_paper())
         .map(|s| s.experiment.name.as_str())
         .collect();
     Diagnostics {
@@ -217,7 +203,7 @@ pub(crate) fn diagnostics(rep: &Results) -> Diagnostics {
         n_checked: rep
             .scenarios
             .iter()
-            .filter(|s| is_paper(s) && s.paper_check.is_some())
+            .filter(|s| s.is_paper() && s.paper_check.is_some())
             .count(),
         facts: rep.scenarios.iter().filter_map(coincident_fact).collect(),
         enlarged_start: enlarged_start(rep),
@@ -300,7 +286,7 @@ fn note_groups(rep: &Results) -> Vec<NoteGroup> {
     let mut groups: Vec<NoteGroup> = Vec::new();
     for s in &rep.scenarios {
         let name = &s.experiment.name;
-        let size = s.experiment.meta.as_ref().map(|m| m.size());
+        let size = s.meta().map(|m| m.size());
         for note in &s.experiment.notes {
             let generic = match &size {
                 Some(z) => note.replace(&format!("-{z}.toml"), "-<size>.toml"),
@@ -390,12 +376,10 @@ fn identical_cpu(with_cpu: &[(&ScenarioRecord, f64)]) -> Vec<IdenticalCpu> {
 }
 
 fn inaccurate(rep: &Results, claims: &ClaimsFile) -> Option<Inaccurate> {
-    let flagged = rep.scenarios.iter().find(|s| {
-        s.experiment
-            .meta
-            .as_ref()
-            .is_some_and(|m| m.paper_calls_inaccurate && m.kind == Kind::Paper)
-    })?;
+    let flagged = rep
+        .scenarios
+        .iter()
+        .find(|s| s.is_paper() && s.meta().is_some_and(|m| m.paper_calls_inaccurate))?;
     let rows = &claims.calibration.rows;
     let row = rows
         .iter()
@@ -428,7 +412,7 @@ pub(crate) fn inconsistencies(rep: &Results, claims: &ClaimsFile) -> Inconsisten
     let with_cpu: Vec<(&ScenarioRecord, f64)> = rep
         .scenarios
         .iter()
-        .filter(|s| is_paper(s))
+        .filter(|s| s.is_paper())
         .filter_map(|s| cpu_of(s).map(|c| (s, c)))
         .collect();
     let cpu_rows = with_cpu

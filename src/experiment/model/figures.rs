@@ -8,7 +8,7 @@
 //! Units in figures: lengths in mm, errors (paper eq. 7) in m, deflections in mm, time in
 //! s. Every spec is a pure function of the [`Results`].
 
-use crate::experiment::file::meta::{Family, Kind, Meta, Shows};
+use crate::experiment::file::meta::{Family, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use serde::Serialize;
@@ -258,17 +258,11 @@ impl FigureSpec {
     }
 }
 
-fn meta(s: &ScenarioRecord) -> Option<&Meta> {
-    s.experiment.meta.as_ref()
-}
-
 /// The paper scenarios of family `fam`, in report order.
 fn paper_family(rep: &Results, fam: Option<Family>) -> Vec<&ScenarioRecord> {
     rep.scenarios
         .iter()
-        .filter(|s| {
-            meta(s).is_some_and(|m| m.kind == Kind::Paper && fam.is_none_or(|f| m.family == f))
-        })
+        .filter(|s| s.is_paper() && s.meta().is_some_and(|m| fam.is_none_or(|f| m.family == f)))
         .collect()
 }
 
@@ -279,7 +273,7 @@ pub fn scenario<'a>(rep: &'a Results, name: &str) -> Option<&'a ScenarioRecord> 
 
 /// "10 chromosomes x 50 generations" of a scenario.
 fn size_words(s: &ScenarioRecord) -> String {
-    meta(s).map_or_else(String::new, |m| {
+    s.meta().map_or_else(String::new, |m| {
         format!(
             "{} chromosomes x {} generations",
             m.population_size, m.generations
@@ -293,6 +287,19 @@ fn interval_words(s: &ScenarioRecord) -> String {
         "l1 in [{}, {}] mm, l2 in [{}, {}] mm",
         b[0][0], b[0][1], b[1][0], b[1][1]
     )
+}
+
+/// "(l1, l2)" (mm) of the seeded run's best design.
+fn best_mm(s: &ScenarioRecord) -> String {
+    let b = &s.ga.best_chromosome;
+    format!("({}, {})", mm(b[0] * 1e3), mm(b[1] * 1e3))
+}
+
+/// Our error (m) at the paper's reported design, "n/a" without the check.
+fn paper_design_error(s: &ScenarioRecord) -> String {
+    s.paper_check
+        .as_ref()
+        .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
 }
 
 pub(crate) fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
@@ -434,13 +441,12 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         ));
     }
     let mut caption = format!(
-        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({}, {}) mm, first reached within 1 % at generation {}.",
+        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at {} mm, first reached within 1 % at generation {}.",
         size_words(s),
         interval_words(s),
         s.seed,
         error_m(s.ga.best_cost),
-        mm(s.ga.best_chromosome[0] * 1e3),
-        mm(s.ga.best_chromosome[1] * 1e3),
+        best_mm(s),
         s.ga.convergence_generation
     );
     paper_error_lines(s, last, &mut c, &mut caption);
@@ -466,12 +472,10 @@ fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         DEFLECTION_LABEL,
         false,
     );
-    let best = &s.ga.best_chromosome;
     let mut caption = format!(
-        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({}, {}) mm (dashed blue, RMS error {} m) over the target (black).",
+        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design {} mm (dashed blue, RMS error {} m) over the target (black).",
         s.seed,
-        mm(best[0] * 1e3),
-        mm(best[1] * 1e3),
+        best_mm(s),
         error_m(s.ga.best_cost)
     );
     if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
@@ -484,9 +488,7 @@ fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
             " Vermillion: our model's response at the paper's reported design ({}, {}) mm (RMS error {} m).",
             p.l1_mm,
             p.l2_mm,
-            s.paper_check
-                .as_ref()
-                .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+            paper_design_error(s)
         ));
     }
     c.series.push(Series::new(
@@ -499,7 +501,7 @@ fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         SeriesStyle::solid(6),
     ));
     c.series.push(Series::new(
-        format!("ours ({}, {}) mm", mm(best[0] * 1e3), mm(best[1] * 1e3)),
+        format!("ours {} mm", best_mm(s)),
         mm_series(times, &s.best_response[0]),
         SeriesStyle::dashed(0),
     ));
@@ -535,7 +537,7 @@ fn fig_responses(rep: &Results) -> Vec<FigureSpec> {
 
 fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     let first = runs.first()?;
-    let m = meta(first)?;
+    let m = first.meta()?;
     let family = m.family.name();
     let times = &first.times;
     let mut c = chart(
@@ -547,7 +549,7 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     let mut parts = Vec::new();
     for (k, s) in runs.iter().enumerate() {
         if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
-            let label = meta(s).map_or(0, |m| m.population_size);
+            let label = s.meta().map_or(0, |m| m.population_size);
             c.series.push(Series::new(
                 format!("paper, {label} chr. ({}, {}) mm", p.l1_mm, p.l2_mm),
                 mm_series(times, &w),
@@ -558,9 +560,7 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
                 s.experiment.name,
                 p.l1_mm,
                 p.l2_mm,
-                s.paper_check
-                    .as_ref()
-                    .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+                paper_design_error(s)
             ));
         }
     }
@@ -570,22 +570,16 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
         SeriesStyle::solid(6),
     ));
     for (k, s) in runs.iter().enumerate() {
-        let b = &s.ga.best_chromosome;
-        let chromosomes = meta(s).map_or(0, |m| m.population_size);
+        let chromosomes = s.meta().map_or(0, |m| m.population_size);
         c.series.push(Series::new(
-            format!(
-                "ours, {chromosomes} chr. ({}, {}) mm",
-                mm(b[0] * 1e3),
-                mm(b[1] * 1e3)
-            ),
+            format!("ours, {chromosomes} chr. {} mm", best_mm(s)),
             mm_series(times, &s.best_response[0]),
             SeriesStyle::dashed([0, 2][k % 2]),
         ));
         parts.push(format!(
-            "our {} best design ({}, {}) mm after {} generations (dashed, RMS error {} m)",
+            "our {} best design {} mm after {} generations (dashed, RMS error {} m)",
             s.experiment.name,
-            mm(b[0] * 1e3),
-            mm(b[1] * 1e3),
+            best_mm(s),
             s.experiment.ga.generations,
             error_m(s.ga.best_cost)
         ));
@@ -633,7 +627,7 @@ fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
     }
     for s in enlarged {
         if let Some(p) = &s.experiment.paper {
-            let size = meta(s).map_or_else(String::new, Meta::size);
+            let size = s.meta().map_or_else(String::new, Meta::size);
             add(p.l1_mm, p.l2_mm, format!("paper {size}"));
         }
     }
@@ -856,7 +850,7 @@ fn landscape_map(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Fi
         .iter()
         .filter_map(|s| {
             let p = s.experiment.paper.as_ref()?;
-            let size = meta(s).map_or_else(String::new, Meta::size);
+            let size = s.meta().map_or_else(String::new, Meta::size);
             Some(format!("{size} ({}, {}) mm", p.l1_mm, p.l2_mm))
         })
         .collect();
@@ -896,7 +890,7 @@ fn landscape_map(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Fi
 /// reduced interval, dashed otherwise) of each paper scenario.
 fn scenario_styles(paper: &[&ScenarioRecord]) -> Vec<SeriesStyle> {
     let mut sizes: Vec<(usize, usize)> = Vec::new();
-    for m in paper.iter().filter_map(|s| meta(s)) {
+    for m in paper.iter().filter_map(|s| s.meta()) {
         if !sizes.contains(&(m.population_size, m.generations)) {
             sizes.push((m.population_size, m.generations));
         }
@@ -905,7 +899,7 @@ fn scenario_styles(paper: &[&ScenarioRecord]) -> Vec<SeriesStyle> {
     paper
         .iter()
         .map(|s| {
-            let Some(m) = meta(s) else {
+            let Some(m) = s.meta() else {
                 return SeriesStyle::solid(0);
             };
             let color = sizes
@@ -1021,7 +1015,7 @@ fn fig17(rep: &Results) -> Option<FigureSpec> {
 fn paper_figures(rep: &Results, shows: Shows) -> Vec<(u32, &ScenarioRecord)> {
     let mut out = Vec::new();
     for s in &rep.scenarios {
-        for f in meta(s).map_or(&[][..], |m| &m.figures) {
+        for f in s.meta().map_or(&[][..], |m| &m.figures) {
             if f.shows == shows {
                 out.push((f.number, s));
             }

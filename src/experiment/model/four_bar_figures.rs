@@ -16,6 +16,7 @@ use crate::experiment::model::figures::{
 };
 use crate::experiment::model::format::error_m;
 use crate::experiment::model::identification_figures::slice_floor;
+use crate::experiment::results::file_error;
 use crate::experiment::studies::four_bar::{
     LANDSCAPE_CSV, LANDSCAPE_HEADER, RESPONSE_CSV, RESPONSE_HEADER,
 };
@@ -53,13 +54,13 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
     let present = landscape.exists();
     match slices {
         Some(0) if present => {
-            return Err(bad(
+            return Err(file_error(
                 &landscape,
                 "is here, but four-bar/summary.json records no landscape (the study file had no [landscape])",
             ))
         }
         Some(n) if n > 0 && !present => {
-            return Err(bad(
+            return Err(file_error(
                 &landscape,
                 format!("is missing: four-bar/summary.json records {n} landscape slices"),
             ))
@@ -69,7 +70,7 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
     if present {
         let slices_read = self::slices(&read_rows(&landscape, &LANDSCAPE_HEADER)?, &landscape)?;
         if let Some(n) = slices.filter(|&n| n != slices_read.len()) {
-            return Err(bad(
+            return Err(file_error(
                 &landscape,
                 format!(
                     "holds {} slices: four-bar/summary.json records {n}",
@@ -91,22 +92,15 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
     Ok(out)
 }
 
-fn bad(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
-    ExperimentError::File {
-        path: path.display().to_string(),
-        reason: reason.to_string(),
-    }
-}
-
 /// The rows of a CSV file whose header must be `header`.
 fn read_rows(path: &Path, header: &[&str]) -> Result<Vec<csv::StringRecord>, ExperimentError> {
     // only a regular file is read (a FIFO would block)
     let file = crate::io::open_input("results", path, crate::io::MAX_RESULT_BYTES)
-        .map_err(|e| bad(path, e.rule))?;
+        .map_err(|e| file_error(path, e.rule))?;
     let mut r = csv::Reader::from_reader(file);
-    let head = r.headers().map_err(|e| bad(path, e))?;
+    let head = r.headers().map_err(|e| file_error(path, e))?;
     if head.iter().ne(header.iter().copied()) {
-        return Err(bad(
+        return Err(file_error(
             path,
             format!(
                 "header {:?}: must be {}",
@@ -117,7 +111,7 @@ fn read_rows(path: &Path, header: &[&str]) -> Result<Vec<csv::StringRecord>, Exp
     }
     r.records()
         .collect::<Result<_, _>>()
-        .map_err(|e| bad(path, e))
+        .map_err(|e| file_error(path, e))
 }
 
 /// Column `i` of `row` as a number (`NaN` allowed: a failed simulation).
@@ -125,7 +119,7 @@ fn number(path: &Path, row: &csv::StringRecord, i: usize) -> Result<f64, Experim
     let v = row.get(i).unwrap_or("");
     v.parse().map_err(|_| {
         let line = row.position().map_or(0, |p| p.line());
-        bad(path, format!("line {line}: {v:?} is not a number"))
+        file_error(path, format!("line {line}: {v:?} is not a number"))
     })
 }
 
@@ -156,7 +150,7 @@ fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, Exper
         c.theta3.push(number(path, row, 3)?);
     }
     if curves.is_empty() {
-        return Err(bad(path, "no samples"));
+        return Err(file_error(path, "no samples"));
     }
     // the engine dashed over each peer curve (solid), as a response over its target
     let style = |k: usize| {
@@ -246,7 +240,7 @@ fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, Experim
             Some("cell") => cells.last_mut().expect("pushed").push(v),
             Some("reference") => out.last_mut().expect("pushed").reference = Some(v),
             other => {
-                return Err(bad(
+                return Err(file_error(
                     path,
                     format!("layer {other:?}: must be \"cell\" or \"reference\""),
                 ))
@@ -256,7 +250,7 @@ fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, Experim
     for (s, c) in out.iter_mut().zip(&cells) {
         let nx = c.iter().take_while(|v| v[1] == c[0][1]).count();
         if nx < 2 || c.len() % nx != 0 || c.len() / nx < 2 {
-            return Err(bad(
+            return Err(file_error(
                 path,
                 format!(
                     "slice {} ({}, {}): {} cells are not a grid of at least 2 x 2",
@@ -281,7 +275,7 @@ fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, Experim
             .reference
             .is_none_or(|[x, y, c]| within(x, &s.x) && within(y, &s.y) && cost_ok(c));
         if !(s.cost.iter().all(|&v| cost_ok(v)) && reference_ok) {
-            return Err(bad(
+            return Err(file_error(
                 path,
                 format!(
                     "slice {} ({}, {}): every cost must be finite and >= 0 (NaN where the simulation failed), and the reference inside the grid",

@@ -12,7 +12,7 @@ pub mod format;
 pub mod four_bar_figures;
 pub mod identification_figures;
 
-use crate::experiment::file::meta::{Family, Kind, Meta};
+use crate::experiment::file::meta::{Family, Meta};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::RobustnessSummary;
 use crate::experiment::verdicts::claims::ClaimsFile;
@@ -127,18 +127,11 @@ pub fn chromosomes(e: &Experiment) -> usize {
     e.population_size()
 }
 
-fn is_paper(s: &ScenarioRecord) -> bool {
-    s.experiment
-        .meta
-        .as_ref()
-        .is_some_and(|m| m.kind == Kind::Paper)
-}
-
 /// Scenarios of family `fam` (paper scenarios and variants alike).
 pub(super) fn of_family(rep: &Results, fam: Family) -> Vec<&ScenarioRecord> {
     rep.scenarios
         .iter()
-        .filter(|s| s.experiment.meta.as_ref().is_some_and(|m| m.family == fam))
+        .filter(|s| s.meta().is_some_and(|m| m.family == fam))
         .collect()
 }
 
@@ -161,13 +154,10 @@ fn scenario_view(s: &ScenarioRecord, remarks: &mut Vec<String>) -> ScenarioView 
     ScenarioView {
         name: e.name.clone(),
         meta: e.meta.clone(),
-        is_paper: is_paper(s),
+        is_paper: s.is_paper(),
         bounds_mm: e.bounds_mm(),
         chromosomes: chromosomes(e),
-        table: e
-            .meta
-            .as_ref()
-            .map_or_else(String::new, |m| m.table.clone()),
+        table: s.table(),
         generations: e.ga.generations,
         seed: e.seed,
         remark: remark_index(remarks, e.paper.as_ref()),
@@ -454,13 +444,10 @@ impl ReportModel {
             variants: None,
             identification: rep.identification.clone(),
             optimisers,
-            four_bar: None,
+            four_bar: rep.four_bar.clone(),
         };
         if let Some(v) = &rep.variants {
             model = model.with_variants(v.clone());
-        }
-        if let Some(f) = &rep.four_bar {
-            model = model.with_four_bar(f.clone());
         }
         model
     }
@@ -487,15 +474,6 @@ impl ReportModel {
             .push(crate::experiment::verdicts::variants::figure(&study));
         self.claims.variants = Some(study.clone());
         self.variants = Some(study);
-        self
-    }
-
-    /// The report with the four-bar study's section.
-    pub fn with_four_bar(
-        mut self,
-        results: crate::experiment::studies::four_bar::FourBarResults,
-    ) -> Self {
-        self.four_bar = Some(results);
         self
     }
 }

@@ -20,7 +20,7 @@
 pub mod output;
 
 use crate::experiment::compare::Comparison;
-use crate::experiment::file::meta::{Family, Meta};
+use crate::experiment::file::meta::{Family, Kind, Meta};
 use crate::experiment::file::paper_form::PaperForm;
 use crate::experiment::file::plan::Rules;
 use crate::experiment::studies::four_bar::FourBarResults;
@@ -99,6 +99,23 @@ pub struct ScenarioRecord {
     pub paper_check: Option<PaperDesignCheck>,
     /// Our w_mid (m) at the paper's reported design, at `times`.
     pub paper_response: Option<Vec<f64>>,
+}
+
+impl ScenarioRecord {
+    /// The scenario's `[meta]`, if it has one.
+    pub fn meta(&self) -> Option<&Meta> {
+        self.experiment.meta.as_ref()
+    }
+
+    /// Whether it is one of the paper's scenarios (`[meta] kind = "paper"`).
+    pub fn is_paper(&self) -> bool {
+        self.meta().is_some_and(|m| m.kind == Kind::Paper)
+    }
+
+    /// Its `[meta]` table ("Table I"), empty without `[meta]`.
+    pub fn table(&self) -> String {
+        self.meta().map_or_else(String::new, |m| m.table.clone())
+    }
 }
 
 /// One problem of the optimiser comparison.
@@ -204,7 +221,8 @@ pub fn write_variants(dir: &Path, study: &VariantStudy) -> std::io::Result<()> {
     atomic_write(&dir.join(VARIANTS_FILE), &bytes)
 }
 
-fn file_error(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
+/// An [`ExperimentError::File`] naming `path`.
+pub(crate) fn file_error(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
     ExperimentError::File {
         path: path.display().to_string(),
         reason: reason.to_string(),
@@ -215,12 +233,8 @@ fn file_error(path: &Path, reason: impl std::fmt::Display) -> ExperimentError {
 const MAX_RESULT_FILE: u64 = 512 << 20;
 
 fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    crate::io::read_input_to_string("results", path, MAX_RESULT_FILE).map_err(|e| {
-        ExperimentError::File {
-            path: path.display().to_string(),
-            reason: e.rule,
-        }
-    })
+    crate::io::read_input_to_string("results", path, MAX_RESULT_FILE)
+        .map_err(|e| file_error(path, e.rule))
 }
 
 fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
@@ -796,15 +810,16 @@ impl Results {
     /// Read the results folder `dir` (module docs); an error names the file and what is
     /// wrong with it.
     pub fn load(dir: &Path) -> Result<Results, ExperimentError> {
-        let index: Index = read_json(&dir.join(INDEX_FILE))?;
-        index.rules.check(&dir.join(INDEX_FILE))?;
+        let index_file = dir.join(INDEX_FILE);
+        let index: Index = read_json(&index_file)?;
+        index.rules.check(&index_file)?;
         if let Some(bad) = index
             .studies
             .iter()
             .find(|s| !STUDIES.iter().any(|(n, _)| n == s))
         {
             return Err(file_error(
-                &dir.join(INDEX_FILE),
+                &index_file,
                 format!(
                     "studies names {bad:?}; known: {}",
                     STUDIES.map(|(n, _)| n).join(", ")
@@ -823,13 +838,13 @@ impl Results {
             .map(|s| read_scenario(dir, s, index.budget.seeds))
             .collect::<Result<_, _>>()?;
         crate::experiment::studies::study::success_mm(scenarios.iter().map(|s| &s.experiment))
-            .map_err(|e| file_error(&dir.join(INDEX_FILE), e.to_string()))?;
+            .map_err(|e| file_error(&index_file, e.to_string()))?;
         let mapped = scenarios
             .iter()
             .find(|s| s.experiment.name == index.landscape_scenario)
             .ok_or_else(|| {
                 file_error(
-                    &dir.join(INDEX_FILE),
+                    &index_file,
                     format!(
                         "landscape_scenario {:?} is not a scenario",
                         index.landscape_scenario
@@ -842,7 +857,7 @@ impl Results {
         );
         if !index.compared.is_empty() && index.rules.cheapest.is_none() {
             return Err(file_error(
-                &dir.join(INDEX_FILE),
+                &index_file,
                 "rules.cheapest is null, but the folder holds an optimiser comparison (its rule of the cheapest method is needed)",
             ));
         }
@@ -855,7 +870,7 @@ impl Results {
                     i.and_then(|i| scenarios[i].experiment.meta.as_ref().map(|m| m.family));
                 let (Some(i), Some(family)) = (i, family) else {
                     return Err(file_error(
-                        &dir.join(INDEX_FILE),
+                        &index_file,
                         format!("compared scenario {name:?} is not a scenario with [meta]"),
                     ));
                 };

@@ -311,7 +311,8 @@ pub fn write_reproduction(dir: &Path, rep: &Reproduction) -> std::io::Result<()>
         )?;
     }
     write_comparisons(dir, rep)?;
-    write_timing(dir, rep)
+    // the figures' drawing time is added once the report is written
+    write_stage_timing(dir, rep, &[], rep.wall_total_s)
 }
 
 /// `compare/<problem>/` (the comparison's own files) for each compared scenario, and its
@@ -328,12 +329,6 @@ fn write_comparisons(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
         atomic_write(&dir.join("figures").join(format!("ecdf_{name}.png")), &ecdf)?;
     }
     Ok(())
-}
-
-/// `timing.json` of a reproduction (wall times only; never compared), with the figures'
-/// drawing time once the report is written.
-pub fn write_timing(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
-    write_stage_timing(dir, rep, &[], rep.wall_total_s)
 }
 
 /// `timing.json` of a whole `reproduce`: the study's stages, then `later` (the stages

@@ -11,6 +11,7 @@
 
 use crate::experiment::compare::{self, Comparison, Flags, Plan};
 use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy, FourBarValidation};
+use crate::experiment::results::file_error;
 use crate::experiment::studies::{describe, synth};
 use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
 use crate::mechanism::four_bar::{checks, FourBarRig};
@@ -194,12 +195,8 @@ pub struct MethodRow {
 /// The four-bar rig of the study file: a regular file (a FIFO or a device would block
 /// the read; see [`crate::io::open_input`]), then the rig's loader.
 fn load_rig(path: &Path, set: &[String]) -> Result<FourBarRig, ExperimentError> {
-    crate::io::open_input("rig", path, crate::io::MAX_TOML_BYTES).map_err(|e| {
-        ExperimentError::File {
-            path: path.display().to_string(),
-            reason: e.rule,
-        }
-    })?;
+    crate::io::open_input("rig", path, crate::io::MAX_TOML_BYTES)
+        .map_err(|e| file_error(path, e.rule))?;
     Ok(FourBarRig::load(path, set)?)
 }
 
@@ -243,12 +240,8 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     let loaded: Vec<super::runs::Loaded> = study
         .experiments
         .iter()
-        .map(|p| {
-            let exp = LoadedExperiment::load(p, &[])?;
-            let (rig, problem) = synth::problem_for(&exp)?;
-            Ok((exp, rig, problem))
-        })
-        .collect::<Result<_, ExperimentError>>()?;
+        .map(|p| super::runs::load(LoadedExperiment::load(p, &[])?))
+        .collect::<Result<_, _>>()?;
     let synthesis = jobs
         .par_iter()
         .map(|&(i, seed)| synthesis_row(&loaded[i], seed, study.recovered_relative))
@@ -320,9 +313,7 @@ fn cost_slices(
         let (exp, _, problem) = match study.experiments.iter().position(|p| *p == c.experiment) {
             Some(i) => &loaded[i],
             None => {
-                let exp = LoadedExperiment::load(&c.experiment, &[])?;
-                let (rig, problem) = synth::problem_for(&exp)?;
-                own = (exp, rig, problem);
+                own = super::runs::load(LoadedExperiment::load(&c.experiment, &[])?)?;
                 &own
             }
         };
@@ -335,12 +326,7 @@ fn cost_slices(
                 &format!("must name design variables of {}", exp.experiment.name),
             ));
         };
-        let reference: Vec<f64> = exp
-            .experiment
-            .design
-            .iter()
-            .map(|d| d.reference.unwrap_or(f64::NAN))
-            .collect();
+        let reference = references(&exp.experiment);
         let designs = problem.designs();
         let grid = crate::experiment::model::identification_figures::grid;
         let (x, y) = (
@@ -550,6 +536,22 @@ fn tolerance_words(e: &crate::experiment::Experiment) -> Vec<String> {
         .collect()
 }
 
+/// Each design variable's reference (NaN where it has none).
+fn references(e: &crate::experiment::Experiment) -> Vec<f64> {
+    e.design
+        .iter()
+        .map(|d| d.reference.unwrap_or(f64::NAN))
+        .collect()
+}
+
+/// max_i |best_i - reference_i| / |reference_i|.
+fn max_relative_error(best: &[f64], reference: &[f64]) -> f64 {
+    best.iter()
+        .zip(reference)
+        .map(|(b, t)| ((b - t) / t).abs())
+        .fold(0.0, f64::max)
+}
+
 /// The experiment's method at `seed` (the seed draws the initial designs), its best
 /// design described.
 fn synthesis_row(
@@ -559,18 +561,8 @@ fn synthesis_row(
 ) -> Result<SynthRow, ExperimentError> {
     let r = synth::run_with(exp, rig, problem, seed, &mut NoopObserver)?;
     let d = describe::describe(problem, r.best(), r.solution.cost);
-    let reference: Vec<f64> = exp
-        .experiment
-        .design
-        .iter()
-        .map(|d| d.reference.unwrap_or(f64::NAN))
-        .collect();
-    let max_relative_error = r
-        .best()
-        .iter()
-        .zip(&reference)
-        .map(|(b, t)| ((b - t) / t).abs())
-        .fold(0.0, f64::max);
+    let reference = references(&exp.experiment);
+    let max_relative_error = max_relative_error(r.best(), &reference);
     let n = reference.len();
     let max_correlation = (d.at_optimum && !d.uncertainty.correlation.is_empty()).then(|| {
         let c = &d.uncertainty.correlation;
@@ -613,10 +605,7 @@ pub fn check_read(
     r: FourBarResults,
     compare_dir: &Path,
 ) -> Result<FourBarResults, ExperimentError> {
-    let bad = |field: String, rule: String| ExperimentError::File {
-        path: path.display().to_string(),
-        reason: format!("{field}: {rule}"),
-    };
+    let bad = |field: String, rule: String| file_error(path, format!("{field}: {rule}"));
     let compared = crate::experiment::compare::read(compare_dir)?;
     let m = &compared.manifest;
     let c = &r.comparison;
@@ -650,12 +639,7 @@ pub fn check_read(
     }
     for (i, row) in r.synthesis.iter().enumerate() {
         let field = |name: &str| format!("synthesis[{i}].{name}");
-        let error = row
-            .best
-            .iter()
-            .zip(&row.reference)
-            .map(|(b, t)| ((b - t) / t).abs())
-            .fold(0.0, f64::max);
+        let error = max_relative_error(&row.best, &row.reference);
         if row.best.len() != row.keys.len() || row.reference.len() != row.keys.len() {
             return Err(bad(
                 field("best"),
@@ -759,7 +743,8 @@ fn method_rows(c: &Comparison) -> Vec<MethodRow> {
 }
 
 fn rig_rows(rig: &FourBarRig) -> Vec<[String; 2]> {
-    let mm = |v: f64| format!("{} mm", crate::rig::fmt_num(v * 1e3));
+    use crate::rig::fmt_num;
+    let mm = |v: f64| format!("{} mm", fmt_num(v * 1e3));
     let c = &rig.coupler;
     vec![
         ["ground l0".into(), mm(rig.ground.length)],
@@ -770,10 +755,10 @@ fn rig_rows(rig: &FourBarRig) -> Vec<[String; 2]> {
             "coupler section, E, density".into(),
             format!(
                 "{} x {} mm, {} GPa, {} kg/m^3",
-                crate::rig::fmt_num(c.width * 1e3),
-                crate::rig::fmt_num(c.height * 1e3),
-                crate::rig::fmt_num(c.youngs_modulus * 1e-9),
-                crate::rig::fmt_num(c.density)
+                fmt_num(c.width * 1e3),
+                fmt_num(c.height * 1e3),
+                fmt_num(c.youngs_modulus * 1e-9),
+                fmt_num(c.density)
             ),
         ],
         ["coupler lateral modes".into(), c.lateral_modes.to_string()],
@@ -781,15 +766,15 @@ fn rig_rows(rig: &FourBarRig) -> Vec<[String; 2]> {
             "crank speed".into(),
             format!(
                 "{} rad/s ({} rpm)",
-                crate::rig::fmt_num((rig.drive.omega * 1e3).round() / 1e3),
-                crate::rig::fmt_num((rig.drive.omega * 30.0 / std::f64::consts::PI).round())
+                fmt_num((rig.drive.omega * 1e3).round() / 1e3),
+                fmt_num((rig.drive.omega * 30.0 / std::f64::consts::PI).round())
             ),
         ],
         [
             "simulated".into(),
             format!(
                 "{} s, {} samples",
-                crate::rig::fmt_num(rig.simulation.t_end),
+                fmt_num(rig.simulation.t_end),
                 rig.simulation.samples
             ),
         ],
@@ -802,23 +787,15 @@ fn rig_rows(rig: &FourBarRig) -> Vec<[String; 2]> {
 pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
     let sub = dir.join("four-bar");
     std::fs::create_dir_all(&sub)?;
-    crate::io::write_replacing(
-        &sub.join("summary.json"),
+    let write = |name: &str, bytes: &[u8]| crate::io::write_replacing(&sub.join(name), bytes);
+    write(
+        "summary.json",
         &serde_json::to_vec_pretty(r).expect("serialises"),
     )?;
-    crate::io::write_replacing(
-        &sub.join("synthesis.csv"),
-        synthesis_csv(&r.synthesis).as_bytes(),
-    )?;
-    crate::io::write_replacing(
-        &sub.join(RESPONSE_CSV),
-        response_csv(&r.response)?.as_bytes(),
-    )?;
+    write("synthesis.csv", synthesis_csv(&r.synthesis).as_bytes())?;
+    write(RESPONSE_CSV, response_csv(&r.response)?.as_bytes())?;
     if !r.landscape.is_empty() {
-        crate::io::write_replacing(
-            &sub.join(LANDSCAPE_CSV),
-            landscape_csv(&r.landscape)?.as_bytes(),
-        )?;
+        write(LANDSCAPE_CSV, landscape_csv(&r.landscape)?.as_bytes())?;
     }
     let cmp = sub.join("compare");
     std::fs::create_dir_all(&cmp)?;
@@ -883,27 +860,12 @@ pub fn landscape_csv(slices: &[CostSlice]) -> std::io::Result<String> {
     let rows = slices.iter().flat_map(|s| {
         let nx = s.x.len();
         let [k0, k1] = &s.keys;
-        let cells = s.cost.iter().enumerate().map(move |(i, c)| {
-            strings([
-                &s.experiment,
-                k0,
-                k1,
-                &"cell",
-                &s.x[i % nx],
-                &s.y[i / nx],
-                c,
-            ])
-        });
-        let [x, y, c] = &s.reference;
-        cells.chain(std::iter::once(strings([
-            &s.experiment,
-            k0,
-            k1,
-            &"reference",
-            x,
-            y,
-            c,
-        ])))
+        let [x, y, c] = s.reference;
+        let cells =
+            (s.cost.iter().enumerate()).map(move |(i, c)| ("cell", s.x[i % nx], s.y[i / nx], *c));
+        cells
+            .chain([("reference", x, y, c)])
+            .map(move |(layer, x, y, c)| strings([&s.experiment, k0, k1, &layer, &x, &y, &c]))
     });
     csv_text(std::iter::once(head).chain(rows))
 }

@@ -22,6 +22,12 @@ use std::time::Instant;
 /// An experiment with its rig and its identification problem.
 pub type Loaded = (LoadedExperiment, AnyRig, Identification);
 
+/// `exp` with its rig and its problem ([`synth::problem_for`]: after the resource checks).
+pub(crate) fn load(exp: LoadedExperiment) -> Result<Loaded, ExperimentError> {
+    let (rig, problem) = synth::problem_for(&exp)?;
+    Ok((exp, rig, problem))
+}
+
 /// The robustness runs of one scenario, and the wall time spent on them (s; 0 for a
 /// scenario whose runs were cut from another's).
 pub(crate) type ScenarioRobustness = (Vec<SeedOutcome>, f64);

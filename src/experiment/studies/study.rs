@@ -6,6 +6,7 @@
 //! separate fields that never reach snapshot or result files other than `timing.json`.
 
 use crate::experiment::file::plan::{LocalMinimaStudy, Rules};
+use crate::experiment::results::file_error;
 use crate::experiment::studies::runs;
 use crate::experiment::studies::synth::{self, SynthResult};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment};
@@ -167,8 +168,12 @@ pub struct Landscape {
     pub error_m: Vec<f64>,
 }
 
-fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
-    if let Some(cap) = budget.max_generations {
+/// `exp` with its generations capped at `max_generations` (as [`Budget::max_generations`]).
+pub(crate) fn capped(
+    mut exp: LoadedExperiment,
+    max_generations: Option<usize>,
+) -> LoadedExperiment {
+    if let Some(cap) = max_generations {
         exp.experiment.ga.generations = exp.experiment.ga.generations.min(cap);
     }
     exp
@@ -245,37 +250,17 @@ pub trait StudyProgress: Sync {
 pub struct Silent;
 impl StudyProgress for Silent {}
 
-/// Run one scenario: its seeded run, then the robustness study (seeds in parallel).
-pub fn run_scenario(
-    path: &Path,
-    budget: &Budget,
-    observer: &mut dyn Observer,
-) -> Result<ScenarioOutcome, ExperimentError> {
-    run_scenario_with(path, budget, observer, &Silent)
-}
-
-/// [`run_scenario`] reporting each finished seed to `progress`.
-pub(crate) fn run_scenario_with(
-    path: &Path,
-    budget: &Budget,
-    observer: &mut dyn Observer,
-    progress: &dyn StudyProgress,
-) -> Result<ScenarioOutcome, ExperimentError> {
-    let loaded = load_scenario(path, budget)?;
-    let mut robustness = runs::robustness(&[&loaded], budget.seeds, progress)?;
-    let (runs, wall) = robustness.pop().unwrap_or_default();
-    finish_scenario(loaded, runs, wall, observer)
-}
-
 fn load_scenario(path: &Path, budget: &Budget) -> Result<runs::Loaded, ExperimentError> {
-    let exp = capped(LoadedExperiment::load(path, &[])?, budget);
-    let (rig, problem) = synth::problem_for(&exp)?;
+    let loaded = runs::load(capped(
+        LoadedExperiment::load(path, &[])?,
+        budget.max_generations,
+    ))?;
     crate::mechanism::any::expect(
-        &rig,
+        &loaded.1,
         crate::mechanism::any::SLIDER_CRANK,
         "a scenario of the reproduction identifies the paper's slider crank",
     )?;
-    Ok((exp, rig, problem))
+    Ok(loaded)
 }
 
 /// The seeded run and the paper-design checks of a scenario whose robustness runs are done.
@@ -592,11 +577,9 @@ pub const VARIANT_SCENARIOS: [&str; 4] = [
     "enlarged30-20x250",
 ];
 
-fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| ExperimentError::File {
-        path: dir.display().to_string(),
-        reason: e.to_string(),
-    })?;
+/// The regular `*.toml` files of `dir`, sorted by name.
+pub(crate) fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
@@ -617,11 +600,7 @@ pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, Experiment
     let mut keyed = Vec::new();
     for f in files {
         let exp = LoadedExperiment::load(&f, &[])?.experiment;
-        let meta =
-            crate::experiment::file::meta::required(&exp).map_err(|e| ExperimentError::File {
-                path: f.display().to_string(),
-                reason: e.to_string(),
-            })?;
+        let meta = crate::experiment::file::meta::required(&exp).map_err(|e| file_error(&f, e))?;
         keyed.push((meta.order_key(), exp.name.clone(), f, exp));
     }
     keyed.sort_by(|a, b| (&a.0, &a.1, &a.2).cmp(&(&b.0, &b.1, &b.2)));

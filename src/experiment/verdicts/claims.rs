@@ -592,12 +592,7 @@ pub fn calibration(rep: &Results) -> Calibration {
     let rows: Vec<CalibrationRow> = rep
         .scenarios
         .iter()
-        .filter(|s| {
-            s.experiment
-                .meta
-                .as_ref()
-                .is_some_and(|m| m.kind == Kind::Paper)
-        })
+        .filter(|s| s.is_paper())
         .filter_map(calibration_row)
         .collect();
     let mut rows = rows;
@@ -876,6 +871,11 @@ mod tests {
             .claims
     }
 
+    /// The first evaluation of claim `id` on `d` under `rules`.
+    fn claim(d: &[ScenarioRuns], rules: &ClaimRules, id: &str) -> ClaimResult {
+        evaluate(d, rules).into_iter().find(|c| c.id == id).unwrap()
+    }
+
     fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
         let label = family.name();
         evaluate(d, &shipped())
@@ -994,8 +994,7 @@ mod tests {
         // enlarged-20x250 succeeds in 9 of 10 runs, reduced-20x50 in 9 of 10
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 9, 1e-5));
         let verdicts = |rules: &ClaimRules| {
-            let v = evaluate(&d, rules);
-            let of = |id: &str| v.iter().find(|c| c.id == id).unwrap().verdict;
+            let of = |id: &str| claim(&d, rules, id).verdict;
             (of("C1"), of("C4"))
         };
         let shipped = shipped();
@@ -1015,12 +1014,7 @@ mod tests {
     #[test]
     fn the_thresholds_decide_the_verdicts_and_their_rule_text() {
         let d = all_hold();
-        let c1 = |rules: &ClaimRules| {
-            evaluate(&d, rules)
-                .into_iter()
-                .find(|c| c.id == "C1")
-                .unwrap()
-        };
+        let c1 = |rules: &ClaimRules| claim(&d, rules, "C1");
         let shipped = shipped();
         assert_eq!(c1(&shipped).verdict, Verdict::Holds);
         // reduced-20x50 succeeds in 9 of 10 runs: not enough for a threshold of 1
@@ -1031,13 +1025,7 @@ mod tests {
         let c = c1(&strict);
         assert_eq!(c.verdict, Verdict::DoesNotHold);
         assert!(c.rule.ends_with(">= 1"), "{}", c.rule);
-        let c5 = |rules: &ClaimRules| {
-            evaluate(&d, rules)
-                .into_iter()
-                .find(|c| c.id == "C5")
-                .unwrap()
-                .rule
-        };
+        let c5 = |rules: &ClaimRules| claim(&d, rules, "C5").rule;
         let loose = ClaimRules {
             c5_alpha: 0.01,
             ..shipped
@@ -1047,12 +1035,7 @@ mod tests {
 
     #[test]
     fn a_rule_without_its_scenarios_names_no_number() {
-        let c1 = |d: &[ScenarioRuns]| {
-            evaluate(d, &shipped())
-                .into_iter()
-                .find(|c| c.id == "C1")
-                .unwrap()
-        };
+        let c1 = |d: &[ScenarioRuns]| claim(d, &shipped(), "C1");
         let d: Vec<ScenarioRuns> = all_hold()
             .into_iter()
             .filter(|s| s.meta.family != Family::Reduced)

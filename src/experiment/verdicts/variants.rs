@@ -15,10 +15,11 @@
 use crate::experiment::file::meta::Kind;
 use crate::experiment::model::figures::{Category, Drawing, FigureSpec, Heatmap};
 use crate::experiment::model::format::{fraction, num, p_value};
+use crate::experiment::results::file_error;
 use crate::experiment::studies::runs::{self, Loaded};
 use crate::experiment::studies::study::{self, Reproduction, SeedOutcome};
 use crate::experiment::verdicts::claims::{self, ScenarioRuns, Stat, Verdict};
-use crate::experiment::{invalid, studies::synth, Experiment, ExperimentError, LoadedExperiment};
+use crate::experiment::{invalid, Experiment, ExperimentError, LoadedExperiment};
 use crate::mechanism::AnyRig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -89,14 +90,8 @@ pub(crate) type VariantTimes = Vec<(String, f64)>;
 
 /// Read every `*.toml` of `dir` (sorted by file name) as a [`RigVariant`].
 pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| file_error(dir, e.to_string()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
     let mut out: Vec<RigVariant> = Vec::new();
-    for f in files {
+    for f in study::toml_files(dir)? {
         let text = crate::io::read_input_to_string("rig variant", &f, crate::io::MAX_TOML_BYTES)
             .map_err(|e| file_error(&f, e.rule))?;
         let v: RigVariant =
@@ -120,13 +115,6 @@ pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
     Ok(out)
 }
 
-fn file_error(path: &Path, reason: String) -> ExperimentError {
-    ExperimentError::File {
-        path: path.display().to_string(),
-        reason,
-    }
-}
-
 /// The paper scenario `files`, loaded under `variant`.
 fn scenarios_under(
     files: &[PathBuf],
@@ -143,12 +131,9 @@ fn scenarios_under(
                 &format!("variant \"{}\": {e}", variant.name),
             )
         };
-        let mut exp = LoadedExperiment::load(f, &set).map_err(|e| named(&e))?;
-        if let Some(cap) = budget.max_generations {
-            exp.experiment.ga.generations = exp.experiment.ga.generations.min(cap);
-        }
-        let (rig, problem) = synth::problem_for(&exp).map_err(|e| named(&e))?;
-        out.push((exp, rig, problem));
+        let exp = LoadedExperiment::load(f, &set).map_err(|e| named(&e))?;
+        let exp = study::capped(exp, budget.max_generations);
+        out.push(runs::load(exp).map_err(|e| named(&e))?);
     }
     Ok(out)
 }
