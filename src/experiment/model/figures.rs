@@ -9,7 +9,7 @@
 //! s. Every spec is a pure function of the [`Results`].
 
 use crate::experiment::file::meta::{Family, Meta, Shows};
-use crate::experiment::model::format::{error_m, mm, short};
+use crate::experiment::model::format::{error_m, mm, mm_pair, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use serde::Serialize;
 
@@ -817,7 +817,7 @@ fn landscape_caption(
         short(y1),
         path_words.join(", "),
         rep.landscape_reference_mm()
-            .map_or_else(String::new, crate::experiment::model::format::mm_pair),
+            .map_or_else(String::new, mm_pair),
         marker_words.join(", ")
     )
 }
@@ -928,7 +928,7 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
 
 fn fig18(rep: &Results) -> Option<FigureSpec> {
     let success = rep.success_mm();
-    let limit = crate::experiment::model::format::short(success);
+    let limit = short(success);
     let mut c = tall_chart(
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
@@ -968,7 +968,7 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
     ));
     let reference = references
         .iter()
-        .map(|r| format!("{} mm", crate::experiment::model::format::mm_pair(*r)))
+        .map(|r| format!("{} mm", mm_pair(*r)))
         .collect::<Vec<_>>()
         .join(" or ");
     Some(FigureSpec {

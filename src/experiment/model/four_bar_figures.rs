@@ -18,7 +18,7 @@ use crate::experiment::model::format::error_m;
 use crate::experiment::model::identification_figures::slice_floor;
 use crate::experiment::results::file_error;
 use crate::experiment::studies::four_bar::{
-    LANDSCAPE_CSV, LANDSCAPE_HEADER, RESPONSE_CSV, RESPONSE_HEADER,
+    ResponseCurve, LANDSCAPE_CSV, LANDSCAPE_HEADER, RESPONSE_CSV, RESPONSE_HEADER,
 };
 use crate::experiment::ExperimentError;
 use std::path::Path;
@@ -123,21 +123,13 @@ fn number(path: &Path, row: &csv::StringRecord, i: usize) -> Result<f64, Experim
     })
 }
 
-/// One curve of `response.csv`.
-struct Curve {
-    name: String,
-    t: Vec<f64>,
-    w_mid: Vec<f64>,
-    theta3: Vec<f64>,
-}
-
 fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, ExperimentError> {
     let path = Path::new(RESPONSE_CSV);
-    let mut curves: Vec<Curve> = Vec::new();
+    let mut curves: Vec<ResponseCurve> = Vec::new();
     for row in rows {
         let name = row.get(0).unwrap_or("");
         if curves.last().is_none_or(|c| c.name != name) {
-            curves.push(Curve {
+            curves.push(ResponseCurve {
                 name: name.to_string(),
                 t: Vec::new(),
                 w_mid: Vec::new(),

@@ -19,10 +19,11 @@ use crate::experiment::model::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
 use crate::experiment::model::format::{error_m, fixed, mm_pair, short};
+use crate::experiment::studies::identification::noise;
 use crate::identify::lsq::{levenberg_marquardt, LmOptions};
 use crate::identify::uncertainty::{self, Profile};
-use crate::identify::{invalid, Design, Identification, IdentifyError, NoiseSpec, Target};
-use crate::problem::{evaluate_all, Bound, CostError, Want};
+use crate::identify::{invalid, Design, Identification, IdentifyError, Target};
+use crate::problem::{Bound, CostError};
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -110,14 +111,6 @@ pub fn profile_study(
     })
 }
 
-fn noise(snr_db: f64, seed: u64) -> NoiseSpec {
-    NoiseSpec {
-        sigma_m: None,
-        snr_db: Some(snr_db),
-        seed,
-    }
-}
-
 fn failed(e: CostError) -> IdentifyError {
     invalid("identification figure", "fit", &e.to_string())
 }
@@ -150,11 +143,7 @@ pub fn valley_map(
         .iter()
         .flat_map(|&e| l2.iter().map(move |&l| [truth[0], l, e]))
         .collect();
-    let xs: Vec<&[f64]> = cells.iter().map(|x| x.as_slice()).collect();
-    let cost: Vec<f64> = evaluate_all(&clean, &xs, Want::Cost)
-        .into_iter()
-        .map(|e| e.map_or(f64::NAN, |e| e.cost))
-        .collect();
+    let cost = crate::experiment::studies::study::costs(&clean, &cells, f64::NAN);
     let target = clean.target();
     let slice_floor = slice_floor(&l2, &p3, &cost);
     let floor = grid(designs[1].bound, f.floor_points)
@@ -164,17 +153,9 @@ pub fn valley_map(
     let mut probe = target.clone();
     probe.add_noise(&noise(f.snr_db, 0));
     let threshold = probe.noise_sigma[0] * (CHI2_95_1 / target.len() as f64).sqrt();
-    let inside: Vec<f64> = floor
-        .iter()
-        .filter(|f| f[3] <= threshold)
-        .map(|f| f[0])
-        .collect();
-    let span = inside.first().zip(inside.last()).map(|(a, b)| [*a, *b]);
-    let along: Vec<(f64, f64)> = floor
-        .iter()
-        .filter(|f| f[3] <= threshold)
-        .map(|f| (f[0].ln(), f[2].ln()))
-        .collect();
+    let inside: Vec<&[f64; 4]> = floor.iter().filter(|f| f[3] <= threshold).collect();
+    let span = inside.first().zip(inside.last()).map(|(a, b)| [a[0], b[0]]);
+    let along: Vec<(f64, f64)> = inside.iter().map(|f| (f[0].ln(), f[2].ln())).collect();
     Ok(ValleyMap {
         exponent: slope(&along),
         design: third,

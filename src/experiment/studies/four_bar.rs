@@ -306,7 +306,6 @@ fn cost_slices(
     study: &FourBarStudy,
     loaded: &[super::runs::Loaded],
 ) -> Result<Vec<CostSlice>, ExperimentError> {
-    use crate::problem::{evaluate_all, Want};
     let mut out = Vec::with_capacity(l.slice.len());
     for c in &l.slice {
         let own;
@@ -346,11 +345,7 @@ fn cost_slices(
             })
             .collect();
         cells.push(reference.clone());
-        let xs: Vec<&[f64]> = cells.iter().map(|d| d.as_slice()).collect();
-        let mut cost: Vec<f64> = evaluate_all(problem, &xs, Want::Cost)
-            .into_iter()
-            .map(|e| e.map_or(f64::NAN, |e| e.cost))
-            .collect();
+        let mut cost = super::study::costs(problem, &cells, f64::NAN);
         let at_reference = cost.pop().unwrap_or(f64::NAN);
         out.push(CostSlice {
             experiment: exp.experiment.name.clone(),

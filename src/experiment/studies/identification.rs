@@ -111,6 +111,15 @@ pub(crate) fn clean_lengths(rig: &Rig, lengths: &Lengths) -> Result<Identificati
     )
 }
 
+/// Noise at `snr_db` drawn from `seed`.
+pub(crate) fn noise(snr_db: f64, seed: u64) -> NoiseSpec {
+    NoiseSpec {
+        sigma_m: None,
+        snr_db: Some(snr_db),
+        seed,
+    }
+}
+
 /// Identified minus true lengths (m).
 fn bias(x: &[f64], truth: [f64; 2]) -> [f64; 2] {
     [x[0] - truth[0], x[1] - truth[1]]
@@ -124,11 +133,7 @@ fn noise_fit(
     seed: u64,
 ) -> Result<SeedFit, String> {
     let mut target = clean.clone();
-    target.add_noise(&NoiseSpec {
-        sigma_m: None,
-        snr_db: Some(snr_db),
-        seed,
-    });
+    target.add_noise(&noise(snr_db, seed));
     let p = Identification::new(rig, lengths.designs(), target, None).map_err(|e| e.to_string())?;
     let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default())
         .map_err(|e| e.to_string())?;
@@ -157,11 +162,7 @@ pub fn noise_row(
         .collect::<Result<_, _>>()
         .map_err(|e| crate::identify::invalid("noise study", snr_db, &e))?;
     let mut probe = clean.target().clone();
-    probe.add_noise(&NoiseSpec {
-        sigma_m: None,
-        snr_db: Some(snr_db),
-        seed: first_seed,
-    });
+    probe.add_noise(&noise(snr_db, first_seed));
     let n = fits.len() as f64;
     let mean = |f: &dyn Fn(&SeedFit) -> f64| fits.iter().map(f).sum::<f64>() / n;
     let sd = |f: &dyn Fn(&SeedFit) -> f64| {

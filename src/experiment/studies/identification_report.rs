@@ -12,7 +12,7 @@ use crate::experiment::model::identification_figures::{self, ProfileStudy, Valle
 use crate::experiment::studies::identification::{self, ModelFormRow, NoiseRow};
 use crate::identify::{
     assess_identification, invalid, uncertainty, AssessOptions, Design, Identification,
-    IdentifyError, NoiseSpec,
+    IdentifyError,
 };
 use crate::problem::Problem;
 use crate::rig::Rig;
@@ -226,11 +226,7 @@ fn more_row(
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
     let mut target = clean.target().clone();
     if let Some(db) = snr {
-        target.add_noise(&NoiseSpec {
-            sigma_m: None,
-            snr_db: Some(db),
-            seed: spec.noise_seed,
-        });
+        target.add_noise(&identification::noise(db, spec.noise_seed));
     }
     let p = Identification::new(rig, designs, target, None)?;
     let failed =

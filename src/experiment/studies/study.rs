@@ -193,35 +193,36 @@ pub(super) fn seed_outcome(seed: u64, exp: &Experiment, ga: &GaResult) -> SeedOu
     }
 }
 
+/// The index and value of the first least value below infinity ((0, infinity) if none).
+fn least(values: impl IntoIterator<Item = f64>) -> (usize, f64) {
+    (values.into_iter().enumerate()).fold(
+        (0, f64::INFINITY),
+        |a, (i, v)| if v < a.1 { (i, v) } else { a },
+    )
+}
+
+/// The cost of `problem` at each of `designs` (in one batch over the worker threads),
+/// `failed` where the design cannot be simulated.
+pub(crate) fn costs<P: Problem + ?Sized>(
+    problem: &P,
+    designs: &[impl AsRef<[f64]>],
+    failed: f64,
+) -> Vec<f64> {
+    let xs: Vec<&[f64]> = designs.iter().map(AsRef::as_ref).collect();
+    evaluate_all(problem, &xs, Want::Cost)
+        .into_iter()
+        .map(|e| e.map_or(failed, |e| e.cost))
+        .collect()
+}
+
 /// Our view of the paper's reported design for a scenario.
 pub(crate) fn paper_check(exp: &Experiment, problem: &Identification) -> Option<PaperDesignCheck> {
     let paper = exp.paper.as_ref()?;
     let initial = exp.initial_chromosomes()?;
     let x = [paper.l1_mm * 1e-3, paper.l2_mm * 1e-3];
     let dist = |c: &Vec<f64>| ((c[0] - x[0]).powi(2) + (c[1] - x[1]).powi(2)).sqrt() * 1e3;
-    let (nearest, nearest_distance_mm) =
-        initial
-            .iter()
-            .map(dist)
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (i, d)| if d < a.1 { (i, d) } else { a },
-            );
-    let xs: Vec<&[f64]> = initial.iter().map(Vec::as_slice).collect();
-    let errors: Vec<f64> = evaluate_all(problem, &xs, Want::Cost)
-        .into_iter()
-        .map(|e| e.map_or(f64::INFINITY, |e| e.cost))
-        .collect();
-    let (best_initial, best_initial_error_m) =
-        errors
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (i, e)| if e < a.1 { (i, e) } else { a },
-            );
+    let (nearest, nearest_distance_mm) = least(initial.iter().map(dist));
+    let (best_initial, best_initial_error_m) = least(costs(problem, &initial, f64::INFINITY));
     Some(PaperDesignCheck {
         our_error_m: problem.cost(&x).unwrap_or(f64::NAN),
         nearest_initial: nearest,
@@ -318,15 +319,10 @@ pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscap
     let cells: Vec<[f64; 2]> = (0..n1 * n2)
         .map(|k| [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3])
         .collect();
-    let xs: Vec<&[f64]> = cells.iter().map(|x| x.as_slice()).collect();
-    let error_m = evaluate_all(problem, &xs, Want::Cost)
-        .into_iter()
-        .map(|e| e.map_or(f64::NAN, |e| e.cost))
-        .collect();
     Landscape {
+        error_m: costs(problem, &cells, f64::NAN),
         l1_mm,
         l2_mm,
-        error_m,
     }
 }
 

@@ -10,10 +10,12 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 pub use crate::experiment::file::plan::ClaimRules;
-use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
+use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
-use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
+use crate::experiment::studies::study::{
+    success_fraction, success_mm, Budget, RobustnessSummary, SeedOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 /// How a claim is tested: one evaluation function per kind.
@@ -194,14 +196,12 @@ impl ScenarioRuns {
     }
 
     fn from_outcome(s: &ScenarioRecord) -> Option<ScenarioRuns> {
-        let b = s.experiment.bounds_mm();
         Some(ScenarioRuns {
             name: s.experiment.name.clone(),
             meta: s.experiment.meta.clone()?,
-            bounds_mm: b,
+            bounds_mm: s.experiment.bounds_mm(),
             reference_mm: s.experiment.reference_mm(),
-            success_mm: crate::experiment::studies::study::success_mm([&s.experiment])
-                .unwrap_or(f64::NAN),
+            success_mm: success_mm([&s.experiment]).unwrap_or(f64::NAN),
             runs: s.robustness.clone(),
         })
     }
@@ -279,7 +279,7 @@ fn result(
         |s| {
             format!(
                 "{} mm of {} mm",
-                crate::experiment::model::format::short(s.success_mm),
+                short(s.success_mm),
                 mm_pair(s.reference_mm)
             )
         },
