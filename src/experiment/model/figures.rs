@@ -11,6 +11,7 @@
 use crate::experiment::file::meta::{Family, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, mm_pair, short};
 use crate::experiment::results::{Results, ScenarioRecord};
+use crate::solve::ga::GenerationRecord;
 use serde::Serialize;
 
 // ---------------------------------------------------------------------------
@@ -333,6 +334,11 @@ fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
     }
 }
 
+/// A w_mid(t) chart (linear axes).
+fn response_chart(title: String) -> LineChart {
+    chart(title, TIME_LABEL, DEFLECTION_LABEL, false)
+}
+
 pub(crate) const TIME_LABEL: &str = "Time t (s)";
 const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
 const ERROR_LABEL: &str = "Error, eq. 7 (m)";
@@ -343,15 +349,10 @@ fn fig02(rep: &Results) -> Option<FigureSpec> {
         return None;
     }
     let reference = rep.landscape_reference_mm()?;
-    let mut c = chart(
-        format!(
-            "Fig. 2: target response, reference design ({}, {}) mm",
-            reference[0], reference[1]
-        ),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
+    let mut c = response_chart(format!(
+        "Fig. 2: target response, reference design ({}, {}) mm",
+        reference[0], reference[1]
+    ));
     let (lo, hi) = pts
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -417,28 +418,21 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         ERROR_LABEL,
         true,
     );
-    let g = |f: &dyn Fn(&crate::solve::ga::GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+    let last = h.last().map_or(0.0, |r| r.generation as f64);
+    let points = |f: fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
         h.iter()
             .map(|r| (r.generation as f64, f(r)))
             .filter(|p| p.1.is_finite())
             .collect()
     };
-    let last = h.last().map_or(0.0, |r| r.generation as f64);
-    let mean = g(&|r| r.mean);
-    if !mean.is_empty() {
-        c.series.push(Series::new(
-            "mean of generation",
-            mean,
-            SeriesStyle::solid(5),
-        ));
-    }
-    let best = g(&|r| r.best);
-    if !best.is_empty() {
-        c.series.push(Series::new(
-            "best of generation",
-            best,
-            SeriesStyle::solid(0),
-        ));
+    for (label, points, color) in [
+        ("mean of generation", points(|r| r.mean), 5),
+        ("best of generation", points(|r| r.best), 0),
+    ] {
+        if !points.is_empty() {
+            c.series
+                .push(Series::new(label, points, SeriesStyle::solid(color)));
+        }
     }
     let mut caption = format!(
         "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at {} mm, first reached within 1 % at generation {}.",
@@ -463,15 +457,10 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
 fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
     let name = &s.experiment.name;
     let times = &s.times;
-    let mut c = chart(
-        format!(
-            "Fig. {fig}: response after {} generations, {name}",
-            s.experiment.ga.generations
-        ),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
+    let mut c = response_chart(format!(
+        "Fig. {fig}: response after {} generations, {name}",
+        s.experiment.ga.generations
+    ));
     let mut caption = format!(
         "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design {} mm (dashed blue, RMS error {} m) over the target (black).",
         s.seed,
@@ -540,12 +529,9 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     let m = first.meta()?;
     let family = m.family.name();
     let times = &first.times;
-    let mut c = chart(
-        format!("Fig. {fig}: responses after the GA, {family} interval"),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
+    let mut c = response_chart(format!(
+        "Fig. {fig}: responses after the GA, {family} interval"
+    ));
     let mut parts = Vec::new();
     for (k, s) in runs.iter().enumerate() {
         if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {

@@ -866,8 +866,7 @@ impl Results {
             .iter()
             .map(|name| {
                 let i = scenarios.iter().position(|s| s.experiment.name == *name);
-                let family =
-                    i.and_then(|i| scenarios[i].experiment.meta.as_ref().map(|m| m.family));
+                let family = i.and_then(|i| scenarios[i].meta().map(|m| m.family));
                 let (Some(i), Some(family)) = (i, family) else {
                     return Err(file_error(
                         &index_file,

@@ -16,6 +16,7 @@ use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, sp
 use crate::experiment::studies::study::{
     success_fraction, success_mm, Budget, RobustnessSummary, SeedOutcome,
 };
+use crate::experiment::Experiment;
 use serde::{Deserialize, Serialize};
 
 /// How a claim is tested: one evaluation function per kind.
@@ -189,20 +190,22 @@ pub struct ScenarioRuns {
 impl ScenarioRuns {
     /// The scenarios of a reproduction that have `[meta]`.
     pub fn of(rep: &Results) -> Vec<ScenarioRuns> {
-        rep.scenarios
-            .iter()
-            .filter_map(Self::from_outcome)
-            .collect()
+        let runs = |s: &ScenarioRecord| {
+            let success = success_mm([&s.experiment]).unwrap_or(f64::NAN);
+            Self::new(&s.experiment, success, s.robustness.clone())
+        };
+        rep.scenarios.iter().filter_map(runs).collect()
     }
 
-    fn from_outcome(s: &ScenarioRecord) -> Option<ScenarioRuns> {
+    /// The runs of experiment `e` with its success limit (none without `[meta]`).
+    pub(crate) fn new(e: &Experiment, success_mm: f64, runs: Vec<SeedOutcome>) -> Option<Self> {
         Some(ScenarioRuns {
-            name: s.experiment.name.clone(),
-            meta: s.experiment.meta.clone()?,
-            bounds_mm: s.experiment.bounds_mm(),
-            reference_mm: s.experiment.reference_mm(),
-            success_mm: success_mm([&s.experiment]).unwrap_or(f64::NAN),
-            runs: s.robustness.clone(),
+            name: e.name.clone(),
+            meta: e.meta.clone()?,
+            bounds_mm: e.bounds_mm(),
+            reference_mm: e.reference_mm(),
+            success_mm,
+            runs,
         })
     }
 }

@@ -218,15 +218,8 @@ fn run_variant(
             }
         };
         let e = &exp.experiment;
-        if let Some(meta) = e.meta.clone() {
-            out.push(ScenarioRuns {
-                name: e.name.clone(),
-                meta,
-                bounds_mm: e.bounds_mm(),
-                reference_mm: e.reference_mm(),
-                success_mm: study::success_mm([e])?,
-                runs,
-            });
+        if e.meta.is_some() {
+            out.extend(ScenarioRuns::new(e, study::success_mm([e])?, runs));
         }
     }
     Ok((out, all_known))
