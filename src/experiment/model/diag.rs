@@ -85,12 +85,10 @@ pub struct Sensitivity {
 
 fn diag_row(s: &ScenarioRecord) -> Option<DiagRow> {
     let (p, pc) = (s.experiment.paper.as_ref()?, s.paper_check.as_ref()?);
-    let comparison = if pc.our_error_m < pc.best_initial_error_m {
-        Comparison::Better
-    } else if pc.our_error_m == pc.best_initial_error_m {
-        Comparison::Equal
-    } else {
-        Comparison::Worse
+    let comparison = match pc.our_error_m.partial_cmp(&pc.best_initial_error_m) {
+        Some(std::cmp::Ordering::Less) => Comparison::Better,
+        Some(std::cmp::Ordering::Equal) => Comparison::Equal,
+        _ => Comparison::Worse,
     };
     Some(DiagRow {
         scenario: s.experiment.name.clone(),

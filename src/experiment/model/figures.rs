@@ -133,8 +133,8 @@ impl Default for LineChart {
             y_log: false,
             x_log: false,
             series: Vec::new(),
-            width: 1000,
-            height: 600,
+            width: CHART_SIZE.0,
+            height: CHART_SIZE.1,
         }
     }
 }
@@ -318,10 +318,7 @@ pub(crate) fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) ->
         x_label: x_label.into(),
         y_label: y_label.into(),
         y_log,
-        x_log: false,
-        series: Vec::new(),
-        width: CHART_SIZE.0,
-        height: CHART_SIZE.1,
+        ..LineChart::default()
     }
 }
 
