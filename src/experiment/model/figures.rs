@@ -8,9 +8,10 @@
 //! Units in figures: lengths in mm, errors (paper eq. 7) in m, deflections in mm, time in
 //! s. Every spec is a pure function of the [`Results`].
 
-use crate::experiment::file::meta::{Family, Kind, Meta, Shows};
-use crate::experiment::model::format::{error_m, mm, short};
+use crate::experiment::file::meta::{Family, Meta, Shows};
+use crate::experiment::model::format::{error_m, mm, mm_pair, short};
 use crate::experiment::results::{Results, ScenarioRecord};
+use crate::solve::ga::GenerationRecord;
 use serde::Serialize;
 
 // ---------------------------------------------------------------------------
@@ -132,8 +133,8 @@ impl Default for LineChart {
             y_log: false,
             x_log: false,
             series: Vec::new(),
-            width: 1000,
-            height: 600,
+            width: CHART_SIZE.0,
+            height: CHART_SIZE.1,
         }
     }
 }
@@ -258,17 +259,11 @@ impl FigureSpec {
     }
 }
 
-fn meta(s: &ScenarioRecord) -> Option<&Meta> {
-    s.experiment.meta.as_ref()
-}
-
 /// The paper scenarios of family `fam`, in report order.
 fn paper_family(rep: &Results, fam: Option<Family>) -> Vec<&ScenarioRecord> {
     rep.scenarios
         .iter()
-        .filter(|s| {
-            meta(s).is_some_and(|m| m.kind == Kind::Paper && fam.is_none_or(|f| m.family == f))
-        })
+        .filter(|s| s.is_paper() && s.meta().is_some_and(|m| fam.is_none_or(|f| m.family == f)))
         .collect()
 }
 
@@ -279,7 +274,7 @@ pub fn scenario<'a>(rep: &'a Results, name: &str) -> Option<&'a ScenarioRecord> 
 
 /// "10 chromosomes x 50 generations" of a scenario.
 fn size_words(s: &ScenarioRecord) -> String {
-    meta(s).map_or_else(String::new, |m| {
+    s.meta().map_or_else(String::new, |m| {
         format!(
             "{} chromosomes x {} generations",
             m.population_size, m.generations
@@ -293,6 +288,19 @@ fn interval_words(s: &ScenarioRecord) -> String {
         "l1 in [{}, {}] mm, l2 in [{}, {}] mm",
         b[0][0], b[0][1], b[1][0], b[1][1]
     )
+}
+
+/// "(l1, l2)" (mm) of the seeded run's best design.
+fn best_mm(s: &ScenarioRecord) -> String {
+    let b = &s.ga.best_chromosome;
+    format!("({}, {})", mm(b[0] * 1e3), mm(b[1] * 1e3))
+}
+
+/// Our error (m) at the paper's reported design, "n/a" without the check.
+fn paper_design_error(s: &ScenarioRecord) -> String {
+    s.paper_check
+        .as_ref()
+        .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
 }
 
 pub(crate) fn mm_series(times: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
@@ -310,10 +318,7 @@ pub(crate) fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) ->
         x_label: x_label.into(),
         y_label: y_label.into(),
         y_log,
-        x_log: false,
-        series: Vec::new(),
-        width: CHART_SIZE.0,
-        height: CHART_SIZE.1,
+        ..LineChart::default()
     }
 }
 
@@ -326,6 +331,11 @@ fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
     }
 }
 
+/// A w_mid(t) chart (linear axes).
+fn response_chart(title: String) -> LineChart {
+    chart(title, TIME_LABEL, DEFLECTION_LABEL, false)
+}
+
 pub(crate) const TIME_LABEL: &str = "Time t (s)";
 const DEFLECTION_LABEL: &str = "Mid-span deflection w_mid (mm)";
 const ERROR_LABEL: &str = "Error, eq. 7 (m)";
@@ -336,15 +346,10 @@ fn fig02(rep: &Results) -> Option<FigureSpec> {
         return None;
     }
     let reference = rep.landscape_reference_mm()?;
-    let mut c = chart(
-        format!(
-            "Fig. 2: target response, reference design ({}, {}) mm",
-            reference[0], reference[1]
-        ),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
+    let mut c = response_chart(format!(
+        "Fig. 2: target response, reference design ({}, {}) mm",
+        reference[0], reference[1]
+    ));
     let (lo, hi) = pts
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -410,37 +415,29 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         ERROR_LABEL,
         true,
     );
-    let g = |f: &dyn Fn(&crate::solve::ga::GenerationRecord) -> f64| -> Vec<(f64, f64)> {
+    let last = h.last().map_or(0.0, |r| r.generation as f64);
+    let points = |f: fn(&GenerationRecord) -> f64| -> Vec<(f64, f64)> {
         h.iter()
             .map(|r| (r.generation as f64, f(r)))
             .filter(|p| p.1.is_finite())
             .collect()
     };
-    let last = h.last().map_or(0.0, |r| r.generation as f64);
-    let mean = g(&|r| r.mean);
-    if !mean.is_empty() {
-        c.series.push(Series::new(
-            "mean of generation",
-            mean,
-            SeriesStyle::solid(5),
-        ));
-    }
-    let best = g(&|r| r.best);
-    if !best.is_empty() {
-        c.series.push(Series::new(
-            "best of generation",
-            best,
-            SeriesStyle::solid(0),
-        ));
+    for (label, points, color) in [
+        ("mean of generation", points(|r| r.mean), 5),
+        ("best of generation", points(|r| r.best), 0),
+    ] {
+        if !points.is_empty() {
+            c.series
+                .push(Series::new(label, points, SeriesStyle::solid(color)));
+        }
     }
     let mut caption = format!(
-        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at ({}, {}) mm, first reached within 1 % at generation {}.",
+        "Error evolution (paper Fig. {fig}) of {name}: {}, {}, seed {}. Best and mean error (eq. 7, m) of each generation, log scale. Final best error {} m at {} mm, first reached within 1 % at generation {}.",
         size_words(s),
         interval_words(s),
         s.seed,
         error_m(s.ga.best_cost),
-        mm(s.ga.best_chromosome[0] * 1e3),
-        mm(s.ga.best_chromosome[1] * 1e3),
+        best_mm(s),
         s.ga.convergence_generation
     );
     paper_error_lines(s, last, &mut c, &mut caption);
@@ -457,21 +454,14 @@ fn fig_error(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
 fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
     let name = &s.experiment.name;
     let times = &s.times;
-    let mut c = chart(
-        format!(
-            "Fig. {fig}: response after {} generations, {name}",
-            s.experiment.ga.generations
-        ),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
-    let best = &s.ga.best_chromosome;
+    let mut c = response_chart(format!(
+        "Fig. {fig}: response after {} generations, {name}",
+        s.experiment.ga.generations
+    ));
     let mut caption = format!(
-        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design ({}, {}) mm (dashed blue, RMS error {} m) over the target (black).",
+        "Response after the GA (paper Fig. {fig}) of {name} (seed {}): w_mid(t) of our best design {} mm (dashed blue, RMS error {} m) over the target (black).",
         s.seed,
-        mm(best[0] * 1e3),
-        mm(best[1] * 1e3),
+        best_mm(s),
         error_m(s.ga.best_cost)
     );
     if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
@@ -484,9 +474,7 @@ fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
             " Vermillion: our model's response at the paper's reported design ({}, {}) mm (RMS error {} m).",
             p.l1_mm,
             p.l2_mm,
-            s.paper_check
-                .as_ref()
-                .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+            paper_design_error(s)
         ));
     }
     c.series.push(Series::new(
@@ -499,7 +487,7 @@ fn fig_response(s: &ScenarioRecord, fig: u32) -> Option<FigureSpec> {
         SeriesStyle::solid(6),
     ));
     c.series.push(Series::new(
-        format!("ours ({}, {}) mm", mm(best[0] * 1e3), mm(best[1] * 1e3)),
+        format!("ours {} mm", best_mm(s)),
         mm_series(times, &s.best_response[0]),
         SeriesStyle::dashed(0),
     ));
@@ -535,19 +523,16 @@ fn fig_responses(rep: &Results) -> Vec<FigureSpec> {
 
 fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     let first = runs.first()?;
-    let m = meta(first)?;
+    let m = first.meta()?;
     let family = m.family.name();
     let times = &first.times;
-    let mut c = chart(
-        format!("Fig. {fig}: responses after the GA, {family} interval"),
-        TIME_LABEL,
-        DEFLECTION_LABEL,
-        false,
-    );
+    let mut c = response_chart(format!(
+        "Fig. {fig}: responses after the GA, {family} interval"
+    ));
     let mut parts = Vec::new();
     for (k, s) in runs.iter().enumerate() {
         if let (Some(p), Some(w)) = (s.experiment.paper.as_ref(), s.paper_response.clone()) {
-            let label = meta(s).map_or(0, |m| m.population_size);
+            let label = s.meta().map_or(0, |m| m.population_size);
             c.series.push(Series::new(
                 format!("paper, {label} chr. ({}, {}) mm", p.l1_mm, p.l2_mm),
                 mm_series(times, &w),
@@ -558,9 +543,7 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
                 s.experiment.name,
                 p.l1_mm,
                 p.l2_mm,
-                s.paper_check
-                    .as_ref()
-                    .map_or("n/a".into(), |pc| error_m(pc.our_error_m))
+                paper_design_error(s)
             ));
         }
     }
@@ -570,22 +553,16 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
         SeriesStyle::solid(6),
     ));
     for (k, s) in runs.iter().enumerate() {
-        let b = &s.ga.best_chromosome;
-        let chromosomes = meta(s).map_or(0, |m| m.population_size);
+        let chromosomes = s.meta().map_or(0, |m| m.population_size);
         c.series.push(Series::new(
-            format!(
-                "ours, {chromosomes} chr. ({}, {}) mm",
-                mm(b[0] * 1e3),
-                mm(b[1] * 1e3)
-            ),
+            format!("ours, {chromosomes} chr. {} mm", best_mm(s)),
             mm_series(times, &s.best_response[0]),
             SeriesStyle::dashed([0, 2][k % 2]),
         ));
         parts.push(format!(
-            "our {} best design ({}, {}) mm after {} generations (dashed, RMS error {} m)",
+            "our {} best design {} mm after {} generations (dashed, RMS error {} m)",
             s.experiment.name,
-            mm(b[0] * 1e3),
-            mm(b[1] * 1e3),
+            best_mm(s),
             s.experiment.ga.generations,
             error_m(s.ga.best_cost)
         ));
@@ -633,7 +610,7 @@ fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
     }
     for s in enlarged {
         if let Some(p) = &s.experiment.paper {
-            let size = meta(s).map_or_else(String::new, Meta::size);
+            let size = s.meta().map_or_else(String::new, Meta::size);
             add(p.l1_mm, p.l2_mm, format!("paper {size}"));
         }
     }
@@ -823,7 +800,7 @@ fn landscape_caption(
         short(y1),
         path_words.join(", "),
         rep.landscape_reference_mm()
-            .map_or_else(String::new, crate::experiment::model::format::mm_pair),
+            .map_or_else(String::new, mm_pair),
         marker_words.join(", ")
     )
 }
@@ -856,7 +833,7 @@ fn landscape_map(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Fi
         .iter()
         .filter_map(|s| {
             let p = s.experiment.paper.as_ref()?;
-            let size = meta(s).map_or_else(String::new, Meta::size);
+            let size = s.meta().map_or_else(String::new, Meta::size);
             Some(format!("{size} ({}, {}) mm", p.l1_mm, p.l2_mm))
         })
         .collect();
@@ -896,7 +873,7 @@ fn landscape_map(rep: &Results, zoom: Option<([f64; 2], [f64; 2])>) -> Option<Fi
 /// reduced interval, dashed otherwise) of each paper scenario.
 fn scenario_styles(paper: &[&ScenarioRecord]) -> Vec<SeriesStyle> {
     let mut sizes: Vec<(usize, usize)> = Vec::new();
-    for m in paper.iter().filter_map(|s| meta(s)) {
+    for m in paper.iter().filter_map(|s| s.meta()) {
         if !sizes.contains(&(m.population_size, m.generations)) {
             sizes.push((m.population_size, m.generations));
         }
@@ -905,7 +882,7 @@ fn scenario_styles(paper: &[&ScenarioRecord]) -> Vec<SeriesStyle> {
     paper
         .iter()
         .map(|s| {
-            let Some(m) = meta(s) else {
+            let Some(m) = s.meta() else {
                 return SeriesStyle::solid(0);
             };
             let color = sizes
@@ -934,7 +911,7 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
 
 fn fig18(rep: &Results) -> Option<FigureSpec> {
     let success = rep.success_mm();
-    let limit = crate::experiment::model::format::short(success);
+    let limit = short(success);
     let mut c = tall_chart(
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
@@ -974,7 +951,7 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
     ));
     let reference = references
         .iter()
-        .map(|r| format!("{} mm", crate::experiment::model::format::mm_pair(*r)))
+        .map(|r| format!("{} mm", mm_pair(*r)))
         .collect::<Vec<_>>()
         .join(" or ");
     Some(FigureSpec {
@@ -1021,7 +998,7 @@ fn fig17(rep: &Results) -> Option<FigureSpec> {
 fn paper_figures(rep: &Results, shows: Shows) -> Vec<(u32, &ScenarioRecord)> {
     let mut out = Vec::new();
     for s in &rep.scenarios {
-        for f in meta(s).map_or(&[][..], |m| &m.figures) {
+        for f in s.meta().map_or(&[][..], |m| &m.figures) {
             if f.shows == shows {
                 out.push((f.number, s));
             }

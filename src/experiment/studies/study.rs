@@ -6,6 +6,7 @@
 //! separate fields that never reach snapshot or result files other than `timing.json`.
 
 use crate::experiment::file::plan::{LocalMinimaStudy, Rules};
+use crate::experiment::results::file_error;
 use crate::experiment::studies::runs;
 use crate::experiment::studies::synth::{self, SynthResult};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment};
@@ -167,8 +168,12 @@ pub struct Landscape {
     pub error_m: Vec<f64>,
 }
 
-fn capped(mut exp: LoadedExperiment, budget: &Budget) -> LoadedExperiment {
-    if let Some(cap) = budget.max_generations {
+/// `exp` with its generations capped at `max_generations` (as [`Budget::max_generations`]).
+pub(crate) fn capped(
+    mut exp: LoadedExperiment,
+    max_generations: Option<usize>,
+) -> LoadedExperiment {
+    if let Some(cap) = max_generations {
         exp.experiment.ga.generations = exp.experiment.ga.generations.min(cap);
     }
     exp
@@ -188,35 +193,36 @@ pub(super) fn seed_outcome(seed: u64, exp: &Experiment, ga: &GaResult) -> SeedOu
     }
 }
 
+/// The index and value of the first least value below infinity ((0, infinity) if none).
+fn least(values: impl IntoIterator<Item = f64>) -> (usize, f64) {
+    (values.into_iter().enumerate()).fold(
+        (0, f64::INFINITY),
+        |a, (i, v)| if v < a.1 { (i, v) } else { a },
+    )
+}
+
+/// The cost of `problem` at each of `designs` (in one batch over the worker threads),
+/// `failed` where the design cannot be simulated.
+pub(crate) fn costs<P: Problem + ?Sized>(
+    problem: &P,
+    designs: &[impl AsRef<[f64]>],
+    failed: f64,
+) -> Vec<f64> {
+    let xs: Vec<&[f64]> = designs.iter().map(AsRef::as_ref).collect();
+    evaluate_all(problem, &xs, Want::Cost)
+        .into_iter()
+        .map(|e| e.map_or(failed, |e| e.cost))
+        .collect()
+}
+
 /// Our view of the paper's reported design for a scenario.
 pub(crate) fn paper_check(exp: &Experiment, problem: &Identification) -> Option<PaperDesignCheck> {
     let paper = exp.paper.as_ref()?;
     let initial = exp.initial_chromosomes()?;
     let x = [paper.l1_mm * 1e-3, paper.l2_mm * 1e-3];
     let dist = |c: &Vec<f64>| ((c[0] - x[0]).powi(2) + (c[1] - x[1]).powi(2)).sqrt() * 1e3;
-    let (nearest, nearest_distance_mm) =
-        initial
-            .iter()
-            .map(dist)
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (i, d)| if d < a.1 { (i, d) } else { a },
-            );
-    let xs: Vec<&[f64]> = initial.iter().map(Vec::as_slice).collect();
-    let errors: Vec<f64> = evaluate_all(problem, &xs, Want::Cost)
-        .into_iter()
-        .map(|e| e.map_or(f64::INFINITY, |e| e.cost))
-        .collect();
-    let (best_initial, best_initial_error_m) =
-        errors
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |a, (i, e)| if e < a.1 { (i, e) } else { a },
-            );
+    let (nearest, nearest_distance_mm) = least(initial.iter().map(dist));
+    let (best_initial, best_initial_error_m) = least(costs(problem, &initial, f64::INFINITY));
     Some(PaperDesignCheck {
         our_error_m: problem.cost(&x).unwrap_or(f64::NAN),
         nearest_initial: nearest,
@@ -245,37 +251,17 @@ pub trait StudyProgress: Sync {
 pub struct Silent;
 impl StudyProgress for Silent {}
 
-/// Run one scenario: its seeded run, then the robustness study (seeds in parallel).
-pub fn run_scenario(
-    path: &Path,
-    budget: &Budget,
-    observer: &mut dyn Observer,
-) -> Result<ScenarioOutcome, ExperimentError> {
-    run_scenario_with(path, budget, observer, &Silent)
-}
-
-/// [`run_scenario`] reporting each finished seed to `progress`.
-pub(crate) fn run_scenario_with(
-    path: &Path,
-    budget: &Budget,
-    observer: &mut dyn Observer,
-    progress: &dyn StudyProgress,
-) -> Result<ScenarioOutcome, ExperimentError> {
-    let loaded = load_scenario(path, budget)?;
-    let mut robustness = runs::robustness(&[&loaded], budget.seeds, progress)?;
-    let (runs, wall) = robustness.pop().unwrap_or_default();
-    finish_scenario(loaded, runs, wall, observer)
-}
-
 fn load_scenario(path: &Path, budget: &Budget) -> Result<runs::Loaded, ExperimentError> {
-    let exp = capped(LoadedExperiment::load(path, &[])?, budget);
-    let (rig, problem) = synth::problem_for(&exp)?;
+    let loaded = runs::load(capped(
+        LoadedExperiment::load(path, &[])?,
+        budget.max_generations,
+    ))?;
     crate::mechanism::any::expect(
-        &rig,
+        &loaded.1,
         crate::mechanism::any::SLIDER_CRANK,
         "a scenario of the reproduction identifies the paper's slider crank",
     )?;
-    Ok((exp, rig, problem))
+    Ok(loaded)
 }
 
 /// The seeded run and the paper-design checks of a scenario whose robustness runs are done.
@@ -333,15 +319,10 @@ pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscap
     let cells: Vec<[f64; 2]> = (0..n1 * n2)
         .map(|k| [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3])
         .collect();
-    let xs: Vec<&[f64]> = cells.iter().map(|x| x.as_slice()).collect();
-    let error_m = evaluate_all(problem, &xs, Want::Cost)
-        .into_iter()
-        .map(|e| e.map_or(f64::NAN, |e| e.cost))
-        .collect();
     Landscape {
+        error_m: costs(problem, &cells, f64::NAN),
         l1_mm,
         l2_mm,
-        error_m,
     }
 }
 
@@ -592,11 +573,9 @@ pub const VARIANT_SCENARIOS: [&str; 4] = [
     "enlarged30-20x250",
 ];
 
-fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| ExperimentError::File {
-        path: dir.display().to_string(),
-        reason: e.to_string(),
-    })?;
+/// The regular `*.toml` files of `dir`, sorted by name.
+pub(crate) fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
@@ -617,11 +596,7 @@ pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, Experiment
     let mut keyed = Vec::new();
     for f in files {
         let exp = LoadedExperiment::load(&f, &[])?.experiment;
-        let meta =
-            crate::experiment::file::meta::required(&exp).map_err(|e| ExperimentError::File {
-                path: f.display().to_string(),
-                reason: e.to_string(),
-            })?;
+        let meta = crate::experiment::file::meta::required(&exp).map_err(|e| file_error(&f, e))?;
         keyed.push((meta.order_key(), exp.name.clone(), f, exp));
     }
     keyed.sort_by(|a, b| (&a.0, &a.1, &a.2).cmp(&(&b.0, &b.1, &b.2)));

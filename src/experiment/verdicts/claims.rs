@@ -10,10 +10,13 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 pub use crate::experiment::file::plan::ClaimRules;
-use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value};
+use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
-use crate::experiment::studies::study::{success_fraction, Budget, RobustnessSummary, SeedOutcome};
+use crate::experiment::studies::study::{
+    success_fraction, success_mm, Budget, RobustnessSummary, SeedOutcome,
+};
+use crate::experiment::Experiment;
 use serde::{Deserialize, Serialize};
 
 /// How a claim is tested: one evaluation function per kind.
@@ -187,22 +190,22 @@ pub struct ScenarioRuns {
 impl ScenarioRuns {
     /// The scenarios of a reproduction that have `[meta]`.
     pub fn of(rep: &Results) -> Vec<ScenarioRuns> {
-        rep.scenarios
-            .iter()
-            .filter_map(Self::from_outcome)
-            .collect()
+        let runs = |s: &ScenarioRecord| {
+            let success = success_mm([&s.experiment]).unwrap_or(f64::NAN);
+            Self::new(&s.experiment, success, s.robustness.clone())
+        };
+        rep.scenarios.iter().filter_map(runs).collect()
     }
 
-    fn from_outcome(s: &ScenarioRecord) -> Option<ScenarioRuns> {
-        let b = s.experiment.bounds_mm();
+    /// The runs of experiment `e` with its success limit (none without `[meta]`).
+    pub(crate) fn new(e: &Experiment, success_mm: f64, runs: Vec<SeedOutcome>) -> Option<Self> {
         Some(ScenarioRuns {
-            name: s.experiment.name.clone(),
-            meta: s.experiment.meta.clone()?,
-            bounds_mm: b,
-            reference_mm: s.experiment.reference_mm(),
-            success_mm: crate::experiment::studies::study::success_mm([&s.experiment])
-                .unwrap_or(f64::NAN),
-            runs: s.robustness.clone(),
+            name: e.name.clone(),
+            meta: e.meta.clone()?,
+            bounds_mm: e.bounds_mm(),
+            reference_mm: e.reference_mm(),
+            success_mm,
+            runs,
         })
     }
 }
@@ -279,7 +282,7 @@ fn result(
         |s| {
             format!(
                 "{} mm of {} mm",
-                crate::experiment::model::format::short(s.success_mm),
+                short(s.success_mm),
                 mm_pair(s.reference_mm)
             )
         },
@@ -592,12 +595,7 @@ pub fn calibration(rep: &Results) -> Calibration {
     let rows: Vec<CalibrationRow> = rep
         .scenarios
         .iter()
-        .filter(|s| {
-            s.experiment
-                .meta
-                .as_ref()
-                .is_some_and(|m| m.kind == Kind::Paper)
-        })
+        .filter(|s| s.is_paper())
         .filter_map(calibration_row)
         .collect();
     let mut rows = rows;
@@ -876,6 +874,11 @@ mod tests {
             .claims
     }
 
+    /// The first evaluation of claim `id` on `d` under `rules`.
+    fn claim(d: &[ScenarioRuns], rules: &ClaimRules, id: &str) -> ClaimResult {
+        evaluate(d, rules).into_iter().find(|c| c.id == id).unwrap()
+    }
+
     fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
         let label = family.name();
         evaluate(d, &shipped())
@@ -994,8 +997,7 @@ mod tests {
         // enlarged-20x250 succeeds in 9 of 10 runs, reduced-20x50 in 9 of 10
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 9, 1e-5));
         let verdicts = |rules: &ClaimRules| {
-            let v = evaluate(&d, rules);
-            let of = |id: &str| v.iter().find(|c| c.id == id).unwrap().verdict;
+            let of = |id: &str| claim(&d, rules, id).verdict;
             (of("C1"), of("C4"))
         };
         let shipped = shipped();
@@ -1015,12 +1017,7 @@ mod tests {
     #[test]
     fn the_thresholds_decide_the_verdicts_and_their_rule_text() {
         let d = all_hold();
-        let c1 = |rules: &ClaimRules| {
-            evaluate(&d, rules)
-                .into_iter()
-                .find(|c| c.id == "C1")
-                .unwrap()
-        };
+        let c1 = |rules: &ClaimRules| claim(&d, rules, "C1");
         let shipped = shipped();
         assert_eq!(c1(&shipped).verdict, Verdict::Holds);
         // reduced-20x50 succeeds in 9 of 10 runs: not enough for a threshold of 1
@@ -1031,13 +1028,7 @@ mod tests {
         let c = c1(&strict);
         assert_eq!(c.verdict, Verdict::DoesNotHold);
         assert!(c.rule.ends_with(">= 1"), "{}", c.rule);
-        let c5 = |rules: &ClaimRules| {
-            evaluate(&d, rules)
-                .into_iter()
-                .find(|c| c.id == "C5")
-                .unwrap()
-                .rule
-        };
+        let c5 = |rules: &ClaimRules| claim(&d, rules, "C5").rule;
         let loose = ClaimRules {
             c5_alpha: 0.01,
             ..shipped
@@ -1047,12 +1038,7 @@ mod tests {
 
     #[test]
     fn a_rule_without_its_scenarios_names_no_number() {
-        let c1 = |d: &[ScenarioRuns]| {
-            evaluate(d, &shipped())
-                .into_iter()
-                .find(|c| c.id == "C1")
-                .unwrap()
-        };
+        let c1 = |d: &[ScenarioRuns]| claim(d, &shipped(), "C1");
         let d: Vec<ScenarioRuns> = all_hold()
             .into_iter()
             .filter(|s| s.meta.family != Family::Reduced)
