@@ -29,6 +29,19 @@ fn csv(header: &[&str], rows: Vec<Vec<String>>) -> String {
     out
 }
 
+/// A CSV column: its name and the cell of one item.
+type Column<T> = (&'static str, fn(&T) -> String);
+
+/// CSV of `items`, one row each, with a column per `(name, cell)` of `columns`.
+fn csv_of<T>(items: &[T], columns: &[Column<T>]) -> String {
+    let header: Vec<&str> = columns.iter().map(|(name, _)| *name).collect();
+    let rows = items
+        .iter()
+        .map(|item| columns.iter().map(|(_, cell)| cell(item)).collect())
+        .collect();
+    csv(&header, rows)
+}
+
 /// Every table of `model`: (file, what, CSV text), in the report's order.
 pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
     let mut out = Vec::new();
@@ -44,76 +57,56 @@ pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
     add(
         "scenarios.csv",
         "each scenario's seeded run beside the paper's numbers",
-        csv(
+        csv_of(
+            &model.scenarios,
             &[
-                "scenario",
-                "paper_l1_mm",
-                "paper_l2_mm",
-                "paper_error_m",
-                "paper_cpu_s",
-                "paper_convergence_generation",
-                "l1_mm",
-                "l2_mm",
-                "error_m",
-                "success",
-                "convergence_generation",
-                "simulations",
+                ("scenario", |s| s.name.clone()),
+                ("paper_l1_mm", |s| opt(s.paper.as_ref().map(|p| p.l1_mm))),
+                ("paper_l2_mm", |s| opt(s.paper.as_ref().map(|p| p.l2_mm))),
+                ("paper_error_m", |s| {
+                    opt(s.paper.as_ref().and_then(|p| p.error))
+                }),
+                ("paper_cpu_s", |s| {
+                    opt(s.paper.as_ref().and_then(|p| p.cpu_s))
+                }),
+                ("paper_convergence_generation", |s| {
+                    s.paper
+                        .as_ref()
+                        .and_then(|p| p.convergence_generation)
+                        .map_or(String::new(), |g| g.to_string())
+                }),
+                ("l1_mm", |s| number(s.best_mm[0])),
+                ("l2_mm", |s| number(s.best_mm[1])),
+                ("error_m", |s| number(s.best_error_m)),
+                ("success", |s| s.success.to_string()),
+                ("convergence_generation", |s| {
+                    s.convergence_generation.to_string()
+                }),
+                ("simulations", |s| s.evaluations.to_string()),
             ],
-            model
-                .scenarios
-                .iter()
-                .map(|s| {
-                    let p = s.paper.as_ref();
-                    vec![
-                        s.name.clone(),
-                        opt(p.map(|p| p.l1_mm)),
-                        opt(p.map(|p| p.l2_mm)),
-                        opt(p.and_then(|p| p.error)),
-                        opt(p.and_then(|p| p.cpu_s)),
-                        p.and_then(|p| p.convergence_generation)
-                            .map_or(String::new(), |g| g.to_string()),
-                        number(s.best_mm[0]),
-                        number(s.best_mm[1]),
-                        number(s.best_error_m),
-                        s.success.to_string(),
-                        s.convergence_generation.to_string(),
-                        s.evaluations.to_string(),
-                    ]
-                })
-                .collect(),
         ),
     );
     add(
         "robustness.csv",
         "the robustness of each scenario over the seeds",
-        csv(
+        csv_of(
+            &model.scenarios,
             &[
-                "scenario",
-                "seeds",
-                "median_error_m",
-                "q1_error_m",
-                "q3_error_m",
-                "success_fraction",
-                "median_convergence_generation",
-                "median_simulations",
+                ("scenario", |s| s.name.clone()),
+                ("seeds", |s| s.robustness.seeds.to_string()),
+                ("median_error_m", |s| number(s.robustness.median_error_m)),
+                ("q1_error_m", |s| number(s.robustness.q1_error_m)),
+                ("q3_error_m", |s| number(s.robustness.q3_error_m)),
+                ("success_fraction", |s| {
+                    number(s.robustness.success_fraction)
+                }),
+                ("median_convergence_generation", |s| {
+                    number(s.robustness.median_convergence_generation)
+                }),
+                ("median_simulations", |s| {
+                    number(s.robustness.median_evaluations)
+                }),
             ],
-            model
-                .scenarios
-                .iter()
-                .map(|s| {
-                    let r = &s.robustness;
-                    vec![
-                        s.name.clone(),
-                        r.seeds.to_string(),
-                        number(r.median_error_m),
-                        number(r.q1_error_m),
-                        number(r.q3_error_m),
-                        number(r.success_fraction),
-                        number(r.median_convergence_generation),
-                        number(r.median_evaluations),
-                    ]
-                })
-                .collect(),
         ),
     );
     if let Some(v) = &model.variants {
@@ -142,136 +135,73 @@ pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
         add(
             "identification_model_form.csv",
             "(a) the lengths fitted to the peer curves by each model",
-            csv(
+            csv_of(
+                &id.model_form,
                 &[
-                    "omega_rad_s",
-                    "stiffening",
-                    "modes",
-                    "l1_m",
-                    "l2_m",
-                    "bias_l1_m",
-                    "bias_l2_m",
-                    "cost_m",
-                    "relative_cost",
-                    "std_error_l1_m",
-                    "std_error_l2_m",
-                    "covers_l1",
-                    "covers_l2",
+                    ("omega_rad_s", |r| number(r.omega)),
+                    ("stiffening", |r| r.stiffening.clone()),
+                    ("modes", |r| r.modes.to_string()),
+                    ("l1_m", |r| number(r.x[0])),
+                    ("l2_m", |r| number(r.x[1])),
+                    ("bias_l1_m", |r| number(r.bias[0])),
+                    ("bias_l2_m", |r| number(r.bias[1])),
+                    ("cost_m", |r| number(r.cost)),
+                    ("relative_cost", |r| number(r.relative_cost)),
+                    ("std_error_l1_m", |r| number(r.std_error[0])),
+                    ("std_error_l2_m", |r| number(r.std_error[1])),
+                    ("covers_l1", |r| r.covers[0].to_string()),
+                    ("covers_l2", |r| r.covers[1].to_string()),
                 ],
-                id.model_form
-                    .iter()
-                    .map(|r| {
-                        vec![
-                            number(r.omega),
-                            r.stiffening.clone(),
-                            r.modes.to_string(),
-                            number(r.x[0]),
-                            number(r.x[1]),
-                            number(r.bias[0]),
-                            number(r.bias[1]),
-                            number(r.cost),
-                            number(r.relative_cost),
-                            number(r.std_error[0]),
-                            number(r.std_error[1]),
-                            r.covers[0].to_string(),
-                            r.covers[1].to_string(),
-                        ]
-                    })
-                    .collect(),
             ),
         );
         add(
             "identification_noise.csv",
             "(b) the lengths fitted to noisy targets, per SNR",
-            csv(
+            csv_of(
+                &id.noise,
                 &[
-                    "snr_db",
-                    "first_seed",
-                    "seeds",
-                    "sigma_m",
-                    "bias_l1_m",
-                    "bias_l2_m",
-                    "sd_l1_m",
-                    "sd_l2_m",
-                    "mean_se_l1_m",
-                    "mean_se_l2_m",
-                    "success",
-                    "coverage_l1",
-                    "coverage_l2",
+                    ("snr_db", |r| number(r.snr_db)),
+                    ("first_seed", |r| r.first_seed.to_string()),
+                    ("seeds", |r| r.seeds.to_string()),
+                    ("sigma_m", |r| number(r.sigma)),
+                    ("bias_l1_m", |r| number(r.bias[0])),
+                    ("bias_l2_m", |r| number(r.bias[1])),
+                    ("sd_l1_m", |r| number(r.spread[0])),
+                    ("sd_l2_m", |r| number(r.spread[1])),
+                    ("mean_se_l1_m", |r| number(r.mean_std_error[0])),
+                    ("mean_se_l2_m", |r| number(r.mean_std_error[1])),
+                    ("success", |r| r.within.to_string()),
+                    ("coverage_l1", |r| r.coverage[0].to_string()),
+                    ("coverage_l2", |r| r.coverage[1].to_string()),
                 ],
-                id.noise
-                    .iter()
-                    .map(|r| {
-                        vec![
-                            number(r.snr_db),
-                            r.first_seed.to_string(),
-                            r.seeds.to_string(),
-                            number(r.sigma),
-                            number(r.bias[0]),
-                            number(r.bias[1]),
-                            number(r.spread[0]),
-                            number(r.spread[1]),
-                            number(r.mean_std_error[0]),
-                            number(r.mean_std_error[1]),
-                            r.within.to_string(),
-                            r.coverage[0].to_string(),
-                            r.coverage[1].to_string(),
-                        ]
-                    })
-                    .collect(),
             ),
         );
         add(
             "identification_more.csv",
             "(c) the three-parameter fits (SI units; p3 in its own unit)",
-            csv(
+            csv_of(
+                &id.more,
                 &[
-                    "p3",
-                    "snr_db",
-                    "cost_m",
-                    "at_optimum",
-                    "on_bound",
-                    "starts",
-                    "starts_at_best",
-                    "l1_m",
-                    "l2_m",
-                    "p3_value",
-                    "se_l1_m",
-                    "se_l2_m",
-                    "se_p3",
-                    "relative_se_p3",
-                    "condition_number",
-                    "corr_l1_l2",
-                    "corr_l1_p3",
-                    "corr_l2_p3",
-                    "identifiable",
+                    ("p3", |r| r.key.clone()),
+                    ("snr_db", |r| opt(r.snr_db)),
+                    ("cost_m", |r| number(r.cost)),
+                    ("at_optimum", |r| r.at_optimum.to_string()),
+                    ("on_bound", |r| r.on_bound.join(" ")),
+                    ("starts", |r| r.starts.to_string()),
+                    ("starts_at_best", |r| r.reached.to_string()),
+                    ("l1_m", |r| number(r.value[0])),
+                    ("l2_m", |r| number(r.value[1])),
+                    ("p3_value", |r| number(r.value[2])),
+                    ("se_l1_m", |r| number(r.std_error[0])),
+                    ("se_l2_m", |r| number(r.std_error[1])),
+                    ("se_p3", |r| number(r.std_error[2])),
+                    ("relative_se_p3", |r| number(r.relative_se)),
+                    ("condition_number", |r| number(r.condition_number)),
+                    ("corr_l1_l2", |r| number(r.correlation[0])),
+                    ("corr_l1_p3", |r| number(r.correlation[1])),
+                    ("corr_l2_p3", |r| number(r.correlation[2])),
+                    ("identifiable", |r| r.identifiable.to_string()),
                 ],
-                id.more
-                    .iter()
-                    .map(|r| {
-                        vec![
-                            r.key.clone(),
-                            opt(r.snr_db),
-                            number(r.cost),
-                            r.at_optimum.to_string(),
-                            r.on_bound.join(" "),
-                            r.starts.to_string(),
-                            r.reached.to_string(),
-                            number(r.value[0]),
-                            number(r.value[1]),
-                            number(r.value[2]),
-                            number(r.std_error[0]),
-                            number(r.std_error[1]),
-                            number(r.std_error[2]),
-                            number(r.relative_se),
-                            number(r.condition_number),
-                            number(r.correlation[0]),
-                            number(r.correlation[1]),
-                            number(r.correlation[2]),
-                            r.identifiable.to_string(),
-                        ]
-                    })
-                    .collect(),
             ),
         );
     }
