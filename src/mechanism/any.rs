@@ -329,19 +329,6 @@ pub const DIRECT_KEYS: [&str; 10] = [
     "gravity",
 ];
 
-/// The four-bar's keys with a direct field (see [`AnyRig::direct`]).
-pub const FOUR_BAR_DIRECT_KEYS: [&str; 9] = [
-    "ground.length",
-    "crank.length",
-    "coupler.length",
-    "rocker.length",
-    "coupler.youngs_modulus",
-    "coupler.density",
-    "rocker.mass_per_length",
-    "drive.omega",
-    "gravity",
-];
-
 fn four_bar_direct<'r>(r: &'r mut FourBarRig, key: &str) -> Option<&'r mut f64> {
     Some(match key {
         "ground.length" => &mut r.ground.length,

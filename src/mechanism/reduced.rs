@@ -361,11 +361,6 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
         }) / points as f64
     }
 
-    /// Whether the equations are linear in q and undamped (what plain Numerov needs).
-    pub fn linear_undamped(&self) -> bool {
-        self.damp.is_none() && self.rod.nonlinear.is_none()
-    }
-
     /// Whether the equations are undamped (linear, or with the second-order terms that
     /// Numerov takes as a perturbation, `numerov::integrate_perturbed`).
     pub fn undamped(&self) -> bool {
