@@ -12,7 +12,7 @@ use crate::integrate::{dopri5, numerov, rk4, IntegrateError, Linear, OdeSystem, 
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F64x4;
 use crate::lanes::Real;
-use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError};
+use crate::rig::{fmt_num, Formulation, InitialKind, IntegratorKind, Rig, RigError, Simulation};
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -288,6 +288,40 @@ unsafe fn run_perturbed_avx2<const N: usize>(
     run_perturbed(rod, h, count, b, start, out)
 }
 
+/// The sample times of `s`: `samples` points evenly over [0, t_end].
+pub(crate) fn sample_times(s: &Simulation) -> Vec<f64> {
+    let n = s.samples;
+    (0..n)
+        .map(|i| s.t_end * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Integrate the first-order system `sys` from `y0` and sample it at `times` by the
+/// integrator of `s`: DOPRI5 with its tolerances, else RK4 with `substeps` steps per
+/// sample interval (Numerov needs the reduced undamped equations: elsewhere the same
+/// steps, by RK4).
+pub(crate) fn integrate_first_order<const S: usize, F: OdeSystem<S>>(
+    s: &Simulation,
+    sys: &F,
+    y0: SVector<f64, S>,
+    times: &[f64],
+    out: impl FnMut(usize, f64, &SVector<f64, S>),
+) -> Result<Stats, IntegrateError> {
+    match s.integrator {
+        IntegratorKind::Dopri5 => {
+            let opts = dopri5::Options {
+                rtol: s.rtol,
+                atol: s.atol,
+                ..Default::default()
+            };
+            dopri5::integrate(sys, y0, times, &opts, out)
+        }
+        IntegratorKind::Rk4 | IntegratorKind::Numerov => {
+            rk4::integrate(sys, y0, times, s.substeps, out)
+        }
+    }
+}
+
 /// Simulate a validated rig with all outputs.
 pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
     super::health::check_run(rig, super::health::Output::Trajectory).map_err(SimError::Rejected)?;
@@ -297,13 +331,10 @@ pub fn simulate(rig: &Rig) -> Result<Trajectory, SimError> {
 impl Simulator {
     /// `rig` must have passed [`Rig::validate`].
     pub fn new(rig: &Rig) -> Self {
-        let n = rig.simulation.samples;
-        let t_end = rig.simulation.t_end;
-        let times = (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect();
         Self {
             rig: rig.clone(),
             mech: Mechanism::from_rig(rig),
-            times,
+            times: sample_times(&rig.simulation),
         }
     }
 
@@ -357,29 +388,6 @@ impl Simulator {
         residual!(4 => 8, 5 => 10, 6 => 12, 7 => 14, 8 => 16, 9 => 18, 10 => 20, 11 => 22, 12 => 24, 13 => 26)
     }
 
-    fn integrate<const S: usize, F: OdeSystem<S>>(
-        &self,
-        sys: &F,
-        y0: SVector<f64, S>,
-        out: impl FnMut(usize, f64, &SVector<f64, S>),
-    ) -> Result<Stats, IntegrateError> {
-        let sim = &self.rig.simulation;
-        match sim.integrator {
-            IntegratorKind::Dopri5 => {
-                let opts = dopri5::Options {
-                    rtol: sim.rtol,
-                    atol: sim.atol,
-                    ..Default::default()
-                };
-                dopri5::integrate(sys, y0, &self.times, &opts, out)
-            }
-            // Numerov needs the reduced undamped equations: elsewhere the same steps, by RK4.
-            IntegratorKind::Rk4 | IntegratorKind::Numerov => {
-                rk4::integrate(sys, y0, &self.times, sim.substeps, out)
-            }
-        }
-    }
-
     /// Initial generalised coordinates and rates (before velocity projection).
     fn initial_state<const D: usize>(&self) -> (SVector<f64, D>, SVector<f64, D>) {
         let init = &self.rig.initial;
@@ -420,7 +428,8 @@ fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Traj
     let phi0 = model.constraints(0.0, &p0);
     let model = model.with_projection((tol >= 0.0).then_some(tol), phi0);
     let mut samples = Vec::with_capacity(sim.times.len());
-    let stats = sim.integrate(&model, Augmented::<D, S>::join(&p0, &v0), |_, t, y| {
+    let y0 = Augmented::<D, S>::join(&p0, &v0);
+    let stats = integrate_first_order(&sim.rig.simulation, &model, y0, &sim.times, |_, t, y| {
         let (p, v) = Augmented::<D, S>::split(y);
         samples.push(sample(&model, t, &p, &v));
     })?;
@@ -444,7 +453,7 @@ fn integrate_reduced<const N: usize, const S: usize>(
             let table = Tabulated::new(model, 0.5 * spacing / s.substeps as f64, s.t_end);
             rk4::integrate(&table, y0, &sim.times, s.substeps, out)
         }
-        IntegratorKind::Dopri5 => sim.integrate(model, y0, out),
+        IntegratorKind::Dopri5 => integrate_first_order(s, model, y0, &sim.times, out),
     }
 }
 

@@ -49,12 +49,12 @@ use super::kinematics::{Branch, Geometry};
 use super::model::coupler_load;
 use super::rig::FourBarRig;
 use super::simulate::{links, FourBarError};
-use crate::integrate::{dopri5, numerov, rk4, IntegrateError, Linear, OdeSystem, Stats};
+use crate::integrate::{numerov, IntegrateError, Linear, OdeSystem, Stats};
 use crate::lanes::Real;
 use crate::mechanism::kinematics::RigidState;
 use crate::mechanism::nonlinear::{EndPath, Frame, SecondOrder};
 use crate::mechanism::reduced::{Coefficients, Reduced};
-use crate::mechanism::simulate::{MEAN_STRIDE, START_SUBSTEPS};
+use crate::mechanism::simulate::{integrate_first_order, MEAN_STRIDE, START_SUBSTEPS};
 use crate::mechanism::Mechanism;
 use crate::rig::IntegratorKind;
 use nalgebra::SVector;
@@ -370,28 +370,15 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
         mut out: impl FnMut(usize, f64, &SVector<f64, N>, &SVector<f64, N>),
     ) -> Result<Stats, FourBarError> {
         let s = &rig.simulation;
-        let y0 = SVector::<f64, S>::zeros();
-        let mut first_order = |i: usize, t: f64, y: &SVector<f64, S>| {
+        if s.integrator == IntegratorKind::Numerov && self.coupler.undamped() {
+            return self.numerov(times, s.substeps, rates, out);
+        }
+        let first_order = |i: usize, t: f64, y: &SVector<f64, S>| {
             let (q, qd) = Reduced::<N, S>::split(y);
             out(i, t, &q, &qd);
         };
-        let stats = match s.integrator {
-            IntegratorKind::Numerov if self.coupler.undamped() => {
-                return self.numerov(times, s.substeps, rates, out)
-            }
-            IntegratorKind::Numerov | IntegratorKind::Rk4 => {
-                rk4::integrate(self, y0, times, s.substeps, &mut first_order)?
-            }
-            IntegratorKind::Dopri5 => {
-                let opts = dopri5::Options {
-                    rtol: s.rtol,
-                    atol: s.atol,
-                    ..Default::default()
-                };
-                dopri5::integrate(self, y0, times, &opts, &mut first_order)?
-            }
-        };
-        Ok(stats)
+        let y0 = SVector::<f64, S>::zeros();
+        Ok(integrate_first_order(s, self, y0, times, first_order)?)
     }
 
     /// The coefficients at t_k = k h, k = 0..=count: the crank's sine and cosine by a

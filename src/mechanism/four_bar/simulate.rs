@@ -22,8 +22,9 @@ use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
-use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
+use crate::integrate::{IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
+use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
 use crate::rig::{
     fmt_num, fmt_sig, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
@@ -409,15 +410,6 @@ pub fn simulate(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
         6 => 9, 18; 7 => 10, 20; 8 => 11, 22; 9 => 12, 24; 10 => 13, 26)
 }
 
-/// The sample times: `simulation.samples` points evenly over [0, t_end].
-fn sample_times(rig: &FourBarRig) -> Vec<f64> {
-    let s = &rig.simulation;
-    let n = s.samples;
-    (0..n)
-        .map(|i| s.t_end * i as f64 / (n - 1) as f64)
-        .collect()
-}
-
 /// The reduced equations (`reduced`), every output from the index-1 model at the
 /// reduced states (the same checks as [`run`]'s).
 fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
@@ -439,7 +431,7 @@ fn reduced_states<const N: usize, const S: usize, const D: usize>(
     rates: bool,
     grid: Option<(Vec<SVector<f64, N>>, bool)>,
 ) -> Result<(Vec<(f64, SVector<f64, D>, SVector<f64, D>)>, Stats), FourBarError> {
-    let times = sample_times(rig);
+    let times = sample_times(&rig.simulation);
     let mut states = Vec::with_capacity(times.len());
     let mut open = None;
     let mut angles = Angles::default();
@@ -609,7 +601,7 @@ fn batch_columns<const N: usize, const S: usize, const D: usize, const S2: usize
         .map(|((r, b), ok)| ok.is_ok().then(|| FourBarReduced::new(r, b)))
         .collect();
     let ready: Vec<&FourBarReduced<N, S>> = models.iter().flatten().collect();
-    let times = sample_times(rigs[0]);
+    let times = sample_times(&rigs[0].simulation);
     let (h, count, stride) = grid_shape(&times, rigs[0].simulation.substeps, false);
     let mut grids = stiffened_grids(&ready, h, count, stride).into_iter();
     let mut out = Vec::with_capacity(rigs.len());
@@ -747,26 +739,14 @@ fn integrate_model<const D: usize, const S: usize, B: Bodies<D>>(
     let mut v0 = SVector::<f64, D>::zeros();
     (p0[0], p0[1], p0[2]) = (k.th1, k.th2, k.th3);
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
-    let times = sample_times(rig);
+    let times = sample_times(&rig.simulation);
     let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
     let y0 = FourBarModel::<D, S, B>::join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
         let (p, v) = FourBarModel::<D, S, B>::split(y);
         states.push((t, p, v));
     };
-    let stats = match s.integrator {
-        IntegratorKind::Dopri5 => {
-            let opts = dopri5::Options {
-                rtol: s.rtol,
-                atol: s.atol,
-                ..Default::default()
-            };
-            dopri5::integrate(&model, y0, &times, &opts, out)
-        }
-        IntegratorKind::Rk4 | IntegratorKind::Numerov => {
-            rk4::integrate(&model, y0, &times, s.substeps, out)
-        }
-    }?;
+    let stats = integrate_first_order(s, &model, y0, &times, out)?;
     finish(&model, branch, states, stats)
 }
 
