@@ -20,7 +20,7 @@
 //!   (release build, measured in the issue-9 notes; within about a factor 2).
 
 use super::Mechanism;
-use crate::rig::{fmt_num, fmt_sig, Formulation, IntegratorKind, Rig, RigError};
+use crate::rig::{fmt_num, fmt_sig, invalid, Formulation, IntegratorKind, Rig, RigError};
 use nalgebra::DMatrix;
 
 /// What a run keeps: the full trajectory (`simulate`) or w_mid only (the GA).
@@ -180,11 +180,6 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     check_inertia("rod.inertia", rig.rod.inertia, || Mechanism::from_rig(rig))?;
     let est = estimate(rig, output);
     let s = &rig.simulation;
-    let bad = |field: &str, value: String, rule: String| RigError::Invalid {
-        field: field.to_string(),
-        value,
-        rule,
-    };
     if s.integrator != IntegratorKind::Dopri5 {
         let (name, limit) = match s.integrator {
             IntegratorKind::Numerov => ("Numerov", NUMEROV_LIMIT),
@@ -195,10 +190,10 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
         let allowed = STABILITY_MARGIN * limit;
         if (h * est.omega_max).is_nan() || h * est.omega_max > allowed {
             let need = (interval * est.omega_max / allowed).ceil();
-            return Err(bad(
+            return Err(invalid(
                 "simulation.substeps",
-                s.substeps.to_string(),
-                format!(
+                s.substeps,
+                &format!(
                     "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {name} stability limit {} (omega_max = {} rad/s, the highest modal frequency); simulation.substeps >= {} would work",
                     s.samples,
                     fmt_num(h),
@@ -211,10 +206,10 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
             ));
         }
     } else if est.steps > DOPRI5_MAX_STEPS {
-        return Err(bad(
+        return Err(invalid(
             "simulation.t_end",
             fmt_num(s.t_end),
-            format!(
+            &format!(
                 "DOPRI5 would need at least {} steps (t_end x omega_max / {DOPRI5_REACH}, omega_max = {} rad/s), above its limit of {}: shorten simulation.t_end or use integrator = \"numerov\" or \"rk4\"",
                 fmt_num(round3(est.steps.ceil())),
                 fmt_num(round3(est.omega_max)),
@@ -254,24 +249,24 @@ pub(crate) fn check_inertia(
     let bound = least.map_or("the least".to_string(), |l| {
         format!("{} kg m^2, the least", fmt_num(up(l)))
     });
-    Err(RigError::Invalid {
-        field: field.to_string(),
-        value: fmt_num(j),
-        rule: format!(
+    Err(invalid(
+        field,
+        fmt_num(j),
+        &format!(
             "must exceed {bound} inertia about the crank pin that the link's mass ({} kg) and {modes} allow (m l^2 / 4 for a rigid uniform link, by the parallel-axis theorem; the modes raise it); below it the mass matrix is not positive definite (leave the field out for the uniform link's m l^2 / 3 = {} kg m^2)",
             fmt_sig(mech.m2),
             fmt_sig(mech.m2 * mech.l2 * mech.l2 / 3.0),
         ),
-    })
+    ))
 }
 
 /// Memory and time of an estimate against the limits; `field` is the one to lower.
 pub fn check_budget(est: &Estimate, field: &str, value: &str) -> Result<(), RigError> {
     if est.memory_bytes > MEMORY_LIMIT || est.seconds > TIME_LIMIT {
-        return Err(RigError::Invalid {
-            field: field.to_string(),
-            value: value.to_string(),
-            rule: format!(
+        return Err(invalid(
+            field,
+            value,
+            &format!(
                 "the run would need about {} of memory and {} on one core ({} integration steps); the limits are {} and {}",
                 fmt_bytes(est.memory_bytes),
                 fmt_seconds(est.seconds),
@@ -279,7 +274,7 @@ pub fn check_budget(est: &Estimate, field: &str, value: &str) -> Result<(), RigE
                 fmt_bytes(MEMORY_LIMIT),
                 fmt_seconds(TIME_LIMIT)
             ),
-        });
+        ));
     }
     Ok(())
 }

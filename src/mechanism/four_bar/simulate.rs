@@ -27,7 +27,7 @@ use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
 use crate::rig::{
-    fmt_num, fmt_sig, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
+    fmt_num, fmt_sig, invalid, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
     Stiffening,
 };
 use nalgebra::SVector;
@@ -201,11 +201,7 @@ pub fn header(modes: usize, rocker_modes: usize) -> Vec<String> {
 /// slider-crank rig with the four-bar's crank, coupler, drive and gravity), with the
 /// slider's mass replaced by the rocker's inertia about O4 (`model` docs).
 pub fn body_mechanism(rig: &FourBarRig) -> Mechanism {
-    let (_, j3) = rig.rocker_mass_inertia();
-    let mut mech = Mechanism::from_rig(&body_rig(rig));
-    mech.m3 = j3;
-    mech.driven = rig.drive.mode == DriveMode::Driven;
-    mech
+    Mechanism::from_rig(&body_rig(rig))
 }
 
 /// The slider-crank rig of [`body_mechanism`]: the four-bar's crank, coupler (as the
@@ -301,16 +297,16 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
         IntegratorKind::Dopri5 => {
             let steps = s.t_end * omega_max / DOPRI5_REACH;
             if steps > DOPRI5_MAX_STEPS {
-                return Err(RigError::Invalid {
-                    field: "simulation.t_end".into(),
-                    value: fmt_num(s.t_end),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.t_end",
+                    fmt_num(s.t_end),
+                    &format!(
                         "DOPRI5 would need at least {} steps (t_end x omega_max / {DOPRI5_REACH}, omega_max = {} rad/s), above its limit of {}: shorten simulation.t_end or use integrator = \"rk4\"",
                         fmt_sig(steps.ceil()),
                         fmt_sig(omega_max),
                         fmt_num(DOPRI5_MAX_STEPS)
                     ),
-                });
+                ));
             }
         }
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
@@ -328,10 +324,10 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
             let allowed = health::STABILITY_MARGIN * limit;
             if (h * omega_max).is_nan() || h * omega_max > allowed {
                 let need = (interval * omega_max / allowed).ceil();
-                return Err(RigError::Invalid {
-                    field: "simulation.substeps".into(),
-                    value: s.substeps.to_string(),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.substeps",
+                    s.substeps,
+                    &format!(
                         "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the highest modal frequency of the coupler and a flexible rocker); simulation.substeps >= {} would work",
                         s.samples,
                         fmt_sig(h),
@@ -341,18 +337,18 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                         fmt_sig(omega_max),
                         fmt_num(need)
                     ),
-                });
+                ));
             }
             let steps = (s.samples - 1) as f64 * s.substeps as f64;
             if steps > 1e8 {
-                return Err(RigError::Invalid {
-                    field: "simulation.substeps".into(),
-                    value: s.substeps.to_string(),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.substeps",
+                    s.substeps,
+                    &format!(
                         "the run would take {} {method} steps; at most 1e8 are allowed",
                         fmt_num(steps)
                     ),
-                });
+                ));
             }
         }
     }
@@ -371,11 +367,11 @@ macro_rules! by_modes {
             6 => $f::<6, 12, 9, 18>($($arg),*),
             7 => $f::<7, 14, 10, 20>($($arg),*),
             8 => $f::<8, 16, 11, 22>($($arg),*),
-            other => Err(FourBarError::Rig(RigError::Invalid {
-                field: "coupler.lateral_modes".into(),
-                value: other.to_string(),
-                rule: "must be an integer in 1..=8".into(),
-            })),
+            other => Err(FourBarError::Rig(invalid(
+                "coupler.lateral_modes",
+                other,
+                "must be an integer in 1..=8",
+            ))),
         }
     };
 }
@@ -384,11 +380,11 @@ macro_rules! by_dofs {
     ($n:expr, $f:ident ($arg:expr); $($k:literal => $d:literal, $s:literal);+ $(;)?) => {
         match $n {
             $($k => $f::<$d, $s>($arg),)+
-            other => Err(FourBarError::Rig(RigError::Invalid {
-                field: "coupler.lateral_modes".into(),
-                value: other.to_string(),
-                rule: "must be an integer in 1..=8 (plus 2 axial coordinates with coupler.axial)".into(),
-            })),
+            other => Err(FourBarError::Rig(invalid(
+                "coupler.lateral_modes",
+                other,
+                "must be an integer in 1..=8 (plus 2 axial coordinates with coupler.axial)",
+            ))),
         }
     };
 }
