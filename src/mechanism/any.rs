@@ -144,16 +144,10 @@ impl AnyRig {
 
     /// Sample times (s): `simulation.samples` points evenly over [0, t_end].
     pub fn times(&self) -> Vec<f64> {
-        match self {
-            AnyRig::SliderCrank(r) => super::Simulator::new(r).times,
-            AnyRig::FourBar(r) => {
-                let s = &r.simulation;
-                let n = s.samples;
-                (0..n)
-                    .map(|i| s.t_end * i as f64 / (n - 1) as f64)
-                    .collect()
-            }
-        }
+        super::simulate::sample_times(match self {
+            AnyRig::SliderCrank(r) => &r.simulation,
+            AnyRig::FourBar(r) => &r.simulation,
+        })
     }
 
     /// The output columns of `flexcrank simulate` for this rig, `t` first.
