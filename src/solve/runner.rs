@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::problem::{evaluate_all, Bound, CostError, Evaluation, Problem, Want};
 
+use super::ga::evaluate::key;
 use super::ga::Totals;
 use super::{Solver, Told};
 
@@ -139,11 +140,6 @@ pub struct RunOutcome {
     /// registered methods, checked by the tests).
     pub projected: u64,
     pub ending: Ending,
-}
-
-/// Exact-bits cache key of a design.
-fn key(x: &[f64]) -> Vec<u64> {
-    x.iter().map(|v| v.to_bits()).collect()
 }
 
 /// Owns the cache, the budget, the counters and the trace of one run.

@@ -35,8 +35,8 @@ pub struct Totals {
     pub penalised: u64,
 }
 
-/// Exact-bits cache key of a chromosome.
-fn key(x: &[f64]) -> Vec<u64> {
+/// Exact-bits cache key of a chromosome (and of any design, [`crate::solve::Runner`]).
+pub(crate) fn key(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 
