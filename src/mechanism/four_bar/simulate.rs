@@ -22,11 +22,12 @@ use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
-use crate::integrate::{dopri5, rk4, IntegrateError, Stats};
+use crate::integrate::{IntegrateError, Stats};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
+use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
 use crate::rig::{
-    fmt_num, fmt_sig, DriveMode, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
+    fmt_num, fmt_sig, invalid, Formulation, Initial, IntegratorKind, Rig, RigError, Slider,
     Stiffening,
 };
 use nalgebra::SVector;
@@ -200,11 +201,7 @@ pub fn header(modes: usize, rocker_modes: usize) -> Vec<String> {
 /// slider-crank rig with the four-bar's crank, coupler, drive and gravity), with the
 /// slider's mass replaced by the rocker's inertia about O4 (`model` docs).
 pub fn body_mechanism(rig: &FourBarRig) -> Mechanism {
-    let (_, j3) = rig.rocker_mass_inertia();
-    let mut mech = Mechanism::from_rig(&body_rig(rig));
-    mech.m3 = j3;
-    mech.driven = rig.drive.mode == DriveMode::Driven;
-    mech
+    Mechanism::from_rig(&body_rig(rig))
 }
 
 /// The slider-crank rig of [`body_mechanism`]: the four-bar's crank, coupler (as the
@@ -300,16 +297,16 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
         IntegratorKind::Dopri5 => {
             let steps = s.t_end * omega_max / DOPRI5_REACH;
             if steps > DOPRI5_MAX_STEPS {
-                return Err(RigError::Invalid {
-                    field: "simulation.t_end".into(),
-                    value: fmt_num(s.t_end),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.t_end",
+                    fmt_num(s.t_end),
+                    &format!(
                         "DOPRI5 would need at least {} steps (t_end x omega_max / {DOPRI5_REACH}, omega_max = {} rad/s), above its limit of {}: shorten simulation.t_end or use integrator = \"rk4\"",
                         fmt_sig(steps.ceil()),
                         fmt_sig(omega_max),
                         fmt_num(DOPRI5_MAX_STEPS)
                     ),
-                });
+                ));
             }
         }
         IntegratorKind::Rk4 | IntegratorKind::Numerov => {
@@ -327,10 +324,10 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
             let allowed = health::STABILITY_MARGIN * limit;
             if (h * omega_max).is_nan() || h * omega_max > allowed {
                 let need = (interval * omega_max / allowed).ceil();
-                return Err(RigError::Invalid {
-                    field: "simulation.substeps".into(),
-                    value: s.substeps.to_string(),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.substeps",
+                    s.substeps,
+                    &format!(
                         "with simulation.samples = {} the step is h = {} s and h x omega_max = {} exceeds {} x the {method} stability limit {} (omega_max = {} rad/s, the highest modal frequency of the coupler and a flexible rocker); simulation.substeps >= {} would work",
                         s.samples,
                         fmt_sig(h),
@@ -340,18 +337,18 @@ pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
                         fmt_sig(omega_max),
                         fmt_num(need)
                     ),
-                });
+                ));
             }
             let steps = (s.samples - 1) as f64 * s.substeps as f64;
             if steps > 1e8 {
-                return Err(RigError::Invalid {
-                    field: "simulation.substeps".into(),
-                    value: s.substeps.to_string(),
-                    rule: format!(
+                return Err(invalid(
+                    "simulation.substeps",
+                    s.substeps,
+                    &format!(
                         "the run would take {} {method} steps; at most 1e8 are allowed",
                         fmt_num(steps)
                     ),
-                });
+                ));
             }
         }
     }
@@ -370,11 +367,11 @@ macro_rules! by_modes {
             6 => $f::<6, 12, 9, 18>($($arg),*),
             7 => $f::<7, 14, 10, 20>($($arg),*),
             8 => $f::<8, 16, 11, 22>($($arg),*),
-            other => Err(FourBarError::Rig(RigError::Invalid {
-                field: "coupler.lateral_modes".into(),
-                value: other.to_string(),
-                rule: "must be an integer in 1..=8".into(),
-            })),
+            other => Err(FourBarError::Rig(invalid(
+                "coupler.lateral_modes",
+                other,
+                "must be an integer in 1..=8",
+            ))),
         }
     };
 }
@@ -383,11 +380,11 @@ macro_rules! by_dofs {
     ($n:expr, $f:ident ($arg:expr); $($k:literal => $d:literal, $s:literal);+ $(;)?) => {
         match $n {
             $($k => $f::<$d, $s>($arg),)+
-            other => Err(FourBarError::Rig(RigError::Invalid {
-                field: "coupler.lateral_modes".into(),
-                value: other.to_string(),
-                rule: "must be an integer in 1..=8 (plus 2 axial coordinates with coupler.axial)".into(),
-            })),
+            other => Err(FourBarError::Rig(invalid(
+                "coupler.lateral_modes",
+                other,
+                "must be an integer in 1..=8 (plus 2 axial coordinates with coupler.axial)",
+            ))),
         }
     };
 }
@@ -407,15 +404,6 @@ pub fn simulate(rig: &FourBarRig) -> Result<Trajectory, FourBarError> {
     by_dofs!(rig.elastic_dofs(), run(rig);
         1 => 4, 8; 2 => 5, 10; 3 => 6, 12; 4 => 7, 14; 5 => 8, 16;
         6 => 9, 18; 7 => 10, 20; 8 => 11, 22; 9 => 12, 24; 10 => 13, 26)
-}
-
-/// The sample times: `simulation.samples` points evenly over [0, t_end].
-fn sample_times(rig: &FourBarRig) -> Vec<f64> {
-    let s = &rig.simulation;
-    let n = s.samples;
-    (0..n)
-        .map(|i| s.t_end * i as f64 / (n - 1) as f64)
-        .collect()
 }
 
 /// The reduced equations (`reduced`), every output from the index-1 model at the
@@ -439,7 +427,7 @@ fn reduced_states<const N: usize, const S: usize, const D: usize>(
     rates: bool,
     grid: Option<(Vec<SVector<f64, N>>, bool)>,
 ) -> Result<(Vec<(f64, SVector<f64, D>, SVector<f64, D>)>, Stats), FourBarError> {
-    let times = sample_times(rig);
+    let times = sample_times(&rig.simulation);
     let mut states = Vec::with_capacity(times.len());
     let mut open = None;
     let mut angles = Angles::default();
@@ -609,7 +597,7 @@ fn batch_columns<const N: usize, const S: usize, const D: usize, const S2: usize
         .map(|((r, b), ok)| ok.is_ok().then(|| FourBarReduced::new(r, b)))
         .collect();
     let ready: Vec<&FourBarReduced<N, S>> = models.iter().flatten().collect();
-    let times = sample_times(rigs[0]);
+    let times = sample_times(&rigs[0].simulation);
     let (h, count, stride) = grid_shape(&times, rigs[0].simulation.substeps, false);
     let mut grids = stiffened_grids(&ready, h, count, stride).into_iter();
     let mut out = Vec::with_capacity(rigs.len());
@@ -747,26 +735,14 @@ fn integrate_model<const D: usize, const S: usize, B: Bodies<D>>(
     let mut v0 = SVector::<f64, D>::zeros();
     (p0[0], p0[1], p0[2]) = (k.th1, k.th2, k.th3);
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
-    let times = sample_times(rig);
+    let times = sample_times(&rig.simulation);
     let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
     let y0 = FourBarModel::<D, S, B>::join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
         let (p, v) = FourBarModel::<D, S, B>::split(y);
         states.push((t, p, v));
     };
-    let stats = match s.integrator {
-        IntegratorKind::Dopri5 => {
-            let opts = dopri5::Options {
-                rtol: s.rtol,
-                atol: s.atol,
-                ..Default::default()
-            };
-            dopri5::integrate(&model, y0, &times, &opts, out)
-        }
-        IntegratorKind::Rk4 | IntegratorKind::Numerov => {
-            rk4::integrate(&model, y0, &times, s.substeps, out)
-        }
-    }?;
+    let stats = integrate_first_order(s, &model, y0, &times, out)?;
     finish(&model, branch, states, stats)
 }
 
