@@ -883,6 +883,12 @@ pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
         reason: syntax_error(text, &e),
     })?;
     for assignment in overrides {
+        if assignment.split_once('=').map(|(k, _)| k.trim()) == Some("mechanism") {
+            return Err(RigError::Override {
+                assignment: assignment.clone(),
+                reason: "the mechanism is the rig file's own (each mechanism has its own fields): choose a rig file of that mechanism, such as experiments/rigs/four-bar.toml".into(),
+            });
+        }
         apply_override(&mut table, assignment)?;
     }
     prepare(&mut table)?;

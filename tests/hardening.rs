@@ -914,3 +914,34 @@ fn a_diverging_run_names_the_settings_to_change() {
     }
     assert!(!out.exists());
 }
+
+/// The mechanism is the rig file's own, and `design` must be `[[design]]` tables.
+#[test]
+fn the_mechanism_and_the_design_list_keep_their_kind() {
+    for (rig, set) in [
+        (RIG, "mechanism=four-bar"),
+        ("experiments/rigs/four-bar.toml", "mechanism=slider-crank"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("x.csv");
+        rejected(
+            &[
+                "simulate",
+                rig,
+                "--set",
+                set,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+            &[&format!("--set {set}: the mechanism is the rig file's own")],
+        );
+    }
+    for set in ["design=3", "design=[]"] {
+        synth_rejected(
+            LENGTHS,
+            set,
+            &["design = ", "must be one or more [[design]] tables"],
+        );
+    }
+}

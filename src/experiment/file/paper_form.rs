@@ -84,10 +84,19 @@ pub fn take(
     table: &mut toml::Table,
     blame: impl FnOnce(serde_path_to_error::Error<toml::de::Error>) -> ExperimentError,
 ) -> Result<Option<PaperForm>, ExperimentError> {
-    let with_design = table
-        .get("design")
-        .and_then(|d| d.as_array())
-        .is_some_and(|a| !a.is_empty());
+    let with_design = match table.get("design") {
+        None => false,
+        Some(toml::Value::Array(a)) if !a.is_empty() && a.iter().all(toml::Value::is_table) => {
+            true
+        }
+        Some(other) => {
+            return Err(invalid(
+                "design",
+                other,
+                "must be one or more [[design]] tables (key, bounds, ...), or absent in the paper's form",
+            ))
+        }
+    };
     for field in FIELDS {
         match (with_design, table.contains_key(field)) {
             (false, false) => {
