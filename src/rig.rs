@@ -882,8 +882,16 @@ pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
         path: "<rig>".into(),
         reason: syntax_error(text, &e),
     })?;
+    let own = table.get("mechanism").cloned();
+    let own = own
+        .as_ref()
+        .and_then(toml::Value::as_str)
+        .unwrap_or("slider-crank");
     for assignment in overrides {
-        if assignment.split_once('=').map(|(k, _)| k.trim()) == Some("mechanism") {
+        let changes_mechanism = assignment.split_once('=').is_some_and(|(k, v)| {
+            k.trim() == "mechanism" && parse_value(v.trim()).as_str() != Some(own)
+        });
+        if changes_mechanism {
             return Err(RigError::Override {
                 assignment: assignment.clone(),
                 reason: "the mechanism is the rig file's own (each mechanism has its own fields): choose a rig file of that mechanism, such as experiments/rigs/four-bar.toml".into(),

@@ -531,10 +531,11 @@ fn the_mechanism_key_selects_and_refuses_by_name() {
     let plain = flexcrank::rig::Rig::load(&paper, &[]).unwrap();
     let named = flexcrank::rig::Rig::load(&paper, &["mechanism=\"slider-crank\"".into()]).unwrap();
     assert_eq!(plain, named);
+    // an override cannot change the file's mechanism (the fields are the file's)
     let e = flexcrank::rig::Rig::load(&paper, &["mechanism=\"four-bar\"".into()]).unwrap_err();
     assert!(
         e.to_string()
-            .starts_with("mechanism = four-bar: this command needs a slider-crank rig"),
+            .starts_with("--set mechanism=\"four-bar\": the mechanism is the rig file's own"),
         "{e}"
     );
     let e = flexcrank::rig::Rig::load(&preset_path(), &[]).unwrap_err();
@@ -543,7 +544,9 @@ fn the_mechanism_key_selects_and_refuses_by_name() {
             .contains("flexcrank simulate, synth and compare also run the four-bar"),
         "{e}"
     );
-    let e = flexcrank::rig::Rig::load(&paper, &["mechanism=\"six-bar\"".into()]).unwrap_err();
+    let text = std::fs::read_to_string(&paper).unwrap();
+    let e = flexcrank::rig::Rig::from_toml_str(&format!("mechanism = \"six-bar\"\n{text}"), &[])
+        .unwrap_err();
     assert!(
         e.to_string().starts_with("mechanism = six-bar: one of"),
         "{e}"
