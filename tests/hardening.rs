@@ -945,3 +945,24 @@ fn the_mechanism_and_the_design_list_keep_their_kind() {
         );
     }
 }
+
+/// A bound corner that is no valid rig, here a rod lighter in inertia than its mass and
+/// modes allow, is a penalised design like l1 >= l2: the run goes ahead (it was refused).
+#[test]
+fn a_corner_below_the_least_inertia_is_a_penalised_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let mut args = vec!["synth", "experiments/identify/lengths-youngs.toml"];
+    for set in [
+        "design.2.key=rod.inertia",
+        "design.2.bounds=[1e-12,1]",
+        "design.2.reference=0.1",
+        "optimizer.budget=20",
+    ] {
+        args.extend(["--set", set]);
+    }
+    args.extend(["--out-dir", out.to_str().unwrap()]);
+    let (code, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("summary.json").exists());
+}

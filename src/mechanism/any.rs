@@ -168,6 +168,15 @@ impl AnyRig {
 
     /// Validate, then check the integrator's stability limit and the resource estimate
     /// ([`health::check_run`]); the error names the field to change.
+    /// The flexible link's inertia, where the rig gives one, against the least its mass
+    /// and modes allow (a rule of a valid rig between fields; part of [`Self::check_run`]).
+    pub fn check_inertia(&self) -> Result<(), RigError> {
+        match self {
+            AnyRig::SliderCrank(r) => health::check_rod_inertia(r),
+            AnyRig::FourBar(r) => four_bar::simulate::check_coupler_inertia(r),
+        }
+    }
+
     pub fn check_run(&self, output: Output) -> Result<Estimate, RigError> {
         match self {
             AnyRig::SliderCrank(r) => health::check_run(r, output),

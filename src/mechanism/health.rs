@@ -177,7 +177,7 @@ pub fn fmt_seconds(s: f64) -> String {
 /// to change and says what would work or what the run would need.
 pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     rig.validate()?;
-    check_inertia("rod.inertia", rig.rod.inertia, || Mechanism::from_rig(rig))?;
+    check_rod_inertia(rig)?;
     let est = estimate(rig, output);
     let s = &rig.simulation;
     if s.integrator != IntegratorKind::Dopri5 {
@@ -219,6 +219,11 @@ pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     }
     check_budget(&est, "simulation.samples", &s.samples.to_string())?;
     Ok(est)
+}
+
+/// [`check_inertia`] of the slider crank's rod.
+pub(crate) fn check_rod_inertia(rig: &Rig) -> Result<(), RigError> {
+    check_inertia("rod.inertia", rig.rod.inertia, || Mechanism::from_rig(rig))
 }
 
 /// A flexible link's inertia about its pin end, where the rig gives one (`given`),

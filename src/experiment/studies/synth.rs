@@ -103,9 +103,14 @@ fn check_designs(exp: &LoadedExperiment, rig: &AnyRig) -> Result<Estimate, Exper
         None => rig.check_run(output)?,
     };
     for corner in corners(e) {
+        // a corner that is no valid rig (l1 >= l2, a link lighter in inertia than its
+        // mass and modes allow) is a penalised design
         let Ok(design) = template.rig_with(&keys, &corner) else {
             continue;
         };
+        if design.check_inertia().is_err() {
+            continue;
+        }
         let est = design
             .check_run(output)
             .map_err(|err| corner_error(e, &corner, err))?;

@@ -282,15 +282,20 @@ pub fn rocker_modes(rig: &FourBarRig) -> Option<RockerModes> {
     ))
 }
 
+/// [`health::check_inertia`] of the coupler.
+pub(crate) fn check_coupler_inertia(rig: &FourBarRig) -> Result<(), RigError> {
+    health::check_inertia("coupler.inertia", rig.coupler.inertia, || {
+        body_mechanism(rig)
+    })
+}
+
 /// Validate the rig, then check the integrator's stability limit (RK4: h omega_max <=
 /// 0.9 x 2 sqrt 2 with omega_max the coupler's highest modal frequency; Numerov on the
 /// reduced undamped equations: 0.9 x sqrt 6) or DOPRI5's step budget, as
 /// `health::check_run` does for the slider crank. Returns omega_max.
 pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     rig.validate()?;
-    health::check_inertia("coupler.inertia", rig.coupler.inertia, || {
-        body_mechanism(rig)
-    })?;
+    check_coupler_inertia(rig)?;
     let omega_max = highest_frequency(rig);
     let s = &rig.simulation;
     match s.integrator {
