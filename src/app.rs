@@ -172,6 +172,27 @@ impl SynthOutcome {
 /// Estimated single-core time above which `synth` says how long it will take.
 pub const ANNOUNCE_S: f64 = 60.0;
 
+/// GA options that a `synth` of another method would not read: a `--set ga.*` other
+/// than the population's size (its initial designs) and the penalty (every method's
+/// failed designs) is refused rather than ignored. (The file's own `[ga]` stays: the
+/// comparison's `ga-paper` runs read it.)
+fn refuse_unread_ga(method: &str, set: &[String]) -> Result<(), CommandError> {
+    const READ_BY_ALL: [&str; 2] = ["ga.population_size", "ga.penalty_cost"];
+    if method == "ga-paper" {
+        return Ok(());
+    }
+    let unread = set.iter().find(|s| {
+        let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        (key == "ga" || key.starts_with("ga.")) && !READ_BY_ALL.contains(&key)
+    });
+    match unread {
+        Some(s) => Err(CommandError::Input(format!(
+            "--set {s}: this experiment's method is {method}, which does not read it (only ga-paper runs the GA's options; ga.population_size and ga.penalty_cost are read by every method)"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// `flexcrank synth EXPERIMENT [--seed N] [--set ...] [--out-dir DIR]`, the same for
 /// every experiment: the experiment's method on its design, the description of the best
 /// design, the result folder. The default folder is `results/synth/<name>` (the name is
@@ -188,6 +209,7 @@ pub fn synth(
     }
     let exp = LoadedExperiment::load(experiment, set).map_err(input)?;
     let e = &exp.experiment;
+    refuse_unread_ga(e.method(), set)?;
     let dir = out_dir.map_or_else(
         || PathBuf::from("results/synth").join(&e.name),
         Path::to_path_buf,

@@ -966,3 +966,31 @@ fn a_corner_below_the_least_inertia_is_a_penalised_design() {
     assert_eq!(code, 0, "{err}");
     assert!(out.join("summary.json").exists());
 }
+
+/// `synth` of a method other than the GA refuses a `--set ga.*` it would not read
+/// (the population's size and the penalty are read by every method).
+#[test]
+fn ga_options_a_method_does_not_read_are_refused() {
+    for set in ["ga.generations=3", "ga.crossover_probability=0.5"] {
+        synth_rejected(
+            LENGTHS,
+            set,
+            &[&format!(
+                "--set {set}: this experiment's method is least-squares, which does not read it"
+            )],
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, err) = run(&[
+        "synth",
+        LENGTHS,
+        "--set",
+        "ga.population_size=4",
+        "--set",
+        "optimizer.budget=30",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
