@@ -73,10 +73,9 @@
 use super::count::Counted;
 use super::levels::{Levels, NOISE_FREE_STOP_FRACTION};
 use super::lsq::{jacobian, levenberg_marquardt, LeastSquares, LmOptions, LmResult};
-use super::problem::rms_of;
 use super::uncertainty::{from_jacobian, ParameterEstimate, Uncertainty};
 use super::{invalid, Design, Identification, IdentifyError};
-use crate::problem::Bound;
+use crate::problem::{rms, Bound};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -261,7 +260,7 @@ pub fn assess<P: LeastSquares + ?Sized>(
     levels.validate()?;
     check_input(problem.bounds(), designs, x, cost)?;
     let counted = Counted::new(problem);
-    let c = rms_of(&counted.residuals(x).map_err(|e| failed("x", x, e))?);
+    let c = rms(&counted.residuals(x).map_err(|e| failed("x", x, e))?);
     let lm = polish(&counted, x, opts)?;
     let local = local_at(&counted, designs, &lm.x, opts)?;
     let u = free_uncertainty(designs, &lm.x, &local)?;

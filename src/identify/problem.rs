@@ -13,7 +13,7 @@ use super::design::{Design, RigTemplate};
 use super::target::{self, Target};
 use super::{invalid, IdentifyError, LeastSquares};
 use crate::mechanism::AnyRig;
-use crate::problem::{simulate_batch, Bound, CostError, Evaluation, Problem, Want};
+use crate::problem::{rms, simulate_batch, Bound, CostError, Evaluation, Problem, Want};
 
 /// A general identification problem over `designs`.
 #[derive(Debug, Clone)]
@@ -116,7 +116,9 @@ impl Identification {
 
     /// Responses of design `x`, one series per target column.
     pub fn response(&self, x: &[f64]) -> Result<Vec<Vec<f64>>, CostError> {
-        target::responses(&self.feasible_rig(x)?, &self.target.columns).map_err(CostError::Failed)
+        (self.feasible_rig(x)?)
+            .responses(&self.target.columns)
+            .map_err(CostError::Failed)
     }
 
     /// Weighted residuals w_c (y_c(x) - target_c), column after column.
@@ -125,13 +127,13 @@ impl Identification {
     }
 
     /// [`Self::residuals`] of every design of `xs`, in order, to the bit: the feasible
-    /// designs' rigs are simulated together ([`target::responses_batch`]), infeasible
+    /// designs' rigs are simulated together ([`AnyRig::responses_batch`]), infeasible
     /// ones are not simulated.
     pub fn residuals_batch(&self, xs: &[&[f64]]) -> Vec<Result<Vec<f64>, CostError>> {
         simulate_batch(
             xs,
             |x| self.feasible_rig(x),
-            |rigs| target::responses_batch(rigs, &self.target.columns),
+            |rigs| AnyRig::responses_batch(rigs, &self.target.columns),
             |y| Ok(self.misfit(&y.map_err(CostError::Failed)?)),
         )
     }
@@ -151,19 +153,15 @@ impl Identification {
     }
 }
 
+/// sqrt(sum r_i^2 / n): eq. 7 on the residuals.
+pub use crate::problem::rms as rms_of;
+
 /// The evaluation of weighted residuals `r`: their RMS, and `r` itself if wanted.
 fn scored(r: Vec<f64>, want: Want) -> Evaluation {
     Evaluation {
-        cost: rms_of(&r),
+        cost: rms(&r),
         residuals: (want == Want::Residuals).then_some(r),
     }
-}
-
-/// sqrt(sum r_i^2 / n): eq. 7 on the residuals, summed in order as
-/// [`crate::problem::rms_error`] does.
-pub fn rms_of(r: &[f64]) -> f64 {
-    let sum: f64 = r.iter().map(|d| d * d).sum();
-    (sum / r.len() as f64).sqrt()
 }
 
 impl Problem for Identification {
@@ -172,7 +170,7 @@ impl Problem for Identification {
     }
 
     fn cost(&self, x: &[f64]) -> Result<f64, CostError> {
-        Ok(rms_of(&self.residuals(x)?))
+        Ok(rms(&self.residuals(x)?))
     }
 
     /// One simulation: the weighted residuals and their RMS (the least-squares

@@ -77,17 +77,6 @@ pub fn trajectory_columns(rig: &Rig, traj: &Trajectory, columns: &[String]) -> V
     )
 }
 
-/// Responses of a validated rig ([`AnyRig::responses`]).
-pub fn responses(rig: &AnyRig, columns: &[String]) -> Result<Vec<Vec<f64>>, String> {
-    rig.responses(columns)
-}
-
-/// [`responses`] of several validated rigs, in order, to the bit
-/// ([`AnyRig::responses_batch`]).
-pub fn responses_batch(rigs: &[AnyRig], columns: &[String]) -> Vec<Result<Vec<Vec<f64>>, String>> {
-    AnyRig::responses_batch(rigs, columns)
-}
-
 pub use crate::mechanism::any::w_mid_only;
 
 /// How many data rows a target file must have against the rig's sample times.
@@ -107,7 +96,7 @@ impl Target {
     ) -> Result<Self, IdentifyError> {
         let keys = key_parts(designs);
         let rig = template.rig_with(&keys, reference)?;
-        let values = responses(&rig, columns).map_err(|e| {
+        let values = rig.responses(columns).map_err(|e| {
             invalid(
                 "design.reference",
                 format!("{reference:?}"),
@@ -261,10 +250,8 @@ fn cell(rec: &csv::StringRecord, k: usize, field: &str) -> Result<f64, IdentifyE
     }
 }
 
-/// Root mean square of a series.
-pub fn rms(v: &[f64]) -> f64 {
-    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
-}
+/// Root mean square of a series (summed in order: eq. 7 on residuals).
+pub use crate::problem::rms;
 
 /// The dotted keys of the designs, split once.
 pub fn key_parts(designs: &[Design]) -> Vec<Vec<String>> {

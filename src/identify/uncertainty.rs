@@ -12,10 +12,9 @@
 //! - cost slices ([`Profile`]) along each parameter with the others at the optimum.
 
 use super::lsq::{jacobian, residuals_all, LeastSquares};
-use super::problem::rms_of;
 use super::stats::t_quantile_two_sided;
 use super::Design;
-use crate::problem::CostError;
+use crate::problem::{rms, CostError};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -123,7 +122,7 @@ pub fn from_jacobian(
         residuals: n,
         dof,
         residual_variance: s2,
-        cost: rms_of(r),
+        cost: rms(r),
         t_quantile: t,
     })
 }
@@ -177,7 +176,7 @@ pub fn profiles<P: LeastSquares + ?Sized>(
             let xs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
             let cost = residuals_all(problem, &xs)
                 .into_iter()
-                .map(|r| r.ok().map(|r| rms_of(&r)))
+                .map(|r| r.ok().map(|r| rms(&r)))
                 .collect();
             Profile {
                 key: d.key.clone(),
