@@ -3,7 +3,8 @@
 //! `flexcrank simulate`.
 //!
 //! - [`open_input`], [`read_input`], [`read_input_to_string`]: every file the program
-//!   reads (rig and experiment TOML, a CSV target, result files that `merge` reads back).
+//!   reads (rig, experiment and study TOML, a CSV target, result files that `merge`
+//!   reads back).
 //! - [`check_output_file`], [`check_output_dir`]: an output path checked before any work.
 //! - [`write_replacing`]: one file, through a temporary name and a rename.
 //! - [`Staging`]: a whole run written into a staging folder beside the target
@@ -22,7 +23,7 @@
 //! An input file must be a regular file once its symlinks are followed (a FIFO, a
 //! socket, a device such as `/dev/zero` or a folder is refused; a dangling symlink or a
 //! symlink loop cannot be read) and no larger than a limit stated per kind:
-//! [`MAX_TOML_BYTES`] (1 MiB) for rig and experiment files, [`MAX_CSV_BYTES`]
+//! [`MAX_TOML_BYTES`] (1 MiB) for rig, experiment and study files, [`MAX_CSV_BYTES`]
 //! (256 MiB) for a CSV target, [`MAX_RESULT_BYTES`] (512 MiB) for a result file read
 //! back. The type and size are checked before the file is opened, the file is opened
 //! non-blocking (on Linux: a FIFO swapped in after the check does not block the open)
@@ -58,8 +59,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-/// Largest rig or experiment file (TOML) the program reads: 1 MiB (the presets are a
-/// few KiB).
+/// Largest rig, experiment or study file (TOML) the program reads: 1 MiB (the presets
+/// are a few KiB).
 pub const MAX_TOML_BYTES: u64 = 1 << 20;
 
 /// Largest CSV target the program reads: 256 MiB (millions of rows, more than the rig's

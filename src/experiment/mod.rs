@@ -58,6 +58,17 @@ impl From<IdentifyError> for ExperimentError {
     }
 }
 
+/// An input file that cannot be read keeps its field, path and rule (one line).
+impl From<crate::io::InputFileError> for ExperimentError {
+    fn from(e: crate::io::InputFileError) -> Self {
+        ExperimentError::Invalid {
+            field: e.field,
+            value: e.value,
+            rule: e.rule,
+        }
+    }
+}
+
 // No `#[from]`: that would make the rig error a `source` and print its text twice.
 impl From<RigError> for ExperimentError {
     fn from(e: RigError) -> Self {

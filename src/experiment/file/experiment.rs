@@ -423,12 +423,7 @@ impl LoadedExperiment {
     /// Read an experiment file with overrides.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ExperimentError> {
         use crate::io::{read_input_to_string, MAX_TOML_BYTES};
-        let text = read_input_to_string("experiment", path, MAX_TOML_BYTES).map_err(|e| {
-            ExperimentError::File {
-                path: format!("{} = {}", e.field, e.value),
-                reason: e.rule,
-            }
-        })?;
+        let text = read_input_to_string("experiment", path, MAX_TOML_BYTES)?;
         let experiment = Experiment::from_toml_str(&text, overrides).map_err(|e| match e {
             ExperimentError::File { reason, .. } => ExperimentError::File {
                 path: path.display().to_string(),

@@ -32,6 +32,7 @@
 //! ```
 
 use crate::experiment::{invalid, ExperimentError};
+use crate::io::MAX_TOML_BYTES;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -128,8 +129,7 @@ pub struct FourBarComparison {
 impl FourBarStudy {
     /// Read, check and resolve the file at `path`.
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
-        let text = crate::io::read_input_to_string("study file", path, 1 << 20)
-            .map_err(|e| invalid(&e.field, e.value, &e.rule))?;
+        let text = crate::io::read_input_to_string("study file", path, MAX_TOML_BYTES)?;
         let field = |f: &str| format!("{}: {f}", path.display());
         let mut s: FourBarStudy =
             super::from_toml(&text).map_err(|e| invalid(&field("file"), "(toml)", e.trim()))?;

@@ -23,6 +23,11 @@ pub use experiment::{Experiment, LoadedExperiment, PaperResult};
 pub use optimizer::OptimizerSpec;
 pub use spec::{DesignSpec, TargetKind, TargetSpec};
 
+/// `[a, b]` with each number in short form ([`crate::rig::fmt_num`]).
+pub(crate) fn fmt_pair([a, b]: [f64; 2]) -> String {
+    format!("[{}, {}]", crate::rig::fmt_num(a), crate::rig::fmt_num(b))
+}
+
 /// A study file's text as `T`, read as the experiment and rig files are: the TOML parsed
 /// first (a syntax error names its line and column), then deserialised from the table,
 /// so that a fixed-size array with more values than its field holds (`[a, b, c]` for a

@@ -121,10 +121,7 @@ pub fn solve(
 ) -> Result<Solution, ExperimentError> {
     let m = e.method();
     if m == "ga-paper" {
-        let initial = match e.initial_chromosomes() {
-            Some(c) => Initial::Explicit(c),
-            None => Initial::Random,
-        };
+        let initial = (e.initial_chromosomes()).map_or(Initial::Random, Initial::Explicit);
         let ga = Ga::new(e.ga.clone()).run(problem, initial, seed, observer)?;
         return Ok(Solution {
             method: m.into(),

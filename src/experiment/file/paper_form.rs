@@ -9,7 +9,7 @@
 //! path always simulated with; a `[[design]]` file that writes those products gives the
 //! same bytes in every result file.
 
-use super::{DesignSpec, OptimizerSpec};
+use super::{fmt_pair, DesignSpec, OptimizerSpec};
 use crate::experiment::{invalid, ExperimentError};
 use crate::rig::{fmt_num, LENGTH};
 use crate::solve::ga::{GaError, GaOptions};
@@ -145,14 +145,14 @@ impl PaperForm {
             if !b.iter().all(|v| v.is_finite() && *v >= mm.0 && *v <= mm.1) {
                 return Err(invalid(
                     field,
-                    pair(b),
+                    fmt_pair(b),
                     "bounds must be finite and lie in [0.1, 1e5] mm (the rig's length range)",
                 ));
             }
             if b[0] >= b[1] {
                 return Err(invalid(
                     field,
-                    pair(b),
+                    fmt_pair(b),
                     "the lower bound must be smaller than the upper bound",
                 ));
             }
@@ -169,7 +169,7 @@ impl PaperForm {
         if self.reference_mm[0] >= self.reference_mm[1] {
             return Err(invalid(
                 "reference_mm",
-                pair(self.reference_mm),
+                fmt_pair(self.reference_mm),
                 "the reference crank length l1 (first) must be smaller than the rod length l2 (second) so that the crank can turn",
             ));
         }
@@ -293,10 +293,6 @@ impl PaperForm {
             budget: None,
         })
     }
-}
-
-fn pair(b: [f64; 2]) -> String {
-    format!("[{}, {}]", fmt_num(b[0]), fmt_num(b[1]))
 }
 
 /// A GA option's value in short form (`1e-300`, not 300 digits).

@@ -19,11 +19,9 @@ use crate::experiment::file::study_file::LoadedStudy;
 use crate::experiment::studies::study::{Budget, CompareBudget};
 use crate::experiment::verdicts::variants::VariantBudget;
 use crate::experiment::{invalid, ExperimentError};
+use crate::io::MAX_TOML_BYTES;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// Largest study file read (bytes).
-const MAX_BYTES: u64 = 1 << 20;
 
 /// Largest seed count and grid size a study file may ask for (memory and time; the
 /// resource estimate of the run is the finer check).
@@ -343,8 +341,7 @@ impl StudyPlan {
         let mut four_bar = None;
         let mut seen: Vec<(String, &Path)> = Vec::new();
         for f in &files {
-            let text = crate::io::read_input_to_string("study file", f, MAX_BYTES)
-                .map_err(|e| invalid(&e.field, e.value, &e.rule))?;
+            let text = crate::io::read_input_to_string("study file", f, MAX_TOML_BYTES)?;
             let tag: Tag = toml::from_str(&text).map_err(|e| file_error(f, e))?;
             let kind = match tag.study {
                 Some(toml::Value::String(s)) => s,

@@ -568,7 +568,7 @@ fn check_field_range(template: &RigTemplate, i: usize, d: &Design) -> Result<(),
             if field == d.key {
                 return Err(invalid(
                     &format!("design[{i}].bounds ({})", d.key),
-                    format!("[{}, {}]", fmt_num(d.bound.lower), fmt_num(d.bound.upper)),
+                    super::fmt_pair([d.bound.lower, d.bound.upper]),
                     &format!("the {name} bound {value} is not an admissible {field}, which {rule}"),
                 ));
             }

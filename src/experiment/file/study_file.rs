@@ -44,15 +44,14 @@
 //! floor_points = 33
 //! ```
 
+use crate::experiment::file::fmt_pair;
 use crate::experiment::{invalid, ExperimentError};
 use crate::identify::Design;
+use crate::io::MAX_TOML_BYTES;
 use crate::problem::Bound;
 use crate::rig::{fmt_num, Stiffening, LENGTH};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// Largest study file read (bytes).
-const MAX_BYTES: u64 = 1 << 20;
 
 /// The file, as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -237,11 +236,7 @@ impl Lengths {
         Err(invalid(
             &format!("{field} ({})", ["l1", "l2"][j]),
             fmt_num(v),
-            &format!(
-                "must lie within lengths.bounds [{}, {}] m",
-                fmt_num(lo),
-                fmt_num(hi)
-            ),
+            &format!("must lie within lengths.bounds {} m", fmt_pair([lo, hi])),
         ))
     }
 
@@ -251,11 +246,10 @@ impl Lengths {
             if !(LENGTH.0 <= lo && lo < hi && hi <= LENGTH.1) {
                 return Err(invalid(
                     &format!("lengths.bounds ({name})"),
-                    format!("[{}, {}]", fmt_num(lo), fmt_num(hi)),
+                    fmt_pair([lo, hi]),
                     &format!(
-                        "must be lower < upper within the rig's lengths [{}, {}] m",
-                        fmt_num(LENGTH.0),
-                        fmt_num(LENGTH.1)
+                        "must be lower < upper within the rig's lengths {} m",
+                        fmt_pair([LENGTH.0, LENGTH.1])
                     ),
                 ));
             }
@@ -323,8 +317,7 @@ pub struct LoadedStudy {
 impl LoadedStudy {
     /// Read and check `path`.
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
-        let text = crate::io::read_input_to_string("identification study", path, MAX_BYTES)
-            .map_err(|e| invalid(&e.field, e.value, &e.rule))?;
+        let text = crate::io::read_input_to_string("identification study", path, MAX_TOML_BYTES)?;
         let study: StudyFile = super::from_toml(&text).map_err(|e| {
             invalid(
                 "identification study",
@@ -413,7 +406,7 @@ impl StudyFile {
         if !(0.0 <= f0 && f0 < f1 && f1 <= 1.0) {
             return Err(invalid(
                 "more.corner_fractions",
-                format!("[{}, {}]", fmt_num(f0), fmt_num(f1)),
+                fmt_pair([f0, f1]),
                 "must be two fractions of the bound width with 0 <= first < second <= 1",
             ));
         }

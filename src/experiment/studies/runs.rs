@@ -112,7 +112,7 @@ fn ga_runs(
     if e.method() != "ga-paper" {
         return Err(invalid(
             "optimizer.method",
-            e_method(exp),
+            e.method(),
             "the robustness study runs the paper's GA (ga-paper)",
         ));
     }
@@ -159,8 +159,4 @@ fn outcomes(l: &Loaded, runs: &[GaResult]) -> Result<Vec<SeedOutcome>, Experimen
             Ok(seed_outcome(seed as u64, e, &cut))
         })
         .collect()
-}
-
-fn e_method(exp: &LoadedExperiment) -> String {
-    exp.experiment.method().to_string()
 }

@@ -11,7 +11,7 @@
 //! ([`check_budget`]). A run in which no design could be simulated is refused.
 
 use crate::experiment::file::optimizer::{self, Solution};
-use crate::experiment::file::spec;
+use crate::experiment::file::{fmt_pair, spec};
 use crate::experiment::{invalid, Experiment, ExperimentError, LoadedExperiment};
 use crate::identify::design::RigTemplate;
 use crate::identify::target::{key_parts, w_mid_only};
@@ -52,14 +52,7 @@ pub(crate) fn per_simulation(exp: &LoadedExperiment) -> Result<Estimate, Experim
 /// The field that holds the reference design, as the file wrote it.
 fn reference_field(e: &Experiment) -> (String, String) {
     match &e.paper_form {
-        Some(f) => (
-            "reference_mm".into(),
-            format!(
-                "[{}, {}]",
-                fmt_num(f.reference_mm[0]),
-                fmt_num(f.reference_mm[1])
-            ),
-        ),
+        Some(f) => ("reference_mm".into(), fmt_pair(f.reference_mm)),
         None => (
             "design[].reference".into(),
             format!("{:?}", e.reference().unwrap_or_default()),
@@ -330,11 +323,9 @@ pub(crate) fn bounds_field(e: &Experiment) -> (String, String) {
         Some(f) => (
             "bounds_mm".into(),
             format!(
-                "l1 [{}, {}], l2 [{}, {}]",
-                fmt_num(f.bounds_mm.l1[0]),
-                fmt_num(f.bounds_mm.l1[1]),
-                fmt_num(f.bounds_mm.l2[0]),
-                fmt_num(f.bounds_mm.l2[1])
+                "l1 {}, l2 {}",
+                fmt_pair(f.bounds_mm.l1),
+                fmt_pair(f.bounds_mm.l2)
             ),
         ),
         None => (
