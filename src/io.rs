@@ -3,8 +3,8 @@
 //! `flexcrank simulate`.
 //!
 //! - [`open_input`], [`read_input`], [`read_input_to_string`]: every file the program
-//!   reads (rig, experiment and study TOML, a CSV target, result files that `merge`
-//!   reads back).
+//!   reads (rig, experiment and study TOML, a CSV target, the result files that `report`
+//!   and `merge` read back).
 //! - [`check_output_file`], [`check_output_dir`]: an output path checked before any work.
 //! - [`write_replacing`]: one file, through a temporary name and a rename.
 //! - [`Staging`]: a whole run written into a staging folder beside the target
@@ -68,8 +68,8 @@ pub const MAX_TOML_BYTES: u64 = 1 << 20;
 /// count are counted, not stored).
 pub const MAX_CSV_BYTES: u64 = 256 << 20;
 
-/// Largest result file read back (`merge` reads the shards' `manifest.json`, `runs.csv`,
-/// `trace.csv`): 512 MiB.
+/// Largest result file read back (`report` reads a results folder, `merge` the shards'
+/// `manifest.json`, `runs.csv`, `trace.csv`): 512 MiB.
 pub const MAX_RESULT_BYTES: u64 = 512 << 20;
 
 /// Most symlinks followed in a row before a path is called a symlink loop (Linux's

@@ -9,7 +9,7 @@
 use crate::experiment::compare::Comparison;
 use crate::experiment::model::figures::{Drawing, FigureSpec, LineChart, Series, SeriesStyle};
 use crate::experiment::model::format::error_m;
-use crate::solve::stats::{self, quantile, RunRecord};
+use crate::solve::stats::{self, quantile};
 
 /// Points of the evaluation grid (log-spaced over 1 ..= budget).
 pub(crate) const GRID: usize = 120;
@@ -71,20 +71,6 @@ fn grid(budget: u64) -> Vec<u64> {
     g
 }
 
-/// The seeded runs of `method`.
-fn records(c: &Comparison, method: &str) -> Vec<RunRecord> {
-    c.runs
-        .iter()
-        .filter(|r| r.method == method && r.seeded())
-        .map(|r| RunRecord {
-            evaluations: r.evaluations,
-            best_error: r.best_error,
-            success: r.success,
-            trace: r.trace.clone(),
-        })
-        .collect()
-}
-
 fn chart(title: String, y_label: &str, y_log: bool) -> LineChart {
     LineChart {
         title,
@@ -120,7 +106,7 @@ pub(crate) fn ecdf_figure_of(c: &Comparison, name: &str, e: &ErrorWords) -> Figu
         false,
     );
     for method in &m.methods {
-        let runs = records(c, method);
+        let runs = c.records(method);
         let pts = grid(m.budget)
             .into_iter()
             .map(|g| (g as f64, stats::ecdf(&runs, g)))
@@ -164,7 +150,7 @@ pub(crate) fn error_figure_of(c: &Comparison, name: &str, e: &ErrorWords) -> Fig
     let floor = |v: f64| v.max(ERROR_FLOOR_M);
     let mut floored = false;
     for method in &m.methods {
-        let runs = records(c, method);
+        let runs = c.records(method);
         let mut pts = Vec::new();
         let mut band = Vec::new();
         for g in grid(m.budget) {

@@ -35,6 +35,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::file::spec::{self, within_tolerances};
+use crate::experiment::results::{file_error, read_json, read_text};
 use crate::experiment::{invalid, studies::synth, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::io::atomic_write;
@@ -726,7 +727,8 @@ pub struct Summary {
 pub(crate) const INSTANCE_RULE: &str = "seed s is a problem instance: the reference design drawn uniformly inside the bounds (the first of up to 16 draws whose target can be simulated) and the target simulated there (noise, if any, with its seed offset by s), the initial population drawn uniformly in the bounds, all from s and the same for every method (a measured target stays as it is; only the population varies); the experiment's own instance is reported apart as paper";
 
 impl Comparison {
-    fn records(&self, method: &str) -> Vec<RunRecord> {
+    /// The seeded runs of `method`.
+    pub(crate) fn records(&self, method: &str) -> Vec<RunRecord> {
         self.runs
             .iter()
             .filter(|r| r.method == method && r.seeded())
@@ -803,7 +805,6 @@ impl Comparison {
         self.manifest.keys == crate::experiment::PAPER_KEYS
     }
 
-    /// The header of `runs.csv`.
     /// `instances.csv`: `seed,reference_<key>...` (SI), one row per seeded instance;
     /// empty fields for an instance without a reference.
     pub fn instances_csv(&self) -> Vec<u8> {
@@ -827,6 +828,7 @@ impl Comparison {
         h
     }
 
+    /// The header of `runs.csv`.
     pub(crate) fn runs_header(&self) -> Vec<String> {
         let mut h: Vec<String> = [
             "method",
@@ -874,7 +876,7 @@ impl Comparison {
 
     /// `trace.csv`.
     pub fn trace_csv(&self) -> Vec<u8> {
-        let mut s = String::from("method,instance,seed,evaluations,best_error\n");
+        let mut s = TRACE_HEADER.join(",") + "\n";
         for r in &self.runs {
             for p in &r.trace {
                 s.push_str(&format!(
@@ -895,22 +897,15 @@ impl Comparison {
 
     /// Write every file into `dir` (each atomically).
     pub fn write(&self, dir: &Path, timing: Option<&CompareTiming>) -> Result<(), ExperimentError> {
-        let io = |e: std::io::Error| ExperimentError::File {
-            path: dir.display().to_string(),
-            reason: e.to_string(),
-        };
+        let io = |e: std::io::Error| file_error(dir, e);
         std::fs::create_dir_all(dir).map_err(io)?;
         // The figures (drawn by the report layer, with their data as CSV beside them).
         for spec in [
             crate::experiment::compare::figures::ecdf_figure(self, "ecdf.png"),
             crate::experiment::compare::figures::error_figure(self, "error_vs_budget.png"),
         ] {
-            crate::report::figures::write_figure(dir, &spec).map_err(|e| {
-                ExperimentError::File {
-                    path: e.path().display().to_string(),
-                    reason: e.to_string(),
-                }
-            })?;
+            crate::report::figures::write_figure(dir, &spec)
+                .map_err(|e| file_error(e.path(), &e))?;
         }
         let mut manifest = serde_json::to_vec_pretty(&self.manifest).expect("manifest serialises");
         manifest.push(b'\n');
@@ -931,59 +926,92 @@ impl Comparison {
     }
 }
 
-/// Largest shard file `merge` reads (bytes): far above any comparison within the
-/// resource limits, far below memory.
-const MAX_SHARD_FILE: u64 = 512 << 20;
+/// The columns of `trace.csv`.
+const TRACE_HEADER: [&str; 5] = ["method", "instance", "seed", "evaluations", "best_error"];
 
-fn read_text(dir: &Path, name: &str) -> Result<String, ExperimentError> {
-    let path = dir.join(name);
-    let bad = |reason: String| ExperimentError::File {
-        path: path.display().to_string(),
-        reason,
-    };
-    let meta = std::fs::metadata(&path).map_err(|e| bad(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(bad("is not a regular file".into()));
-    }
-    if meta.len() > MAX_SHARD_FILE {
-        return Err(bad(format!(
-            "is {} bytes; a shard file may have at most {MAX_SHARD_FILE}",
-            meta.len()
-        )));
-    }
-    crate::io::read_input_to_string("shard file", &path, MAX_SHARD_FILE).map_err(|e| bad(e.rule))
+/// A data line of a shard's CSV file (line 2 on), split at its commas: exactly one
+/// field per column of the header. Errors name the file, the line and the column.
+struct Row<'a> {
+    path: &'a str,
+    header: &'a [String],
+    n: usize,
+    line: &'a str,
+    f: Vec<&'a str>,
 }
 
-fn parse<T: std::str::FromStr>(
-    path: &str,
-    line: usize,
-    field: &str,
-    v: &str,
-) -> Result<T, ExperimentError> {
-    v.parse().map_err(|_| {
-        invalid(
-            &format!("{path} line {line} {field}"),
-            v,
-            "is not a valid value",
-        )
+impl Row<'_> {
+    /// Column `k` of the line holds `value`, which breaks `rule`.
+    fn bad(&self, k: usize, value: impl std::fmt::Display, rule: &str) -> ExperimentError {
+        let field = format!("{} line {} {}", self.path, self.n, self.header[k]);
+        invalid(&field, value, rule)
+    }
+
+    /// The whole line breaks `rule`.
+    fn bad_line(&self, rule: &str) -> ExperimentError {
+        invalid(&format!("{} line {}", self.path, self.n), self.line, rule)
+    }
+
+    /// Column `k`, parsed.
+    fn get<T: std::str::FromStr>(&self, k: usize) -> Result<T, ExperimentError> {
+        (self.f[k].parse()).map_err(|_| self.bad(k, self.f[k], "is not a valid value"))
+    }
+
+    /// Column `k`, a number that must be finite and not negative.
+    fn finite(&self, k: usize) -> Result<f64, ExperimentError> {
+        let x: f64 = self.get(k)?;
+        // -0 is refused too: a run writes 0
+        if x.is_finite() && x.is_sign_positive() {
+            Ok(x)
+        } else {
+            Err(self.bad(
+                k,
+                self.f[k],
+                "must be finite and not negative (a run writes 0, never -0)",
+            ))
+        }
+    }
+}
+
+/// The shard file `name` of `dir` whose first line must be `header`: its path as
+/// messages show it, and its text.
+fn read_with_header(
+    dir: &Path,
+    name: &str,
+    header: &[String],
+) -> Result<(String, String), ExperimentError> {
+    let path = dir.join(name);
+    let text = read_text(&path)?;
+    let p = path.display().to_string();
+    if text.lines().next() != Some(header.join(",").as_str()) {
+        return Err(invalid(
+            &format!("{p} line 1"),
+            "(header)",
+            &format!("must be {}", header.join(",")),
+        ));
+    }
+    Ok((p, text))
+}
+
+/// The data lines of the text of the file `path` whose header is `header`.
+fn rows<'a>(
+    path: &'a str,
+    header: &'a [String],
+    text: &'a str,
+) -> impl Iterator<Item = Result<Row<'a>, ExperimentError>> {
+    (text.lines().skip(1).enumerate()).map(move |(i, line)| {
+        let row = Row {
+            path,
+            header,
+            n: i + 2,
+            line,
+            f: line.split(',').collect(),
+        };
+        if row.f.len() != header.len() {
+            return Err(row.bad_line(&format!("must have {} fields", header.len())));
+        }
+        Ok(row)
     })
 }
-
-/// A number of a shard file that must be finite and not negative.
-fn finite(path: &str, line: usize, field: &str, v: &str) -> Result<f64, ExperimentError> {
-    let x: f64 = parse(path, line, field, v)?;
-    // -0 is refused too: a run writes 0
-    if x.is_finite() && x.is_sign_positive() {
-        Ok(x)
-    } else {
-        Err(invalid(
-            &format!("{path} line {line} {field}"),
-            v,
-            "must be finite and not negative (a run writes 0, never -0)",
-        ))
-    }
-}
-
 /// Check a manifest against the rules a single run obeys.
 fn check_manifest(dir: &Path, m: &Manifest) -> Result<(), ExperimentError> {
     let field = |name: &str| format!("{}/manifest.json {name}", dir.display());
@@ -1058,13 +1086,7 @@ fn check_manifest(dir: &Path, m: &Manifest) -> Result<(), ExperimentError> {
 /// a single run obeys (a run per method and instance of the shard, counts within the
 /// budget, finite non-negative errors, traces that improve).
 pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
-    let manifest: Manifest =
-        serde_json::from_str(&read_text(dir, "manifest.json")?).map_err(|e| {
-            ExperimentError::File {
-                path: dir.join("manifest.json").display().to_string(),
-                reason: e.to_string(),
-            }
-        })?;
+    let manifest: Manifest = read_json(&dir.join("manifest.json"))?;
     check_manifest(dir, &manifest)?;
     let mut c = Comparison {
         manifest,
@@ -1078,107 +1100,59 @@ pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
     Ok(c)
 }
 
-/// The shard file `name` of `dir` whose first line must be `header`: its path as
-/// messages show it, and its text.
-fn read_with_header(
-    dir: &Path,
-    name: &str,
-    header: &[String],
-) -> Result<(String, String), ExperimentError> {
-    let p = dir.join(name).display().to_string();
-    let text = read_text(dir, name)?;
-    if text.lines().next() != Some(header.join(",").as_str()) {
-        return Err(invalid(
-            &format!("{p} line 1"),
-            "(header)",
-            &format!("must be {}", header.join(",")),
-        ));
-    }
-    Ok((p, text))
-}
-
-/// The comma-separated fields of line `n` of the file `p`: exactly `width` of them.
-fn fields<'a>(
-    p: &str,
-    n: usize,
-    line: &'a str,
-    width: usize,
-) -> Result<Vec<&'a str>, ExperimentError> {
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() != width {
-        return Err(invalid(
-            &format!("{p} line {n}"),
-            line,
-            &format!("must have {width} fields"),
-        ));
-    }
-    Ok(f)
-}
-
 fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
     let header = c.runs_header();
     let (p, text) = read_with_header(dir, "runs.csv", &header)?;
-    let p = &p;
-    let lines = text.lines().skip(1);
     let k = c.manifest.keys.len();
     let budget = c.manifest.budget;
-    for (i, line) in lines.enumerate() {
-        let n = i + 2;
-        let f = fields(p, n, line, header.len())?;
-        let instance = f[1].to_string();
+    for row in rows(&p, &header, &text) {
+        let r = row?;
+        let instance = r.f[1].to_string();
         if instance != PAPER_INSTANCE && instance != SEEDED_INSTANCE {
-            return Err(invalid(
-                &format!("{p} line {n} instance"),
-                f[1],
-                "must be paper or seed",
-            ));
+            return Err(r.bad(1, r.f[1], "must be paper or seed"));
         }
-        let evaluations: u64 = parse(p, n, "evaluations", f[3])?;
-        let penalised: u64 = parse(p, n, "penalised", f[5])?;
+        let evaluations: u64 = r.get(3)?;
+        let penalised: u64 = r.get(5)?;
         if evaluations > budget || penalised > evaluations {
-            return Err(invalid(
-                &format!("{p} line {n} evaluations"),
+            return Err(r.bad(
+                3,
                 format!("{evaluations} ({penalised} penalised)"),
                 &format!("must not exceed the budget {budget}, nor penalised the evaluations"),
             ));
         }
-        let best = (0..k)
+        let best = (7..7 + k)
             .map(|j| {
-                let v: f64 = parse(p, n, &header[7 + j], f[7 + j])?;
+                let v: f64 = r.get(j)?;
                 if v.is_finite() {
                     Ok(v)
                 } else {
-                    Err(invalid(
-                        &format!("{p} line {n} {}", header[7 + j]),
-                        f[7 + j],
-                        "must be finite",
-                    ))
+                    Err(r.bad(j, r.f[j], "must be finite"))
                 }
             })
             .collect::<Result<Vec<f64>, _>>()?;
         if c.paper_design() {
             for j in 0..2 {
                 let at = 7 + k + j;
-                let mm: f64 = parse(p, n, &header[at], f[at])?;
+                let mm: f64 = r.get(at)?;
                 if mm.to_bits() != (best[j] * 1e3).to_bits() {
-                    return Err(invalid(
-                        &format!("{p} line {n} {}", header[at]),
-                        f[at],
+                    return Err(r.bad(
+                        at,
+                        r.f[at],
                         &format!("must equal {} x 1000 = {}", header[7 + j], best[j] * 1e3),
                     ));
                 }
             }
         }
         c.runs.push(RunRow {
-            method: f[0].to_string(),
+            method: r.f[0].to_string(),
             instance,
-            seed: parse(p, n, "seed", f[2])?,
+            seed: r.get(2)?,
             evaluations,
-            cache_hits: parse(p, n, "cache_hits", f[4])?,
+            cache_hits: r.get(4)?,
             penalised,
-            best_error: finite(p, n, "best_error", f[6])?,
+            best_error: r.finite(6)?,
             best,
-            success: parse(p, n, "success", f[header.len() - 1])?,
+            success: r.get(header.len() - 1)?,
             trace: Vec::new(),
         });
     }
@@ -1194,18 +1168,15 @@ fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError>
     }
     let header = c.instances_header();
     let (p, text) = read_with_header(dir, "instances.csv", &header)?;
-    let p = &p;
-    let lines = text.lines().skip(1);
     let m = &c.manifest;
     let seeds: Vec<u64> = (0..m.seeds).filter(|s| m.shard.holds(*s)).collect();
     let mut out = Vec::with_capacity(seeds.len());
-    for (i, line) in lines.enumerate() {
-        let n = i + 2;
-        let f = fields(p, n, line, header.len())?;
-        let seed: u64 = parse(p, n, "seed", f[0])?;
+    for (i, row) in rows(&p, &header, &text).enumerate() {
+        let r = row?;
+        let seed: u64 = r.get(0)?;
         if seeds.get(i) != Some(&seed) {
-            return Err(invalid(
-                &format!("{p} line {n} seed"),
+            return Err(r.bad(
+                0,
                 seed,
                 &format!(
                     "the shard {}/{} must list its seeded instances {seeds:?} once each, in order",
@@ -1213,30 +1184,26 @@ fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError>
                 ),
             ));
         }
-        let reference = if f[1..].iter().all(|v| v.is_empty()) {
+        let reference = if r.f[1..].iter().all(|v| v.is_empty()) {
             None
         } else {
-            let r = (0..m.keys.len())
-                .map(|j| parse::<f64>(p, n, &header[1 + j], f[1 + j]))
+            let v = (1..=m.keys.len())
+                .map(|j| r.get::<f64>(j))
                 .collect::<Result<Vec<f64>, _>>()?;
-            if !drawn_reference(m, seed, &r) {
-                return Err(invalid(
-                    &format!("{p} line {n}"),
-                    line,
-                    &format!(
-                        "must be the experiment's reference {} or one that instance {seed} draws in the bounds {:?}",
-                        m.reference.as_ref().map_or("(none)".into(), |r| format!("{r:?}")),
-                        m.bounds
-                    ),
-                ));
+            if !drawn_reference(m, seed, &v) {
+                return Err(r.bad_line(&format!(
+                    "must be the experiment's reference {} or one that instance {seed} draws in the bounds {:?}",
+                    m.reference.as_ref().map_or("(none)".into(), |r| format!("{r:?}")),
+                    m.bounds
+                )));
             }
-            Some(r)
+            Some(v)
         };
         out.push(InstanceRef { seed, reference });
     }
     if out.len() != seeds.len() {
         return Err(invalid(
-            p,
+            &p,
             format!("{} rows", out.len()),
             &format!("must list the shard's {} seeded instances", seeds.len()),
         ));
@@ -1244,7 +1211,6 @@ fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError>
     c.instances = Some(out);
     Ok(())
 }
-
 /// Whether `reference` is one instance `seed` can have: the experiment's own (a
 /// measured target keeps it) or one of the [`REFERENCE_DRAWS`] draws of
 /// [`seeded_instance`] in the manifest's bounds (bit for bit; which draw simulated is
@@ -1271,44 +1237,31 @@ fn drawn_reference(m: &Manifest, seed: u64, reference: &[f64]) -> bool {
 }
 
 fn read_trace(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
-    let p = &dir.join("trace.csv").display().to_string();
+    let header = TRACE_HEADER.map(String::from);
+    let (p, text) = read_with_header(dir, "trace.csv", &header)?;
     let index: std::collections::HashMap<(String, String, u64), usize> = c
         .runs
         .iter()
         .enumerate()
         .map(|(i, r)| ((r.method.clone(), r.instance.clone(), r.seed), i))
         .collect();
-    let text = read_text(dir, "trace.csv")?;
-    let mut lines = text.lines();
-    if lines.next() != Some("method,instance,seed,evaluations,best_error") {
-        return Err(invalid(
-            &format!("{p} line 1"),
-            "(header)",
-            "must be method,instance,seed,evaluations,best_error",
-        ));
-    }
-    for (i, line) in lines.enumerate() {
-        let n = i + 2;
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = |rule: &str| invalid(&format!("{p} line {n}"), line, rule);
-        if f.len() != 5 {
-            return Err(bad("must have 5 fields"));
-        }
-        let seed: u64 = parse(p, n, "seed", f[2])?;
+    for row in rows(&p, &header, &text) {
+        let r = row?;
+        let seed: u64 = r.get(2)?;
         let at = *index
-            .get(&(f[0].to_string(), f[1].to_string(), seed))
-            .ok_or_else(|| bad("must name a run of runs.csv"))?;
+            .get(&(r.f[0].to_string(), r.f[1].to_string(), seed))
+            .ok_or_else(|| r.bad_line("must name a run of runs.csv"))?;
         let run = &mut c.runs[at];
         let point = TracePoint {
-            evaluations: parse(p, n, "evaluations", f[3])?,
-            best: finite(p, n, "best_error", f[4])?,
+            evaluations: r.get(3)?,
+            best: r.finite(4)?,
         };
         let ordered = run
             .trace
             .last()
             .is_none_or(|q| point.evaluations > q.evaluations && point.best < q.best);
         if !ordered || point.evaluations > run.evaluations || point.evaluations == 0 {
-            return Err(bad(
+            return Err(r.bad_line(
                 "must improve on the run's previous trace point, within its evaluations",
             ));
         }
@@ -1316,7 +1269,6 @@ fn read_trace(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
     }
     Ok(())
 }
-
 /// Each method has exactly one run per instance of the shard, and no other.
 fn check_runs(dir: &Path, c: &Comparison) -> Result<(), ExperimentError> {
     let m = &c.manifest;

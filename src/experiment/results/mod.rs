@@ -229,15 +229,15 @@ pub(crate) fn file_error(path: &Path, reason: impl std::fmt::Display) -> Experim
     }
 }
 
-/// Largest result file read (bytes): far above any file a reproduction writes.
-const MAX_RESULT_FILE: u64 = 512 << 20;
-
-fn read_text(path: &Path) -> Result<String, ExperimentError> {
-    crate::io::read_input_to_string("results", path, MAX_RESULT_FILE)
+/// A result file's text (a regular file of at most [`crate::io::MAX_RESULT_BYTES`]);
+/// the error names the file.
+pub(crate) fn read_text(path: &Path) -> Result<String, ExperimentError> {
+    crate::io::read_input_to_string("results", path, crate::io::MAX_RESULT_BYTES)
         .map_err(|e| file_error(path, e.rule))
 }
 
-fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
+/// A result file read as JSON ([`read_text`]).
+pub(crate) fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
     serde_json::from_str(&read_text(path)?).map_err(|e| file_error(path, e))
 }
 
@@ -262,82 +262,69 @@ fn check_identification(
     Ok(s)
 }
 
-/// A CSV file as its header and rows of fields; every row as wide as the header.
-fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>), ExperimentError> {
-    let mut r = csv::Reader::from_reader(std::io::Cursor::new(read_text(path)?));
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| file_error(path, e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let rows = r
-        .records()
-        .map(|rec| {
-            rec.map(|rec| rec.iter().map(str::to_string).collect())
-                .map_err(|e| file_error(path, e))
-        })
-        .collect::<Result<_, _>>()?;
-    Ok((header, rows))
+/// A CSV result file as its header and rows of fields, every row as wide as the header
+/// (`path` names it in errors).
+struct Table<'a> {
+    path: &'a Path,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
 }
 
-/// Field `k` of row `i` (0-based after the header) parsed; the error names the file,
-/// the line, the column and the value.
-fn field<T: std::str::FromStr>(
-    path: &Path,
-    header: &[String],
-    row: &[String],
-    i: usize,
-    k: usize,
-) -> Result<T, ExperimentError> {
-    row[k].parse().map_err(|_| {
-        file_error(
-            path,
-            format!(
-                "line {} column {}: {:?} is not a valid value",
-                i + 2,
-                header[k],
-                row[k]
-            ),
-        )
-    })
-}
-
-/// The columns named `names` of a CSV file, every value parsed.
-fn columns<T: std::str::FromStr>(
-    path: &Path,
-    names: &[&str],
-) -> Result<Vec<Vec<T>>, ExperimentError> {
-    let (header, rows) = read_csv(path)?;
-    columns_of(path, &header, &rows, names)
-}
-
-/// [`columns`] of a CSV file already read (`path` names it in errors).
-fn columns_of<T: std::str::FromStr>(
-    path: &Path,
-    header: &[String],
-    rows: &[Vec<String>],
-    names: &[&str],
-) -> Result<Vec<Vec<T>>, ExperimentError> {
-    let at: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            header.iter().position(|h| h == n).ok_or_else(|| {
-                file_error(
-                    path,
-                    format!("has no column {n} (columns: {})", header.join(",")),
-                )
+impl<'a> Table<'a> {
+    fn read(path: &'a Path) -> Result<Self, ExperimentError> {
+        let mut r = csv::Reader::from_reader(std::io::Cursor::new(read_text(path)?));
+        let header = r
+            .headers()
+            .map_err(|e| file_error(path, e))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let rows = r
+            .records()
+            .map(|rec| {
+                rec.map(|rec| rec.iter().map(str::to_string).collect())
+                    .map_err(|e| file_error(path, e))
             })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { path, header, rows })
+    }
+
+    /// Field `k` of row `i` (0-based after the header) parsed; the error names the file,
+    /// the line, the column and the value.
+    fn field<T: std::str::FromStr>(&self, i: usize, k: usize) -> Result<T, ExperimentError> {
+        let v = &self.rows[i][k];
+        v.parse().map_err(|_| {
+            file_error(
+                self.path,
+                format!(
+                    "line {} column {}: {v:?} is not a valid value",
+                    i + 2,
+                    self.header[k]
+                ),
+            )
         })
-        .collect::<Result<_, _>>()?;
-    at.iter()
-        .map(|&k| {
-            rows.iter()
-                .enumerate()
-                .map(|(i, r)| field(path, header, r, i, k))
-                .collect()
-        })
-        .collect()
+    }
+
+    /// The columns named `names`, every value parsed.
+    fn columns<T: std::str::FromStr>(
+        &self,
+        names: &[&str],
+    ) -> Result<Vec<Vec<T>>, ExperimentError> {
+        let at: Vec<usize> = names
+            .iter()
+            .map(|n| {
+                self.header.iter().position(|h| h == n).ok_or_else(|| {
+                    file_error(
+                        self.path,
+                        format!("has no column {n} (columns: {})", self.header.join(",")),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        at.iter()
+            .map(|&k| (0..self.rows.len()).map(|i| self.field(i, k)).collect())
+            .collect()
+    }
 }
 
 /// The part of a scenario's `summary.json` the report reads.
@@ -356,20 +343,20 @@ struct ScenarioSummary {
 
 /// `history.csv` as the GA's records.
 fn read_history(path: &Path, keys: usize) -> Result<Vec<GenerationRecord>, ExperimentError> {
-    let (header, rows) = read_csv(path)?;
-    if header.len() != 7 + keys {
+    let t = Table::read(path)?;
+    let width = t.header.len();
+    if width != 7 + keys {
         return Err(file_error(
             path,
-            format!("has {} columns, must have {}", header.len(), 7 + keys),
+            format!("has {width} columns, must have {}", 7 + keys),
         ));
     }
-    rows.iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let f = |k: usize| field::<f64>(path, &header, r, i, k);
-            let n = |k: usize| field::<u64>(path, &header, r, i, k);
+    (0..t.rows.len())
+        .map(|i| {
+            let f = |k: usize| t.field::<f64>(i, k);
+            let n = |k: usize| t.field::<u64>(i, k);
             Ok(GenerationRecord {
-                generation: field(path, &header, r, i, 0)?,
+                generation: t.field(i, 0)?,
                 best: f(1)?,
                 mean: f(2)?,
                 worst: f(3)?,
@@ -386,7 +373,8 @@ fn read_history(path: &Path, keys: usize) -> Result<Vec<GenerationRecord>, Exper
 type Responses = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>);
 
 fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
-    let (header, rows) = read_csv(path)?;
+    let t = Table::read(path)?;
+    let header = &t.header;
     let cols: Vec<&str> = header.iter().skip(1).map(String::as_str).collect();
     let paired = cols.chunks(2).all(|p| {
         p.len() == 2
@@ -402,7 +390,7 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
     }
     let mut all: Vec<&str> = vec!["t"];
     all.extend(&cols);
-    let mut v = columns_of::<f64>(path, &header, &rows, &all)?.into_iter();
+    let mut v = t.columns::<f64>(&all)?.into_iter();
     let times = v.next().unwrap_or_default();
     let (mut target, mut best) = (Vec::new(), Vec::new());
     while let (Some(a), Some(b)) = (v.next(), v.next()) {
@@ -415,26 +403,25 @@ fn read_response(path: &Path) -> Result<Responses, ExperimentError> {
 /// The robustness runs of `path`, each `success` flag checked against the experiment's
 /// own test (its reference and tolerances).
 fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, ExperimentError> {
-    let (header, rows) = read_csv(path)?;
+    let t = Table::read(path)?;
     let want = output::ROBUSTNESS_HEADER;
-    if header != want {
+    if t.header != want {
         return Err(file_error(
             path,
             format!("must have the columns {}", want.join(",")),
         ));
     }
-    rows.iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let f = |k: usize| field::<f64>(path, &header, r, i, k);
+    (0..t.rows.len())
+        .map(|i| {
+            let f = |k: usize| t.field::<f64>(i, k);
             Ok(SeedOutcome {
-                seed: field(path, &header, r, i, 0)?,
+                seed: t.field(i, 0)?,
                 best_l1_mm: f(1)?,
                 best_l2_mm: f(2)?,
                 best_error_m: f(3)?,
-                convergence_generation: field(path, &header, r, i, 4)?,
-                evaluations: field(path, &header, r, i, 5)?,
-                success: field(path, &header, r, i, 6)?,
+                convergence_generation: t.field(i, 4)?,
+                evaluations: t.field(i, 5)?,
+                success: t.field(i, 6)?,
             })
             .and_then(|o| check_success(path, i, exp, o))
         })
@@ -472,28 +459,14 @@ fn check_history(
                 ),
             ));
         }
-        let bad = [
+        let errors = [
             ("best_error", r.best),
             ("mean_error", r.mean),
             ("worst_error", r.worst),
-        ]
-        .into_iter()
-        .chain(r.best_chromosome.iter().map(|v| ("best design", *v)))
-        .find(|(name, v)| !v.is_finite() || (name.ends_with("_error") && *v < 0.0));
-        if let Some((name, v)) = bad {
-            return Err(file_error(
-                path,
-                format!(
-                    "line {}: {name} = {v}: must be finite{}",
-                    i + 2,
-                    if name.ends_with("_error") {
-                        " and non-negative"
-                    } else {
-                        ""
-                    }
-                ),
-            ));
-        }
+        ];
+        finite(path, i + 2, errors, true)?;
+        let design = r.best_chromosome.iter().map(|v| ("best design", *v));
+        finite(path, i + 2, design, false)?;
     }
     // the run's best is the lowest generation best (first met), as the GA reports it
     let (at, lowest) = history
@@ -516,6 +489,29 @@ fn check_history(
         ));
     }
     Ok(())
+}
+
+/// Every `(name, value)` of line `line` of `path` finite (and not negative if
+/// `non_negative`); the error names the first that is not.
+fn finite<'a>(
+    path: &Path,
+    line: usize,
+    values: impl IntoIterator<Item = (&'a str, f64)>,
+    non_negative: bool,
+) -> Result<(), ExperimentError> {
+    let mut values = values.into_iter();
+    let Some((name, v)) = values.find(|(_, v)| !v.is_finite() || (non_negative && *v < 0.0)) else {
+        return Ok(());
+    };
+    let sign = if non_negative {
+        " and non-negative"
+    } else {
+        ""
+    };
+    Err(file_error(
+        path,
+        format!("line {line}: {name} = {v}: must be finite{sign}"),
+    ))
 }
 
 /// The robustness runs as `reproduce` writes them: one row per seed 0 to `seeds` - 1
@@ -551,19 +547,12 @@ fn check_robustness(
                 ),
             ));
         }
-        let bad = [
+        let values = [
             ("best_l1_mm", o.best_l1_mm),
             ("best_l2_mm", o.best_l2_mm),
             ("best_error_m", o.best_error_m),
-        ]
-        .into_iter()
-        .find(|(_, v)| !(v.is_finite() && *v >= 0.0));
-        if let Some((name, v)) = bad {
-            return Err(file_error(
-                path,
-                format!("line {line}: {name} = {v}: must be finite and non-negative"),
-            ));
-        }
+        ];
+        finite(path, line, values, true)?;
         if o.convergence_generation > generations {
             return Err(file_error(
                 path,
@@ -661,7 +650,7 @@ fn read_scenario(
     check_robustness(&robustness_path, &robustness, seeds, generations)?;
     let paper_response = if s.paper_response {
         let paper = dir.join(PAPER_DESIGNS_DIR).join(format!("{}.csv", s.name));
-        let mut c = columns::<f64>(&paper, &["t", "w_mid"])?;
+        let mut c = Table::read(&paper)?.columns::<f64>(&["t", "w_mid"])?;
         if c[0] != times {
             return Err(file_error(
                 &paper,
@@ -745,7 +734,7 @@ fn check_scenario(e: &Experiment, best: &[f64], rig: &AnyRig, name: &str) -> Res
 }
 
 fn read_landscape(path: &Path) -> Result<Landscape, ExperimentError> {
-    let c = columns::<f64>(path, &["l1_mm", "l2_mm", "error_m"])?;
+    let c = Table::read(path)?.columns::<f64>(&["l1_mm", "l2_mm", "error_m"])?;
     let (l1, l2, error_m) = (&c[0], &c[1], c[2].clone());
     // row-major, l1 fastest: the first row holds every l1, every n1-th value every l2
     let n1 = l1

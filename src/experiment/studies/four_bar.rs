@@ -710,24 +710,14 @@ pub fn check_read(
     Ok(r)
 }
 
+/// Per method of the comparison (in its order), its seeded runs.
 fn method_rows(c: &Comparison) -> Vec<MethodRow> {
-    let mut methods: Vec<&str> = Vec::new();
-    for r in &c.runs {
-        if !methods.contains(&r.method.as_str()) {
-            methods.push(&r.method);
-        }
-    }
-    methods
-        .into_iter()
+    (c.manifest.methods.iter())
         .map(|m| {
-            let runs: Vec<_> = c
-                .runs
-                .iter()
-                .filter(|r| r.method == m && r.seeded())
-                .collect();
+            let runs = c.records(m);
             let errors: Vec<f64> = runs.iter().map(|r| r.best_error).collect();
             MethodRow {
-                method: m.to_string(),
+                method: m.clone(),
                 runs: runs.len(),
                 successes: runs.iter().filter(|r| r.success).count(),
                 median_error: super::stats::median(&errors),
