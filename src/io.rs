@@ -1,6 +1,6 @@
 //! Input and output helpers: the checked reader of every input file, the checks of
-//! output paths, atomic file writes, atomic result folders and the trajectory CSV of
-//! `flexcrank simulate`.
+//! output paths, atomic file writes, atomic result folders, the CSV writer of the result
+//! tables and the trajectory CSV of `flexcrank simulate`.
 //!
 //! - [`open_input`], [`read_input`], [`read_input_to_string`]: every file the program
 //!   reads (rig, experiment and study TOML, a CSV target, the result files that `report`
@@ -482,36 +482,35 @@ pub fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Column names of the trajectory CSV for a rig.
 pub fn trajectory_header(rig: &Rig) -> Vec<String> {
     let n = rig.elastic_dofs();
-    let mut h: Vec<String> = ["t", "theta1", "theta2", "x", "w_mid"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let mut h = names(&["t", "theta1", "theta2", "x", "w_mid"]);
     h.extend((1..=n).map(|i| format!("q{i}")));
-    h.extend(["dtheta1", "dtheta2", "dx"].iter().map(|s| s.to_string()));
+    h.extend(names(&["dtheta1", "dtheta2", "dx"]));
     h.extend((1..=n).map(|i| format!("dq{i}")));
-    h.extend(
-        [
-            "lambda1",
-            "lambda2",
-            "lambda3",
-            "slider_pin_fx",
-            "slider_pin_fy",
-            "drive_torque",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
+    h.extend(names(&["lambda1", "lambda2", "lambda3"]));
+    h.extend(names(&["slider_pin_fx", "slider_pin_fy", "drive_torque"]));
     h
 }
 
 /// The trajectory as CSV bytes (shortest round-trip decimal floats: deterministic).
 pub fn trajectory_csv(rig: &Rig, traj: &Trajectory) -> Vec<u8> {
+    let rows = trajectory_rows(traj).into_iter();
+    csv_bytes(
+        &trajectory_header(rig),
+        rows.map(|row| row.iter().map(f64::to_string).collect()),
+    )
+}
+
+/// CSV bytes of `header` and `rows` (fields quoted where needed), the one writer of the
+/// result tables; their numbers are written in the shortest round-trip form.
+pub(crate) fn csv_bytes<H: AsRef<[u8]>>(
+    header: &[H],
+    rows: impl Iterator<Item = Vec<String>>,
+) -> Vec<u8> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(trajectory_header(rig))
-        .expect("in-memory write");
-    for row in trajectory_rows(traj) {
-        w.write_record(row.iter().map(|v| v.to_string()))
-            .expect("in-memory write");
+    w.write_record(header).expect("in-memory write");
+    for row in rows {
+        w.write_record(row).expect("in-memory write");
     }
     w.into_inner().expect("in-memory flush")
 }

@@ -38,7 +38,7 @@ use crate::experiment::file::spec::{self, within_tolerances};
 use crate::experiment::results::{file_error, read_json, read_text};
 use crate::experiment::{invalid, studies::synth, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
-use crate::io::atomic_write;
+use crate::io::{atomic_write, csv_bytes};
 use crate::mechanism::health::{self, Estimate};
 use crate::mechanism::AnyRig;
 use crate::problem::{Bound, CostError, Evaluation, Problem, Want};
@@ -808,18 +808,15 @@ impl Comparison {
     /// `instances.csv`: `seed,reference_<key>...` (SI), one row per seeded instance;
     /// empty fields for an instance without a reference.
     pub fn instances_csv(&self) -> Vec<u8> {
-        let mut out = self.instances_header().join(",");
-        out.push('\n');
-        for i in self.instances.iter().flatten() {
+        let rows = self.instances.iter().flatten().map(|i| {
             let mut f = vec![i.seed.to_string()];
             match &i.reference {
                 Some(r) => f.extend(r.iter().map(|v| v.to_string())),
                 None => f.extend(self.manifest.keys.iter().map(|_| String::new())),
             }
-            out.push_str(&f.join(","));
-            out.push('\n');
-        }
-        out.into_bytes()
+            f
+        });
+        csv_bytes(&self.instances_header(), rows)
     }
 
     fn instances_header(&self) -> Vec<String> {
@@ -851,9 +848,7 @@ impl Comparison {
 
     /// `runs.csv`.
     pub fn runs_csv(&self) -> Vec<u8> {
-        let mut s = self.runs_header().join(",");
-        s.push('\n');
-        for r in &self.runs {
+        let rows = self.runs.iter().map(|r| {
             let mut f = vec![
                 r.method.clone(),
                 r.instance.clone(),
@@ -868,10 +863,9 @@ impl Comparison {
                 f.extend(r.best.iter().map(|v| (v * 1e3).to_string()));
             }
             f.push(r.success.to_string());
-            s.push_str(&f.join(","));
-            s.push('\n');
-        }
-        s.into_bytes()
+            f
+        });
+        csv_bytes(&self.runs_header(), rows)
     }
 
     /// `trace.csv`.

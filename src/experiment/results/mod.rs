@@ -193,18 +193,11 @@ pub fn write_index(dir: &Path, rep: &Reproduction, beside: &[&str]) -> std::io::
     for s in &rep.scenarios {
         if let Some(w) = &s.paper_response {
             std::fs::create_dir_all(&sub)?;
-            let rows = s
-                .seeded
-                .times
-                .iter()
-                .zip(w)
-                .map(|(t, w)| format!("{t},{w}\n"));
-            let text: String = std::iter::once("t,w_mid\n".to_string())
-                .chain(rows)
-                .collect();
+            let rows =
+                (s.seeded.times.iter().zip(w)).map(|(t, w)| vec![t.to_string(), w.to_string()]);
             atomic_write(
                 &sub.join(format!("{}.csv", s.experiment.name)),
-                text.as_bytes(),
+                &crate::io::csv_bytes(&["t", "w_mid"], rows),
             )?;
         }
     }

@@ -7,7 +7,7 @@
 use crate::experiment::studies::describe::Description;
 use crate::experiment::studies::synth::SynthResult;
 use crate::experiment::Experiment;
-use crate::io::atomic_write;
+use crate::io::{atomic_write, csv_bytes};
 use crate::mechanism::AnyRig;
 use serde::Serialize;
 use std::path::Path;
@@ -106,15 +106,6 @@ impl Summary {
     }
 }
 
-fn csv_bytes(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Vec<u8> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header).expect("in-memory write");
-    for row in rows {
-        w.write_record(row).expect("in-memory write");
-    }
-    w.into_inner().expect("in-memory flush")
-}
-
 fn strings(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| s.to_string()).collect()
 }
@@ -208,7 +199,7 @@ pub(crate) const ROBUSTNESS_HEADER: [&str; 7] = [
 /// `robustness/<scenario>.csv`: one row per seed.
 pub(crate) fn robustness_csv(runs: &[crate::experiment::studies::study::SeedOutcome]) -> Vec<u8> {
     csv_bytes(
-        &strings(&ROBUSTNESS_HEADER),
+        &ROBUSTNESS_HEADER,
         runs.iter().map(|r| {
             vec![
                 r.seed.to_string(),
@@ -228,7 +219,7 @@ pub(crate) fn landscape_csv(rep: &Reproduction) -> Vec<u8> {
     let l = &rep.landscape;
     let n1 = l.l1_mm.len();
     csv_bytes(
-        &strings(&["l1_mm", "l2_mm", "error_m"]),
+        &["l1_mm", "l2_mm", "error_m"],
         l.error_m.iter().enumerate().map(|(k, e)| {
             vec![
                 l.l1_mm[k % n1].to_string(),

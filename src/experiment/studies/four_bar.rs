@@ -14,6 +14,7 @@ use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy, Fo
 use crate::experiment::results::file_error;
 use crate::experiment::studies::{describe, synth};
 use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
+use crate::io::csv_bytes;
 use crate::mechanism::four_bar::{checks, FourBarRig};
 use crate::solve::ga::NoopObserver;
 use rayon::prelude::*;
@@ -778,9 +779,9 @@ pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
         &serde_json::to_vec_pretty(r).expect("serialises"),
     )?;
     write("synthesis.csv", synthesis_csv(&r.synthesis).as_bytes())?;
-    write(RESPONSE_CSV, response_csv(&r.response)?.as_bytes())?;
+    write(RESPONSE_CSV, &response_csv(&r.response))?;
     if !r.landscape.is_empty() {
-        write(LANDSCAPE_CSV, landscape_csv(&r.landscape)?.as_bytes())?;
+        write(LANDSCAPE_CSV, &landscape_csv(&r.landscape))?;
     }
     let cmp = sub.join("compare");
     std::fs::create_dir_all(&cmp)?;
@@ -813,35 +814,20 @@ pub const LANDSCAPE_HEADER: [&str; 7] = [
     "cost",
 ];
 
-/// CSV text of `rows` (fields quoted where needed; numbers in their shortest
-/// round-trip form).
-fn csv_text(rows: impl IntoIterator<Item = Vec<String>>) -> std::io::Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.write_record(&r).map_err(std::io::Error::other)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
-    String::from_utf8(bytes).map_err(std::io::Error::other)
-}
-
 fn strings<const N: usize>(v: [&dyn std::fmt::Display; N]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
 }
 
 /// `four-bar/response.csv` (see [`RESPONSE_CSV`]).
-pub fn response_csv(curves: &[ResponseCurve]) -> std::io::Result<String> {
-    let head = RESPONSE_HEADER.map(String::from).to_vec();
+pub fn response_csv(curves: &[ResponseCurve]) -> Vec<u8> {
     let rows = curves.iter().flat_map(|c| {
         (c.t.iter().zip(&c.w_mid).zip(&c.theta3)).map(|((t, w), th)| strings([&c.name, t, w, th]))
     });
-    csv_text(std::iter::once(head).chain(rows))
+    csv_bytes(&RESPONSE_HEADER, rows)
 }
 
 /// `four-bar/landscape.csv` (see [`LANDSCAPE_CSV`]).
-pub fn landscape_csv(slices: &[CostSlice]) -> std::io::Result<String> {
-    let head = LANDSCAPE_HEADER.map(String::from).to_vec();
+pub fn landscape_csv(slices: &[CostSlice]) -> Vec<u8> {
     let rows = slices.iter().flat_map(|s| {
         let nx = s.x.len();
         let [k0, k1] = &s.keys;
@@ -852,7 +838,7 @@ pub fn landscape_csv(slices: &[CostSlice]) -> std::io::Result<String> {
             .chain([("reference", x, y, c)])
             .map(move |(layer, x, y, c)| strings([&s.experiment, k0, k1, &layer, &x, &y, &c]))
     });
-    csv_text(std::iter::once(head).chain(rows))
+    csv_bytes(&LANDSCAPE_HEADER, rows)
 }
 
 fn synthesis_csv(rows: &[SynthRow]) -> String {
