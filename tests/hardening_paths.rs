@@ -672,3 +672,30 @@ fn reproduce_into_its_inputs_is_refused() {
     );
     assert!(exps.is_dir());
 }
+
+/// A folder named like a study or scenario file is refused by name, not skipped: the
+/// study folder and the scenario folder list their `*.toml` entries the same way.
+#[test]
+fn a_folder_named_like_a_study_or_scenario_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let studies = dir.path().join("studies");
+    std::fs::create_dir_all(studies.join("x.toml")).unwrap();
+    let out = dir.path().join("out");
+    assert_rejected(
+        &["reproduce", "--studies", s(&studies), "--out-dir", s(&out)],
+        &[
+            s(&studies.join("x.toml")),
+            "must be a regular file, it is a folder",
+        ],
+    );
+    let exps = dir.path().join("exps");
+    std::fs::create_dir_all(exps.join("y.toml")).unwrap();
+    assert_rejected(
+        &["reproduce", "--experiments", s(&exps), "--out-dir", s(&out)],
+        &[
+            s(&exps.join("y.toml")),
+            "must be a regular file, it is a folder",
+        ],
+    );
+    assert!(!out.exists(), "nothing written");
+}

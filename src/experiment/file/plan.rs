@@ -330,12 +330,7 @@ impl Rules {
 impl StudyPlan {
     /// Read and check every `*.toml` of `dir`.
     pub fn load(dir: &Path) -> Result<Self, ExperimentError> {
-        let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e))?;
-        let mut files: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        files.sort();
+        let files = crate::experiment::studies::study::toml_files(dir)?;
         let (mut scenarios, mut landscape, mut variants, mut comparison, mut identification) =
             (None, None, None, None, None);
         let mut four_bar = None;

@@ -573,12 +573,13 @@ pub const VARIANT_SCENARIOS: [&str; 4] = [
     "enlarged30-20x250",
 ];
 
-/// The regular `*.toml` files of `dir`, sorted by name.
+/// The `*.toml` entries of `dir`, sorted by name; one that is not a regular file is
+/// refused when it is read, not skipped.
 pub(crate) fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     let entries = std::fs::read_dir(dir).map_err(|e| file_error(dir, e))?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml"))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
     Ok(files)
