@@ -2,13 +2,11 @@
 //! or categorical with a legend), with paths, markers and labelled points drawn on top.
 //! Built on the pieces of [`super::plot`].
 
-use plotters::coord::ranged1d::DefaultFormatting;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::plot::*;
 use super::style::viridis;
-use super::ticks::log_label;
 
 fn check_grid(name: &str, g: &[f64], names: &[String]) -> Result<(), Fail> {
     if g.len() < 2 {
@@ -144,12 +142,12 @@ fn cell_colors(m: &Heatmap) -> Result<(Vec<RGBColor>, (f64, f64)), Fail> {
 }
 
 /// An axis over the cell edges: named at the centres, or plotters' key points.
-fn grid_axis(c: &[f64], e: &[f64], names: &[String], n: usize) -> Keyed {
+fn grid_axis(c: &[f64], e: &[f64], names: &[String], n: usize) -> Axis {
     let (lo, hi) = (e[0], e[e.len() - 1]);
     if names.is_empty() {
-        Keyed::linear(lo, hi, n)
+        Axis::linear(lo, hi, n)
     } else {
-        Keyed::named(lo, hi, c)
+        Axis::named(lo, hi, c.to_vec(), names.to_vec())
     }
 }
 
@@ -165,9 +163,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         let (main, side) = body.split_horizontally(bw as i32 - side_width(&body, m, crange)?);
         let x = grid_axis(&m.x, &ex, &m.x_names, (f64::from(bw) / rp(110.0)) as usize);
         let y = grid_axis(&m.y, &ey, &m.y_names, (f64::from(bh) / rp(70.0)) as usize);
-        let xf = |v: &f64| key_label(&x, &m.x_names, *v);
-        let yf = |v: &f64| key_label(&y, &m.y_names, *v);
-        let left = label_area(&main, labels_width(&main, &y, 0, &yf)?, &m.y_label)?;
+        let left = label_area(&main, labels_width(&main, &y)?, &m.y_label)?;
         let tick_h = main.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32;
         let bottom = label_area(&main, tick_h, &m.x_label)?;
         let mut chart = build(&main, (x.clone(), y.clone()), (left, bottom, rpi(12.0)))?;
@@ -176,14 +172,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
             let (ix, iy) = (i % nx, i / nx);
             Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], c.filled())
         }))?;
-        let t = MeshText {
-            x_desc: &m.x_label,
-            y_desc: &m.y_label,
-            x_fmt: &xf,
-            y_fmt: &yf,
-            y_labels: 10,
-        };
-        mesh(&mut chart, &t, false)?;
+        mesh(&mut chart, &m.x_label, &m.y_label, false)?;
         if !m.categories.is_empty() {
             cell_borders(&mut chart, (&ex, &ey))?;
         }
@@ -197,10 +186,7 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
 }
 
 /// White lines between the cells of a categorical map.
-fn cell_borders<Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<Y>,
-    (ex, ey): (&[f64], &[f64]),
-) -> Result<(), Fail> {
+fn cell_borders(chart: &mut Chart, (ex, ey): (&[f64], &[f64])) -> Result<(), Fail> {
     let (x0, x1, y0, y1) = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
     let st = stroke(WHITE, 2.0);
     let inner = |e: &[f64]| e[1..e.len() - 1].to_vec();
@@ -222,7 +208,7 @@ fn cell_borders<Y: Ranged<ValueType = f64>>(
 fn category_legend(side: &Area, m: &Heatmap) -> Result<(), Fail> {
     let mut host = ChartBuilder::on(side)
         .margin_top(rpi(12.0))
-        .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), Keyed::named(0.0, 1.0, &[]))?;
+        .build_cartesian_2d(Axis::blank(), Axis::blank())?;
     for c in &m.categories {
         let fill = rgb(c.color).filled();
         let (w, h) = (rpi(32.0), rpi(9.0));
@@ -290,14 +276,11 @@ pub(super) fn clip(
 const MARK_WEIGHT: usize = 50;
 
 /// Paths (clipped, with a white casing), labelled points and the paths' legend.
-fn overlays<'a, 'b: 'a, Y>(
-    chart: &mut Chart<'a, 'b, Y>,
+fn overlays<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
     m: &Heatmap,
     (ex, ey): (&[f64], &[f64]),
-) -> Result<(), Fail>
-where
-    Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
-{
+) -> Result<(), Fail> {
     let win = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
     let inside = |p: &&(f64, f64)| p.0 >= win.0 && p.0 <= win.1 && p.1 >= win.2 && p.1 <= win.3;
     let mut lines: Vec<(i32, i32)> = Vec::new();
@@ -352,24 +335,19 @@ where
 }
 
 /// A labelled point's target (black and white rings); returns its plotting-area px.
-fn point_target<Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<Y>,
-    mk: &Marker,
-) -> Result<(i32, i32), Fail> {
+fn point_target(chart: &mut Chart, mk: &Marker) -> Result<(i32, i32), Fail> {
     let target = EmptyElement::at((mk.x, mk.y))
         + Circle::new((0, 0), rpu(8.0), INK.filled())
         + Circle::new((0, 0), rpu(5.5), WHITE.filled())
         + Circle::new((0, 0), rpu(2.0), INK.filled());
     chart.draw_series(std::iter::once(target))?;
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    let c = chart.backend_coord(&(mk.x, mk.y));
-    Ok((c.0 - px.start, c.1 - py.start))
+    Ok(plot_px(chart, &(mk.x, mk.y)))
 }
 
 /// A point's label in a box, placed by [`place_label`] (label placement is not in
 /// plotters); returns the box.
-fn point_label<Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<Y>,
+fn point_label(
+    chart: &mut Chart,
     mk: &Marker,
     placed: &[LabelBox],
     avoid: &[(i32, i32)],
@@ -378,9 +356,7 @@ fn point_label<Y: Ranged<ValueType = f64>>(
         return Ok(None);
     }
     let area = chart.plotting_area().strip_coord_spec();
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    let c = chart.backend_coord(&(mk.x, mk.y));
-    let at = (c.0 - px.start, c.1 - py.start);
+    let at = plot_px(chart, &(mk.x, mk.y));
     let style = font(TICK_LABEL_PX, false);
     let (tw, th) = area.estimate_text_size(&mk.label, &style)?;
     let (pad, off) = (rpi(4.0), rpi(11.0));
@@ -410,41 +386,28 @@ fn side_width(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<i32, Fail> 
         let (w, _) = legend_size(&names)?.unwrap_or((0, 0));
         return Ok(w + rpi(BAR_GAP + 10.0));
     }
-    let right = label_area(area, bar_labels_width(area, m, range)?, &m.color_label)?;
+    let right = label_area(
+        area,
+        labels_width(area, &bar_axis(m, range))?,
+        &m.color_label,
+    )?;
     Ok(rpi(BAR_GAP + BAR_W + 10.0) + right)
 }
 
-fn bar_labels_width(area: &Area, m: &Heatmap, (lo, hi): (f64, f64)) -> Result<i32, Fail> {
+/// The colour bar's axis over the colour range `(lo, hi)` (log10 values on a log scale).
+fn bar_axis(m: &Heatmap, (lo, hi): (f64, f64)) -> Axis {
     if m.log_color {
-        labels_width(area, &log_axis((lo, hi)), 10, &|v: &f64| log_label(*v))
+        Axis::log(10f64.powf(lo), 10f64.powf(hi), 8)
     } else {
-        let k = Keyed::linear(lo, hi, 8);
-        labels_width(area, &k, 0, &|v: &f64| key_label(&k, &[], *v))
+        Axis::linear(lo, hi, 8)
     }
 }
 
-/// The colour bar of a continuous map on `side`, its axis linear or logarithmic.
-fn color_bar(side: &Area, m: &Heatmap, bottom: i32, range: (f64, f64)) -> Result<(), Fail> {
-    let right = label_area(side, bar_labels_width(side, m, range)?, &m.color_label)?;
-    let on = (side, m, bottom, right, range);
-    if m.log_color {
-        bar_on(on, log_axis(range), &|v| log_label(*v), &|c| 10f64.powf(c))
-    } else {
-        let k = Keyed::linear(range.0, range.1, 8);
-        bar_on(on, k.clone(), &|v| key_label(&k, &[], *v), &|c| c)
-    }
-}
-
-/// 256 steps of viridis over the y axis `y`; `to_axis` maps a colour value to it.
-fn bar_on<Y>(
-    (side, m, bottom, right, (lo, hi)): (&Area, &Heatmap, i32, i32, (f64, f64)),
-    y: Y,
-    fmt: &dyn Fn(&f64) -> String,
-    to_axis: &dyn Fn(f64) -> f64,
-) -> Result<(), Fail>
-where
-    Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
-{
+/// The colour bar of a continuous map on `side`: 256 steps of viridis over its axis,
+/// linear or logarithmic.
+fn color_bar(side: &Area, m: &Heatmap, bottom: i32, (lo, hi): (f64, f64)) -> Result<(), Fail> {
+    let y = bar_axis(m, (lo, hi));
+    let right = label_area(side, labels_width(side, &y)?, &m.color_label)?;
     let mut cb = ChartBuilder::on(side)
         .margin_top(rpi(12.0))
         .margin_left(rpi(BAR_GAP))
@@ -452,26 +415,15 @@ where
         .margin_bottom(rpi(4.0))
         .x_label_area_size(bottom)
         .set_label_area_size(LabelAreaPosition::Right, right)
-        .build_cartesian_2d(Keyed::named(0.0, 1.0, &[]), y)?;
+        .build_cartesian_2d(Axis::blank(), y)?;
+    let to_axis = |c: f64| if m.log_color { 10f64.powf(c) } else { c };
     let steps = 256;
     cb.draw_series((0..steps).map(|i| {
         let v = |i: usize| to_axis(lo + (hi - lo) * i as f64 / steps as f64);
         let t = (i as f64 + 0.5) / steps as f64;
         Rectangle::new([(0.0, v(i)), (1.0, v(i + 1))], rgb(viridis(t)).filled())
     }))?;
-    let none = |_: &f64| String::new();
-    let t = MeshText {
-        x_desc: "",
-        y_desc: &m.color_label,
-        x_fmt: &none,
-        y_fmt: fmt,
-        y_labels: 10,
-    };
-    mesh(&mut cb, &t, false)
-}
-
-fn log_axis((lo, hi): (f64, f64)) -> LogAxis {
-    LogAxis::new(10f64.powf(lo), 10f64.powf(hi), 8)
+    mesh(&mut cb, "", &m.color_label, false)
 }
 
 #[cfg(test)]

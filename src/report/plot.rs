@@ -5,26 +5,27 @@
 //! system font). Deterministic: equal specs give equal PNG bytes.
 //!
 //! plotters draws the chart areas, axes, ticks, tick labels, axis labels and grid
-//! (`configure_mesh`), logarithmic axes (`log_scale()` with our label formatter), solid and
-//! dashed series (`LineSeries`, `DashedLineSeries`), markers, cells and the legends
-//! (`configure_series_labels`). Hand-written, each because plotters 0.3.7 lacks it:
+//! (`configure_mesh`), solid and dashed series (`LineSeries`, `DashedLineSeries`),
+//! markers, cells and the legends (`configure_series_labels`). Hand-written, each because plotters 0.3.7 lacks it:
 //! - `render`: supersampling and a box filter (the bitmap backend does not antialias);
-//! - `Keyed`: an f64 axis with given key points (`with_key_points` over f64 has no
-//!   label formatter, so `configure_mesh` refuses it); the points are plotters' own
-//!   (`RangedCoordf64::key_points`) or the names of a categorical axis;
-//! - `legend_corner`: plotters puts a legend where it is told; our rule picks the corner
+//! - `Axis`: an f64 axis with given key points (`with_key_points` over f64 has no
+//!   label formatter, so `configure_mesh` refuses it), linear or logarithmic; the points
+//!   are plotters' own (`RangedCoordf64::key_points`), our log ticks or the names of a
+//!   categorical axis;
+//! - `legend_spot`: plotters puts a legend where it is told; our rule picks the corner
 //!   hiding the fewest drawn points;
 //! - `clip`: plotters does not clip series to the plotting area (map paths may leave a
 //!   zoomed window);
-//! - log-axis range (`log_range`): `LogCoord` labels only from the first power of ten
-//!   above the range start, so a range holding fewer than two is widened to whole decades.
+//! - log axes: `LogCoord` labels only from the first power of ten above the range start,
+//!   so `Axis::log` places our ticks (`log_ticks`), which label any range (`log_range`
+//!   only pads it).
 //!
 //! Sizes are in output pixels: text at least 16 px em, titles 22 px, data lines 2.5 px,
 //! axes 2 px, grid 1 px hairlines.
 
 use std::path::Path;
 
-use plotters::coord::ranged1d::{BoldPoints, DefaultFormatting, KeyPointHint};
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::{ComposedElement, DashedPathElement, MultiLineText};
@@ -77,7 +78,7 @@ const GRID_MINOR: RGBColor = RGBColor(242, 242, 242);
 const LEGEND_EDGE: RGBColor = RGBColor(150, 150, 150);
 
 pub(super) type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
-pub(super) type Chart<'a, 'b, Y> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<Keyed, Y>>;
+pub(super) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<Axis, Axis>>;
 /// A legend icon: a marker and a line.
 type Icon<'b> = ComposedElement<
     (i32, i32),
@@ -86,75 +87,82 @@ type Icon<'b> = ComposedElement<
     DashedPathElement<std::vec::IntoIter<(i32, i32)>, u32>,
 >;
 
-/// A linear f64 axis whose key points are given (see the module doc for why).
+/// An f64 axis with given ticks (see the module doc for why): labelled majors
+/// (plotters' bold key points) and unlabelled minors (light points: grid lines only), on
+/// a linear or a logarithmic scale; the majors may be named (a categorical axis).
 #[derive(Clone)]
-pub(super) struct Keyed {
-    lo: f64,
-    hi: f64,
-    keys: Vec<f64>,
-}
-
-impl Keyed {
-    /// plotters' own key points (at most `n`) over `lo..hi`.
-    pub(super) fn linear(lo: f64, hi: f64, n: usize) -> Self {
-        let keys = RangedCoordf64::from(lo..hi).key_points(n.max(2));
-        Self { lo, hi, keys }
-    }
-    /// A categorical axis: key points at the cell centres.
-    pub(super) fn named(lo: f64, hi: f64, centres: &[f64]) -> Self {
-        let keys = centres.to_vec();
-        Self { lo, hi, keys }
-    }
-}
-
-impl Ranged for Keyed {
-    type FormatOption = DefaultFormatting;
-    type ValueType = f64;
-    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
-        let t = (v - self.lo) / (self.hi - self.lo);
-        limit.0 + (f64::from(limit.1 - limit.0) * t).round() as i32
-    }
-    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
-        if hint.weight().allow_light_points() {
-            Vec::new()
-        } else {
-            self.keys.clone()
-        }
-    }
-    fn range(&self) -> std::ops::Range<f64> {
-        self.lo..self.hi
-    }
-}
-
-/// A log f64 axis with our ticks ([`log_ticks`]): labelled majors (plotters' bold key
-/// points) and unlabelled minors (light points: grid lines only).
-#[derive(Clone)]
-pub(super) struct LogAxis {
+pub(super) struct Axis {
     lo: f64,
     hi: f64,
     major: Vec<f64>,
     minor: Vec<f64>,
+    /// Names of the majors, in order; empty: numbers.
+    names: Vec<String>,
+    log: bool,
 }
 
-impl LogAxis {
-    /// `lo..hi` (positive) with at most `max_labels` labels.
-    pub(super) fn new(lo: f64, hi: f64, max_labels: usize) -> Self {
+impl Axis {
+    /// plotters' own key points (at most `n`) over `lo..hi`.
+    pub(super) fn linear(lo: f64, hi: f64, n: usize) -> Self {
+        let major = RangedCoordf64::from(lo..hi).key_points(n.max(2));
+        Self::named(lo, hi, major, Vec::new())
+    }
+    /// A linear axis with key points at `centres`, labelled `names` (a categorical axis).
+    pub(super) fn named(lo: f64, hi: f64, centres: Vec<f64>, names: Vec<String>) -> Self {
+        Self {
+            lo,
+            hi,
+            major: centres,
+            minor: Vec::new(),
+            names,
+            log: false,
+        }
+    }
+    /// An axis over `0..1` without ticks.
+    pub(super) fn blank() -> Self {
+        Self::named(0.0, 1.0, Vec::new(), Vec::new())
+    }
+    /// A log axis over positive `lo..hi` with our ticks ([`log_ticks`]), at most
+    /// `max_labels` labelled.
+    pub(super) fn log(lo: f64, hi: f64, max_labels: usize) -> Self {
         let (major, minor) = log_ticks(lo, hi, max_labels);
         Self {
             lo,
             hi,
             major,
             minor,
+            names: Vec::new(),
+            log: true,
         }
+    }
+    /// Label of a key point `v`: its name, a power of ten on a log axis, or the number
+    /// at the precision of the key spacing.
+    pub(super) fn label(&self, v: f64) -> String {
+        let name = self.major.iter().position(|k| *k == v);
+        if let Some(n) = name.and_then(|i| self.names.get(i)) {
+            return n.clone();
+        }
+        if self.log {
+            return log_label(v);
+        }
+        let step = match self.major.as_slice() {
+            [a, b, ..] => b - a,
+            _ => self.hi - self.lo,
+        };
+        number_label(v, step)
     }
 }
 
-impl Ranged for LogAxis {
+impl Ranged for Axis {
     type FormatOption = DefaultFormatting;
     type ValueType = f64;
     fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
-        let t = (v.max(f64::MIN_POSITIVE).log10() - self.lo.log10())
-            / (self.hi.log10() - self.lo.log10());
+        let t = if self.log {
+            (v.max(f64::MIN_POSITIVE).log10() - self.lo.log10())
+                / (self.hi.log10() - self.lo.log10())
+        } else {
+            (v - self.lo) / (self.hi - self.lo)
+        };
         limit.0 + (f64::from(limit.1 - limit.0) * t).round() as i32
     }
     fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
@@ -167,21 +175,6 @@ impl Ranged for LogAxis {
     fn range(&self) -> std::ops::Range<f64> {
         self.lo..self.hi
     }
-}
-
-/// Label of a key point `v` of a `Keyed` axis: its name, or the number at the
-/// precision of the key spacing.
-pub(super) fn key_label(axis: &Keyed, names: &[String], v: f64) -> String {
-    if let Some(i) = axis.keys.iter().position(|k| *k == v) {
-        if let Some(n) = names.get(i) {
-            return n.clone();
-        }
-    }
-    let step = match axis.keys.as_slice() {
-        [a, b, ..] => b - a,
-        _ => axis.hi - axis.lo,
-    };
-    number_label(v, step)
 }
 
 /// Output pixels to render pixels.
@@ -314,7 +307,7 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
 }
 
 /// A log axis range around positive `[lo, hi]`: padded by `frac` of its decades (a
-/// single value is opened round it). The ticks ([`LogAxis`]) label at
+/// single value is opened round it). The ticks ([`Axis::log`]) label at
 /// least three values in any range, so the range is never widened to whole decades.
 pub(super) fn log_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     let (a, b) = padded(lo.log10(), hi.log10(), frac);
@@ -408,17 +401,12 @@ pub(super) fn titled<'b>(root: &Area<'b>, title: &str) -> Result<Area<'b>, Fail>
         .margin(rpi(6.0), 0, 0, 0))
 }
 
-/// Width (render px) of the widest label `fmt` gives `axis`'s first `n` key points.
-pub(super) fn labels_width<R: Ranged<ValueType = f64>>(
-    area: &Area,
-    axis: &R,
-    n: usize,
-    fmt: &dyn Fn(&f64) -> String,
-) -> Result<i32, Fail> {
+/// Width (render px) of the widest label of `axis`.
+pub(super) fn labels_width(area: &Area, axis: &Axis) -> Result<i32, Fail> {
     let mut w = 0;
-    for k in axis.key_points(BoldPoints(n)) {
+    for k in &axis.major {
         w = w.max(
-            area.estimate_text_size(&fmt(&k), &font(TICK_LABEL_PX, false))?
+            area.estimate_text_size(&axis.label(*k), &font(TICK_LABEL_PX, false))?
                 .0 as i32,
         );
     }
@@ -438,11 +426,11 @@ pub(super) fn label_area(area: &Area, label_w: i32, desc: &str) -> Result<i32, F
 }
 
 /// Build the Cartesian chart on `area` with room `left` and `bottom` for the axes.
-pub(super) fn build<'a, 'b, Y: Ranged<ValueType = f64>>(
+pub(super) fn build<'a, 'b>(
     area: &'a Area<'b>,
-    (x, y): (Keyed, Y),
+    (x, y): (Axis, Axis),
     (left, bottom, right): (i32, i32, i32),
-) -> Result<Chart<'a, 'b, Y>, Fail> {
+) -> Result<Chart<'a, 'b>, Fail> {
     Ok(ChartBuilder::on(area)
         .margin_top(rpi(12.0))
         .margin_left(rpi(10.0))
@@ -453,21 +441,12 @@ pub(super) fn build<'a, 'b, Y: Ranged<ValueType = f64>>(
         .build_cartesian_2d(x, y)?)
 }
 
-/// Axis labels and formatters of a chart's mesh.
-pub(super) struct MeshText<'t> {
-    pub x_desc: &'t str,
-    pub y_desc: &'t str,
-    pub x_fmt: &'t dyn Fn(&f64) -> String,
-    pub y_fmt: &'t dyn Fn(&f64) -> String,
-    /// How many y labels plotters may choose (log axes); `Keyed` axes ignore it.
-    pub y_labels: usize,
-}
-
-/// Axes, ticks, labels and (if `grid`) grid lines, then the box round the plot.
-pub(super) fn mesh<Y>(chart: &mut Chart<Y>, t: &MeshText, grid: bool) -> Result<(), Fail>
-where
-    Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting>,
-{
+/// Axes, ticks, labels (each axis's own, [`Axis::label`]), the axis descriptions `x_desc`
+/// and `y_desc` (if any) and (if `grid`) grid lines, then the box round the plot.
+pub(super) fn mesh(chart: &mut Chart, x_desc: &str, y_desc: &str, grid: bool) -> Result<(), Fail> {
+    let spec = chart.as_coord_spec();
+    let (x, y) = (spec.x_spec().clone(), spec.y_spec().clone());
+    let (x_fmt, y_fmt) = (|v: &f64| x.label(*v), |v: &f64| y.label(*v));
     let tick = font(TICK_LABEL_PX, false);
     let mut m = chart.configure_mesh();
     m.label_style(tick.clone())
@@ -477,14 +456,13 @@ where
         .light_line_style(stroke(GRID_MINOR, 1.0))
         .set_all_tick_mark_size(rpi(TICK_LEN))
         .y_label_offset(center_fix(&tick))
-        .y_labels(t.y_labels)
-        .x_label_formatter(t.x_fmt)
-        .y_label_formatter(t.y_fmt);
-    if !t.x_desc.is_empty() {
-        m.x_desc(t.x_desc);
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt);
+    if !x_desc.is_empty() {
+        m.x_desc(x_desc);
     }
-    if !t.y_desc.is_empty() {
-        m.y_desc(t.y_desc);
+    if !y_desc.is_empty() {
+        m.y_desc(y_desc);
     }
     if !grid {
         m.disable_mesh();
@@ -562,8 +540,8 @@ fn legend_icon<'b>(p: (i32, i32), style: SeriesStyle) -> Icon<'b> {
 
 /// Draw `s`: lines along `runs`, markers at `marks`; `halo` adds a white casing (maps).
 /// Named series enter the legend.
-pub(super) fn draw_series<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<'a, 'b, Y>,
+pub(super) fn draw_series<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
     s: &Series,
     runs: &[Vec<(f64, f64)>],
     marks: &[(f64, f64)],
@@ -616,24 +594,14 @@ fn legend_area() -> i32 {
     rpi(LEGEND_ICON + 10.0)
 }
 
+/// Spacing (output px) of the legend positions tried beyond the corners.
+const LEGEND_STEP: f64 = 16.0;
+
 /// Our rule for the legend: of the positions of its box inside the plot (the four
 /// corners, upper right, upper left, lower right, lower left, first, then every
 /// [`LEGEND_STEP`] px along both axes), the first that covers the fewest of `points`
 /// (plotting-area px, with a weight each: a marker counts more than a sample of a line);
 /// returns the box's top-left corner and the weight it covers.
-pub(super) fn legend_corner(
-    plot: (i32, i32),
-    (w, h): (i32, i32),
-    points: &[(i32, i32)],
-) -> ((i32, i32), usize) {
-    let weighted: Vec<((i32, i32), usize)> = points.iter().map(|p| (*p, 1)).collect();
-    legend_spot(plot, (w, h), &weighted)
-}
-
-/// Spacing (output px) of the legend positions tried beyond the corners.
-const LEGEND_STEP: f64 = 16.0;
-
-/// [`legend_corner`] with a weight per point.
 pub(super) fn legend_spot(
     plot: (i32, i32),
     (w, h): (i32, i32),
@@ -729,8 +697,8 @@ pub(super) fn place_label(
 }
 
 /// Draw the named series' legend with its top-left corner at `at` (plotting-area px).
-pub(super) fn draw_legend<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<'a, 'b, Y>,
+pub(super) fn draw_legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
     at: (i32, i32),
 ) -> Result<(), Fail> {
     chart
@@ -745,15 +713,17 @@ pub(super) fn draw_legend<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
     Ok(())
 }
 
-/// A legend of `entries` in the column right of `chart`'s plot, drawn on `body` (the
-/// chart's own legend is clipped to the plot): a box of `size` px (as [`legend_size`]
-/// measured it) at the plot's top, each entry's icon in its series' style and its name.
-pub(super) fn draw_legend_beside<Y: Ranged<ValueType = f64>>(
+/// The legend of the named `series` in the column right of `chart`'s plot, drawn on
+/// `body` (the chart's own legend is clipped to the plot): a box of `size` px (as
+/// [`legend_size`] measured it) at the plot's top, each entry's icon in its series' style
+/// and its name.
+pub(super) fn draw_legend_beside(
     body: &Area,
-    chart: &Chart<Y>,
-    entries: &[(&str, SeriesStyle)],
+    chart: &Chart,
+    series: &[Series],
     size: (i32, i32),
 ) -> Result<(), Fail> {
+    let entries: Vec<&Series> = series.iter().filter(|s| !s.name.is_empty()).collect();
     if entries.is_empty() {
         return Ok(());
     }
@@ -761,35 +731,25 @@ pub(super) fn draw_legend_beside<Y: Ranged<ValueType = f64>>(
     let base = body.get_base_pixel();
     let (x0, y0) = (px.end - base.0 + rpi(LEGEND_INSET), py.start - base.1);
     let margin = rpi(9.0);
-    body.draw(&Rectangle::new(
-        [(x0, y0), (x0 + size.0, y0 + size.1)],
-        WHITE.mix(0.92).filled(),
-    ))?;
-    body.draw(&Rectangle::new(
-        [(x0, y0), (x0 + size.0, y0 + size.1)],
-        stroke(LEGEND_EDGE, 1.0),
-    ))?;
+    let corners = [(x0, y0), (x0 + size.0, y0 + size.1)];
+    body.draw(&Rectangle::new(corners, WHITE.mix(0.92).filled()))?;
+    body.draw(&Rectangle::new(corners, stroke(LEGEND_EDGE, 1.0)))?;
     let line_h = (size.1 - 2 * margin) as f64 / entries.len() as f64;
     let text = font(LEGEND_PX, false).pos(Pos::new(HPos::Left, VPos::Center));
-    for (i, (name, style)) in entries.iter().enumerate() {
+    for (i, s) in entries.iter().enumerate() {
         let y = y0 + margin + (line_h * (i as f64 + 0.5)).round() as i32;
-        body.draw(&legend_icon((x0 + margin, y), *style))?;
-        body.draw_text(name, &text, (x0 + margin + legend_area(), y))?;
+        body.draw(&legend_icon((x0 + margin, y), s.style))?;
+        body.draw_text(&s.name, &text, (x0 + margin + legend_area(), y))?;
     }
     Ok(())
 }
 
 /// The points of `runs` in plotting-area px, and (if `joined`) points every 6 px along
 /// the lines between them (for the legend rule).
-pub(super) fn pixels<Y: Ranged<ValueType = f64>>(
-    chart: &Chart<Y>,
-    runs: &[Vec<(f64, f64)>],
-    joined: bool,
-) -> Vec<(i32, i32)> {
-    let (px, py) = chart.plotting_area().get_pixel_range();
+pub(super) fn pixels(chart: &Chart, runs: &[Vec<(f64, f64)>], joined: bool) -> Vec<(i32, i32)> {
     let mut out = Vec::new();
     for run in runs {
-        let p: Vec<_> = run.iter().map(|q| chart.backend_coord(q)).collect();
+        let p: Vec<_> = run.iter().map(|q| plot_px(chart, q)).collect();
         out.extend(p.first().copied());
         if !joined {
             out.extend(p.iter().skip(1));
@@ -804,9 +764,14 @@ pub(super) fn pixels<Y: Ranged<ValueType = f64>>(
             }));
         }
     }
-    out.iter()
-        .map(|p| (p.0 - px.start, p.1 - py.start))
-        .collect()
+    out
+}
+
+/// `p` in plotting-area px.
+pub(super) fn plot_px(chart: &Chart, p: &(f64, f64)) -> (i32, i32) {
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let c = chart.backend_coord(p);
+    (c.0 - px.start, c.1 - py.start)
 }
 
 // ---------------------------------------------------------------------------
@@ -825,13 +790,6 @@ fn chart_data(c: &LineChart) -> Result<(Runs, Span, Span), Fail> {
     for (i, s) in c.series.iter().enumerate() {
         check_series("series", i, s)?;
     }
-    let x_of = |p: &(f64, f64)| {
-        if c.x_log {
-            (p.0.log10(), p.1)
-        } else {
-            *p
-        }
-    };
     let all: Runs = c
         .series
         .iter()
@@ -839,8 +797,7 @@ fn chart_data(c: &LineChart) -> Result<(Runs, Span, Span), Fail> {
             let pts: Vec<(f64, f64)> = s
                 .points
                 .iter()
-                .filter(|p| !c.x_log || p.0 > 0.0)
-                .map(x_of)
+                .filter_map(|p| Some((chart_x(c, p.0)?, p.1)))
                 .collect();
             runs(&pts, c.y_log)
         })
@@ -886,30 +843,21 @@ fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
         let body = titled(root, &c.title)?;
         let (bw, bh) = body.dim_in_pixel();
         let nx = ((f64::from(bw) / rp(95.0)) as usize).max(3);
-        let (x, x_names) = if c.x_log {
+        let x = if c.x_log {
             // Ticks of the log axis at log10 positions, named by their values.
             let (major, _) = log_ticks(10f64.powf(x0), 10f64.powf(x1), nx);
-            let names: Vec<String> = major.iter().map(|v| log_x_label(*v)).collect();
-            let keys: Vec<f64> = major.iter().map(|v| v.log10()).collect();
-            (Keyed::named(x0, x1, &keys), names)
+            let names = major.iter().map(|v| log_x_label(*v)).collect();
+            Axis::named(x0, x1, major.iter().map(|v| v.log10()).collect(), names)
         } else {
-            (Keyed::linear(x0, x1, nx), Vec::new())
+            Axis::linear(x0, x1, nx)
         };
-        let fig = LineFig {
-            c,
-            all: &all,
-            x,
-            x_names,
-        };
-        if c.y_log {
+        let y = if c.y_log {
             // At most one label per 40 px (labelled ticks: see `log_ticks`).
-            let n = ((f64::from(bh) / rp(40.0)) as usize).max(3);
-            fig.draw(&body, LogAxis::new(y0, y1, n), &|v: &f64| log_label(*v), n)
+            Axis::log(y0, y1, ((f64::from(bh) / rp(40.0)) as usize).max(3))
         } else {
-            let n = ((f64::from(bh) / rp(70.0)) as usize).max(3);
-            let y = Keyed::linear(y0, y1, n);
-            fig.draw(&body, y.clone(), &|v: &f64| key_label(&y, &[], *v), n)
-        }
+            Axis::linear(y0, y1, ((f64::from(bh) / rp(70.0)) as usize).max(3))
+        };
+        LineFig { c, all: &all, x }.draw(&body, y)
     })
 }
 
@@ -917,8 +865,7 @@ fn line_chart_png(c: &LineChart) -> Result<Vec<u8>, Fail> {
 struct LineFig<'c> {
     c: &'c LineChart,
     all: &'c Runs,
-    x: Keyed,
-    x_names: Vec<String>,
+    x: Axis,
 }
 
 /// Where a chart's legend goes: inside the plot at a corner that hides no data, else in
@@ -936,7 +883,8 @@ pub(super) fn legend_place(
     size: (i32, i32),
     points: &[(i32, i32)],
 ) -> LegendPlace {
-    let (at, covered) = legend_corner(plot, size, points);
+    let weighted: Vec<((i32, i32), usize)> = points.iter().map(|p| (*p, 1)).collect();
+    let (at, covered) = legend_spot(plot, size, &weighted);
     if covered == 0 && size.0 + 2 * rpi(LEGEND_INSET) <= plot.0 && size.1 <= plot.1 {
         LegendPlace::Inside(at)
     } else {
@@ -947,32 +895,26 @@ pub(super) fn legend_place(
 impl LineFig<'_> {
     /// Draw the chart with the y axis `y`; the legend inside where it hides no data,
     /// else beside the plot.
-    fn draw<Y>(
-        &self,
-        body: &Area,
-        y: Y,
-        y_fmt: &dyn Fn(&f64) -> String,
-        n: usize,
-    ) -> Result<(), Fail>
-    where
-        Y: Ranged<ValueType = f64, FormatOption = DefaultFormatting> + Clone,
-    {
+    fn draw(&self, body: &Area, y: Axis) -> Result<(), Fail> {
         let c = self.c;
-        let x_fmt = |v: &f64| key_label(&self.x, &self.x_names, *v);
         let named = c
             .series
             .iter()
             .map(|s| s.name.as_str())
             .filter(|n| !n.is_empty());
         let legend = legend_size(&named.collect::<Vec<_>>())?;
-        let y_w = labels_width(body, &y, n, y_fmt)?;
+        let y_w = labels_width(body, &y)?;
         let left = label_area(body, y_w, &c.y_label)?;
         let bottom = label_area(
             body,
             body.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32,
             &c.x_label,
         )?;
-        let last = self.x.keys.last().map_or(String::new(), x_fmt);
+        let last = self
+            .x
+            .major
+            .last()
+            .map_or(String::new(), |v| self.x.label(*v));
         let right = (body
             .estimate_text_size(&last, &font(TICK_LABEL_PX, false))?
             .0 as i32
@@ -991,14 +933,7 @@ impl LineFig<'_> {
             _ => right,
         };
         let mut chart = build(body, (self.x.clone(), y), (left, bottom, right))?;
-        let t = MeshText {
-            x_desc: &c.x_label,
-            y_desc: &c.y_label,
-            x_fmt: &x_fmt,
-            y_fmt,
-            y_labels: n,
-        };
-        mesh(&mut chart, &t, true)?;
+        mesh(&mut chart, &c.x_label, &c.y_label, true)?;
         for s in &c.series {
             if !s.band.is_empty() {
                 draw_band(&mut chart, s, c)?;
@@ -1010,15 +945,7 @@ impl LineFig<'_> {
         }
         match place {
             Some((LegendPlace::Inside(at), _)) => draw_legend(&mut chart, at)?,
-            Some((LegendPlace::Right, sz)) => {
-                let entries: Vec<(&str, SeriesStyle)> = c
-                    .series
-                    .iter()
-                    .filter(|s| !s.name.is_empty())
-                    .map(|s| (s.name.as_str(), s.style))
-                    .collect();
-                draw_legend_beside(body, &chart, &entries, sz)?;
-            }
+            Some((LegendPlace::Right, sz)) => draw_legend_beside(body, &chart, &c.series, sz)?,
             None => {}
         }
         Ok(())
@@ -1026,7 +953,7 @@ impl LineFig<'_> {
 
     /// Every drawn point (lines sampled along their length, bands at their edges) in
     /// plotting-area px.
-    fn data_pixels<Y: Ranged<ValueType = f64>>(&self, chart: &Chart<Y>) -> Vec<(i32, i32)> {
+    fn data_pixels(&self, chart: &Chart) -> Vec<(i32, i32)> {
         let joined = |s: &Series| s.style.line != LineStyle::None;
         let mut pts: Vec<(i32, i32)> = (self.c.series.iter().zip(self.all))
             .flat_map(|(s, r)| pixels(chart, r, joined(s)))
@@ -1044,23 +971,29 @@ impl LineFig<'_> {
     }
 }
 
+/// `x` as drawn on the x axis of `c`: log10(x) on a log axis (None where x is not
+/// positive), else x.
+fn chart_x(c: &LineChart, x: f64) -> Option<f64> {
+    if c.x_log {
+        (x > 0.0).then(|| x.log10())
+    } else {
+        Some(x)
+    }
+}
+
 /// The band of `s` as (x, lower, upper), x transformed as the chart's, values that a
 /// log axis cannot show dropped.
 fn band_points(s: &Series, c: &LineChart) -> Vec<(f64, f64, f64)> {
     s.points
         .iter()
         .zip(&s.band)
-        .filter(|(p, b)| (!c.x_log || p.0 > 0.0) && (!c.y_log || (b.0 > 0.0 && b.1 > 0.0)))
-        .map(|(p, b)| (if c.x_log { p.0.log10() } else { p.0 }, b.0, b.1))
+        .filter(|(_, b)| !c.y_log || (b.0 > 0.0 && b.1 > 0.0))
+        .filter_map(|(p, b)| Some((chart_x(c, p.0)?, b.0, b.1)))
         .collect()
 }
 
 /// The band of `s`, filled in its colour at low opacity.
-fn draw_band<'a, 'b: 'a, Y: Ranged<ValueType = f64>>(
-    chart: &mut Chart<'a, 'b, Y>,
-    s: &Series,
-    c: &LineChart,
-) -> Result<(), Fail> {
+fn draw_band(chart: &mut Chart, s: &Series, c: &LineChart) -> Result<(), Fail> {
     let b = band_points(s, c);
     if b.len() < 2 {
         return Ok(());
@@ -1115,8 +1048,8 @@ mod tests {
     #[test]
     fn legend_goes_to_the_emptiest_corner() {
         // Points in the upper right: the legend goes upper left.
-        let pts = vec![(950, 30), (900, 40)];
-        let ((x, y), n) = legend_corner((1000, 600), (200, 100), &pts);
+        let pts = vec![((950, 30), 1), ((900, 40), 1)];
+        let ((x, y), n) = legend_spot((1000, 600), (200, 100), &pts);
         assert_eq!((x, y, n), (rpi(LEGEND_INSET), rpi(LEGEND_INSET), 0));
     }
 
