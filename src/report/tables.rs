@@ -19,27 +19,20 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), number)
 }
 
-fn csv(header: &[&str], rows: Vec<Vec<String>>) -> String {
-    let mut out = header.join(",");
-    out.push('\n');
-    for r in rows {
-        out.push_str(&r.iter().map(|f| field(f)).collect::<Vec<_>>().join(","));
-        out.push('\n');
-    }
-    out
-}
-
 /// A CSV column: its name and the cell of one item.
 type Column<T> = (&'static str, fn(&T) -> String);
 
 /// CSV of `items`, one row each, with a column per `(name, cell)` of `columns`.
 fn csv_of<T>(items: &[T], columns: &[Column<T>]) -> String {
     let header: Vec<&str> = columns.iter().map(|(name, _)| *name).collect();
-    let rows = items
-        .iter()
-        .map(|item| columns.iter().map(|(_, cell)| cell(item)).collect())
-        .collect();
-    csv(&header, rows)
+    let mut out = header.join(",");
+    out.push('\n');
+    for item in items {
+        let row: Vec<String> = columns.iter().map(|(_, cell)| field(&cell(item))).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
 }
 
 /// Every table of `model`: (file, what, CSV text), in the report's order.
@@ -110,24 +103,23 @@ pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
         ),
     );
     if let Some(v) = &model.variants {
-        let mut rows = Vec::new();
-        for r in &v.rows {
-            for (c, variant) in r.cells.iter().zip(&v.variants) {
-                rows.push(vec![
-                    r.id.clone(),
-                    r.family.clone(),
-                    variant.name.clone(),
-                    c.verdict.label().to_string(),
-                    c.statistic.clone(),
-                ]);
-            }
-        }
+        let cells: Vec<_> = v
+            .rows
+            .iter()
+            .flat_map(|r| r.cells.iter().zip(&v.variants).map(move |c| (r, c.0, c.1)))
+            .collect();
         add(
             "variants_verdicts.csv",
             "the verdict of each claim under each rig variant, with its key statistic",
-            csv(
-                &["claim", "scenarios", "rig_variant", "verdict", "statistic"],
-                rows,
+            csv_of(
+                &cells,
+                &[
+                    ("claim", |(r, _, _)| r.id.clone()),
+                    ("scenarios", |(r, _, _)| r.family.clone()),
+                    ("rig_variant", |(_, _, v)| v.name.clone()),
+                    ("verdict", |(_, c, _)| c.verdict.label().to_string()),
+                    ("statistic", |(_, c, _)| c.statistic.clone()),
+                ],
             ),
         );
     }
@@ -206,40 +198,28 @@ pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
         );
     }
     if let Some(o) = &model.optimisers {
-        let mut rows = Vec::new();
-        for p in &o.problems {
-            for r in &p.rows {
-                for c in &r.cells {
-                    rows.push(vec![
-                        p.scenario.clone(),
-                        r.method.clone(),
-                        number(r.success_fraction),
-                        number(r.median_error_m),
-                        number(c.target_m),
-                        opt(c.ert),
-                        opt(c.ci95[0]),
-                        opt(c.ci95[1]),
-                        number(c.reached_fraction),
-                    ]);
-                }
-            }
-        }
+        let cells: Vec<_> = o
+            .problems
+            .iter()
+            .flat_map(|p| p.rows.iter().map(move |r| (p, r)))
+            .flat_map(|(p, r)| r.cells.iter().map(move |c| (p, r, c)))
+            .collect();
         add(
             "optimisers.csv",
             "the optimiser comparison: success, median error and ERT per target, per problem and method",
-            csv(
+            csv_of(
+                &cells,
                 &[
-                    "problem",
-                    "method",
-                    "success_fraction",
-                    "median_error_m",
-                    "target_m",
-                    "ert_simulations",
-                    "ert_ci95_low_simulations",
-                    "ert_ci95_high_simulations",
-                    "reached_fraction",
+                    ("problem", |(p, _, _)| p.scenario.clone()),
+                    ("method", |(_, r, _)| r.method.clone()),
+                    ("success_fraction", |(_, r, _)| number(r.success_fraction)),
+                    ("median_error_m", |(_, r, _)| number(r.median_error_m)),
+                    ("target_m", |(_, _, c)| number(c.target_m)),
+                    ("ert_simulations", |(_, _, c)| opt(c.ert)),
+                    ("ert_ci95_low_simulations", |(_, _, c)| opt(c.ci95[0])),
+                    ("ert_ci95_high_simulations", |(_, _, c)| opt(c.ci95[1])),
+                    ("reached_fraction", |(_, _, c)| number(c.reached_fraction)),
                 ],
-                rows,
             ),
         );
     }
