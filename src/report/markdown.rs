@@ -38,28 +38,25 @@ struct FigureEntry<'a> {
 /// their sections, the four-bar's response, landscape and comparison figures in its
 /// section; anything else in a section of its own, so that no figure is lost.
 pub fn section_of(name: &str) -> &'static str {
-    let fig = |n: u32| name.starts_with(&format!("fig{n:02}"));
-    if fig(16) {
-        "origins"
-    } else if fig(17) || fig(18) {
-        "robustness"
-    } else if (2..=15).any(fig) {
-        "paper"
-    } else if name.starts_with("fig_variants") {
-        "claims"
-    } else if name.starts_with("fig_identify") {
-        "identification"
-    } else if name.starts_with("ecdf_") || name.starts_with("error_vs_budget_") {
-        "optimisers"
-    } else if name.starts_with("fig_four_bar_response") {
-        "four-bar-response"
-    } else if name.starts_with("fig_four_bar_landscape") {
-        "four-bar-landscape"
-    } else if name.starts_with("fig_four_bar_") {
-        "four-bar-optimisers"
-    } else {
-        "other"
+    if (2..=15).any(|n| name.starts_with(&format!("fig{n:02}"))) {
+        return "paper";
     }
+    const BY_PREFIX: [(&str, &str); 10] = [
+        ("fig16", "origins"),
+        ("fig17", "robustness"),
+        ("fig18", "robustness"),
+        ("fig_variants", "claims"),
+        ("fig_identify", "identification"),
+        ("ecdf_", "optimisers"),
+        ("error_vs_budget_", "optimisers"),
+        ("fig_four_bar_response", "four-bar-response"),
+        ("fig_four_bar_landscape", "four-bar-landscape"),
+        ("fig_four_bar_", "four-bar-optimisers"),
+    ];
+    BY_PREFIX
+        .iter()
+        .find(|(prefix, _)| name.starts_with(prefix))
+        .map_or("other", |(_, section)| section)
 }
 
 /// A formatter as a template filter: nothing for none/undefined.
@@ -69,20 +66,8 @@ fn filter(f: fn(f64) -> String) -> impl Fn(Option<f64>) -> String + Send + Sync 
 
 /// The label of a verdict from its serde name ("does-not-hold" -> "does not hold").
 fn verdict_label(name: String) -> String {
-    [
-        Verdict::Holds,
-        Verdict::Partially,
-        Verdict::DoesNotHold,
-        Verdict::NotTested,
-    ]
-    .into_iter()
-    .find(|v| {
-        serde_json::to_value(v)
-            .ok()
-            .and_then(|j| j.as_str().map(str::to_owned))
-            == Some(name.clone())
-    })
-    .map_or(name, |v| v.label().to_string())
+    serde_json::from_value(serde_json::Value::String(name.clone()))
+        .map_or(name, |v: Verdict| v.label().to_string())
 }
 
 fn environment() -> Result<Environment<'static>, minijinja::Error> {

@@ -67,10 +67,15 @@ impl ReportError {
 /// the complete new one, never a truncated file; on error the temporary file
 /// is removed. The parent directory must exist.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    crate::io::write_replacing(path, bytes).map_err(|source| ReportError::Io {
+    crate::io::write_replacing(path, bytes).map_err(io_error(path))
+}
+
+/// An I/O error as the [`ReportError::Io`] of `path`.
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> ReportError + '_ {
+    move |source| ReportError::Io {
         path: path.to_path_buf(),
         source,
-    })
+    }
 }
 
 /// What [`write_report`] wrote.
@@ -88,12 +93,8 @@ pub struct ReportFiles {
 /// report made from them ([`render`]). Deterministic: equal reproductions give equal
 /// bytes in every file but `timing.json`.
 pub fn write_report(dir: &Path, rep: &Reproduction) -> Result<ReportFiles, ReportError> {
-    let io = |source| ReportError::Io {
-        path: dir.to_path_buf(),
-        source,
-    };
-    crate::experiment::results::output::write_reproduction(dir, rep).map_err(io)?;
-    crate::experiment::results::write_index(dir, rep, &[]).map_err(io)?;
+    crate::experiment::results::output::write_reproduction(dir, rep).map_err(io_error(dir))?;
+    crate::experiment::results::write_index(dir, rep, &[]).map_err(io_error(dir))?;
     render(dir)
 }
 
@@ -144,16 +145,10 @@ fn check_places(dir: &Path) -> Result<(), ReportError> {
 pub fn write_model(dir: &Path, model: &ReportModel) -> Result<ReportFiles, ReportError> {
     check_places(dir)?;
     let fig_dir = dir.join("figures");
-    fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Io {
-        path: fig_dir.clone(),
-        source,
-    })?;
+    fs::create_dir_all(&fig_dir).map_err(io_error(&fig_dir))?;
     let figures = figures::write_figures(&fig_dir, &model.figures)?;
     let table_dir = dir.join("tables");
-    fs::create_dir_all(&table_dir).map_err(|source| ReportError::Io {
-        path: table_dir.clone(),
-        source,
-    })?;
+    fs::create_dir_all(&table_dir).map_err(io_error(&table_dir))?;
     for (file, text) in tables::tables(model) {
         write_atomic(&table_dir.join(&file.name), text.as_bytes())?;
     }
