@@ -11,6 +11,7 @@
 use crate::experiment::file::meta::{Family, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, mm_pair, short};
 use crate::experiment::results::{Results, ScenarioRecord};
+use crate::experiment::studies::study::{deviation_mm, SeedOutcome};
 use crate::solve::ga::GenerationRecord;
 use serde::Serialize;
 
@@ -267,11 +268,6 @@ fn paper_family(rep: &Results, fam: Option<Family>) -> Vec<&ScenarioRecord> {
         .collect()
 }
 
-/// Scenario `name` of the reproduction.
-pub fn scenario<'a>(rep: &'a Results, name: &str) -> Option<&'a ScenarioRecord> {
-    rep.scenarios.iter().find(|s| s.experiment.name == name)
-}
-
 /// "10 chromosomes x 50 generations" of a scenario.
 fn size_words(s: &ScenarioRecord) -> String {
     s.meta().map_or_else(String::new, |m| {
@@ -319,15 +315,6 @@ pub(crate) fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) ->
         y_label: y_label.into(),
         y_log,
         ..LineChart::default()
-    }
-}
-
-/// A log-y robustness chart ([`TALL_CHART_SIZE`]) over the sorted seeds.
-fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
-    LineChart {
-        width: TALL_CHART_SIZE.0,
-        height: TALL_CHART_SIZE.1,
-        ..chart(title.into(), x_label, y_label, true)
     }
 }
 
@@ -909,46 +896,64 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A log-y robustness chart ([`TALL_CHART_SIZE`]) titled and labelled `text`: per paper
+/// scenario (styles of [`scenario_styles`]) the [`sorted_curve`] of the `values` of its
+/// robustness runs; with the scenarios drawn. None without a curve.
+fn robustness_chart<'a>(
+    rep: &'a Results,
+    (title, x_label, y_label): (&str, &str, &str),
+    values: fn(&ScenarioRecord) -> Vec<f64>,
+) -> Option<(LineChart, Vec<&'a ScenarioRecord>)> {
+    let mut c = LineChart {
+        width: TALL_CHART_SIZE.0,
+        height: TALL_CHART_SIZE.1,
+        ..chart(title.into(), x_label, y_label, true)
+    };
+    let paper = paper_family(rep, None);
+    let mut drawn = Vec::new();
+    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
+        let pts = sorted_curve(values(s));
+        if !pts.is_empty() {
+            c.series.push(Series::new(&*s.experiment.name, pts, style));
+            drawn.push(*s);
+        }
+    }
+    (!drawn.is_empty()).then_some((c, drawn))
+}
+
 fn fig18(rep: &Results) -> Option<FigureSpec> {
     let success = rep.success_mm();
     let limit = short(success);
-    let mut c = tall_chart(
+    let text = (
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
         "Largest length deviation (mm)",
     );
-    let mut words = Vec::new();
-    let mut references: Vec<[f64; 2]> = Vec::new();
-    let paper = paper_family(rep, None);
-    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
-        let name = &s.experiment.name;
+    let deviations = |s: &ScenarioRecord| -> Vec<f64> {
         let r = s.experiment.reference_mm();
-        if !references.contains(&r) {
-            references.push(r);
-        }
-        let dev: Vec<f64> = s
-            .robustness
-            .iter()
-            .map(|o| {
-                crate::experiment::studies::study::deviation_mm([o.best_l1_mm, o.best_l2_mm], r)
-            })
-            .collect();
-        let worst = dev.iter().copied().fold(f64::NAN, f64::max);
-        let pts = sorted_curve(dev);
-        if pts.is_empty() {
-            continue;
-        }
-        words.push(format!("{name} {} mm", mm(worst)));
-        c.series.push(Series::new(name, pts, style));
-    }
-    if c.series.is_empty() {
-        return None;
-    }
+        let dev = |o: &SeedOutcome| deviation_mm([o.best_l1_mm, o.best_l2_mm], r);
+        s.robustness.iter().map(dev).collect()
+    };
+    let (mut c, drawn) = robustness_chart(rep, text, deviations)?;
     c.series.push(Series::new(
         format!("success limit ({limit} mm)"),
         vec![(0.0, success), (100.0, success)],
         SeriesStyle::solid(6),
     ));
+    let words: Vec<String> = drawn
+        .iter()
+        .map(|s| {
+            let worst = deviations(s).into_iter().fold(f64::NAN, f64::max);
+            format!("{} {} mm", s.experiment.name, mm(worst))
+        })
+        .collect();
+    let mut references: Vec<[f64; 2]> = Vec::new();
+    for s in paper_family(rep, None) {
+        let r = s.experiment.reference_mm();
+        if !references.contains(&r) {
+            references.push(r);
+        }
+    }
     let reference = references
         .iter()
         .map(|r| format!("{} mm", mm_pair(*r)))
@@ -965,31 +970,21 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
 }
 
 fn fig17(rep: &Results) -> Option<FigureSpec> {
-    let mut c = tall_chart(
+    let text = (
         "Robustness: final error over the seeds",
         "Seeds, sorted by final error (%)",
         "Final error, eq. 7 (m)",
     );
-    let mut n_seeds = 0;
-    let paper = paper_family(rep, None);
-    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
-        let name = &s.experiment.name;
-        let pts = sorted_curve(s.robustness.iter().map(|r| r.best_error_m).collect());
-        if pts.is_empty() {
-            continue;
-        }
-        n_seeds = n_seeds.max(s.robustness.len());
-        c.series.push(Series::new(name.as_str(), pts, style));
-    }
-    if c.series.is_empty() {
-        return None;
-    }
+    let (c, drawn) = robustness_chart(rep, text, |s| {
+        s.robustness.iter().map(|r| r.best_error_m).collect()
+    })?;
+    let n_seeds = drawn.iter().map(|s| s.robustness.len()).max();
     Some(FigureSpec {
         name: "fig17_robustness.png".into(),
         drawing: Drawing::Line(c),
         caption: format!(
             "New: final best error (m, log scale) of every robustness run (seeds 0 to {}), sorted, per paper scenario (solid: reduced interval, dashed: enlarged [20, 80] mm interval; colour: population size x generations). A curve's height at 50 % is the median of the robustness table.",
-            n_seeds.saturating_sub(1)
+            n_seeds.unwrap_or(0).saturating_sub(1)
         ),
     })
 }

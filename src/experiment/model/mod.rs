@@ -180,9 +180,6 @@ fn ser<T: Serialize>(v: &T) -> String {
     }
 }
 
-/// The integrator and what controls its accuracy: substeps and step for the fixed-step
-/// integrators, tolerances for the adaptive one (the tolerances were shown for
-/// Numerov, which ignores them).
 /// "no", or the stiffening model: "yes (nonlinear)".
 fn stiffening_words(r: &crate::rig::Rod) -> String {
     if r.geometric_stiffening {
@@ -192,6 +189,9 @@ fn stiffening_words(r: &crate::rig::Rod) -> String {
     }
 }
 
+/// The integrator and what controls its accuracy: substeps and step for the fixed-step
+/// integrators, tolerances for the adaptive one (the tolerances were shown for
+/// Numerov, which ignores them).
 fn integrator_words(rig: &Rig) -> String {
     let sim = &rig.simulation;
     let kind = ser(&sim.integrator);
@@ -218,9 +218,13 @@ fn yes_no(b: bool) -> &'static str {
     }
 }
 
+/// A (quantity, value) row of a settings table.
+fn row(quantity: &str, value: String) -> [String; 2] {
+    [quantity.to_string(), value]
+}
+
 fn rig_rows(rig: &Rig, reference_mm: [f64; 2]) -> Vec<[String; 2]> {
     let r = &rig.rod;
-    let row = |a: &str, b: String| [a.to_string(), b];
     vec![
         row(
             "Crank speed",
@@ -310,7 +314,6 @@ fn ga_table(rep: &Results) -> Option<SettingsTable> {
             && g.mutation == ga.mutation
             && g.selection == ga.selection
     });
-    let row = |a: &str, b: String| [a.to_string(), b];
     let rows = vec![
         row(
             "Selection (III.C)",
