@@ -879,12 +879,22 @@ mod tests {
         evaluate(d, rules).into_iter().find(|c| c.id == id).unwrap()
     }
 
-    fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
+    /// The evaluation of claim `id` on `family` (C2: the joint one) under the shipped rules.
+    fn result_of(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
         let label = family.name();
         evaluate(d, &shipped())
             .into_iter()
             .find(|c| c.id == id && (id == "C2" || c.family.starts_with(&format!("{label} "))))
             .unwrap()
+    }
+
+    fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> Verdict {
+        result_of(d, id, family).verdict
+    }
+
+    /// The statistic `name` of `c`.
+    fn statistic(c: &ClaimResult, name: &str) -> f64 {
+        c.statistics.iter().find(|s| s.name == name).unwrap().value
     }
 
     #[test]
@@ -912,61 +922,39 @@ mod tests {
     #[test]
     fn c1_flips_below_the_threshold() {
         let d = replace(all_hold(), "reduced-20x50", runs(10, 8, 1e-4));
-        assert_eq!(
-            verdict(&d, "C1", Family::Reduced).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C1", Family::Reduced), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c2_needs_all_four_medians_to_drop() {
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 10, 2e-3));
-        let c = verdict(&d, "C2", Family::Reduced);
+        let c = result_of(&d, "C2", Family::Reduced);
         assert_eq!(c.verdict, Verdict::Partially, "{}", c.summary);
-        let factor = c
-            .statistics
-            .iter()
-            .find(|s| s.name == "factor_250_over_50 enlarged-20")
-            .unwrap()
-            .value;
+        let factor = statistic(&c, "factor_250_over_50 enlarged-20");
         assert!((factor - 2.0).abs() < 1e-12);
     }
 
     #[test]
     fn c3_holds_partially_or_not() {
         let d = replace(all_hold(), "enlarged-10x250", runs(10, 5, 5e-4));
-        assert_eq!(
-            verdict(&d, "C3", Family::Enlarged).verdict,
-            Verdict::Partially
-        );
+        assert_eq!(verdict(&d, "C3", Family::Enlarged), Verdict::Partially);
         let d = replace(d, "enlarged-10x50", runs(10, 7, 1e-3));
-        assert_eq!(
-            verdict(&d, "C3", Family::Enlarged).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C3", Family::Enlarged), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c4_flips_below_the_threshold() {
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 8, 1e-5));
-        assert_eq!(
-            verdict(&d, "C4", Family::Enlarged).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C4", Family::Enlarged), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c5_flips_when_the_samples_separate() {
         // Complete separation: U = 100, z = (50 - 0.5) / sqrt(175), p = 1.8e-4.
         let d = replace(all_hold(), "enlarged-20x50", runs(10, 3, 1e-5));
-        let c = verdict(&d, "C5", Family::Enlarged);
+        let c = result_of(&d, "C5", Family::Enlarged);
         assert_eq!(c.verdict, Verdict::DoesNotHold, "{}", c.summary);
-        let p = c
-            .statistics
-            .iter()
-            .find(|s| s.name == "mann_whitney_p")
-            .unwrap()
-            .value;
+        let p = statistic(&c, "mann_whitney_p");
         assert!((p - erfc(49.5 / 175f64.sqrt() / std::f64::consts::SQRT_2)).abs() < 1e-12);
     }
 
@@ -976,7 +964,7 @@ mod tests {
             .into_iter()
             .filter(|s| s.name != "reduced-20x50")
             .collect();
-        let c = verdict(&d, "C1", Family::Reduced);
+        let c = result_of(&d, "C1", Family::Reduced);
         assert_eq!(c.verdict, Verdict::NotTested);
         assert_eq!(c.summary, "no runs for reduced-20x50");
         let mut d = all_hold();
