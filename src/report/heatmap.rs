@@ -163,9 +163,8 @@ pub(super) fn heatmap_png(m: &Heatmap) -> Result<Vec<u8>, Fail> {
         let (main, side) = body.split_horizontally(bw as i32 - side_width(&body, m, crange)?);
         let x = grid_axis(&m.x, &ex, &m.x_names, (f64::from(bw) / rp(110.0)) as usize);
         let y = grid_axis(&m.y, &ey, &m.y_names, (f64::from(bh) / rp(70.0)) as usize);
-        let left = label_area(&main, labels_width(&main, &y)?, &m.y_label)?;
-        let tick_h = main.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32;
-        let bottom = label_area(&main, tick_h, &m.x_label)?;
+        let left = y_room(&main, &y, &m.y_label)?;
+        let bottom = x_room(&main, &m.x_label)?;
         let mut chart = build(&main, (x.clone(), y.clone()), (left, bottom, rpi(12.0)))?;
         let nx = m.x.len();
         chart.draw_series(colors.iter().enumerate().map(|(i, c)| {
@@ -386,11 +385,7 @@ fn side_width(area: &Area, m: &Heatmap, range: (f64, f64)) -> Result<i32, Fail> 
         let (w, _) = legend_size(&names)?.unwrap_or((0, 0));
         return Ok(w + rpi(BAR_GAP + 10.0));
     }
-    let right = label_area(
-        area,
-        labels_width(area, &bar_axis(m, range))?,
-        &m.color_label,
-    )?;
+    let right = y_room(area, &bar_axis(m, range), &m.color_label)?;
     Ok(rpi(BAR_GAP + BAR_W + 10.0) + right)
 }
 
@@ -407,7 +402,7 @@ fn bar_axis(m: &Heatmap, (lo, hi): (f64, f64)) -> Axis {
 /// linear or logarithmic.
 fn color_bar(side: &Area, m: &Heatmap, bottom: i32, (lo, hi): (f64, f64)) -> Result<(), Fail> {
     let y = bar_axis(m, (lo, hi));
-    let right = label_area(side, labels_width(side, &y)?, &m.color_label)?;
+    let right = y_room(side, &y, &m.color_label)?;
     let mut cb = ChartBuilder::on(side)
         .margin_top(rpi(12.0))
         .margin_left(rpi(BAR_GAP))

@@ -401,20 +401,25 @@ pub(super) fn titled<'b>(root: &Area<'b>, title: &str) -> Result<Area<'b>, Fail>
         .margin(rpi(6.0), 0, 0, 0))
 }
 
-/// Width (render px) of the widest label of `axis`.
-pub(super) fn labels_width(area: &Area, axis: &Axis) -> Result<i32, Fail> {
+/// Room (render px) for a vertical axis: ticks, the widest of `axis`'s labels and (if
+/// any) the axis description `desc`.
+pub(super) fn y_room(area: &Area, axis: &Axis, desc: &str) -> Result<i32, Fail> {
+    let tick = font(TICK_LABEL_PX, false);
     let mut w = 0;
     for k in &axis.major {
-        w = w.max(
-            area.estimate_text_size(&axis.label(*k), &font(TICK_LABEL_PX, false))?
-                .0 as i32,
-        );
+        w = w.max(area.estimate_text_size(&axis.label(*k), &tick)?.0 as i32);
     }
-    Ok(w)
+    room(area, w, desc)
 }
 
-/// Room for an axis: ticks, labels `label_w` wide and (if any) the axis description.
-pub(super) fn label_area(area: &Area, label_w: i32, desc: &str) -> Result<i32, Fail> {
+/// Room (render px) for a horizontal axis: ticks, a line of labels and (if any) `desc`.
+pub(super) fn x_room(area: &Area, desc: &str) -> Result<i32, Fail> {
+    let h = area.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32;
+    room(area, h, desc)
+}
+
+/// Room for an axis: ticks, labels `label_w` deep and (if any) the axis description.
+fn room(area: &Area, label_w: i32, desc: &str) -> Result<i32, Fail> {
     let desc_w = if desc.is_empty() {
         0
     } else {
@@ -903,13 +908,8 @@ impl LineFig<'_> {
             .map(|s| s.name.as_str())
             .filter(|n| !n.is_empty());
         let legend = legend_size(&named.collect::<Vec<_>>())?;
-        let y_w = labels_width(body, &y)?;
-        let left = label_area(body, y_w, &c.y_label)?;
-        let bottom = label_area(
-            body,
-            body.estimate_text_size("0", &font(TICK_LABEL_PX, false))?.1 as i32,
-            &c.x_label,
-        )?;
+        let left = y_room(body, &y, &c.y_label)?;
+        let bottom = x_room(body, &c.x_label)?;
         let last = self
             .x
             .major
