@@ -565,69 +565,72 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     })
 }
 
-/// Consecutive duplicates removed.
-fn dedup(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
-    for p in points {
-        if out.last() != Some(&p) {
-            out.push(p);
-        }
-    }
-    out
+/// What lies at one labelled point of the landscape map (within [`LABEL_MERGE_MM`] of
+/// where the first of them lies).
+#[derive(Default)]
+struct MapPoint {
+    x: f64,
+    y: f64,
+    reference: bool,
+    /// The sizes of the paper scenarios reporting a design there.
+    papers: Vec<String>,
+    /// The final errors (m) of the local runs ending there.
+    local: Vec<f64>,
 }
 
-/// Labelled points: the reference and the paper's reported designs of the enlarged
-/// scenarios, merged when closer than [`LABEL_MERGE_MM`].
+/// The point of `points` within [`LABEL_MERGE_MM`] of (x, y), added if there is none.
+fn point_near(points: &mut Vec<MapPoint>, x: f64, y: f64) -> &mut MapPoint {
+    let i = points
+        .iter()
+        .position(|p| (p.x - x).hypot(p.y - y) < LABEL_MERGE_MM);
+    let i = i.unwrap_or_else(|| {
+        points.push(MapPoint {
+            x,
+            y,
+            ..MapPoint::default()
+        });
+        points.len() - 1
+    });
+    &mut points[i]
+}
+
+/// Labelled points: the reference, the paper's reported designs of the enlarged
+/// scenarios and the ends of the local runs, merged when closer than [`LABEL_MERGE_MM`].
 fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
-    let mut points: Vec<(f64, f64, Vec<String>)> = Vec::new();
-    let mut add = |x: f64, y: f64, label: String| {
-        if let Some(p) = points
-            .iter_mut()
-            .find(|p| (p.0 - x).hypot(p.1 - y) < LABEL_MERGE_MM)
-        {
-            if !p.2.contains(&label) {
-                p.2.push(label);
-            }
-        } else {
-            points.push((x, y, vec![label]));
-        }
-    };
+    let mut points: Vec<MapPoint> = Vec::new();
     if let Some(r) = rep.landscape_reference_mm() {
-        add(r[0], r[1], "reference".into());
+        point_near(&mut points, r[0], r[1]).reference = true;
     }
     for s in enlarged {
         if let Some(p) = &s.experiment.paper {
             let size = s.meta().map_or_else(String::new, Meta::size);
-            add(p.l1_mm, p.l2_mm, format!("paper {size}"));
+            let papers = &mut point_near(&mut points, p.l1_mm, p.l2_mm).papers;
+            if !papers.contains(&size) {
+                papers.push(size);
+            }
         }
     }
     for m in &rep.local_minima {
-        add(m.l1_mm, m.l2_mm, format!("local {:e}", m.error_m));
+        point_near(&mut points, m.l1_mm, m.l2_mm)
+            .local
+            .push(m.error_m);
     }
     points
         .into_iter()
-        .map(|(x, y, labels)| {
-            let local: Vec<f64> = labels
-                .iter()
-                .filter_map(|l| l.strip_prefix("local ")?.parse().ok())
-                .collect();
+        .map(|p| {
             let mut parts: Vec<String> = Vec::new();
-            let papers: Vec<&str> = labels
-                .iter()
-                .filter_map(|l| l.strip_prefix("paper "))
-                .collect();
-            if labels.iter().any(|l| l == "reference") {
+            if p.reference {
                 parts.push("reference".into());
             }
-            if !papers.is_empty() {
-                parts.push(format!("paper {}", papers.join(", ")));
+            if !p.papers.is_empty() {
+                parts.push(format!("paper {}", p.papers.join(", ")));
             }
-            if let Some(worst) = local.iter().copied().reduce(f64::max) {
+            if let Some(worst) = p.local.into_iter().reduce(f64::max) {
                 parts.push(format!("local end, error <= {} m", error_m(worst)));
             }
             Marker {
-                x,
-                y,
+                x: p.x,
+                y: p.y,
                 label: parts.join("; "),
             }
         })
@@ -725,12 +728,12 @@ fn ga_paths(enlarged: &[&ScenarioRecord]) -> (Vec<Series>, Vec<String>) {
     const COLORS: [usize; 4] = [1, 5, 4, 3];
     let (mut paths, mut words) = (Vec::new(), Vec::new());
     for (k, s) in enlarged.iter().enumerate() {
-        let pts = dedup(
+        let mut pts: Vec<(f64, f64)> =
             s.ga.history
                 .iter()
                 .map(|r| (r.best_chromosome[0] * 1e3, r.best_chromosome[1] * 1e3))
-                .collect(),
-        );
+                .collect();
+        pts.dedup(); // a generation that keeps its best is one point
         let (Some(start), Some(end)) = (pts.first().copied(), pts.last().copied()) else {
             continue;
         };

@@ -78,9 +78,8 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
                 ),
             ));
         }
-        let slices = slices_read;
         out.extend(
-            slices
+            slices_read
                 .iter()
                 .enumerate()
                 .map(|(k, s)| landscape_figure(k, s)),
