@@ -10,7 +10,7 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 pub use crate::experiment::file::plan::ClaimRules;
-use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value, short};
+use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, num, p_value, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::{
@@ -171,6 +171,39 @@ pub struct ClaimResult {
     pub statistics: Vec<Statistic>,
     /// Where the paper makes the claim.
     pub section: String,
+    /// How the claim is tested (not in `claims.json`).
+    #[serde(skip)]
+    pub stat: Stat,
+}
+
+impl ClaimResult {
+    /// The key statistic in words, by the kind of statistic: the success fractions, the
+    /// pairs whose median error dropped, or the p value.
+    pub fn key_statistic(&self) -> String {
+        let named = |prefix: &'static str| {
+            self.statistics
+                .iter()
+                .filter(move |s| s.name.starts_with(prefix))
+        };
+        match self.stat {
+            Stat::SuccessAtLeast | Stat::SuccessBelow => {
+                let f: Vec<String> = named("success_fraction")
+                    .map(|s| fraction(s.value))
+                    .collect();
+                format!("success {}", f.join(" / "))
+            }
+            Stat::MedianRatio => {
+                let pairs = named("factor_").count();
+                let drops = named("pairs_with_lower_median")
+                    .next()
+                    .map_or(0.0, |s| s.value);
+                format!("{} of {pairs} pairs lower", num(drops))
+            }
+            Stat::RankTest => named("mann_whitney_p")
+                .next()
+                .map_or_else(String::new, |s| format!("p = {}", p_value(s.value))),
+        }
+    }
 }
 
 /// One scenario's robustness runs with what the claims need to know about it.
@@ -297,6 +330,7 @@ fn result(
         summary,
         statistics,
         section: spec.section.into(),
+        stat: spec.stat,
     }
 }
 

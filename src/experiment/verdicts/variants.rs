@@ -14,11 +14,10 @@
 
 use crate::experiment::file::meta::Kind;
 use crate::experiment::model::figures::{Category, Drawing, FigureSpec, Heatmap};
-use crate::experiment::model::format::{fraction, num, p_value};
 use crate::experiment::results::file_error;
 use crate::experiment::studies::runs::{self, Loaded};
 use crate::experiment::studies::study::{self, Reproduction, SeedOutcome};
-use crate::experiment::verdicts::claims::{self, ScenarioRuns, Stat, Verdict};
+use crate::experiment::verdicts::claims::{self, ScenarioRuns, Verdict};
 use crate::experiment::{invalid, Experiment, ExperimentError, LoadedExperiment};
 use crate::mechanism::AnyRig;
 use serde::{Deserialize, Serialize};
@@ -53,7 +52,7 @@ pub struct VariantBudget {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VariantCell {
     pub verdict: Verdict,
-    /// The claim's key statistic in words (`key_statistic`).
+    /// The claim's key statistic in words ([`claims::ClaimResult::key_statistic`]).
     pub statistic: String,
 }
 
@@ -288,7 +287,7 @@ pub fn run_with(
                 .into_owned()
         })
         .collect();
-    let rows = matrix(&variants, &results, &budget.claims);
+    let rows = matrix(&variants, &results);
     Ok((
         VariantStudy {
             seeds: budget.seeds,
@@ -303,53 +302,9 @@ pub fn run_with(
     ))
 }
 
-/// The key statistic of a claim result, by the kind of its statistic in [`claims::claims`]:
-/// the success fractions, the pairs whose median error dropped, or the p value.
-fn key_statistic(c: &claims::ClaimResult, rules: &claims::ClaimRules) -> String {
-    let kind = claims::claims(rules)
-        .iter()
-        .find(|s| s.id == c.id)
-        .map(|s| s.stat);
-    let named = |prefix: &'static str| {
-        c.statistics
-            .iter()
-            .filter(move |s| s.name.starts_with(prefix))
-    };
-    match kind {
-        Some(Stat::SuccessAtLeast | Stat::SuccessBelow) => {
-            let f: Vec<String> = named("success_fraction")
-                .map(|s| fraction(s.value))
-                .collect();
-            format!("success {}", f.join(" / "))
-        }
-        Some(Stat::MedianRatio) => {
-            let pairs = named("factor_").count();
-            let drops = named("pairs_with_lower_median")
-                .next()
-                .map_or(0.0, |s| s.value);
-            format!("{} of {pairs} pairs lower", num(drops))
-        }
-        Some(Stat::RankTest) => named("mann_whitney_p")
-            .next()
-            .map_or_else(String::new, |s| format!("p = {}", p_value(s.value))),
-        None => String::new(),
-    }
-}
-
-fn cell(c: &claims::ClaimResult, rules: &claims::ClaimRules) -> VariantCell {
-    VariantCell {
-        verdict: c.verdict,
-        statistic: key_statistic(c, rules),
-    }
-}
-
 /// Rows of the matrix: claim k of every variant's evaluation (the same claims and
 /// families in every column, since every variant runs the same scenarios).
-fn matrix(
-    variants: &[RigVariant],
-    results: &[Vec<claims::ClaimResult>],
-    rules: &claims::ClaimRules,
-) -> Vec<VariantRow> {
+fn matrix(variants: &[RigVariant], results: &[Vec<claims::ClaimResult>]) -> Vec<VariantRow> {
     let Some(first) = results.first() else {
         return Vec::new();
     };
@@ -357,7 +312,11 @@ fn matrix(
         .iter()
         .enumerate()
         .map(|(k, c0)| {
-            let cells: Vec<VariantCell> = results.iter().map(|r| cell(&r[k], rules)).collect();
+            let cell = |r: &Vec<claims::ClaimResult>| VariantCell {
+                verdict: r[k].verdict,
+                statistic: r[k].key_statistic(),
+            };
+            let cells: Vec<VariantCell> = results.iter().map(cell).collect();
             VariantRow {
                 id: c0.id.clone(),
                 claim: c0.claim.clone(),
