@@ -4,9 +4,7 @@
 //! Numbers only; `templates/REPORT.md.j2` words them.
 
 use crate::experiment::file::meta::Family;
-use crate::experiment::model::{
-    chromosomes, of_family, COINCIDENT_MM, SEC_V_L1_MIN_MM, SENSITIVITY_STEP_MM,
-};
+use crate::experiment::model::{of_family, COINCIDENT_MM, SEC_V_L1_MIN_MM, SENSITIVITY_STEP_MM};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::verdicts::claims::ClaimsFile;
 use serde::Serialize;
@@ -144,7 +142,7 @@ fn landscape_at(rep: &Results, l1: f64, l2: f64) -> Option<([f64; 2], f64)> {
 fn biggest_enlarged(rep: &Results) -> Option<&ScenarioRecord> {
     of_family(rep, Family::Enlarged)
         .into_iter()
-        .max_by_key(|s| chromosomes(&s.experiment))
+        .max_by_key(|s| s.experiment.population_size())
 }
 
 fn enlarged_start(rep: &Results) -> Option<EnlargedStart> {
@@ -349,10 +347,6 @@ fn enlarged_interval(rep: &Results) -> Option<EnlargedInterval> {
     })
 }
 
-fn cpu_of(s: &ScenarioRecord) -> Option<f64> {
-    s.experiment.paper.as_ref()?.cpu_s
-}
-
 fn identical_cpu(with_cpu: &[(&ScenarioRecord, f64)]) -> Vec<IdenticalCpu> {
     let mut out = Vec::new();
     for (i, (a, ca)) in with_cpu.iter().enumerate() {
@@ -411,13 +405,13 @@ pub(crate) fn inconsistencies(rep: &Results, claims: &ClaimsFile) -> Inconsisten
         .scenarios
         .iter()
         .filter(|s| s.is_paper())
-        .filter_map(|s| cpu_of(s).map(|c| (s, c)))
+        .filter_map(|s| Some((s, s.experiment.paper.as_ref()?.cpu_s?)))
         .collect();
     let cpu_rows = with_cpu
         .iter()
         .map(|(s, c)| {
             let g = s.experiment.ga.generations.max(1) as f64;
-            let n = chromosomes(&s.experiment).max(1) as f64;
+            let n = s.experiment.population_size().max(1) as f64;
             CpuRow {
                 scenario: s.experiment.name.clone(),
                 cpu_s: *c,

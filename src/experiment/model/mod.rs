@@ -16,7 +16,7 @@ use crate::experiment::file::meta::{Family, Meta};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::RobustnessSummary;
 use crate::experiment::verdicts::claims::ClaimsFile;
-use crate::experiment::{Experiment, PaperResult};
+use crate::experiment::PaperResult;
 use crate::rig::{IntegratorKind, Rig};
 use crate::solve::ga::options::FitnessTransform;
 use figures::FigureSpec;
@@ -122,11 +122,6 @@ pub struct DiscordantPair {
     pub b_error: f64,
 }
 
-/// Chromosome count of an experiment's initial population.
-pub fn chromosomes(e: &Experiment) -> usize {
-    e.population_size()
-}
-
 /// Scenarios of family `fam` (paper scenarios and variants alike).
 pub(super) fn of_family(rep: &Results, fam: Family) -> Vec<&ScenarioRecord> {
     rep.scenarios
@@ -156,7 +151,7 @@ fn scenario_view(s: &ScenarioRecord, remarks: &mut Vec<String>) -> ScenarioView 
         meta: e.meta.clone(),
         is_paper: s.is_paper(),
         bounds_mm: e.bounds_mm(),
-        chromosomes: chromosomes(e),
+        chromosomes: e.population_size(),
         table: s.table(),
         generations: e.ga.generations,
         seed: e.seed,
