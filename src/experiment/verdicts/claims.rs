@@ -334,10 +334,11 @@ fn result(
     }
 }
 
-/// Success fractions of the target's scenarios as statistics and words.
-fn success_stats(t: &Target, runs: &[&ScenarioRuns]) -> (Vec<f64>, Vec<Statistic>, String) {
+/// The success fractions of the target's scenarios against the threshold.
+fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
+    debug_assert_eq!(runs.len(), t.picked.len());
     let fr: Vec<f64> = runs.iter().map(|s| success_fraction(&s.runs)).collect();
-    let stats = runs
+    let statistics = runs
         .iter()
         .zip(&fr)
         .map(|(s, f)| stat(format!("success_fraction {}", s.name), *f))
@@ -348,12 +349,6 @@ fn success_stats(t: &Target, runs: &[&ScenarioRuns]) -> (Vec<f64>, Vec<Statistic
         .map(|(s, f)| format!("{} of {} seeds ({})", fraction(*f), s.runs.len(), s.name))
         .collect::<Vec<_>>()
         .join(", ");
-    debug_assert_eq!(runs.len(), t.picked.len());
-    (fr, stats, format!("Success fraction {words}"))
-}
-
-fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
-    let (fr, statistics, summary) = success_stats(t, runs);
     let below: Vec<bool> = fr.iter().map(|f| *f < spec.threshold).collect();
     let verdict = match spec.stat {
         Stat::SuccessAtLeast if below.iter().all(|b| !b) => Verdict::Holds,
@@ -361,6 +356,7 @@ fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimRe
         Stat::SuccessBelow if below[0] => Verdict::Partially,
         _ => Verdict::DoesNotHold,
     };
+    let summary = format!("Success fraction {words}");
     result(spec, t, verdict, summary, statistics)
 }
 
