@@ -11,6 +11,7 @@
 use crate::experiment::file::meta::{Family, Meta, Shows};
 use crate::experiment::model::format::{error_m, mm, mm_pair, short};
 use crate::experiment::results::{Results, ScenarioRecord};
+use crate::experiment::studies::study::{deviation_mm, SeedOutcome};
 use crate::solve::ga::GenerationRecord;
 use serde::Serialize;
 
@@ -267,11 +268,6 @@ fn paper_family(rep: &Results, fam: Option<Family>) -> Vec<&ScenarioRecord> {
         .collect()
 }
 
-/// Scenario `name` of the reproduction.
-pub fn scenario<'a>(rep: &'a Results, name: &str) -> Option<&'a ScenarioRecord> {
-    rep.scenarios.iter().find(|s| s.experiment.name == name)
-}
-
 /// "10 chromosomes x 50 generations" of a scenario.
 fn size_words(s: &ScenarioRecord) -> String {
     s.meta().map_or_else(String::new, |m| {
@@ -319,15 +315,6 @@ pub(crate) fn chart(title: String, x_label: &str, y_label: &str, y_log: bool) ->
         y_label: y_label.into(),
         y_log,
         ..LineChart::default()
-    }
-}
-
-/// A log-y robustness chart ([`TALL_CHART_SIZE`]) over the sorted seeds.
-fn tall_chart(title: &str, x_label: &str, y_label: &str) -> LineChart {
-    LineChart {
-        width: TALL_CHART_SIZE.0,
-        height: TALL_CHART_SIZE.1,
-        ..chart(title.into(), x_label, y_label, true)
     }
 }
 
@@ -578,69 +565,72 @@ fn fig_responses_one(fig: u32, runs: &[&ScenarioRecord]) -> Option<FigureSpec> {
     })
 }
 
-/// Consecutive duplicates removed.
-fn dedup(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
-    for p in points {
-        if out.last() != Some(&p) {
-            out.push(p);
-        }
-    }
-    out
+/// What lies at one labelled point of the landscape map (within [`LABEL_MERGE_MM`] of
+/// where the first of them lies).
+#[derive(Default)]
+struct MapPoint {
+    x: f64,
+    y: f64,
+    reference: bool,
+    /// The sizes of the paper scenarios reporting a design there.
+    papers: Vec<String>,
+    /// The final errors (m) of the local runs ending there.
+    local: Vec<f64>,
 }
 
-/// Labelled points: the reference and the paper's reported designs of the enlarged
-/// scenarios, merged when closer than [`LABEL_MERGE_MM`].
+/// The point of `points` within [`LABEL_MERGE_MM`] of (x, y), added if there is none.
+fn point_near(points: &mut Vec<MapPoint>, x: f64, y: f64) -> &mut MapPoint {
+    let i = points
+        .iter()
+        .position(|p| (p.x - x).hypot(p.y - y) < LABEL_MERGE_MM);
+    let i = i.unwrap_or_else(|| {
+        points.push(MapPoint {
+            x,
+            y,
+            ..MapPoint::default()
+        });
+        points.len() - 1
+    });
+    &mut points[i]
+}
+
+/// Labelled points: the reference, the paper's reported designs of the enlarged
+/// scenarios and the ends of the local runs, merged when closer than [`LABEL_MERGE_MM`].
 fn map_markers(rep: &Results, enlarged: &[&ScenarioRecord]) -> Vec<Marker> {
-    let mut points: Vec<(f64, f64, Vec<String>)> = Vec::new();
-    let mut add = |x: f64, y: f64, label: String| {
-        if let Some(p) = points
-            .iter_mut()
-            .find(|p| (p.0 - x).hypot(p.1 - y) < LABEL_MERGE_MM)
-        {
-            if !p.2.contains(&label) {
-                p.2.push(label);
-            }
-        } else {
-            points.push((x, y, vec![label]));
-        }
-    };
+    let mut points: Vec<MapPoint> = Vec::new();
     if let Some(r) = rep.landscape_reference_mm() {
-        add(r[0], r[1], "reference".into());
+        point_near(&mut points, r[0], r[1]).reference = true;
     }
     for s in enlarged {
         if let Some(p) = &s.experiment.paper {
             let size = s.meta().map_or_else(String::new, Meta::size);
-            add(p.l1_mm, p.l2_mm, format!("paper {size}"));
+            let papers = &mut point_near(&mut points, p.l1_mm, p.l2_mm).papers;
+            if !papers.contains(&size) {
+                papers.push(size);
+            }
         }
     }
     for m in &rep.local_minima {
-        add(m.l1_mm, m.l2_mm, format!("local {:e}", m.error_m));
+        point_near(&mut points, m.l1_mm, m.l2_mm)
+            .local
+            .push(m.error_m);
     }
     points
         .into_iter()
-        .map(|(x, y, labels)| {
-            let local: Vec<f64> = labels
-                .iter()
-                .filter_map(|l| l.strip_prefix("local ")?.parse().ok())
-                .collect();
+        .map(|p| {
             let mut parts: Vec<String> = Vec::new();
-            let papers: Vec<&str> = labels
-                .iter()
-                .filter_map(|l| l.strip_prefix("paper "))
-                .collect();
-            if labels.iter().any(|l| l == "reference") {
+            if p.reference {
                 parts.push("reference".into());
             }
-            if !papers.is_empty() {
-                parts.push(format!("paper {}", papers.join(", ")));
+            if !p.papers.is_empty() {
+                parts.push(format!("paper {}", p.papers.join(", ")));
             }
-            if let Some(worst) = local.iter().copied().reduce(f64::max) {
+            if let Some(worst) = p.local.into_iter().reduce(f64::max) {
                 parts.push(format!("local end, error <= {} m", error_m(worst)));
             }
             Marker {
-                x,
-                y,
+                x: p.x,
+                y: p.y,
                 label: parts.join("; "),
             }
         })
@@ -738,12 +728,12 @@ fn ga_paths(enlarged: &[&ScenarioRecord]) -> (Vec<Series>, Vec<String>) {
     const COLORS: [usize; 4] = [1, 5, 4, 3];
     let (mut paths, mut words) = (Vec::new(), Vec::new());
     for (k, s) in enlarged.iter().enumerate() {
-        let pts = dedup(
+        let mut pts: Vec<(f64, f64)> =
             s.ga.history
                 .iter()
                 .map(|r| (r.best_chromosome[0] * 1e3, r.best_chromosome[1] * 1e3))
-                .collect(),
-        );
+                .collect();
+        pts.dedup(); // a generation that keeps its best is one point
         let (Some(start), Some(end)) = (pts.first().copied(), pts.last().copied()) else {
             continue;
         };
@@ -909,46 +899,64 @@ fn sorted_curve(mut v: Vec<f64>) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A log-y robustness chart ([`TALL_CHART_SIZE`]) titled and labelled `text`: per paper
+/// scenario (styles of [`scenario_styles`]) the [`sorted_curve`] of the `values` of its
+/// robustness runs; with the scenarios drawn. None without a curve.
+fn robustness_chart<'a>(
+    rep: &'a Results,
+    (title, x_label, y_label): (&str, &str, &str),
+    values: fn(&ScenarioRecord) -> Vec<f64>,
+) -> Option<(LineChart, Vec<&'a ScenarioRecord>)> {
+    let mut c = LineChart {
+        width: TALL_CHART_SIZE.0,
+        height: TALL_CHART_SIZE.1,
+        ..chart(title.into(), x_label, y_label, true)
+    };
+    let paper = paper_family(rep, None);
+    let mut drawn = Vec::new();
+    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
+        let pts = sorted_curve(values(s));
+        if !pts.is_empty() {
+            c.series.push(Series::new(&*s.experiment.name, pts, style));
+            drawn.push(*s);
+        }
+    }
+    (!drawn.is_empty()).then_some((c, drawn))
+}
+
 fn fig18(rep: &Results) -> Option<FigureSpec> {
     let success = rep.success_mm();
     let limit = short(success);
-    let mut c = tall_chart(
+    let text = (
         "Robustness: distance of the final design from the reference",
         "Seeds, sorted by deviation (%)",
         "Largest length deviation (mm)",
     );
-    let mut words = Vec::new();
-    let mut references: Vec<[f64; 2]> = Vec::new();
-    let paper = paper_family(rep, None);
-    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
-        let name = &s.experiment.name;
+    let deviations = |s: &ScenarioRecord| -> Vec<f64> {
         let r = s.experiment.reference_mm();
-        if !references.contains(&r) {
-            references.push(r);
-        }
-        let dev: Vec<f64> = s
-            .robustness
-            .iter()
-            .map(|o| {
-                crate::experiment::studies::study::deviation_mm([o.best_l1_mm, o.best_l2_mm], r)
-            })
-            .collect();
-        let worst = dev.iter().copied().fold(f64::NAN, f64::max);
-        let pts = sorted_curve(dev);
-        if pts.is_empty() {
-            continue;
-        }
-        words.push(format!("{name} {} mm", mm(worst)));
-        c.series.push(Series::new(name, pts, style));
-    }
-    if c.series.is_empty() {
-        return None;
-    }
+        let dev = |o: &SeedOutcome| deviation_mm([o.best_l1_mm, o.best_l2_mm], r);
+        s.robustness.iter().map(dev).collect()
+    };
+    let (mut c, drawn) = robustness_chart(rep, text, deviations)?;
     c.series.push(Series::new(
         format!("success limit ({limit} mm)"),
         vec![(0.0, success), (100.0, success)],
         SeriesStyle::solid(6),
     ));
+    let words: Vec<String> = drawn
+        .iter()
+        .map(|s| {
+            let worst = deviations(s).into_iter().fold(f64::NAN, f64::max);
+            format!("{} {} mm", s.experiment.name, mm(worst))
+        })
+        .collect();
+    let mut references: Vec<[f64; 2]> = Vec::new();
+    for s in paper_family(rep, None) {
+        let r = s.experiment.reference_mm();
+        if !references.contains(&r) {
+            references.push(r);
+        }
+    }
     let reference = references
         .iter()
         .map(|r| format!("{} mm", mm_pair(*r)))
@@ -965,31 +973,21 @@ fn fig18(rep: &Results) -> Option<FigureSpec> {
 }
 
 fn fig17(rep: &Results) -> Option<FigureSpec> {
-    let mut c = tall_chart(
+    let text = (
         "Robustness: final error over the seeds",
         "Seeds, sorted by final error (%)",
         "Final error, eq. 7 (m)",
     );
-    let mut n_seeds = 0;
-    let paper = paper_family(rep, None);
-    for (s, style) in paper.iter().zip(scenario_styles(&paper)) {
-        let name = &s.experiment.name;
-        let pts = sorted_curve(s.robustness.iter().map(|r| r.best_error_m).collect());
-        if pts.is_empty() {
-            continue;
-        }
-        n_seeds = n_seeds.max(s.robustness.len());
-        c.series.push(Series::new(name.as_str(), pts, style));
-    }
-    if c.series.is_empty() {
-        return None;
-    }
+    let (c, drawn) = robustness_chart(rep, text, |s| {
+        s.robustness.iter().map(|r| r.best_error_m).collect()
+    })?;
+    let n_seeds = drawn.iter().map(|s| s.robustness.len()).max();
     Some(FigureSpec {
         name: "fig17_robustness.png".into(),
         drawing: Drawing::Line(c),
         caption: format!(
             "New: final best error (m, log scale) of every robustness run (seeds 0 to {}), sorted, per paper scenario (solid: reduced interval, dashed: enlarged [20, 80] mm interval; colour: population size x generations). A curve's height at 50 % is the median of the robustness table.",
-            n_seeds.saturating_sub(1)
+            n_seeds.unwrap_or(0).saturating_sub(1)
         ),
     })
 }

@@ -16,7 +16,7 @@ use crate::experiment::file::meta::{Family, Meta};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::study::RobustnessSummary;
 use crate::experiment::verdicts::claims::ClaimsFile;
-use crate::experiment::{Experiment, PaperResult};
+use crate::experiment::PaperResult;
 use crate::rig::{IntegratorKind, Rig};
 use crate::solve::ga::options::FitnessTransform;
 use figures::FigureSpec;
@@ -122,11 +122,6 @@ pub struct DiscordantPair {
     pub b_error: f64,
 }
 
-/// Chromosome count of an experiment's initial population.
-pub fn chromosomes(e: &Experiment) -> usize {
-    e.population_size()
-}
-
 /// Scenarios of family `fam` (paper scenarios and variants alike).
 pub(super) fn of_family(rep: &Results, fam: Family) -> Vec<&ScenarioRecord> {
     rep.scenarios
@@ -156,7 +151,7 @@ fn scenario_view(s: &ScenarioRecord, remarks: &mut Vec<String>) -> ScenarioView 
         meta: e.meta.clone(),
         is_paper: s.is_paper(),
         bounds_mm: e.bounds_mm(),
-        chromosomes: chromosomes(e),
+        chromosomes: e.population_size(),
         table: s.table(),
         generations: e.ga.generations,
         seed: e.seed,
@@ -180,9 +175,6 @@ fn ser<T: Serialize>(v: &T) -> String {
     }
 }
 
-/// The integrator and what controls its accuracy: substeps and step for the fixed-step
-/// integrators, tolerances for the adaptive one (the tolerances were shown for
-/// Numerov, which ignores them).
 /// "no", or the stiffening model: "yes (nonlinear)".
 fn stiffening_words(r: &crate::rig::Rod) -> String {
     if r.geometric_stiffening {
@@ -192,6 +184,9 @@ fn stiffening_words(r: &crate::rig::Rod) -> String {
     }
 }
 
+/// The integrator and what controls its accuracy: substeps and step for the fixed-step
+/// integrators, tolerances for the adaptive one (the tolerances were shown for
+/// Numerov, which ignores them).
 fn integrator_words(rig: &Rig) -> String {
     let sim = &rig.simulation;
     let kind = ser(&sim.integrator);
@@ -218,9 +213,13 @@ fn yes_no(b: bool) -> &'static str {
     }
 }
 
+/// A (quantity, value) row of a settings table.
+fn row(quantity: &str, value: String) -> [String; 2] {
+    [quantity.to_string(), value]
+}
+
 fn rig_rows(rig: &Rig, reference_mm: [f64; 2]) -> Vec<[String; 2]> {
     let r = &rig.rod;
-    let row = |a: &str, b: String| [a.to_string(), b];
     vec![
         row(
             "Crank speed",
@@ -310,7 +309,6 @@ fn ga_table(rep: &Results) -> Option<SettingsTable> {
             && g.mutation == ga.mutation
             && g.selection == ga.selection
     });
-    let row = |a: &str, b: String| [a.to_string(), b];
     let rows = vec![
         row(
             "Selection (III.C)",

@@ -10,7 +10,7 @@
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
 pub use crate::experiment::file::plan::ClaimRules;
-use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, p_value, short};
+use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, num, p_value, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
 use crate::experiment::studies::study::{
@@ -171,6 +171,39 @@ pub struct ClaimResult {
     pub statistics: Vec<Statistic>,
     /// Where the paper makes the claim.
     pub section: String,
+    /// How the claim is tested (not in `claims.json`).
+    #[serde(skip)]
+    pub stat: Stat,
+}
+
+impl ClaimResult {
+    /// The key statistic in words, by the kind of statistic: the success fractions, the
+    /// pairs whose median error dropped, or the p value.
+    pub fn key_statistic(&self) -> String {
+        let named = |prefix: &'static str| {
+            self.statistics
+                .iter()
+                .filter(move |s| s.name.starts_with(prefix))
+        };
+        match self.stat {
+            Stat::SuccessAtLeast | Stat::SuccessBelow => {
+                let f: Vec<String> = named("success_fraction")
+                    .map(|s| fraction(s.value))
+                    .collect();
+                format!("success {}", f.join(" / "))
+            }
+            Stat::MedianRatio => {
+                let pairs = named("factor_").count();
+                let drops = named("pairs_with_lower_median")
+                    .next()
+                    .map_or(0.0, |s| s.value);
+                format!("{} of {pairs} pairs lower", num(drops))
+            }
+            Stat::RankTest => named("mann_whitney_p")
+                .next()
+                .map_or_else(String::new, |s| format!("p = {}", p_value(s.value))),
+        }
+    }
 }
 
 /// One scenario's robustness runs with what the claims need to know about it.
@@ -297,13 +330,15 @@ fn result(
         summary,
         statistics,
         section: spec.section.into(),
+        stat: spec.stat,
     }
 }
 
-/// Success fractions of the target's scenarios as statistics and words.
-fn success_stats(t: &Target, runs: &[&ScenarioRuns]) -> (Vec<f64>, Vec<Statistic>, String) {
+/// The success fractions of the target's scenarios against the threshold.
+fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
+    debug_assert_eq!(runs.len(), t.picked.len());
     let fr: Vec<f64> = runs.iter().map(|s| success_fraction(&s.runs)).collect();
-    let stats = runs
+    let statistics = runs
         .iter()
         .zip(&fr)
         .map(|(s, f)| stat(format!("success_fraction {}", s.name), *f))
@@ -314,12 +349,6 @@ fn success_stats(t: &Target, runs: &[&ScenarioRuns]) -> (Vec<f64>, Vec<Statistic
         .map(|(s, f)| format!("{} of {} seeds ({})", fraction(*f), s.runs.len(), s.name))
         .collect::<Vec<_>>()
         .join(", ");
-    debug_assert_eq!(runs.len(), t.picked.len());
-    (fr, stats, format!("Success fraction {words}"))
-}
-
-fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimResult {
-    let (fr, statistics, summary) = success_stats(t, runs);
     let below: Vec<bool> = fr.iter().map(|f| *f < spec.threshold).collect();
     let verdict = match spec.stat {
         Stat::SuccessAtLeast if below.iter().all(|b| !b) => Verdict::Holds,
@@ -327,6 +356,7 @@ fn eval_success(spec: &ClaimSpec, t: &Target, runs: &[&ScenarioRuns]) -> ClaimRe
         Stat::SuccessBelow if below[0] => Verdict::Partially,
         _ => Verdict::DoesNotHold,
     };
+    let summary = format!("Success fraction {words}");
     result(spec, t, verdict, summary, statistics)
 }
 
@@ -879,12 +909,22 @@ mod tests {
         evaluate(d, rules).into_iter().find(|c| c.id == id).unwrap()
     }
 
-    fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
+    /// The evaluation of claim `id` on `family` (C2: the joint one) under the shipped rules.
+    fn result_of(d: &[ScenarioRuns], id: &str, family: Family) -> ClaimResult {
         let label = family.name();
         evaluate(d, &shipped())
             .into_iter()
             .find(|c| c.id == id && (id == "C2" || c.family.starts_with(&format!("{label} "))))
             .unwrap()
+    }
+
+    fn verdict(d: &[ScenarioRuns], id: &str, family: Family) -> Verdict {
+        result_of(d, id, family).verdict
+    }
+
+    /// The statistic `name` of `c`.
+    fn statistic(c: &ClaimResult, name: &str) -> f64 {
+        c.statistics.iter().find(|s| s.name == name).unwrap().value
     }
 
     #[test]
@@ -912,61 +952,39 @@ mod tests {
     #[test]
     fn c1_flips_below_the_threshold() {
         let d = replace(all_hold(), "reduced-20x50", runs(10, 8, 1e-4));
-        assert_eq!(
-            verdict(&d, "C1", Family::Reduced).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C1", Family::Reduced), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c2_needs_all_four_medians_to_drop() {
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 10, 2e-3));
-        let c = verdict(&d, "C2", Family::Reduced);
+        let c = result_of(&d, "C2", Family::Reduced);
         assert_eq!(c.verdict, Verdict::Partially, "{}", c.summary);
-        let factor = c
-            .statistics
-            .iter()
-            .find(|s| s.name == "factor_250_over_50 enlarged-20")
-            .unwrap()
-            .value;
+        let factor = statistic(&c, "factor_250_over_50 enlarged-20");
         assert!((factor - 2.0).abs() < 1e-12);
     }
 
     #[test]
     fn c3_holds_partially_or_not() {
         let d = replace(all_hold(), "enlarged-10x250", runs(10, 5, 5e-4));
-        assert_eq!(
-            verdict(&d, "C3", Family::Enlarged).verdict,
-            Verdict::Partially
-        );
+        assert_eq!(verdict(&d, "C3", Family::Enlarged), Verdict::Partially);
         let d = replace(d, "enlarged-10x50", runs(10, 7, 1e-3));
-        assert_eq!(
-            verdict(&d, "C3", Family::Enlarged).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C3", Family::Enlarged), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c4_flips_below_the_threshold() {
         let d = replace(all_hold(), "enlarged-20x250", runs(10, 8, 1e-5));
-        assert_eq!(
-            verdict(&d, "C4", Family::Enlarged).verdict,
-            Verdict::DoesNotHold
-        );
+        assert_eq!(verdict(&d, "C4", Family::Enlarged), Verdict::DoesNotHold);
     }
 
     #[test]
     fn c5_flips_when_the_samples_separate() {
         // Complete separation: U = 100, z = (50 - 0.5) / sqrt(175), p = 1.8e-4.
         let d = replace(all_hold(), "enlarged-20x50", runs(10, 3, 1e-5));
-        let c = verdict(&d, "C5", Family::Enlarged);
+        let c = result_of(&d, "C5", Family::Enlarged);
         assert_eq!(c.verdict, Verdict::DoesNotHold, "{}", c.summary);
-        let p = c
-            .statistics
-            .iter()
-            .find(|s| s.name == "mann_whitney_p")
-            .unwrap()
-            .value;
+        let p = statistic(&c, "mann_whitney_p");
         assert!((p - erfc(49.5 / 175f64.sqrt() / std::f64::consts::SQRT_2)).abs() < 1e-12);
     }
 
@@ -976,7 +994,7 @@ mod tests {
             .into_iter()
             .filter(|s| s.name != "reduced-20x50")
             .collect();
-        let c = verdict(&d, "C1", Family::Reduced);
+        let c = result_of(&d, "C1", Family::Reduced);
         assert_eq!(c.verdict, Verdict::NotTested);
         assert_eq!(c.summary, "no runs for reduced-20x50");
         let mut d = all_hold();
