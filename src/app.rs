@@ -170,7 +170,7 @@ impl SynthOutcome {
 }
 
 /// Estimated single-core time above which `synth` says how long it will take.
-pub const ANNOUNCE_S: f64 = 60.0;
+pub(crate) const ANNOUNCE_S: f64 = 60.0;
 
 /// GA options that a `synth` of another method would not read: a `--set ga.*` other
 /// than the population's size (its initial designs) and the penalty (every method's
@@ -310,7 +310,7 @@ fn announce(exp: &LoadedExperiment, rig: &AnyRig) {
 
 /// Largest robustness study and landscape grid `reproduce` accepts (memory and time).
 pub const MAX_SEEDS: u64 = 10_000;
-pub const MAX_LANDSCAPE: usize = 2_000;
+pub(crate) const MAX_LANDSCAPE: usize = 2_000;
 
 /// `flexcrank reproduce`: every scenario, the robustness study, the landscape, the
 /// report; the whole folder is replaced at once.
@@ -512,19 +512,8 @@ pub fn compare(
 }
 
 /// The comparison of `compare` without its folder (no shard): every check `compare`
-/// makes before its first simulation, then the runs.
-pub fn compare_runs(
-    experiment: &Path,
-    methods: Option<&str>,
-    budget: u64,
-    seeds: u64,
-) -> Result<crate::experiment::compare::Comparison, CommandError> {
-    compare_runs_watched(experiment, methods, budget, seeds, &|_| {}, &|| {
-        crate::experiment::compare::STOP.load(std::sync::atomic::Ordering::Relaxed)
-    })
-}
-
-/// [`compare_runs`] with the hooks of [`crate::experiment::compare::run_watched`]:
+/// makes before its first simulation, then the runs, with the hooks of
+/// `crate::experiment::compare::run_watched`:
 /// `on_run` after each run (on its worker thread), `stop` polled before every run and
 /// every simulation (true: the runs end at once and the result is to be discarded).
 pub fn compare_runs_watched(
@@ -603,7 +592,7 @@ pub fn merge(dirs: &[PathBuf], out_dir: &Path) -> Result<CompareOutcome, Command
 
 /// The files an experiment's run reads: the experiment file, its rig file and its CSV
 /// target (for `kind = "csv"`), each with the field that names it.
-pub fn experiment_inputs(exp: &LoadedExperiment) -> Vec<(String, PathBuf)> {
+pub(crate) fn experiment_inputs(exp: &LoadedExperiment) -> Vec<(String, PathBuf)> {
     let mut out = vec![
         ("experiment".to_string(), exp.path.clone()),
         ("rig".to_string(), exp.rig_path()),

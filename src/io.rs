@@ -2,12 +2,12 @@
 //! output paths, atomic file writes, atomic result folders, the CSV writer of the result
 //! tables and the trajectory CSV of `flexcrank simulate`.
 //!
-//! - [`open_input`], [`read_input`], [`read_input_to_string`]: every file the program
+//! - `open_input`, [`read_input`], [`read_input_to_string`]: every file the program
 //!   reads (rig, experiment and study TOML, a CSV target, the result files that `report`
 //!   and `merge` read back).
-//! - [`check_output_file`], [`check_output_dir`]: an output path checked before any work.
-//! - [`write_replacing`]: one file, through a temporary name and a rename.
-//! - [`Staging`]: a whole run written into a staging folder beside the target
+//! - `check_output_file`, [`check_output_dir`]: an output path checked before any work.
+//! - `write_replacing`: one file, through a temporary name and a rename.
+//! - `Staging`: a whole run written into a staging folder beside the target
 //!   (`.<name>.staging-<pid>`), with a manifest (`manifest.txt`) listing every file of
 //!   the run, then swapped in by two renames (target -> `.<name>.old-<pid>`, staging ->
 //!   target) under the same lock the interrupt handler takes. An interrupted run leaves
@@ -23,8 +23,8 @@
 //! An input file must be a regular file once its symlinks are followed (a FIFO, a
 //! socket, a device such as `/dev/zero` or a folder is refused; a dangling symlink or a
 //! symlink loop cannot be read) and no larger than a limit stated per kind:
-//! [`MAX_TOML_BYTES`] (1 MiB) for rig, experiment and study files, [`MAX_CSV_BYTES`]
-//! (256 MiB) for a CSV target, [`MAX_RESULT_BYTES`] (512 MiB) for a result file read
+//! `MAX_TOML_BYTES` (1 MiB) for rig, experiment and study files, `MAX_CSV_BYTES`
+//! (256 MiB) for a CSV target, `MAX_RESULT_BYTES` (512 MiB) for a result file read
 //! back. The type and size are checked before the file is opened, the file is opened
 //! non-blocking (on Linux: a FIFO swapped in after the check does not block the open)
 //! and checked again once open, and the read stops at the limit (a file that grows
@@ -33,7 +33,7 @@
 //!
 //! # Output paths
 //!
-//! Checked before any work ([`check_output_file`] for `--out`, [`check_output_dir`] for
+//! Checked before any work (`check_output_file` for `--out`, [`check_output_dir`] for
 //! `--out-dir`); a refusal is one line `--out PATH: RULE` / `--out-dir PATH: RULE`:
 //!
 //! - Symlinks are followed, and the results are written where they point (the link
@@ -48,7 +48,7 @@
 //!   accepts new files (a probe file is created and removed: permission bits do not tell
 //!   for root or on a read-only mount).
 //!
-//! [`write_replacing`] checks again when it writes: it follows a symlink and refuses to
+//! `write_replacing` checks again when it writes: it follows a symlink and refuses to
 //! rename over anything but a regular file.
 
 use crate::mechanism::Trajectory;
@@ -61,16 +61,16 @@ use std::sync::Mutex;
 
 /// Largest rig, experiment or study file (TOML) the program reads: 1 MiB (the presets
 /// are a few KiB).
-pub const MAX_TOML_BYTES: u64 = 1 << 20;
+pub(crate) const MAX_TOML_BYTES: u64 = 1 << 20;
 
 /// Largest CSV target the program reads: 256 MiB (millions of rows, more than the rig's
 /// sample count can be within the 4 GiB memory limit; the rows beyond the rig's sample
 /// count are counted, not stored).
-pub const MAX_CSV_BYTES: u64 = 256 << 20;
+pub(crate) const MAX_CSV_BYTES: u64 = 256 << 20;
 
 /// Largest result file read back (`report` reads a results folder, `merge` the shards'
 /// `manifest.json`, `runs.csv`, `trace.csv`): 512 MiB.
-pub const MAX_RESULT_BYTES: u64 = 512 << 20;
+pub(crate) const MAX_RESULT_BYTES: u64 = 512 << 20;
 
 /// Most symlinks followed in a row before a path is called a symlink loop (Linux's
 /// limit).
@@ -91,7 +91,7 @@ pub struct InputFileError {
 /// An input file opened by [`open_input`]: a regular file read at most up to its limit
 /// (reading past it is an error, for a file that grows after the check).
 #[derive(Debug)]
-pub struct InputFile {
+pub(crate) struct InputFile {
     file: std::fs::File,
     read: u64,
     limit: u64,
@@ -102,10 +102,6 @@ impl InputFile {
     /// The file's size when it was opened (bytes).
     pub fn len(&self) -> u64 {
         self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 }
 
@@ -126,7 +122,7 @@ impl std::io::Read for InputFile {
 }
 
 /// What a file type is, in words (`FIFO`, `character device`, ...).
-pub fn file_kind(ft: &std::fs::FileType) -> &'static str {
+pub(crate) fn file_kind(ft: &std::fs::FileType) -> &'static str {
     #[cfg(unix)]
     {
         use std::os::unix::fs::FileTypeExt;
@@ -170,7 +166,11 @@ fn fmt_size(b: u64) -> String {
 /// followed and at most `max_bytes` long (see the module documentation). `field` names
 /// the file in the error (`target.path`, `rig`, ...). Nothing blocks: a FIFO is refused
 /// before it is opened.
-pub fn open_input(field: &str, path: &Path, max_bytes: u64) -> Result<InputFile, InputFileError> {
+pub(crate) fn open_input(
+    field: &str,
+    path: &Path,
+    max_bytes: u64,
+) -> Result<InputFile, InputFileError> {
     let refuse = |rule: String| InputFileError {
         field: field.to_string(),
         value: path.display().to_string(),
@@ -240,7 +240,7 @@ const O_NONBLOCK: i32 = if cfg!(all(
     0
 };
 
-/// The whole of an input file ([`open_input`]).
+/// The whole of an input file (`open_input`).
 pub fn read_input(field: &str, path: &Path, max_bytes: u64) -> Result<Vec<u8>, InputFileError> {
     let mut file = open_input(field, path, max_bytes)?;
     let mut bytes = Vec::with_capacity(file.len() as usize);
@@ -252,7 +252,7 @@ pub fn read_input(field: &str, path: &Path, max_bytes: u64) -> Result<Vec<u8>, I
     Ok(bytes)
 }
 
-/// The whole of an input text file ([`open_input`]), which must be UTF-8.
+/// The whole of an input text file (`open_input`), which must be UTF-8.
 pub fn read_input_to_string(
     field: &str,
     path: &Path,
@@ -304,7 +304,7 @@ fn follow_links(path: &Path) -> Result<(PathBuf, Option<std::fs::Metadata>), Str
 
 /// Where results given as `path` go: `path` with its own symlinks followed (unchanged
 /// when it is not a link). A dangling symlink or a loop is an error.
-pub fn resolve_output(path: &Path) -> std::io::Result<PathBuf> {
+pub(crate) fn resolve_output(path: &Path) -> std::io::Result<PathBuf> {
     follow_links(path)
         .map(|(p, _)| p)
         .map_err(|rule| io_err(format!("{}: {rule}", path.display())))
@@ -392,12 +392,6 @@ fn remove_path(p: &Path) {
     }
 }
 
-/// Remove every registered temporary path now (what the interrupt handler does).
-/// Returns how many there were.
-pub fn remove_registered() -> usize {
-    drain(&mut live())
-}
-
 fn drain(l: &mut Vec<PathBuf>) -> usize {
     let n = l.len();
     for p in l.drain(..) {
@@ -408,7 +402,7 @@ fn drain(l: &mut Vec<PathBuf>) -> usize {
 
 /// Install the Ctrl-C / SIGTERM handler: remove the registered temporary paths, then
 /// exit with code 130. It holds the registry lock until the process ends, so a swap in
-/// progress ([`Staging::commit`] takes the same lock) finishes first and no new one starts.
+/// progress (`Staging::commit` takes the same lock) finishes first and no new one starts.
 pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
         let mut guard = live();
@@ -420,7 +414,7 @@ pub fn install_interrupt_handler() {
 
 /// Write `bytes` to `path` atomically, creating the parent folders first. See
 /// [`write_replacing`].
-pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(crate) fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
@@ -435,7 +429,7 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// A symlink at `path` is followed (the file it points to is replaced, the link stays);
 /// anything but a regular file at the end (a device node, a FIFO, a socket, a folder) is
 /// an error and is left alone.
-pub fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(crate) fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     static SEQ: AtomicU64 = AtomicU64::new(0);
     let resolved = resolve_output(path)?;
     let path = resolved.as_path();
@@ -534,7 +528,7 @@ pub fn trajectory_rows(traj: &Trajectory) -> Vec<Vec<f64>> {
 }
 
 /// Name of the manifest inside a result folder: every file of the run, one per line.
-pub const MANIFEST: &str = "manifest.txt";
+pub(crate) const MANIFEST: &str = "manifest.txt";
 
 fn io_err(msg: String) -> std::io::Error {
     std::io::Error::other(msg)
@@ -621,12 +615,12 @@ fn writable(dir: &Path) -> bool {
 /// module documentation (symlinks followed; a regular file or nothing; not a mount
 /// point; its nearest existing folder accepts files). Stale temporary files of `path`
 /// from killed runs are removed.
-pub fn check_output_file(path: &Path) -> std::io::Result<()> {
+pub(crate) fn check_output_file(path: &Path) -> std::io::Result<()> {
     check_output_file_as("--out", path)
 }
 
 /// [`check_output_file`] with the option named `option` in the error.
-pub fn check_output_file_as(option: &str, path: &Path) -> std::io::Result<()> {
+pub(crate) fn check_output_file_as(option: &str, path: &Path) -> std::io::Result<()> {
     let refuse = |rule: String| io_err(format!("{option} {}: {rule}", path.display()));
     let (end, meta) = checked_output(path).map_err(refuse)?;
     match meta {
@@ -685,7 +679,7 @@ pub fn check_output_dir(dir: &Path) -> std::io::Result<()> {
 }
 
 /// [`check_output_dir`] with the option named `option` in the error.
-pub fn check_output_dir_as(option: &str, dir: &Path) -> std::io::Result<()> {
+pub(crate) fn check_output_dir_as(option: &str, dir: &Path) -> std::io::Result<()> {
     let refuse = |rule: String| io_err(format!("{option} {}: {rule}", dir.display()));
     split_target(dir).map_err(|_| refuse("cannot be a result folder".into()))?;
     let (end, meta) = checked_output(dir).map_err(refuse)?;
@@ -729,7 +723,7 @@ fn temp_pid(name: &str) -> Option<(&str, u32)> {
 
 /// Remove temporary files `<stem>.<pid>-<n>.tmp` of dead processes in `dir` (only those
 /// of `stem` when given; recursively when `deep`). Returns how many were removed.
-pub fn sweep_temp_files(dir: &Path, stem: Option<&str>, deep: bool) -> usize {
+pub(crate) fn sweep_temp_files(dir: &Path, stem: Option<&str>, deep: bool) -> usize {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
     };
@@ -838,7 +832,7 @@ fn manifest_of(dir: &Path) -> BTreeSet<PathBuf> {
 /// A result folder being written: everything goes into [`Staging::path`], then
 /// [`Staging::commit`] swaps it in whole. Dropped without commit, it removes itself.
 #[derive(Debug)]
-pub struct Staging {
+pub(crate) struct Staging {
     target: PathBuf,
     dir: PathBuf,
     old: PathBuf,
@@ -851,7 +845,7 @@ impl Staging {
     /// Recover what an earlier run left (see [`recover`]), then create an empty staging
     /// folder beside `target` (creating `target`'s parent folders). A symlink `target`
     /// is followed: the folder it points to is replaced (the link stays).
-    pub fn begin(target: &Path) -> std::io::Result<Self> {
+    pub(crate) fn begin(target: &Path) -> std::io::Result<Self> {
         check_output_dir(target)?;
         let resolved = resolve_output(target)?;
         let target = resolved.as_path();
@@ -876,7 +870,7 @@ impl Staging {
     /// A file this kind of run writes only at times (a merged comparison has no
     /// `timing.json`): the target's copy is not carried over even where no manifest
     /// lists it, so that the folder holds no file of another run.
-    pub fn owns(&mut self, rel: impl Into<PathBuf>) {
+    pub(crate) fn owns(&mut self, rel: impl Into<PathBuf>) {
         self.owned.push(rel.into());
     }
 
@@ -955,7 +949,7 @@ impl Drop for Staging {
 /// Deserialisers for numbers that JSON cannot hold: `serde_json` writes a NaN or an
 /// infinity as `null`, and these read such a `null` back as NaN (a value the study
 /// could not compute), so that a result file written with one reads back.
-pub mod nan {
+pub(crate) mod nan {
     use serde::{Deserialize, Deserializer};
 
     fn or_nan(v: Option<f64>) -> f64 {

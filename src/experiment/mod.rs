@@ -22,7 +22,8 @@ pub mod results;
 pub mod studies;
 pub mod verdicts;
 
-pub use file::experiment::{Experiment, LoadedExperiment, PaperResult, PAPER_KEYS};
+pub use file::experiment::{Experiment, LoadedExperiment};
+pub(crate) use file::experiment::{PaperResult, PAPER_KEYS};
 
 use crate::identify::IdentifyError;
 use crate::rig::RigError;

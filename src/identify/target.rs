@@ -112,8 +112,8 @@ impl Target {
 
     /// Columns of a CSV file; its `time_column` must equal `times` within
     /// [`TIME_TOLERANCE`], row for row. The file is read through
-    /// [`crate::io::open_input`]: a regular file (symlinks followed) of at most
-    /// [`crate::io::MAX_CSV_BYTES`]; rows beyond `times.len()` are counted, not stored.
+    /// `crate::io::open_input`: a regular file (symlinks followed) of at most
+    /// `crate::io::MAX_CSV_BYTES`; rows beyond `times.len()` are counted, not stored.
     pub fn from_csv(
         path: &Path,
         time_column: &str,

@@ -16,7 +16,7 @@
 use crate::experiment::model::figures::{Drawing, FigureSpec, Heatmap, LineChart};
 
 /// A column name from an axis label (see the module doc).
-pub fn column_name(label: &str) -> String {
+pub(crate) fn column_name(label: &str) -> String {
     let (words, unit) = match (label.rfind('('), label.ends_with(')')) {
         (Some(i), true) => (&label[..i], &label[i + 1..label.len() - 1]),
         _ => (label, ""),
@@ -147,7 +147,7 @@ fn map_csv(m: &Heatmap) -> String {
 }
 
 /// The CSV of a figure.
-pub fn figure_csv(spec: &FigureSpec) -> String {
+pub(crate) fn figure_csv(spec: &FigureSpec) -> String {
     match &spec.drawing {
         Drawing::Line(c) => line_csv(c),
         Drawing::Map(m) => map_csv(m),
@@ -155,7 +155,7 @@ pub fn figure_csv(spec: &FigureSpec) -> String {
 }
 
 /// `<stem>.csv` for the figure file `<stem>.png`.
-pub fn csv_name(png: &str) -> String {
+pub(crate) fn csv_name(png: &str) -> String {
     format!("{}.csv", png.strip_suffix(".png").unwrap_or(png))
 }
 

@@ -26,7 +26,7 @@ pub struct FigureFile {
 
 /// Draw `spec` into `dir/<name>` and write its data to `dir/<stem>.csv` (both
 /// atomically; `dir` must exist).
-pub fn write_figure(dir: &Path, spec: &FigureSpec) -> Result<FigureFile, ReportError> {
+pub(crate) fn write_figure(dir: &Path, spec: &FigureSpec) -> Result<FigureFile, ReportError> {
     let path = dir.join(&spec.name);
     match &spec.drawing {
         Drawing::Line(c) => draw_line_chart(&path, c)?,

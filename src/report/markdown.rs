@@ -1,6 +1,6 @@
 //! `REPORT.md`, rendered from the template `templates/REPORT.md.j2` with a
 //! [`ReportModel`] as its context (minijinja). The number formats are the filters of
-//! [`crate::experiment::model::format`], the same functions the figure captions use. Every line
+//! `crate::experiment::model::format`, the same functions the figure captions use. Every line
 //! is a pure function of the model: no wall times, dates or paths outside the results
 //! folder (wall times are in `timing.json`).
 
@@ -15,7 +15,7 @@ use serde::Serialize;
 pub const TIMING_HEADING: &str = "## 10. Files and timing";
 
 /// The template, compiled into the binary so that `flexcrank` runs from any folder.
-pub const TEMPLATE: &str = include_str!("../../templates/REPORT.md.j2");
+pub(crate) const TEMPLATE: &str = include_str!("../../templates/REPORT.md.j2");
 
 /// A figure as the template lists it.
 #[derive(Debug, Clone, Serialize)]
@@ -37,7 +37,7 @@ struct FigureEntry<'a> {
 /// rig-variant matrix with the claims, the identification and comparison figures in
 /// their sections, the four-bar's response, landscape and comparison figures in its
 /// section; anything else in a section of its own, so that no figure is lost.
-pub fn section_of(name: &str) -> &'static str {
+pub(crate) fn section_of(name: &str) -> &'static str {
     if (2..=15).any(|n| name.starts_with(&format!("fig{n:02}"))) {
         return "paper";
     }

@@ -3,15 +3,15 @@
 //! `REPORT.md` ([`write_report`]). It computes nothing
 //! about the mechanism and imports neither `mechanism` nor `problem` nor `ga`.
 //!
-//! [`plot`] draws PNG figures from the figure specs (SI values in, axis labels state the
+//! `plot` draws PNG figures from the figure specs (SI values in, axis labels state the
 //! units); [`figures`] writes them; [`markdown`] renders the template.
-//! Every file is written atomically with [`write_atomic`].
+//! Every file is written atomically with `write_atomic`.
 
 pub mod data;
 pub mod figures;
 mod heatmap;
 pub mod markdown;
-pub mod plot;
+pub(crate) mod plot;
 mod style;
 pub mod tables;
 mod ticks;
@@ -20,7 +20,7 @@ pub use plot::{
     draw_heatmap, draw_line_chart, Category, Heatmap, LineChart, LineStyle, Marker, MarkerShape,
     Series, SeriesStyle,
 };
-pub use style::{palette_color, viridis, PALETTE};
+pub use style::viridis;
 
 use crate::experiment::model::ReportModel;
 use crate::experiment::studies::study::Reproduction;
@@ -66,7 +66,7 @@ impl ReportError {
 /// rename it onto `path`. An interrupted run leaves either the old file or
 /// the complete new one, never a truncated file; on error the temporary file
 /// is removed. The parent directory must exist.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     crate::io::write_replacing(path, bytes).map_err(io_error(path))
 }
 

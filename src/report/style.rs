@@ -33,7 +33,7 @@ pub(crate) fn ensure_fonts() -> Result<(), String> {
 /// curve drawn over another (ours over the target) and for reference levels and
 /// baselines (the paper's numbers, random search); markers only where a point stands
 /// for one design.
-pub const PALETTE: [(u8, u8, u8); 9] = [
+pub(crate) const PALETTE: [(u8, u8, u8); 9] = [
     (0, 114, 178),
     (213, 94, 0),
     (0, 158, 115),
@@ -46,7 +46,7 @@ pub const PALETTE: [(u8, u8, u8); 9] = [
 ];
 
 /// Colour `index` of [`PALETTE`], wrapping around.
-pub fn palette_color(index: usize) -> (u8, u8, u8) {
+pub(crate) fn palette_color(index: usize) -> (u8, u8, u8) {
     PALETTE[index % PALETTE.len()]
 }
 

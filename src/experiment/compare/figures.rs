@@ -4,7 +4,7 @@
 //! al., Optim. Methods Softw. 36, 2021), and the median best-so-far error with its
 //! interquartile band against simulations. Both over the seeded instances, log x.
 //!
-//! A method has one style in every figure ([`method_style`]).
+//! A method has one style in every figure (`method_style`).
 
 use crate::experiment::compare::Comparison;
 use crate::experiment::model::figures::{Drawing, FigureSpec, LineChart, Series, SeriesStyle};
@@ -47,7 +47,7 @@ pub(crate) const EQ7: ErrorWords = ErrorWords {
 
 /// Colour and line of each method, the same in every figure: the paper's GA black, the
 /// baseline (random search) grey and dashed, the others one Okabe-Ito colour each.
-pub fn method_style(method: &str) -> SeriesStyle {
+pub(crate) fn method_style(method: &str) -> SeriesStyle {
     let color = match method {
         "ga-paper" => 6,
         "ga-modern" => 0,

@@ -25,7 +25,7 @@
 //! shards computed.
 
 pub mod figures;
-pub mod section;
+pub(crate) mod section;
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -275,7 +275,7 @@ pub struct CompareTiming {
 /// started are skipped and every evaluation fails at once without simulating, so [`run`]
 /// returns soon. A caller that sets it discards the result and clears it again; the
 /// command line never sets it.
-pub static STOP: AtomicBool = AtomicBool::new(false);
+pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
 fn stopped() -> bool {
     STOP.load(Ordering::Relaxed)
@@ -371,7 +371,7 @@ fn check_resources(plan: &Plan, per_sim: &Estimate) -> Result<(), ExperimentErro
 /// The whole comparison's time and memory, estimated from the experiment's rig without
 /// simulating (the same estimate [`run`] checks before its first simulation): what
 /// `compare --check` and `reproduce` check before any work.
-pub fn check_plan(exp: &LoadedExperiment, plan: &Plan) -> Result<(), ExperimentError> {
+pub(crate) fn check_plan(exp: &LoadedExperiment, plan: &Plan) -> Result<(), ExperimentError> {
     check_resources(plan, &synth::per_simulation(exp)?)
 }
 
@@ -454,7 +454,7 @@ pub fn run(
     run_watched(exp, plan, &|_| {}, &stopped)
 }
 
-/// A finished run, as the `on_run` hook of [`run_watched`] sees it.
+/// A finished run, as the `on_run` hook of `run_watched` sees it.
 #[derive(Debug, Clone, Copy)]
 pub struct RunDone<'a> {
     /// Runs finished so far, this one included (1-based; in the order they finish,
@@ -471,7 +471,7 @@ pub struct RunDone<'a> {
 /// under way fails at once without simulating (they spend their budget in
 /// microseconds), so this returns soon; the caller discards the result. With
 /// hooks that do nothing and never stop, the comparison is [`run`]'s to the bit.
-pub fn run_watched(
+pub(crate) fn run_watched(
     exp: &LoadedExperiment,
     plan: &Plan,
     on_run: &(dyn Fn(RunDone<'_>) + Sync),
@@ -807,7 +807,7 @@ impl Comparison {
 
     /// `instances.csv`: `seed,reference_<key>...` (SI), one row per seeded instance;
     /// empty fields for an instance without a reference.
-    pub fn instances_csv(&self) -> Vec<u8> {
+    pub(crate) fn instances_csv(&self) -> Vec<u8> {
         let rows = self.instances.iter().flatten().map(|i| {
             let mut f = vec![i.seed.to_string()];
             match &i.reference {

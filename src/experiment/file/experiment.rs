@@ -35,7 +35,7 @@ pub struct PaperResult {
 
 /// One experiment, as loaded: every experiment has `[[design]]` tables (a file in the
 /// paper's form has them made from its `reference_mm`, `bounds_mm` and `population`,
-/// [`paper_form`]).
+/// `paper_form`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Experiment {
@@ -55,7 +55,7 @@ pub struct Experiment {
     /// Choices where the paper is silent or contradicts itself (shown in the report).
     #[serde(default)]
     pub notes: Vec<String>,
-    /// What the report needs to know about the scenario ([`meta::Meta`]). Needed
+    /// What the report needs to know about the scenario (`meta::Meta`). Needed
     /// by `reproduce`, optional elsewhere; not written to `summary.json`.
     #[serde(default, skip_serializing)]
     pub meta: Option<meta::Meta>,
@@ -65,7 +65,7 @@ pub struct Experiment {
     /// Target; none: simulated at the references.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target: Option<TargetSpec>,
-    /// `[optimizer]` ([`optimizer`]); none: least squares with restarts (the
+    /// `[optimizer]` (`optimizer`); none: least squares with restarts (the
     /// paper's form: its GA, `ga-paper`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimizer: Option<OptimizerSpec>,
@@ -76,7 +76,7 @@ pub struct Experiment {
 }
 
 /// The design variables of the paper: l1 = `crank.length`, l2 = `rod.length`.
-pub const PAPER_KEYS: [&str; 2] = ["crank.length", "rod.length"];
+pub(crate) const PAPER_KEYS: [&str; 2] = ["crank.length", "rod.length"];
 
 /// An error of an experiment's own `--set KEY=VALUE`, named as the user wrote it.
 fn by_override(assignment: &str, rule: String) -> ExperimentError {
@@ -205,7 +205,7 @@ impl Experiment {
     }
 
     /// Whether `x` (SI) succeeds: every design variable within its tolerance of the
-    /// reference ([`super::spec::within_tolerances`]); false without a reference.
+    /// reference (`super::spec::within_tolerances`); false without a reference.
     pub fn is_success(&self, x: &[f64]) -> bool {
         self.reference()
             .is_some_and(|r| super::spec::within_tolerances(x, &r, &self.tolerances()))

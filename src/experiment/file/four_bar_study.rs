@@ -41,12 +41,12 @@ const MAX_SEEDS: u64 = 1000;
 /// Largest comparison budget (simulations per run).
 const MAX_BUDGET: u64 = 100_000;
 /// Largest landscape grid (points per axis).
-pub const MAX_LANDSCAPE_POINTS: usize = 401;
+pub(crate) const MAX_LANDSCAPE_POINTS: usize = 401;
 
 /// The file, as written (paths resolved against it by [`FourBarStudy::load`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FourBarStudy {
+pub(crate) struct FourBarStudy {
     /// The kind of study: `"four-bar"`.
     pub study: String,
     /// The four-bar rig the section describes and validates.
@@ -71,7 +71,7 @@ pub struct FourBarStudy {
 /// sample) over [0, `energy_span_s`] with `energy_samples` samples.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FourBarValidation {
+pub(crate) struct FourBarValidation {
     pub energy_span_s: f64,
     pub energy_samples: usize,
     /// The preset is validated when its coupler midpoint deflection lies within this
@@ -84,7 +84,7 @@ pub struct FourBarValidation {
 /// at their references.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FourBarLandscape {
+pub(crate) struct FourBarLandscape {
     /// Grid points per axis, evenly spaced from the lower to the upper bound.
     pub points: usize,
     /// The slices, in the report's order.
@@ -94,7 +94,7 @@ pub struct FourBarLandscape {
 /// `[[landscape.slice]]`: one 2-D slice.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct LandscapeSlice {
+pub(crate) struct LandscapeSlice {
     pub experiment: PathBuf,
     /// The two design variables varied, x then y (keys of the experiment's design).
     pub axes: Vec<String>,
@@ -104,7 +104,7 @@ pub struct LandscapeSlice {
 /// and the rig overrides that make the engine's design and speed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct PeerCase {
+pub(crate) struct PeerCase {
     /// Short name shown in the report (e.g. `preset, 500 rpm`).
     pub name: String,
     pub curve: PathBuf,
@@ -115,7 +115,7 @@ pub struct PeerCase {
 /// `[comparison]`: every registry method at an equal budget on one experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FourBarComparison {
+pub(crate) struct FourBarComparison {
     pub experiment: PathBuf,
     /// `--set` overrides of that experiment (default: none).
     #[serde(default)]

@@ -86,7 +86,7 @@ impl Meta {
 
     /// The order of the report: paper scenarios first, then by family, population size,
     /// generations.
-    pub fn order_key(&self) -> (Kind, Family, usize, usize) {
+    pub(crate) fn order_key(&self) -> (Kind, Family, usize, usize) {
         (
             self.kind,
             self.family,

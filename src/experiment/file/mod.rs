@@ -2,26 +2,26 @@
 //! file, the field, the value and what is allowed):
 //!
 //! - [`experiment`]: the experiment file ([`Experiment`]);
-//! - [`paper_form`]: the paper's form of it (`reference_mm`, `bounds_mm`, `population`);
-//! - [`meta`]: the `[meta]` table the report reads;
+//! - `paper_form`: the paper's form of it (`reference_mm`, `bounds_mm`, `population`);
+//! - `meta`: the `[meta]` table the report reads;
 //! - [`spec`]: the `[[design]]` and `[target]` tables and the identification they build;
-//! - [`optimizer`]: the `[optimizer]` table and the one seam to the methods;
+//! - `optimizer`: the `[optimizer]` table and the one seam to the methods;
 //! - [`plan`]: the study files of `reproduce`;
 //! - [`study_file`]: the identification study file;
-//! - [`four_bar_study`]: the four-bar study file.
+//! - `four_bar_study`: the four-bar study file.
 
 pub mod experiment;
-pub mod four_bar_study;
-pub mod meta;
-pub mod optimizer;
-pub mod paper_form;
+pub(crate) mod four_bar_study;
+pub(crate) mod meta;
+pub(crate) mod optimizer;
+pub(crate) mod paper_form;
 pub mod plan;
 pub mod spec;
 pub mod study_file;
 
-pub use experiment::{Experiment, LoadedExperiment, PaperResult};
-pub use optimizer::OptimizerSpec;
-pub use spec::{DesignSpec, TargetKind, TargetSpec};
+pub use experiment::{Experiment, LoadedExperiment};
+pub(crate) use optimizer::OptimizerSpec;
+pub(crate) use spec::{DesignSpec, TargetKind, TargetSpec};
 
 /// `[a, b]` with each number in short form ([`crate::rig::fmt_num`]).
 pub(crate) fn fmt_pair([a, b]: [f64; 2]) -> String {

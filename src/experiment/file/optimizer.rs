@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 pub(crate) const LEAST_SQUARES: &str = "least-squares";
 
 /// Default simulation budget of the methods that are not generation-based.
-pub const DEFAULT_BUDGET: u64 = 1000;
+pub(crate) const DEFAULT_BUDGET: u64 = 1000;
 
 fn default_method() -> String {
     LEAST_SQUARES.into()
@@ -56,7 +56,7 @@ pub fn budget(e: &Experiment) -> u64 {
 }
 
 /// The method names `[optimizer] method` accepts.
-pub fn method_names() -> String {
+pub(crate) fn method_names() -> String {
     format!("{LEAST_SQUARES}, {}", solve::method_names())
 }
 

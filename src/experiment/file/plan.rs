@@ -258,7 +258,7 @@ fn check_claims(path: &Path, c: &ClaimRules) -> Result<(), ExperimentError> {
 
 /// The registry methods that run from one given design (a descent, a simplex, a search
 /// distribution centred on it): those `[local_minima]` may start from a chromosome alone.
-pub const LOCAL_METHODS: [&str; 3] = ["levenberg-marquardt", "nelder-mead", "cma-es"];
+pub(crate) const LOCAL_METHODS: [&str; 3] = ["levenberg-marquardt", "nelder-mead", "cma-es"];
 
 fn check_local(path: &Path, l: &LocalMinimaStudy) -> Result<(), ExperimentError> {
     in_range(path, "local_minima.budget", l.budget, 1..=10_000)?;

@@ -63,7 +63,7 @@ pub struct DesignSpec {
 
 /// The explicit initial population's size (`None`: random): every `[[design]]` gives
 /// `initial` with the same count, or none does; each value finite and inside its bounds.
-pub fn validate_initial(design: &[DesignSpec]) -> Result<Option<usize>, IdentifyError> {
+pub(crate) fn validate_initial(design: &[DesignSpec]) -> Result<Option<usize>, IdentifyError> {
     let Some(first) = design.first().filter(|d| !d.initial.is_empty()) else {
         if let Some(i) = design.iter().position(|d| !d.initial.is_empty()) {
             return Err(invalid(
@@ -386,7 +386,7 @@ impl DesignSpec {
 
 /// The success test, the only one (robustness runs, the optimiser comparison, the
 /// report): every design variable within its tolerance of the reference (all SI).
-pub fn within_tolerances(x: &[f64], reference: &[f64], tolerances: &[f64]) -> bool {
+pub(crate) fn within_tolerances(x: &[f64], reference: &[f64], tolerances: &[f64]) -> bool {
     x.len() == reference.len()
         && x.len() == tolerances.len()
         && x.iter()

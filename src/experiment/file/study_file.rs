@@ -217,7 +217,7 @@ impl Lengths {
     }
 
     /// The two design variables with another truth (e.g. the peer curves' design).
-    pub fn designs_at(&self, truth: [f64; 2]) -> Vec<Design> {
+    pub(crate) fn designs_at(&self, truth: [f64; 2]) -> Vec<Design> {
         Design::paper_lengths(
             [
                 Bound::new(self.bounds[0][0], self.bounds[0][1]),

@@ -17,7 +17,7 @@ pub fn mm(x: f64) -> String {
 }
 
 /// An error in m (paper eq. 7): 3 significant digits ("2.54e-5").
-pub fn error_m(x: f64) -> String {
+pub(crate) fn error_m(x: f64) -> String {
     finite(x, |x| format!("{x:.2e}"))
 }
 
@@ -33,7 +33,7 @@ pub fn ratio(x: f64) -> String {
 }
 
 /// A p value: 3 decimals, or 2 significant digits below 0.001.
-pub fn p_value(p: f64) -> String {
+pub(crate) fn p_value(p: f64) -> String {
     finite(p, |p| {
         if p < 1e-3 {
             format!("{p:.1e}")
@@ -65,7 +65,7 @@ pub fn seconds(x: f64) -> String {
 }
 
 /// A number as written in the paper or an experiment file (shortest round-trip form).
-pub fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     format!("{x}")
 }
 
@@ -75,7 +75,7 @@ pub fn short(x: f64) -> String {
 }
 
 /// A paper error as written, in exponent form ("1.40904e-3").
-pub fn paper_error(x: f64) -> String {
+pub(crate) fn paper_error(x: f64) -> String {
     format!("{x:e}")
 }
 

@@ -24,15 +24,15 @@ use crate::experiment::ExperimentError;
 use std::path::Path;
 
 /// The response figures: the coupler's midpoint deflection and the rocker angle.
-pub const RESPONSE_W_MID_FIGURE: &str = "fig_four_bar_response_w_mid.png";
-pub const RESPONSE_THETA3_FIGURE: &str = "fig_four_bar_response_theta3.png";
+pub(crate) const RESPONSE_W_MID_FIGURE: &str = "fig_four_bar_response_w_mid.png";
+pub(crate) const RESPONSE_THETA3_FIGURE: &str = "fig_four_bar_response_theta3.png";
 /// The optimiser comparison's figures.
-pub const ECDF_FIGURE: &str = "fig_four_bar_ecdf.png";
-pub const ERROR_FIGURE: &str = "fig_four_bar_cost_vs_budget.png";
+pub(crate) const ECDF_FIGURE: &str = "fig_four_bar_ecdf.png";
+pub(crate) const ERROR_FIGURE: &str = "fig_four_bar_cost_vs_budget.png";
 /// Cells of a landscape below this fraction of the slice's largest cost get the lowest
 /// colour (the slice passes through the reference, where the cost of a noise-free
 /// target is zero, and a log scale would otherwise span the round-off).
-pub const LANDSCAPE_FLOOR_FRACTION: f64 = 1e-4;
+pub(crate) const LANDSCAPE_FLOOR_FRACTION: f64 = 1e-4;
 
 /// The four-bar's cost, as the comparison figures name it.
 const COST: ErrorWords = ErrorWords {
@@ -294,7 +294,7 @@ fn axis(key: &str) -> (String, f64) {
 
 /// File of the `k`-th slice (0-based): `fig_four_bar_landscape_<k+1>_<x>_<y>.png`, x and
 /// y the first part of each key.
-pub fn landscape_figure_name(k: usize, keys: &[String; 2]) -> String {
+pub(crate) fn landscape_figure_name(k: usize, keys: &[String; 2]) -> String {
     let part = |key: &str| key.split('.').next().unwrap_or(key).to_string();
     format!(
         "fig_four_bar_landscape_{}_{}_{}.png",

@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// File of the profile figure (stable: REPORT.md links it).
-pub const PROFILE_FIGURE: &str = "fig_identify_profiles.png";
+pub(crate) const PROFILE_FIGURE: &str = "fig_identify_profiles.png";
 /// chi2 95 % quantile with 1 degree of freedom, 1.959964^2 (Abramowitz and Stegun,
 /// Table 26.8).
 pub(crate) const CHI2_95_1: f64 = 3.841_458_820_694_124;

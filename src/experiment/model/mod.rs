@@ -6,9 +6,9 @@
 //! Adding a report section is one field here (an `Option<...>` that is `None` when the
 //! section does not apply) plus one `{% if model.field %}` block in the template.
 
-pub mod diag;
+pub(crate) mod diag;
 pub mod figures;
-pub mod format;
+pub(crate) mod format;
 pub mod four_bar_figures;
 pub mod identification_figures;
 
@@ -464,7 +464,7 @@ impl ReportModel {
     }
 
     /// The model with the rig-variant study: its section and its figure.
-    pub fn with_variants(
+    pub(crate) fn with_variants(
         mut self,
         study: crate::experiment::verdicts::variants::VariantStudy,
     ) -> Self {

@@ -4,7 +4,7 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `reproduction.json` ([`Index`]) | the budget, the verdict rules of the study files, the scenarios in report order with their `[meta]`, the landscape's scenario, the compared scenarios, the local ends from the Table II chromosomes, where the paper's designs stand |
+//! | `reproduction.json` (`Index`) | the budget, the verdict rules of the study files, the scenarios in report order with their `[meta]`, the landscape's scenario, the compared scenarios, the local ends from the Table II chromosomes, where the paper's designs stand |
 //! | `scenarios/<name>/summary.json`, `history.csv`, `response.csv` | each scenario's seeded run (the files `synth` writes) |
 //! | `robustness/<name>.csv` | its runs over the seeds |
 //! | `paper-designs/<name>.csv` | our response (t, w_mid) at the paper's reported design |
@@ -40,7 +40,7 @@ use std::path::Path;
 /// `reproduction.json`: what the reproduction's other files do not say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Index {
+pub(crate) struct Index {
     pub budget: Budget,
     /// The verdict rules and the local-minima runs, as the study files declare them.
     pub rules: Rules,
@@ -59,7 +59,7 @@ pub struct Index {
 }
 
 /// The studies beyond the paper whose summary a results folder may hold, and the file.
-pub const STUDIES: [(&str, &str); 3] = [
+pub(crate) const STUDIES: [(&str, &str); 3] = [
     ("identification", "identification/summary.json"),
     ("variants", VARIANTS_FILE),
     ("four-bar", "four-bar/summary.json"),
@@ -68,7 +68,7 @@ pub const STUDIES: [(&str, &str); 3] = [
 /// One scenario of [`Index`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct IndexedScenario {
+pub(crate) struct IndexedScenario {
     pub name: String,
     pub meta: Option<Meta>,
     /// The experiment file's numbers as written in the paper's form (mm), if it is in it.
@@ -108,7 +108,7 @@ impl ScenarioRecord {
     }
 
     /// Whether it is one of the paper's scenarios (`[meta] kind = "paper"`).
-    pub fn is_paper(&self) -> bool {
+    pub(crate) fn is_paper(&self) -> bool {
         self.meta().is_some_and(|m| m.kind == Kind::Paper)
     }
 
@@ -146,14 +146,14 @@ pub struct Results {
 }
 
 /// The index file's name.
-pub const INDEX_FILE: &str = "reproduction.json";
+pub(crate) const INDEX_FILE: &str = "reproduction.json";
 /// The variant study's file, relative to the results folder.
-pub const VARIANTS_FILE: &str = "variants/summary.json";
+pub(crate) const VARIANTS_FILE: &str = "variants/summary.json";
 /// The folder of the responses at the paper's designs.
-pub const PAPER_DESIGNS_DIR: &str = "paper-designs";
+pub(crate) const PAPER_DESIGNS_DIR: &str = "paper-designs";
 
 /// Write `reproduction.json` and `paper-designs/<name>.csv` of `rep` under `dir`;
-/// `beside` names the studies of [`STUDIES`] beyond `rep`'s identification whose files
+/// `beside` names the studies of `STUDIES` beyond `rep`'s identification whose files
 /// are written into `dir` too (`variants`, `four-bar`).
 pub fn write_index(dir: &Path, rep: &Reproduction, beside: &[&str]) -> std::io::Result<()> {
     let studies = rep
@@ -775,14 +775,14 @@ fn check_variants(
 impl Results {
     /// The scenarios' success limit (mm): the one tolerance of their design variables
     /// (checked when the folder is read); NaN for no scenarios.
-    pub fn success_mm(&self) -> f64 {
+    pub(crate) fn success_mm(&self) -> f64 {
         crate::experiment::studies::study::success_mm(self.scenarios.iter().map(|s| &s.experiment))
             .unwrap_or(f64::NAN)
     }
 
     /// The reference design (mm) of the landscape's scenario: the design Fig. 2's target
     /// is simulated at and the landscape maps are centred on (none without it).
-    pub fn landscape_reference_mm(&self) -> Option<[f64; 2]> {
+    pub(crate) fn landscape_reference_mm(&self) -> Option<[f64; 2]> {
         self.scenarios
             .iter()
             .find(|s| s.experiment.name == self.budget.landscape_scenario)

@@ -325,7 +325,7 @@ fn write_comparisons(dir: &Path, rep: &Reproduction) -> std::io::Result<()> {
 /// `timing.json` of a whole `reproduce`: the study's stages, then `later` (the stages
 /// the command ran after the study: the variants, the figures and report, writing), and
 /// the command's wall time `total_s`.
-pub fn write_stage_timing(
+pub(crate) fn write_stage_timing(
     dir: &Path,
     rep: &Reproduction,
     later: &[(String, f64)],

@@ -84,7 +84,7 @@ pub struct IdentificationStudy {
     pub model_form: Vec<ModelFormRow>,
     pub noise: Vec<NoiseRow>,
     pub more: Vec<MoreRow>,
-    /// Cost slices of one scenario (figure [`identification_figures::PROFILE_FIGURE`]).
+    /// Cost slices of one scenario (figure `identification_figures::PROFILE_FIGURE`).
     pub profile: ProfileStudy,
     /// The (l2, p3) valleys of the three-parameter problems, one figure each.
     pub valleys: Vec<ValleyMap>,

@@ -586,7 +586,7 @@ pub(crate) fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
 }
 
 /// Every experiment file of `experiments_dir` and its `variants/` folder (if present), in
-/// report order ([`Meta::order_key`](crate::experiment::file::meta::Meta::order_key), then name). Every
+/// report order (`Meta::order_key`, then name). Every
 /// file needs a valid `[meta]` table; names must be unique.
 pub fn scenario_files(experiments_dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     let mut files = toml_files(experiments_dir)?;

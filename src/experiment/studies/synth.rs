@@ -1,9 +1,9 @@
 //! One synthesis run, the same for every experiment: experiment -> rig -> the
 //! identification problem ([`Identification`], paper eqs. 6-8 generalised to any design
-//! keys and responses) -> the experiment's method ([`crate::experiment::file::optimizer`]) ->
+//! keys and responses) -> the experiment's method (`crate::experiment::file::optimizer`) ->
 //! the best design and its response. A file in the paper's form is one whose two design
 //! tables were made from `reference_mm`, `bounds_mm` and `population`
-//! ([`crate::experiment::file::paper_form`]); it runs the paper's GA by default and gives the bytes the
+//! (`crate::experiment::file::paper_form`); it runs the paper's GA by default and gives the bytes the
 //! paper path always gave.
 //!
 //! Before any simulation: the reference design and the corners of the bounds pass the

@@ -9,7 +9,7 @@
 //! paper's errors) and `claims.json` ([`ClaimsFile`]).
 
 use crate::experiment::file::meta::{Family, Kind, Meta};
-pub use crate::experiment::file::plan::ClaimRules;
+pub(crate) use crate::experiment::file::plan::ClaimRules;
 use crate::experiment::model::format::{error_m, factor, fraction, mm_pair, num, p_value, short};
 use crate::experiment::results::{Results, ScenarioRecord};
 use crate::experiment::studies::stats::{geometric_mean, mann_whitney, median, spearman};
@@ -179,7 +179,7 @@ pub struct ClaimResult {
 impl ClaimResult {
     /// The key statistic in words, by the kind of statistic: the success fractions, the
     /// pairs whose median error dropped, or the p value.
-    pub fn key_statistic(&self) -> String {
+    pub(crate) fn key_statistic(&self) -> String {
         let named = |prefix: &'static str| {
             self.statistics
                 .iter()
@@ -620,7 +620,7 @@ fn mark_copies(rows: &mut [CalibrationRow]) {
 
 /// The calibration check over the paper scenarios (`[meta] kind = "paper"`) that have a
 /// paper result; the [30, 80] mm variants repeat the same designs and are left out.
-pub fn calibration(rep: &Results) -> Calibration {
+pub(crate) fn calibration(rep: &Results) -> Calibration {
     let rules = &rep.rules.claims;
     let rows: Vec<CalibrationRow> = rep
         .scenarios

@@ -52,7 +52,7 @@ pub struct VariantBudget {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VariantCell {
     pub verdict: Verdict,
-    /// The claim's key statistic in words ([`claims::ClaimResult::key_statistic`]).
+    /// The claim's key statistic in words (`claims::ClaimResult::key_statistic`).
     pub statistic: String,
 }
 
@@ -88,7 +88,7 @@ pub struct VariantStudy {
 pub(crate) type VariantTimes = Vec<(String, f64)>;
 
 /// Read every `*.toml` of `dir` (sorted by file name) as a [`RigVariant`].
-pub fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
+pub(crate) fn load_variants(dir: &Path) -> Result<Vec<RigVariant>, ExperimentError> {
     let mut out: Vec<RigVariant> = Vec::new();
     for f in study::toml_files(dir)? {
         let text = crate::io::read_input_to_string("rig variant", &f, crate::io::MAX_TOML_BYTES)
