@@ -262,7 +262,7 @@ pub fn synth_run(
 }
 
 /// One line per 10 % of the generations on stderr (GA runs).
-pub struct Progress {
+pub(crate) struct Progress {
     pub name: String,
     pub generations: usize,
     /// The design keys.
@@ -310,7 +310,7 @@ fn announce(exp: &LoadedExperiment, rig: &AnyRig) {
 
 /// Largest robustness study and landscape grid `reproduce` accepts (memory and time).
 pub const MAX_SEEDS: u64 = 10_000;
-pub(crate) const MAX_LANDSCAPE: usize = 2_000;
+pub const MAX_LANDSCAPE: usize = 2_000;
 
 /// `flexcrank reproduce`: every scenario, the robustness study, the landscape, the
 /// report; the whole folder is replaced at once.

@@ -5,7 +5,7 @@
 //! - `open_input`, [`read_input`], [`read_input_to_string`]: every file the program
 //!   reads (rig, experiment and study TOML, a CSV target, the result files that `report`
 //!   and `merge` read back).
-//! - `check_output_file`, [`check_output_dir`]: an output path checked before any work.
+//! - `check_output_file`, `check_output_dir`: an output path checked before any work.
 //! - `write_replacing`: one file, through a temporary name and a rename.
 //! - `Staging`: a whole run written into a staging folder beside the target
 //!   (`.<name>.staging-<pid>`), with a manifest (`manifest.txt`) listing every file of
@@ -33,7 +33,7 @@
 //!
 //! # Output paths
 //!
-//! Checked before any work (`check_output_file` for `--out`, [`check_output_dir`] for
+//! Checked before any work (`check_output_file` for `--out`, `check_output_dir` for
 //! `--out-dir`); a refusal is one line `--out PATH: RULE` / `--out-dir PATH: RULE`:
 //!
 //! - Symlinks are followed, and the results are written where they point (the link
@@ -100,7 +100,7 @@ pub(crate) struct InputFile {
 
 impl InputFile {
     /// The file's size when it was opened (bytes).
-    pub fn len(&self) -> u64 {
+    pub(crate) fn len(&self) -> u64 {
         self.len
     }
 }
@@ -674,7 +674,7 @@ fn checked_output(path: &Path) -> Result<(PathBuf, Option<std::fs::Metadata>), S
 /// Before any work: `dir` (a result folder, option `--out-dir`) passes the rules of the
 /// module documentation (symlinks followed; a folder or nothing; not a mount point; its
 /// nearest existing folder accepts files).
-pub fn check_output_dir(dir: &Path) -> std::io::Result<()> {
+pub(crate) fn check_output_dir(dir: &Path) -> std::io::Result<()> {
     check_output_dir_as("--out-dir", dir)
 }
 
@@ -875,13 +875,13 @@ impl Staging {
     }
 
     /// Where the run writes its files.
-    pub fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.dir
     }
 
     /// Write the manifest, carry over foreign files of the target, and swap the staging
     /// folder in place of the target. Returns the manifest's file list.
-    pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+    pub(crate) fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
         let files = files_under(&self.dir)?;
         let mut text = String::from("# flexcrank run manifest: every file this run wrote\n");
         for f in &files {
@@ -957,12 +957,12 @@ pub(crate) mod nan {
     }
 
     /// One number.
-    pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    pub(crate) fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(or_nan(Option::deserialize(d)?))
     }
 
     /// A list of numbers.
-    pub fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    pub(crate) fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
         Ok(Vec::<Option<f64>>::deserialize(d)?
             .into_iter()
             .map(or_nan)
@@ -970,7 +970,9 @@ pub(crate) mod nan {
     }
 
     /// A fixed number of numbers.
-    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error>
+    pub(crate) fn array<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<[f64; N], D::Error>
     where
         [Option<f64>; N]: Deserialize<'de>,
     {
@@ -978,7 +980,9 @@ pub(crate) mod nan {
     }
 
     /// Rows of a fixed number of numbers.
-    pub fn rows<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Vec<[f64; N]>, D::Error>
+    pub(crate) fn rows<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Vec<[f64; N]>, D::Error>
     where
         [Option<f64>; N]: Deserialize<'de>,
     {

@@ -48,7 +48,7 @@ pub(crate) fn column_name(label: &str) -> String {
 }
 
 /// A number as written in the CSV: shortest round trip, no negative zero.
-pub fn number(v: f64) -> String {
+pub(crate) fn number(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else {
@@ -57,7 +57,7 @@ pub fn number(v: f64) -> String {
 }
 
 /// A CSV field: quoted when it holds a comma, a quote or a line break.
-pub fn field(s: &str) -> String {
+pub(crate) fn field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -20,7 +20,6 @@ pub use plot::{
     draw_heatmap, draw_line_chart, Category, Heatmap, LineChart, LineStyle, Marker, MarkerShape,
     Series, SeriesStyle,
 };
-pub use style::viridis;
 
 use crate::experiment::model::ReportModel;
 use crate::experiment::studies::study::Reproduction;

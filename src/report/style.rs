@@ -67,7 +67,7 @@ const VIRIDIS: [(u8, u8, u8); 11] = [
 
 /// Perceptual colour map: `t` in `[0, 1]` (clamped; NaN maps to 0) to an
 /// sRGB colour, by linear interpolation in the viridis table.
-pub fn viridis(t: f64) -> (u8, u8, u8) {
+pub(crate) fn viridis(t: f64) -> (u8, u8, u8) {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
     let pos = t * (VIRIDIS.len() - 1) as f64;
     let i = (pos.floor() as usize).min(VIRIDIS.len() - 2);

@@ -36,7 +36,7 @@ fn csv_of<T>(items: &[T], columns: &[Column<T>]) -> String {
 }
 
 /// Every table of `model`: (file, what, CSV text), in the report's order.
-pub fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
+pub(crate) fn tables(model: &ReportModel) -> Vec<(TableFile, String)> {
     let mut out = Vec::new();
     let mut add = |name: &str, what: &str, text: String| {
         out.push((

@@ -24,7 +24,7 @@
 //! are written in Rust's shortest round-trip form, so a merge reads back exactly what the
 //! shards computed.
 
-pub mod figures;
+pub(crate) mod figures;
 pub(crate) mod section;
 
 use std::path::Path;
@@ -52,7 +52,7 @@ use crate::solve::{self, method, method_names, Method, Setup, TracePoint, METHOD
 /// real rig; this bounds the grid of fixed budgets).
 pub(crate) const MAX_BUDGET: u64 = 1_000_000_000;
 /// Largest number of instances.
-pub const MAX_SEEDS: u64 = 100_000;
+pub(crate) const MAX_SEEDS: u64 = 100_000;
 
 /// Which part of the seeds a process runs: shard `index` of `count` (1-based).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -66,7 +66,7 @@ impl Shard {
     pub(crate) const ALL: Shard = Shard { index: 1, count: 1 };
 
     /// Parse `K/N` with 1 <= K <= N.
-    pub fn parse(text: &str) -> Result<Self, ExperimentError> {
+    pub(crate) fn parse(text: &str) -> Result<Self, ExperimentError> {
         let rule = "must be K/N with integers 1 <= K <= N";
         let (k, n) = text
             .split_once('/')
@@ -128,7 +128,7 @@ impl Plan {
     }
 
     /// [`Plan::new`] for a command whose budget and seeds options are named `flags`.
-    pub fn named(
+    pub(crate) fn named(
         methods: Option<&str>,
         budget: u64,
         seeds: u64,
@@ -237,7 +237,7 @@ pub struct RunRow {
 
 impl RunRow {
     /// Whether the row is a seeded instance (the statistics' runs).
-    pub fn seeded(&self) -> bool {
+    pub(crate) fn seeded(&self) -> bool {
         self.instance == SEEDED_INSTANCE
     }
 }

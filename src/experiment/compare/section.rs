@@ -186,7 +186,7 @@ pub(crate) fn error_file(problem: &str) -> String {
 
 /// The section, or `None` when the reproduction ran no comparison (a results folder
 /// with comparisons has the rule: [`Results::load`] checks it).
-pub fn section(rep: &Results) -> Option<OptimiserSection> {
+pub(crate) fn section(rep: &Results) -> Option<OptimiserSection> {
     let first = rep.comparisons.first()?;
     let rule = rep.rules.cheapest.as_ref()?;
     let decades: Vec<f64> = crate::solve::stats::targets()

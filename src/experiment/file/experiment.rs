@@ -176,7 +176,7 @@ impl Experiment {
     }
 
     /// Bounds (SI), one per design variable.
-    pub fn bounds(&self) -> Vec<Bound> {
+    pub(crate) fn bounds(&self) -> Vec<Bound> {
         self.design
             .iter()
             .map(|d| Bound::new(d.bounds[0], d.bounds[1]))
@@ -265,7 +265,7 @@ impl Experiment {
 
     /// Chromosomes of the initial population: the explicit ones, else
     /// `ga.population_size`.
-    pub fn population_size(&self) -> usize {
+    pub(crate) fn population_size(&self) -> usize {
         self.initial_chromosomes()
             .map_or(self.ga.population_size, |c| c.len())
     }
@@ -317,7 +317,7 @@ impl Experiment {
     }
 
     /// Static checks of the loaded experiment; errors name the field.
-    pub fn validate(&self) -> Result<(), ExperimentError> {
+    pub(crate) fn validate(&self) -> Result<(), ExperimentError> {
         validate_name(&self.name)?;
         optimizer::validate(self.optimizer.as_ref())?;
         if self.design.is_empty() {

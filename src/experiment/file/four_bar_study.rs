@@ -128,7 +128,7 @@ pub(crate) struct FourBarComparison {
 
 impl FourBarStudy {
     /// Read, check and resolve the file at `path`.
-    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+    pub(crate) fn load(path: &Path) -> Result<Self, ExperimentError> {
         let text = crate::io::read_input_to_string("study file", path, MAX_TOML_BYTES)?;
         let field = |f: &str| format!("{}: {f}", path.display());
         let mut s: FourBarStudy =

@@ -29,7 +29,7 @@ pub enum Family {
 
 impl Family {
     /// The family's name as written in experiment files ("enlarged30").
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Family::Reduced => "reduced",
             Family::Enlarged => "enlarged",
@@ -80,7 +80,7 @@ pub struct Meta {
 
 impl Meta {
     /// "10x50": population size x generations, as in file names and legends.
-    pub fn size(&self) -> String {
+    pub(crate) fn size(&self) -> String {
         format!("{}x{}", self.population_size, self.generations)
     }
 
@@ -96,7 +96,7 @@ impl Meta {
     }
 
     /// Check the metadata against the experiment it describes (before any budget cap).
-    pub fn check(&self, exp: &Experiment) -> Result<(), ExperimentError> {
+    pub(crate) fn check(&self, exp: &Experiment) -> Result<(), ExperimentError> {
         let chromosomes = exp.population_size();
         if self.population_size != chromosomes {
             return Err(invalid(
@@ -136,7 +136,7 @@ impl Meta {
 }
 
 /// The metadata of `exp`, required (`reproduce` needs every scenario's `[meta]`).
-pub fn required(exp: &Experiment) -> Result<&Meta, ExperimentError> {
+pub(crate) fn required(exp: &Experiment) -> Result<&Meta, ExperimentError> {
     let meta = exp.meta.as_ref().ok_or_else(|| {
         invalid(
             "meta",

@@ -1,7 +1,7 @@
 //! What an experiment or study file declares, read and checked (each error names the
 //! file, the field, the value and what is allowed):
 //!
-//! - [`experiment`]: the experiment file ([`Experiment`]);
+//! - `experiment`: the experiment file ([`crate::experiment::Experiment`]);
 //! - `paper_form`: the paper's form of it (`reference_mm`, `bounds_mm`, `population`);
 //! - `meta`: the `[meta]` table the report reads;
 //! - [`spec`]: the `[[design]]` and `[target]` tables and the identification they build;
@@ -10,7 +10,7 @@
 //! - [`study_file`]: the identification study file;
 //! - `four_bar_study`: the four-bar study file.
 
-pub mod experiment;
+pub(crate) mod experiment;
 pub(crate) mod four_bar_study;
 pub(crate) mod meta;
 pub(crate) mod optimizer;
@@ -19,7 +19,6 @@ pub mod plan;
 pub mod spec;
 pub mod study_file;
 
-pub use experiment::{Experiment, LoadedExperiment};
 pub(crate) use optimizer::OptimizerSpec;
 pub(crate) use spec::{DesignSpec, TargetKind, TargetSpec};
 

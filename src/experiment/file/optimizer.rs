@@ -43,12 +43,12 @@ pub struct OptimizerSpec {
 }
 
 /// The method of an experiment (`least-squares` without `[optimizer]`).
-pub fn method(spec: Option<&OptimizerSpec>) -> &str {
+pub(crate) fn method(spec: Option<&OptimizerSpec>) -> &str {
     spec.map_or(LEAST_SQUARES, |s| s.method.as_str())
 }
 
 /// The simulation budget of a method that is not generation-based.
-pub fn budget(e: &Experiment) -> u64 {
+pub(crate) fn budget(e: &Experiment) -> u64 {
     e.optimizer
         .as_ref()
         .and_then(|o| o.budget)
@@ -62,7 +62,7 @@ pub(crate) fn method_names() -> String {
 
 /// Check the `[optimizer]` table: a known method, and a budget only (at least 1) for a
 /// method that is not generation-based.
-pub fn validate(spec: Option<&OptimizerSpec>) -> Result<(), IdentifyError> {
+pub(crate) fn validate(spec: Option<&OptimizerSpec>) -> Result<(), IdentifyError> {
     let Some(s) = spec else { return Ok(()) };
     let m = s.method.as_str();
     if m != LEAST_SQUARES && solve::method(m).is_none() {
@@ -113,7 +113,7 @@ pub(crate) fn initial_designs(
 }
 
 /// Run the experiment's method on `problem`.
-pub fn solve(
+pub(crate) fn solve(
     e: &Experiment,
     problem: &Identification,
     seed: u64,

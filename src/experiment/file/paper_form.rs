@@ -80,7 +80,7 @@ pub(crate) const FIELDS: [&str; 3] = ["reference_mm", "bounds_mm", "population"]
 /// Take the paper-form fields out of an experiment table: `Some` when the file is in
 /// the paper's form, `None` when it has `[[design]]` tables. A file with both, or with
 /// neither, is refused naming the field.
-pub fn take(
+pub(crate) fn take(
     table: &mut toml::Table,
     blame: impl FnOnce(serde_path_to_error::Error<toml::de::Error>) -> ExperimentError,
 ) -> Result<Option<PaperForm>, ExperimentError> {
@@ -136,7 +136,7 @@ impl PaperForm {
     /// Check bounds, reference, population and the GA options they meet; errors name
     /// the field as written. Ranges: lengths in [0.1, 1e5] mm (the rig's length range),
     /// reference l1 < l2, `ga.penalty_cost` above every attainable error.
-    pub fn validate(&self, ga: &GaOptions) -> Result<(), ExperimentError> {
+    pub(crate) fn validate(&self, ga: &GaOptions) -> Result<(), ExperimentError> {
         let mm = (LENGTH.0 * 1e3, LENGTH.1 * 1e3);
         for (field, b) in [
             ("bounds_mm.l1", self.bounds_mm.l1),
@@ -250,7 +250,7 @@ impl PaperForm {
     /// The two `[[design]]` tables of this form: l1 = `crank.length`, l2 = `rod.length`
     /// (SI, shown in mm), with the explicit chromosomes (clamped if so configured) as
     /// initial values and the 1 mm success tolerance.
-    pub fn designs(&self) -> Vec<DesignSpec> {
+    pub(crate) fn designs(&self) -> Vec<DesignSpec> {
         let b = [self.bounds_mm.l1, self.bounds_mm.l2];
         let initial: Vec<Vec<f64>> = match &self.population {
             Population::Explicit {
@@ -287,7 +287,7 @@ impl PaperForm {
     }
 
     /// The method of the paper form: its GA (sec. III), unless the file names another.
-    pub fn optimizer(given: Option<OptimizerSpec>) -> OptimizerSpec {
+    pub(crate) fn optimizer(given: Option<OptimizerSpec>) -> OptimizerSpec {
         given.unwrap_or(OptimizerSpec {
             method: "ga-paper".into(),
             budget: None,

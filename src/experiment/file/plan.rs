@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 
 /// Largest seed count and grid size a study file may ask for (memory and time; the
 /// resource estimate of the run is the finer check).
-pub const MAX_SEEDS: u64 = 10_000;
+pub(crate) const MAX_SEEDS: u64 = 10_000;
 pub(crate) const MAX_GRID: usize = 2_000;
 pub(crate) const MAX_BUDGET: u64 = 1_000_000;
 
@@ -318,7 +318,7 @@ fn check_cheapest(path: &Path, c: &CheapestRule) -> Result<(), ExperimentError> 
 impl Rules {
     /// Every rule within its range; `path` is where they were read (a study folder or a
     /// results folder's index), named in the error with the field.
-    pub fn check(&self, path: &Path) -> Result<(), ExperimentError> {
+    pub(crate) fn check(&self, path: &Path) -> Result<(), ExperimentError> {
         check_claims(path, &self.claims)?;
         check_local(path, &self.local_minima)?;
         self.cheapest

@@ -1,5 +1,5 @@
 //! The `[[design]]` and `[target]` tables of an experiment file,
-//! their static checks ([`validate`], called from `Experiment::validate`), the
+//! their static checks (`validate`, called from `Experiment::validate`), the
 //! construction of an [`Identification`] from a loaded experiment ([`build`]) and its
 //! test fit from the default start ([`fit`]).
 //! The noise table's type, [`NoiseSpec`], is the engine's ([`crate::identify::target`]).
@@ -101,7 +101,7 @@ pub(crate) fn validate_initial(design: &[DesignSpec]) -> Result<Option<usize>, I
 }
 
 /// The explicit initial chromosomes (SI) of `[[design]]` tables, if given.
-pub fn initial_chromosomes(design: &[DesignSpec]) -> Option<Vec<Vec<f64>>> {
+pub(crate) fn initial_chromosomes(design: &[DesignSpec]) -> Option<Vec<Vec<f64>>> {
     let n = design.first().map_or(0, |d| d.initial.len());
     (n > 0).then(|| {
         (0..n)
@@ -183,7 +183,10 @@ impl TargetSpec {
 }
 
 /// Static checks of the design and target tables (no rig needed).
-pub fn validate(design: &[DesignSpec], target: Option<&TargetSpec>) -> Result<(), IdentifyError> {
+pub(crate) fn validate(
+    design: &[DesignSpec],
+    target: Option<&TargetSpec>,
+) -> Result<(), IdentifyError> {
     for (i, d) in design.iter().enumerate() {
         validate_design(i, d)?;
         if let Some(j) = design[..i].iter().position(|o| o.key == d.key) {
@@ -601,7 +604,7 @@ pub fn fit(
 /// Load-time checks that need the rig (called from `LoadedExperiment::load`): the rig loads, every design key is
 /// a real-valued rig field, the response columns exist and a CSV target reads with the
 /// rig's sample times and no NaN. No simulation is run and nothing is written.
-pub fn check(exp: &LoadedExperiment) -> Result<(), IdentifyError> {
+pub(crate) fn check(exp: &LoadedExperiment) -> Result<(), IdentifyError> {
     let e = &exp.experiment;
     let rig = AnyRig::load(&exp.rig_path(), &e.rig_set)?;
     let template = RigTemplate::new(rig.clone())?;

@@ -212,7 +212,7 @@ pub struct Lengths {
 
 impl Lengths {
     /// The two design variables, shown in mm, with `reference` as their truth.
-    pub fn designs(&self) -> Vec<Design> {
+    pub(crate) fn designs(&self) -> Vec<Design> {
         self.designs_at(self.reference)
     }
 
@@ -296,7 +296,7 @@ pub struct ThirdParameter {
 
 impl ThirdParameter {
     /// The design variable.
-    pub fn design(&self) -> Design {
+    pub(crate) fn design(&self) -> Design {
         Design {
             key: self.key.clone(),
             bound: Bound::new(self.bounds[0], self.bounds[1]),
@@ -341,7 +341,7 @@ impl LoadedStudy {
 
 impl StudyFile {
     /// Every field within its rule.
-    pub fn validate(&self) -> Result<(), ExperimentError> {
+    pub(crate) fn validate(&self) -> Result<(), ExperimentError> {
         if self.study != "identification" {
             return Err(invalid(
                 "study",

@@ -252,7 +252,7 @@ pub struct FigureSpec {
 
 impl FigureSpec {
     /// Pixel size of the PNG.
-    pub fn size(&self) -> (u32, u32) {
+    pub(crate) fn size(&self) -> (u32, u32) {
         match &self.drawing {
             Drawing::Line(c) => (c.width, c.height),
             Drawing::Map(m) => (m.width, m.height),
@@ -1006,7 +1006,7 @@ fn paper_figures(rep: &Results, shows: Shows) -> Vec<(u32, &ScenarioRecord)> {
 }
 
 /// Every figure of `rep`, in document order.
-pub fn figures(rep: &Results) -> Vec<FigureSpec> {
+pub(crate) fn figures(rep: &Results) -> Vec<FigureSpec> {
     let mut out = Vec::new();
     out.extend(fig02(rep));
     let mut numbered: Vec<(u32, FigureSpec)> = Vec::new();

@@ -12,7 +12,7 @@ fn finite(x: f64, f: impl Fn(f64) -> String) -> String {
 }
 
 /// A length in mm: 2 decimals ("49.98").
-pub fn mm(x: f64) -> String {
+pub(crate) fn mm(x: f64) -> String {
     finite(x, |x| format!("{x:.2}"))
 }
 
@@ -22,7 +22,7 @@ pub(crate) fn error_m(x: f64) -> String {
 }
 
 /// A ratio: 3 decimals, or 3 significant digits outside [0.01, 100).
-pub fn ratio(x: f64) -> String {
+pub(crate) fn ratio(x: f64) -> String {
     finite(x, |x| {
         if (0.01..100.0).contains(&x) {
             format!("{x:.3}")
@@ -44,23 +44,23 @@ pub(crate) fn p_value(p: f64) -> String {
 }
 
 /// A fraction or a z score: 2 decimals ("0.83").
-pub fn fraction(x: f64) -> String {
+pub(crate) fn fraction(x: f64) -> String {
     finite(x, |x| format!("{x:.2}"))
 }
 
 /// A factor between two medians: 3 decimals ("0.169").
-pub fn factor(x: f64) -> String {
+pub(crate) fn factor(x: f64) -> String {
     finite(x, |x| format!("{x:.3}"))
 }
 
 /// A fixed number of decimals ("12.34" for `fixed(12.3449, 2)`), e.g. CPU seconds per
 /// generation.
-pub fn fixed(x: f64, decimals: usize) -> String {
+pub(crate) fn fixed(x: f64, decimals: usize) -> String {
     finite(x, |x| format!("{x:.decimals$}"))
 }
 
 /// A time step in s: 3 significant digits ("2.50e-5").
-pub fn seconds(x: f64) -> String {
+pub(crate) fn seconds(x: f64) -> String {
     finite(x, |x| format!("{x:.2e}"))
 }
 
@@ -70,7 +70,7 @@ pub(crate) fn num(x: f64) -> String {
 }
 
 /// A grid coordinate rounded to 1e-6 ("55", not "55.00000000000001").
-pub fn short(x: f64) -> String {
+pub(crate) fn short(x: f64) -> String {
     num((x * 1e6).round() / 1e6)
 }
 

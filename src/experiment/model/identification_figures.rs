@@ -174,7 +174,7 @@ pub fn valley_map(
 /// The floor of a slice `cost[iy * l2.len() + ix]`: in every column (l2) the row of
 /// least finite cost, refined by the vertex of the parabola through cost^2 (quadratic
 /// in p3 near a minimum) at it and its two neighbours; [l2, p3, least cell cost].
-pub fn slice_floor(l2: &[f64], p3: &[f64], cost: &[f64]) -> Vec<[f64; 3]> {
+pub(crate) fn slice_floor(l2: &[f64], p3: &[f64], cost: &[f64]) -> Vec<[f64; 3]> {
     let nx = l2.len();
     let mut out = Vec::new();
     for (ix, &l) in l2.iter().enumerate() {

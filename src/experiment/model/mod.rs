@@ -376,7 +376,7 @@ fn discordance(claims: &ClaimsFile) -> Vec<DiscordantPair> {
 
 impl ReportModel {
     /// Everything the report shows, from the results of a reproduction.
-    pub fn new(rep: &Results) -> Self {
+    pub(crate) fn new(rep: &Results) -> Self {
         let b = &rep.budget;
         let mut remarks = Vec::new();
         let scenarios: Vec<ScenarioView> = rep

@@ -103,7 +103,7 @@ pub struct ScenarioRecord {
 
 impl ScenarioRecord {
     /// The scenario's `[meta]`, if it has one.
-    pub fn meta(&self) -> Option<&Meta> {
+    pub(crate) fn meta(&self) -> Option<&Meta> {
         self.experiment.meta.as_ref()
     }
 
@@ -113,7 +113,7 @@ impl ScenarioRecord {
     }
 
     /// Its `[meta]` table ("Table I"), empty without `[meta]`.
-    pub fn table(&self) -> String {
+    pub(crate) fn table(&self) -> String {
         self.meta().map_or_else(String::new, |m| m.table.clone())
     }
 }

@@ -81,7 +81,7 @@ impl Summary {
     }
 
     /// The line `flexcrank synth` prints.
-    pub fn line(&self) -> String {
+    pub(crate) fn line(&self) -> String {
         let values: Vec<String> = self
             .keys
             .iter()
@@ -159,13 +159,13 @@ pub(crate) fn response_csv(r: &SynthResult) -> Vec<u8> {
 
 /// Wall-clock facts of a run (`timing.json`), kept apart from the deterministic files.
 #[derive(Debug, Clone, Serialize)]
-pub struct Timing {
+pub(crate) struct Timing {
     pub wall_s: f64,
     pub threads: usize,
 }
 
 /// Write the result files into `dir` (each atomically).
-pub fn write_all(
+pub(crate) fn write_all(
     dir: &Path,
     summary: &Summary,
     r: &SynthResult,

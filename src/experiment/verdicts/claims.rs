@@ -1,4 +1,4 @@
-//! The paper's claims C1-C5 as data: [`claims`] declares each claim
+//! The paper's claims C1-C5 as data: `claims` declares each claim
 //! (statement, paper section, scenarios, statistic, rule text, and its threshold from the
 //! scenarios study's `[claims]`, [`ClaimRules`]) and one function
 //! per kind of statistic evaluates it ([`Stat`]). The rule text shown in the report is
@@ -37,7 +37,7 @@ pub enum Stat {
 
 /// One claim of the paper, declared.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ClaimSpec {
+pub(crate) struct ClaimSpec {
     pub id: &'static str,
     pub statement: &'static str,
     /// Where the paper makes the claim.
@@ -58,7 +58,7 @@ pub struct ClaimSpec {
 }
 
 /// The claims C1-C5, in the report's order, with the thresholds of `rules`.
-pub fn claims(rules: &ClaimRules) -> [ClaimSpec; 5] {
+pub(crate) fn claims(rules: &ClaimRules) -> [ClaimSpec; 5] {
     [
     ClaimSpec {
         id: "C1",
@@ -130,7 +130,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    pub fn label(self) -> &'static str {
+    pub(crate) fn label(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
             Verdict::Partially => "holds partially",
@@ -208,7 +208,7 @@ impl ClaimResult {
 
 /// One scenario's robustness runs with what the claims need to know about it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioRuns {
+pub(crate) struct ScenarioRuns {
     pub name: String,
     pub meta: Meta,
     pub bounds_mm: [[f64; 2]; 2],
@@ -222,7 +222,7 @@ pub struct ScenarioRuns {
 
 impl ScenarioRuns {
     /// The scenarios of a reproduction that have `[meta]`.
-    pub fn of(rep: &Results) -> Vec<ScenarioRuns> {
+    pub(crate) fn of(rep: &Results) -> Vec<ScenarioRuns> {
         let runs = |s: &ScenarioRecord| {
             let success = success_mm([&s.experiment]).unwrap_or(f64::NAN);
             Self::new(&s.experiment, success, s.robustness.clone())
@@ -487,7 +487,7 @@ fn target<'a>(
 
 /// Every claim of [`claims`] under `rules` on `all`: once per family (the first always,
 /// the others when the reproduction has scenarios of that family), or once jointly.
-pub fn evaluate(all: &[ScenarioRuns], rules: &ClaimRules) -> Vec<ClaimResult> {
+pub(crate) fn evaluate(all: &[ScenarioRuns], rules: &ClaimRules) -> Vec<ClaimResult> {
     let mut out = Vec::new();
     for spec in &claims(rules) {
         if let Some(label) = spec.joint_label {
@@ -742,7 +742,7 @@ pub struct IdentifiabilityVerdict {
 
 impl Beyond {
     /// The verdicts of the comparison section and the identification study.
-    pub fn of(
+    pub(crate) fn of(
         optimisers: Option<&crate::experiment::compare::section::OptimiserSection>,
         identification: Option<
             &crate::experiment::studies::identification_report::IdentificationStudy,
@@ -799,7 +799,7 @@ impl Beyond {
 
 impl ClaimsFile {
     /// Evaluate every claim and the calibration of `rep`.
-    pub fn new(rep: &Results) -> Self {
+    pub(crate) fn new(rep: &Results) -> Self {
         Self {
             flexcrank_version: env!("CARGO_PKG_VERSION").to_string(),
             budget: rep.budget.clone(),

@@ -3,14 +3,12 @@
 //! `experiments/rigs/paper-rig.toml` is our assumption. Each rig variant
 //! (`experiments/variants/rigs/*.toml`) is a documented override set on the rig the
 //! paper scenarios use; for each variant this study reruns the paper scenarios at seeds
-//! 0..N and evaluates the claims C1-C5 with the same declaration ([`claims`], with the thresholds of the scenarios study) and code
-//! ([`claims::evaluate`]) as REPORT.md sec. 5. The result is a verdict matrix (claims x
+//! 0..N and evaluates the claims C1-C5 with the same declaration (`claims`, with the thresholds of the scenarios study) and code
+//! (`claims::evaluate`) as REPORT.md sec. 5. The result is a verdict matrix (claims x
 //! variants), a figure and one sentence per claim, all computed from the runs.
 //!
 //! Deterministic: the (variant, scenario, seed) runs are collected in order, so the
 //! bytes do not depend on the thread count.
-//!
-//! [`claims`]: crate::experiment::verdicts::claims::claims
 
 use crate::experiment::file::meta::Kind;
 use crate::experiment::model::figures::{Category, Drawing, FigureSpec, Heatmap};
@@ -250,7 +248,7 @@ pub fn run(
 
 /// [`run`], each variant reported to `progress` as a stage (`variant <name>`) when it
 /// starts and ends.
-pub fn run_with(
+pub(crate) fn run_with(
     experiments_dir: &Path,
     variants_dir: &Path,
     budget: &VariantBudget,
@@ -387,7 +385,7 @@ pub(crate) const MATRIX_FIGURE_SIZE: (u32, u32) = (1100, 700);
 
 /// The verdict matrix as a categorical grid: claims (x, the table's rows) against rig
 /// variants (y, the table's columns, the first at the top), one colour per verdict.
-pub fn figure(study: &VariantStudy) -> FigureSpec {
+pub(crate) fn figure(study: &VariantStudy) -> FigureSpec {
     let nx = study.rows.len();
     let ny = study.variants.len();
     let values = (0..ny)
