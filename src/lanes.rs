@@ -202,14 +202,14 @@ mod x4 {
 
 /// The lanes of `parts` gathered into one value per field: `gather(parts, |p| p.x)`.
 #[inline]
-pub fn gather<T, R: Real>(parts: &[&T], f: impl Fn(&T) -> f64) -> R {
+pub(crate) fn gather<T, R: Real>(parts: &[&T], f: impl Fn(&T) -> f64) -> R {
     debug_assert_eq!(parts.len(), R::LANES);
     R::from_lanes(|i| f(parts[i]))
 }
 
 /// [`gather`] of an array field.
 #[inline]
-pub fn gather_array<T, R: Real, const N: usize>(
+pub(crate) fn gather_array<T, R: Real, const N: usize>(
     parts: &[&T],
     f: impl Fn(&T) -> [f64; N],
 ) -> [R; N] {

@@ -9,7 +9,7 @@ use nalgebra::SMatrix;
 /// unspecified, when `a` is not positive definite.
 #[inline]
 #[allow(clippy::needless_range_loop)] // index loops read like the textbook algorithm
-pub fn cholesky_solve<const D: usize, const C: usize>(
+pub(crate) fn cholesky_solve<const D: usize, const C: usize>(
     a: SMatrix<f64, D, D>,
     b: &mut SMatrix<f64, D, C>,
 ) -> bool {

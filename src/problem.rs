@@ -167,7 +167,7 @@ pub fn evaluate_all<P: Problem + ?Sized>(
 /// by `build` (an error is that design's outcome, and it is not simulated), the inputs
 /// are simulated together by `simulate` (one result per input, in order) and each
 /// result is scored by `score`. Designs `simulate` gives no result for fail.
-pub fn simulate_batch<I, S, O>(
+pub(crate) fn simulate_batch<I, S, O>(
     xs: &[&[f64]],
     build: impl Fn(&[f64]) -> Result<I, CostError>,
     simulate: impl FnOnce(&[I]) -> Vec<S>,

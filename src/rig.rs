@@ -430,7 +430,7 @@ pub(crate) const INERTIA: (f64, f64) = (1e-12, 1e6);
 pub(crate) const INERTIA_WHY: &str = "an inertia within f64 range; it must also exceed the least inertia about the pin that the link's mass and lateral modes allow";
 
 /// Largest number of lateral modes (keeps the fixed-size systems bounded).
-pub const MAX_LATERAL_MODES: usize = 8;
+pub(crate) const MAX_LATERAL_MODES: usize = 8;
 
 impl Rig {
     /// Parse a rig from TOML text, apply `--set` overrides, validate.
@@ -710,17 +710,17 @@ impl Rig {
 }
 
 /// Admissible lengths l1, l2 (m).
-pub const LENGTH: (f64, f64) = (1e-4, 100.0);
+pub(crate) const LENGTH: (f64, f64) = (1e-4, 100.0);
 const LENGTH_WHY: &str =
     "a mechanism between 0.1 mm and 100 m: keeps masses (~l), inertias (~l^3) and modal frequencies (~1/l^2) within f64 range";
 /// Admissible slider-to-rod mass ratio m3 / m2.
-pub const SLIDER_RATIO: (f64, f64) = (1e-6, 1e3);
+pub(crate) const SLIDER_RATIO: (f64, f64) = (1e-6, 1e3);
 /// Largest projection tolerance; the residual tolerance of a run is 1e-6 x l2.
-pub const PROJECTION_MAX: f64 = 1e-6;
+pub(crate) const PROJECTION_MAX: f64 = 1e-6;
 
 /// A number in short form: plain decimals for 1e-4 <= |v| < 1e6, scientific otherwise
 /// (`1e-299`, not 300 digits).
-pub fn fmt_num(v: f64) -> String {
+pub(crate) fn fmt_num(v: f64) -> String {
     if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
         format!("{v}")
     } else {
@@ -731,7 +731,7 @@ pub fn fmt_num(v: f64) -> String {
 /// A computed value (a sum of lengths, an angle, a frequency) in a message: 6
 /// significant digits (no rounding noise such as 0.40480000000000005), as [`fmt_num`]
 /// prints them.
-pub fn fmt_sig(v: f64) -> String {
+pub(crate) fn fmt_sig(v: f64) -> String {
     fmt_num(format!("{v:.5e}").parse().unwrap_or(v))
 }
 
@@ -792,7 +792,7 @@ pub(crate) fn check_below_critical(field: &str, v: f64) -> Result<(), RigError> 
 /// Apply one `dotted.key=value` assignment to a parsed TOML table. The value is read as
 /// a TOML value (number, boolean, array) and otherwise as a plain string. Unknown keys are
 /// caught when the table is deserialised (every section denies unknown fields).
-pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), RigError> {
+pub(crate) fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), RigError> {
     let fail = |reason: &str| RigError::Override {
         assignment: assignment.to_string(),
         reason: reason.to_string(),
@@ -991,7 +991,7 @@ fn merge(existing: &mut toml::Table, new: toml::Table) {
 
 /// One line for a TOML syntax error: line, column, the key at that place (with its
 /// section) and the parser's message.
-pub fn syntax_error(text: &str, e: &toml::de::Error) -> String {
+pub(crate) fn syntax_error(text: &str, e: &toml::de::Error) -> String {
     let Some(span) = e.span() else {
         return e.message().to_string();
     };
@@ -1025,7 +1025,7 @@ pub fn syntax_error(text: &str, e: &toml::de::Error) -> String {
 
 /// "field: message" for a deserialisation error, naming the dotted path, with the
 /// deserialiser's type names in plain words ([`plain_types`]).
-pub fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
+pub(crate) fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
     let path = e.path().to_string();
     let msg = plain_types(e.inner().message());
     if path.is_empty() || path == "." {
@@ -1040,7 +1040,7 @@ pub fn describe(e: &serde_path_to_error::Error<toml::de::Error>) -> String {
 /// integer types) "expected a whole number (0 or more)", "expected i64" "expected a
 /// whole number", "floating point `1.5`" "the number `1.5`", and "there are no
 /// fields" (a table kind without fields given one) "this kind takes no other field".
-pub fn plain_types(msg: &str) -> String {
+pub(crate) fn plain_types(msg: &str) -> String {
     const WORDS: [(&str, &str); 11] = [
         // a kind of table without fields (`kind = "random"`) given one
         ("there are no fields", "this kind takes no other field"),

@@ -38,13 +38,13 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Number of bits of the stream id reserved for the index.
-pub const INDEX_BITS: u32 = 24;
+pub(crate) const INDEX_BITS: u32 = 24;
 /// Number of bits of the stream id reserved for the generation.
-pub const GENERATION_BITS: u32 = 32;
+pub(crate) const GENERATION_BITS: u32 = 32;
 /// Largest usable index (population size and pair count stay below this).
-pub const MAX_INDEX: u64 = (1 << INDEX_BITS) - 1;
+pub(crate) const MAX_INDEX: u64 = (1 << INDEX_BITS) - 1;
 /// Largest usable generation index.
-pub const MAX_GENERATION: u64 = (1 << GENERATION_BITS) - 1;
+pub(crate) const MAX_GENERATION: u64 = (1 << GENERATION_BITS) - 1;
 
 /// What a stream is used for. The discriminant is part of the stream id and
 /// must never change (it would change every snapshot).
@@ -69,7 +69,7 @@ pub enum Purpose {
 
 /// SplitMix64 step (Steele, Lea and Flood 2014): advances `state` and
 /// returns the mixed output.
-pub fn splitmix64(state: &mut u64) -> u64 {
+pub(crate) fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -78,7 +78,7 @@ pub fn splitmix64(state: &mut u64) -> u64 {
 }
 
 /// The 256-bit ChaCha key derived from the experiment seed.
-pub fn key_from_seed(seed: u64) -> [u8; 32] {
+pub(crate) fn key_from_seed(seed: u64) -> [u8; 32] {
     let mut state = seed;
     let mut key = [0u8; 32];
     for chunk in key.chunks_exact_mut(8) {
@@ -92,7 +92,7 @@ pub fn key_from_seed(seed: u64) -> [u8; 32] {
 /// # Panics
 /// If `generation > MAX_GENERATION` or `index > MAX_INDEX` (prevented by
 /// option validation).
-pub fn stream_id(purpose: Purpose, generation: u64, index: u64) -> u64 {
+pub(crate) fn stream_id(purpose: Purpose, generation: u64, index: u64) -> u64 {
     assert!(
         generation <= MAX_GENERATION,
         "generation {generation} exceeds the stream-id width"

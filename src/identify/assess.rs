@@ -31,7 +31,7 @@
 //!    than max(`move_relative` max(|x_j|, hi_j - lo_j), `move_se_fraction` se_j) (defaults
 //!    1e-9 and 0.1: a shift of 0.1 standard errors changes a 95 % interval's coverage by
 //!    less than 0.3 %), or when the cost dropped by more than max(`cost_drop_relative`
-//!    c, [`super::levels::NOISE_FREE_STOP_FRACTION`] times the signal RMS) (default 1e-6
+//!    c, `super::levels::NOISE_FREE_STOP_FRACTION` times the signal RMS) (default 1e-6
 //!    relative; the absolute floor keeps rounding-level costs of exact fits from
 //!    counting);
 //! 6. `at_optimum` = not moved materially, stationary and J_F^T J_F regular. When
@@ -55,7 +55,7 @@
 //!    *Time Series Analysis*, sec. 2.1.6; the few pairs across columns are included) is
 //!    about N(0, 1/n) for independent errors; the rule fires when
 //!    rho_1 > `whiteness_sigmas` / sqrt(n) (default 4: a false alarm rate of 3e-5) and
-//!    the cost is above the rounding level ([`super::levels::NOISE_FREE_STOP_FRACTION`]
+//!    the cost is above the rounding level (`super::levels::NOISE_FREE_STOP_FRACTION`
 //!    of the signal RMS; below it an engine-made target is fitted exactly and the
 //!    residual is rounding). Measured: rho_1 = 0.99+ for the ANCF peer targets, whose
 //!    fitted designs lie several standard errors from the peer's design.

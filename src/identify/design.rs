@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The outcome of a design that [`RigTemplate::responses_until`] did not start because
 /// its stop flag was set.
-pub const STOPPED: &str = "stopped before this design was simulated";
+pub(crate) const STOPPED: &str = "stopped before this design was simulated";
 
 /// One resolved design variable (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -184,7 +184,7 @@ impl RigTemplate {
     /// [`Self::responses_into`] in one parallel pass that `stop` can cut short: each batch
     /// of designs (one vector-lane width) checks the flag before it starts, and once it
     /// is set the batches not yet started leave their rows NaN with the reason
-    /// [`STOPPED`]. Batches already running finish.
+    /// `STOPPED`. Batches already running finish.
     pub fn responses_until(
         &self,
         keys: &[Vec<String>],

@@ -19,13 +19,13 @@ use serde::{Deserialize, Serialize};
 /// least-squares optimum is s (1 +- 1 / sqrt(2 N)) to first order for N residuals
 /// (chi-square with N - p degrees of freedom), so 1.1 s is more than 4 of those
 /// standard deviations above it for N >= 1000, and 2.2 for N = 250.
-pub const NOISE_STOP_FACTOR: f64 = 1.1;
+pub(crate) const NOISE_STOP_FACTOR: f64 = 1.1;
 
 /// Stop level of a noise-free target as a fraction of the signal RMS: a fit within
 /// 1e-9 of the signal is below the engine's integration error (1.8e-9 m against a
 /// 2.6e-3 m RMS signal, 7e-7 of it: rig file, tests/engine.rs) and far above rounding
 /// (about 1e-15 of it), so a start that gets there has found the optimum.
-pub const NOISE_FREE_STOP_FRACTION: f64 = 1e-9;
+pub(crate) const NOISE_FREE_STOP_FRACTION: f64 = 1e-9;
 
 /// Noise and signal scales of a target (in the weighted residual's units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -78,8 +78,8 @@ impl Levels {
         }
     }
 
-    /// The cost at which restarting stops: [`NOISE_STOP_FACTOR`] s with a known noise
-    /// level s, else [`NOISE_FREE_STOP_FRACTION`] times the signal RMS.
+    /// The cost at which restarting stops: `NOISE_STOP_FACTOR` s with a known noise
+    /// level s, else `NOISE_FREE_STOP_FRACTION` times the signal RMS.
     pub fn stop_cost(&self) -> f64 {
         match self.noise {
             Some(s) => NOISE_STOP_FACTOR * s,

@@ -49,7 +49,7 @@ fn residuals_of<P: LeastSquares + ?Sized>(
 }
 
 /// Jacobian dr/dx (n x p) at `x` by central differences
-/// ([`crate::solve::lm::central_plan`]).
+/// (`crate::solve::lm::central_plan`).
 pub fn jacobian<P: LeastSquares + ?Sized>(p: &P, x: &[f64]) -> Result<DMatrix<f64>, CostError> {
     let plan = central_plan(x, p.bounds());
     let points: Vec<Vec<f64>> = plan

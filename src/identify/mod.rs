@@ -6,7 +6,7 @@
 //! section is `experiment::file`, one layer up.
 //!
 //! - [`design`]: a design key resolved against a rig (any `f64` field by its dotted
-//!   `--set` name, see [`crate::rig::apply_override`]);
+//!   `--set` name, see `crate::rig::apply_override`);
 //! - [`target`]: the target series (the rig at the reference values, or a CSV file),
 //!   the noise model ([`NoiseSpec`]) and the output columns of `flexcrank simulate`;
 //! - [`problem`]: [`Identification`], the one identification problem: the paper's eq. 7

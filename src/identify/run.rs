@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// Fraction of each bound's width at which the default start lies (lo + 0.3 (hi - lo)):
 /// off the centre, so that a reference in the middle of the bounds is not the start.
-pub const DEFAULT_START_FRACTION: f64 = 0.3;
+pub(crate) const DEFAULT_START_FRACTION: f64 = 0.3;
 
 /// Result of one fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,7 +33,7 @@ pub struct IdentifySummary {
     pub profiles: Vec<Profile>,
 }
 
-/// The default start point of a problem (see [`DEFAULT_START_FRACTION`]).
+/// The default start point of a problem (see `DEFAULT_START_FRACTION`).
 pub fn default_start(problem: &Identification) -> Vec<f64> {
     problem
         .designs()

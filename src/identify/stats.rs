@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 /// A(t | nu) = P(|T| < t) for t >= 0 and nu >= 1 (A&S 26.7.3, 26.7.4).
-pub fn t_two_sided(t: f64, nu: usize) -> f64 {
+pub(crate) fn t_two_sided(t: f64, nu: usize) -> f64 {
     assert!(nu >= 1, "degrees of freedom must be at least 1");
     let theta = (t / (nu as f64).sqrt()).atan();
     let (s, c) = theta.sin_cos();
@@ -33,7 +33,7 @@ pub fn t_two_sided(t: f64, nu: usize) -> f64 {
 
 /// The t with P(|T| < t) = `level` (e.g. 0.95 gives the 0.975 quantile), by bisection
 /// to the last bit.
-pub fn t_quantile_two_sided(level: f64, nu: usize) -> f64 {
+pub(crate) fn t_quantile_two_sided(level: f64, nu: usize) -> f64 {
     assert!(level > 0.0 && level < 1.0, "level must lie in (0, 1)");
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     while t_two_sided(hi, nu) < level {

@@ -3,8 +3,8 @@
 //!
 //! Response columns are any output column of `flexcrank simulate`
 //! ([`crate::io::trajectory_header`]). Noise: a ChaCha8 stream (`rand_chacha`, pinned)
-//! keyed by the noise seed expanded with SplitMix64 ([`crate::rng::key_from_seed`]),
-//! stream id [`NOISE_STREAM`], uniforms from `rand`'s `random::<f64>()` and normal deviates
+//! keyed by the noise seed expanded with SplitMix64 (`crate::rng::key_from_seed`),
+//! stream id `NOISE_STREAM`, uniforms from `rand`'s `random::<f64>()` and normal deviates
 //! by Marsaglia's polar method (hand-written; Marsaglia and Bray 1964), drawn column by
 //! column, sample by sample. Same seed, same bits (on one platform: `ln` is libm's).
 
@@ -19,10 +19,10 @@ use std::path::Path;
 
 /// Stream id of the target noise ("NOISE" in ASCII); GA streams carry a purpose byte
 /// 1..=4 in bits 56..64 (`crate::rng`), this one 0, so they never coincide for one key.
-pub const NOISE_STREAM: u64 = 0x004E_4F49_5345;
+pub(crate) const NOISE_STREAM: u64 = 0x004E_4F49_5345;
 
 /// Tolerance on CSV times against the rig's sample times (s).
-pub const TIME_TOLERANCE: f64 = 1e-9;
+pub(crate) const TIME_TOLERANCE: f64 = 1e-9;
 
 /// `[target.noise]`: seeded Gaussian noise added once to the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,7 +49,7 @@ pub struct Target {
 }
 
 /// Every name must be an output column of `flexcrank simulate` for this rig (not `t`).
-pub fn check_columns(rig: &AnyRig, columns: &[String]) -> Result<(), IdentifyError> {
+pub(crate) fn check_columns(rig: &AnyRig, columns: &[String]) -> Result<(), IdentifyError> {
     let header = rig.output_columns();
     for c in columns {
         if c == "t" || !header.contains(c) {
@@ -111,7 +111,7 @@ impl Target {
     }
 
     /// Columns of a CSV file; its `time_column` must equal `times` within
-    /// [`TIME_TOLERANCE`], row for row. The file is read through
+    /// `TIME_TOLERANCE`, row for row. The file is read through
     /// `crate::io::open_input`: a regular file (symlinks followed) of at most
     /// `crate::io::MAX_CSV_BYTES`; rows beyond `times.len()` are counted, not stored.
     pub fn from_csv(
@@ -254,7 +254,7 @@ fn cell(rec: &csv::StringRecord, k: usize, field: &str) -> Result<f64, IdentifyE
 pub use crate::problem::rms;
 
 /// The dotted keys of the designs, split once.
-pub fn key_parts(designs: &[Design]) -> Vec<Vec<String>> {
+pub(crate) fn key_parts(designs: &[Design]) -> Vec<Vec<String>> {
     designs
         .iter()
         .map(|d| d.key.split('.').map(str::to_string).collect())

@@ -72,7 +72,7 @@ pub fn at_optimum<P: LeastSquares + ?Sized>(
 }
 
 /// The same from residuals r (n) and Jacobian j (n x p) already at hand.
-pub fn from_jacobian(
+pub(crate) fn from_jacobian(
     designs: &[Design],
     x: &[f64],
     r: &[f64],
@@ -148,7 +148,7 @@ fn scaled_condition(designs: &[Design], j: &DMatrix<f64>) -> Option<f64> {
 /// Cost slices along each parameter: `points` equally spaced values across its bounds
 /// (plus the optimum itself), the others at `x`. Evaluated in batches, in parallel,
 /// order kept ([`residuals_all`]).
-pub fn profiles<P: LeastSquares + ?Sized>(
+pub(crate) fn profiles<P: LeastSquares + ?Sized>(
     problem: &P,
     designs: &[Design],
     x: &[f64],

@@ -5,7 +5,7 @@
 //! restart, fresh uniform mean).
 //!
 //! The search runs in unit coordinates [0, 1]^n. Bounds: a sample outside the box is
-//! redrawn (up to [`RESAMPLES`] times, then projected onto the box, its step y taken
+//! redrawn (up to `RESAMPLES` times, then projected onto the box, its step y taken
 //! from the projected point); resampling is among the best bound handlings for CMA-ES
 //! in Biedrzycki, "Handling bound constraints in CMA-ES: an experimental study"
 //! (Swarm Evol. Comput. 52, 2020). First mean: the best chromosome of the experiment's
@@ -23,11 +23,11 @@ use super::unit::{from_unit, ranked, to_unit, uniform};
 use super::{Setup, Solver, Told};
 
 /// Redraws of a sample outside the box before it is projected.
-pub const RESAMPLES: usize = 30;
+pub(crate) const RESAMPLES: usize = 30;
 /// Initial step size in unit coordinates (tutorial, sec. B.1).
-pub const SIGMA0: f64 = 0.3;
+pub(crate) const SIGMA0: f64 = 0.3;
 /// Largest population after IPOP doublings (keeps stream indices in range).
-pub const MAX_LAMBDA: usize = 1 << 14;
+pub(crate) const MAX_LAMBDA: usize = 1 << 14;
 
 /// The strategy parameters of one population size (tutorial, Table 1).
 struct Params {
@@ -119,7 +119,7 @@ pub struct CmaEs {
 }
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     let n = setup.bounds.len();
     let lambda = 4 + (3.0 * (n as f64).ln()).floor() as usize;
     Box::new(CmaEs {

@@ -17,11 +17,11 @@ use super::unit::ranked;
 use super::{Setup, Solver, Told};
 
 /// Differential weight F (Storn and Price 1997).
-pub const F: f64 = 0.5;
+pub(crate) const F: f64 = 0.5;
 /// Crossover rate CR (Storn and Price 1997).
-pub const CR: f64 = 0.9;
+pub(crate) const CR: f64 = 0.9;
 /// Population per design variable (Storn and Price 1997: NP = 10 D).
-pub const NP_PER_DIM: usize = 10;
+pub(crate) const NP_PER_DIM: usize = 10;
 
 /// DE/rand/1/bin.
 pub struct De {
@@ -36,7 +36,7 @@ pub struct De {
 }
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     let streams = Streams::new(setup.seed);
     let np = setup
         .initial

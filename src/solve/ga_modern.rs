@@ -16,13 +16,13 @@ use super::unit::ranked;
 use super::{Setup, Solver, Told};
 
 /// Crossover probability (Deb et al. 2002, sec. VI).
-pub const CROSSOVER_PROBABILITY: f64 = 0.9;
+pub(crate) const CROSSOVER_PROBABILITY: f64 = 0.9;
 /// SBX distribution index eta_c (Deb et al. 2002, sec. VI).
-pub const ETA_C: f64 = 20.0;
+pub(crate) const ETA_C: f64 = 20.0;
 /// Polynomial-mutation distribution index eta_m (Deb et al. 2002, sec. VI).
-pub const ETA_M: f64 = 20.0;
+pub(crate) const ETA_M: f64 = 20.0;
 /// Smallest population (two tournaments need distinct competitors).
-pub const MIN_SIZE: usize = 4;
+pub(crate) const MIN_SIZE: usize = 4;
 
 /// The real-coded GA.
 pub struct ModernGa {
@@ -39,7 +39,7 @@ pub struct ModernGa {
 }
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     let streams = Streams::new(setup.seed);
     let size = setup.initial.len().max(MIN_SIZE);
     let asked = initial(&setup.initial, size, &setup.bounds, &streams);
@@ -139,7 +139,7 @@ fn beta_q(u: f64, beta: f64) -> f64 {
 }
 
 /// Bounded SBX, each variable with probability 0.5 (Deb's NSGA-II code).
-pub fn sbx(a: &mut [f64], b: &mut [f64], bounds: &[Bound], rng: &mut GaRng) {
+pub(crate) fn sbx(a: &mut [f64], b: &mut [f64], bounds: &[Bound], rng: &mut GaRng) {
     for (i, bound) in bounds.iter().enumerate() {
         if !rng.chance(0.5) || (a[i] - b[i]).abs() <= 1e-14 || bound.width() <= 0.0 {
             continue;
@@ -162,7 +162,7 @@ pub fn sbx(a: &mut [f64], b: &mut [f64], bounds: &[Bound], rng: &mut GaRng) {
 }
 
 /// Bounded polynomial mutation, each variable with probability 1/n (Deb's NSGA-II code).
-pub fn polynomial_mutation(x: &mut [f64], bounds: &[Bound], rng: &mut GaRng) {
+pub(crate) fn polynomial_mutation(x: &mut [f64], bounds: &[Bound], rng: &mut GaRng) {
     let pm = 1.0 / bounds.len() as f64;
     let power = 1.0 / (ETA_M + 1.0);
     for (v, b) in x.iter_mut().zip(bounds) {

@@ -9,7 +9,7 @@ use super::ga::GaSolver;
 use super::{Setup, Solver};
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     let streams = Streams::new(setup.seed);
     let population = if setup.initial.len() >= 2 {
         setup.initial.clone()

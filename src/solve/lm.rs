@@ -14,20 +14,20 @@
 //!   Yamashita and Fukushima, J. Comput. Appl. Math. 172, 2004);
 //! - mu0 = 1e-3 (Numerical Recipes, 3rd ed., sec. 15.5.2), divided by 3 on success and
 //!   multiplied by nu = 2, 4, 8, ... on failure (Nielsen, IMM-REP-1999-05);
-//! - a step is accepted when sum (r_i - r_i')(r_i + r_i') > 0 ([`decrease_of`]); when the
-//!   decrease the linear model predicts is below [`POLISH_EPS`] eps |r|^2 the step is
+//! - a step is accepted when sum (r_i - r_i')(r_i + r_i') > 0 (`decrease_of`); when the
+//!   decrease the linear model predicts is below `POLISH_EPS` eps |r|^2 the step is
 //!   taken as a final Gauss-Newton polish and the descent ends (a plain |r'|^2 < |r|^2
 //!   stalls at a relative x error of about sqrt(eps) when the residual at the minimum is
 //!   not zero);
 //! - it ends (converged) on a unit-box step below the step tolerance, the polish, a zero
-//!   residual or a damping above [`MAX_DAMPING`] after a rejected step; it stalls (not
+//!   residual or a damping above `MAX_DAMPING` after a rejected step; it stalls (not
 //!   converged) when J^T J cannot be factored up to that damping.
 //!
 //! Jacobian ([`Differences`]): forward differences for the registry method (one
-//! simulation per column; step [`FD_STEP`] in unit coordinates, sqrt(eta) for a cost
+//! simulation per column; step `FD_STEP` in unit coordinates, sqrt(eta) for a cost
 //! computed to a relative accuracy eta ~ 1e-14, Dennis and Schnabel, *Numerical Methods
 //! for Unconstrained Optimization*, 1983, sec. 5.4; backward at the upper bound) or
-//! central differences for the identification fit ([`central_plan`]).
+//! central differences for the identification fit (`central_plan`).
 //!
 //! Registry starts: the experiment's initial chromosomes in order of their error, then
 //! uniform points, the next one whenever a descent ends. A problem without residuals is
@@ -42,22 +42,22 @@ use super::unit::from_unit;
 use super::{Evaluated, Setup, Solver};
 
 /// Forward-difference step in unit coordinates (Dennis and Schnabel 1983, sec. 5.4).
-pub const FD_STEP: f64 = 1e-7;
+pub(crate) const FD_STEP: f64 = 1e-7;
 /// Initial damping (Numerical Recipes, sec. 15.5.2).
-pub const MU0: f64 = 1e-3;
+pub(crate) const MU0: f64 = 1e-3;
 /// Damping beyond which no step can decrease the cost in floating point.
-pub const MAX_DAMPING: f64 = 1e20;
+pub(crate) const MAX_DAMPING: f64 = 1e20;
 /// Multiple of eps |r|^2 below which a predicted decrease is rounding.
-pub const POLISH_EPS: f64 = 64.0;
+pub(crate) const POLISH_EPS: f64 = 64.0;
 /// Unit-box step below which the registry method's descent has converged.
-pub const MIN_STEP: f64 = 1e-12;
+pub(crate) const MIN_STEP: f64 = 1e-12;
 
 /// How the Jacobian is differenced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Differences {
-    /// One point per column at [`FD_STEP`] (unit coordinates) from x.
+    /// One point per column at `FD_STEP` (unit coordinates) from x.
     Forward,
-    /// Two points per column ([`central_plan`]).
+    /// Two points per column (`central_plan`).
     Central,
 }
 
@@ -74,13 +74,13 @@ pub struct Rules {
 /// Step for variable j at x_j for central differences: h = eps^(1/3) max(|x_j|,
 /// 1e-3 (hi - lo)) (the cube root of eps balances truncation O(h^2) and rounding
 /// O(eps / h)).
-pub fn fd_step(x: f64, b: &Bound) -> f64 {
+pub(crate) fn fd_step(x: f64, b: &Bound) -> f64 {
     f64::EPSILON.cbrt() * x.abs().max(1e-3 * b.width())
 }
 
 /// The two abscissae (lo, hi) of each central-difference column at `x`; where x +- h
 /// leaves the box, the one-sided difference into the box.
-pub fn central_plan(x: &[f64], bounds: &[Bound]) -> Vec<(f64, f64)> {
+pub(crate) fn central_plan(x: &[f64], bounds: &[Bound]) -> Vec<(f64, f64)> {
     bounds
         .iter()
         .enumerate()
@@ -116,7 +116,11 @@ pub type ColumnResiduals<'a> = (Option<&'a [f64]>, Option<&'a [f64]>);
 
 /// Jacobian dr/dx (n x p, SI) from the residuals at the plan's abscissae, `at[j]` =
 /// (r at lo_j, r at hi_j); a column with a failed point is zero.
-pub fn jacobian_from(plan: &[(f64, f64)], at: &[ColumnResiduals<'_>], n: usize) -> DMatrix<f64> {
+pub(crate) fn jacobian_from(
+    plan: &[(f64, f64)],
+    at: &[ColumnResiduals<'_>],
+    n: usize,
+) -> DMatrix<f64> {
     let cols: Vec<DVector<f64>> = plan
         .iter()
         .zip(at)
@@ -133,7 +137,7 @@ pub fn jacobian_from(plan: &[(f64, f64)], at: &[ColumnResiduals<'_>], n: usize) 
 
 /// |r|^2 - |rt|^2 as sum (r_i - rt_i)(r_i + rt_i): no cancellation of the large common
 /// part near a minimum with non-zero residual.
-pub fn decrease_of(r: &[f64], rt: &[f64]) -> f64 {
+pub(crate) fn decrease_of(r: &[f64], rt: &[f64]) -> f64 {
     r.iter().zip(rt).map(|(a, b)| (a - b) * (a + b)).sum()
 }
 
@@ -377,7 +381,7 @@ pub struct LmRun {
 }
 
 /// Rules of the registry method.
-pub const REGISTRY_RULES: Rules = Rules {
+pub(crate) const REGISTRY_RULES: Rules = Rules {
     differences: Differences::Forward,
     step_tolerance: MIN_STEP,
     cost_tolerance: 0.0,
@@ -435,6 +439,6 @@ impl LocalRun for LmRun {
 pub type LevenbergMarquardt = Restarting<LmRun>;
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     Box::new(LevenbergMarquardt::new(setup))
 }

@@ -3,11 +3,11 @@
 //! (Lagarias, Reeds, Wright and Wright, SIAM J. Optim. 9, 1998, eq. 2.1), in unit
 //! coordinates, bounded by projecting every trial point onto the box.
 //!
-//! Restarts ([`super::restart`]): when the simplex is smaller than [`MIN_DIAMETER`] or
-//! its costs agree to [`REL_SPREAD`], the next start is taken: the experiment's initial
+//! Restarts ([`super::restart`]): when the simplex is smaller than `MIN_DIAMETER` or
+//! its costs agree to `REL_SPREAD`, the next start is taken: the experiment's initial
 //! chromosomes in order of their error (all evaluated first, as one batch), then uniform
 //! points. The
-//! initial simplex is the start plus [`STEP`] along each axis (away from the nearer
+//! initial simplex is the start plus `STEP` along each axis (away from the nearer
 //! bound), the usual axis-aligned simplex (e.g. MATLAB fminsearch uses 5 %).
 
 use crate::problem::Bound;
@@ -17,11 +17,11 @@ use super::unit::from_unit;
 use super::{Evaluated, Setup, Solver};
 
 /// Edge of the initial simplex, as a fraction of each bound's width.
-pub const STEP: f64 = 0.1;
+pub(crate) const STEP: f64 = 0.1;
 /// Restart below this simplex diameter (unit coordinates, max norm).
-pub const MIN_DIAMETER: f64 = 1e-10;
+pub(crate) const MIN_DIAMETER: f64 = 1e-10;
 /// Restart when (worst - best) <= REL_SPREAD * |best| over the simplex.
-pub const REL_SPREAD: f64 = 1e-14;
+pub(crate) const REL_SPREAD: f64 = 1e-14;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
@@ -50,7 +50,7 @@ pub struct Simplex {
 pub type NelderMead = Restarting<Simplex>;
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     Box::new(NelderMead::new(setup))
 }
 

@@ -9,13 +9,13 @@ use super::unit::{spread, to_unit, uniform};
 
 /// Spread (largest coordinate range in unit coordinates) below which a population
 /// counts as collapsed and is restarted.
-pub const COLLAPSED: f64 = 1e-10;
+pub(crate) const COLLAPSED: f64 = 1e-10;
 
 /// Relative improvement of the population's best below which a generation counts as
 /// stagnant (the TolFun of Hansen's CMA-ES tutorial, App. B.3, made relative).
-pub const STAGNANT: f64 = 1e-12;
+pub(crate) const STAGNANT: f64 = 1e-12;
 
-/// Restart rule on stagnation: the best cost has improved by less than [`STAGNANT`]
+/// Restart rule on stagnation: the best cost has improved by less than `STAGNANT`
 /// (relative) over the last 10 + ceil(30 n / size) generations (the history length of
 /// the tutorial's TolFun).
 #[derive(Debug, Clone)]
@@ -56,7 +56,7 @@ impl Stagnation {
 
 /// The first `size` members: the initial population in order, then uniform points.
 /// If the initial population is larger than `size`, all of it is kept.
-pub fn initial(
+pub(crate) fn initial(
     setup_initial: &[Vec<f64>],
     size: usize,
     bounds: &[Bound],
@@ -73,7 +73,12 @@ pub fn initial(
 }
 
 /// A fresh uniform population for restart number `restart` (>= 1).
-pub fn fresh(size: usize, bounds: &[Bound], streams: &Streams, restart: usize) -> Vec<Vec<f64>> {
+pub(crate) fn fresh(
+    size: usize,
+    bounds: &[Bound],
+    streams: &Streams,
+    restart: usize,
+) -> Vec<Vec<f64>> {
     (0..size)
         .map(|i| {
             let mut rng = streams.stream(Purpose::Restart, restart, i);
@@ -83,7 +88,7 @@ pub fn fresh(size: usize, bounds: &[Bound], streams: &Streams, restart: usize) -
 }
 
 /// Whether `members` have collapsed onto (nearly) one point.
-pub fn collapsed(members: &[Vec<f64>], bounds: &[Bound]) -> bool {
+pub(crate) fn collapsed(members: &[Vec<f64>], bounds: &[Bound]) -> bool {
     let unit: Vec<Vec<f64>> = members.iter().map(|x| to_unit(x, bounds)).collect();
     spread(&unit) < COLLAPSED
 }

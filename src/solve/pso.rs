@@ -8,7 +8,7 @@
 //! 2007); a particle leaving the box stops on the bound with that velocity component
 //! set to zero (SPSO 2007 confinement); |v_j| at most the box width (Eberhart and Shi,
 //! CEC 2000: Vmax = Xmax with constriction). When the swarm has collapsed onto its
-//! best (spread below [`COLLAPSED`]), it restarts as a fresh uniform
+//! best (spread below `COLLAPSED`), it restarts as a fresh uniform
 //! swarm around the best particle kept.
 
 use crate::problem::Bound;
@@ -19,9 +19,9 @@ use super::unit::{ranked, uniform};
 use super::{Setup, Solver, Told};
 
 /// Constriction coefficient chi (Clerc and Kennedy 2002).
-pub const CHI: f64 = 0.7298;
+pub(crate) const CHI: f64 = 0.7298;
 /// Cognitive and social acceleration c1 = c2 (Clerc and Kennedy 2002).
-pub const C: f64 = 2.05;
+pub(crate) const C: f64 = 2.05;
 
 /// The swarm.
 pub struct Pso {
@@ -37,7 +37,7 @@ pub struct Pso {
 }
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     let streams = Streams::new(setup.seed);
     let n = setup.bounds.len();
     let size = setup
@@ -99,7 +99,7 @@ impl Solver for Pso {
 /// Spread (unit coordinates) of the swarm and its best below which the swarm counts as
 /// collapsed: the particles then move by less than the cost can resolve near a
 /// quadratic minimum (a relative cost change ~1e-16 needs a step ~1e-8).
-pub const COLLAPSED: f64 = 1e-8;
+pub(crate) const COLLAPSED: f64 = 1e-8;
 
 fn swarm_collapsed(points: &[Vec<f64>], bounds: &[Bound]) -> bool {
     let unit: Vec<Vec<f64>> = points

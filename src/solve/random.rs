@@ -9,7 +9,7 @@ use super::{Setup, Solver, Told};
 
 /// Designs per batch (simulated in parallel); any size gives the same sequence of
 /// designs, since design k always comes from stream (Method, k / BATCH, k % BATCH).
-pub const BATCH: usize = 16;
+pub(crate) const BATCH: usize = 16;
 
 /// Uniform random search.
 pub struct RandomSearch {
@@ -19,7 +19,7 @@ pub struct RandomSearch {
 }
 
 /// The registry builder.
-pub fn build(setup: &Setup) -> Box<dyn Solver> {
+pub(crate) fn build(setup: &Setup) -> Box<dyn Solver> {
     Box::new(RandomSearch {
         bounds: setup.bounds.clone(),
         streams: Streams::new(setup.seed),

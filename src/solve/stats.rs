@@ -16,22 +16,22 @@ use crate::rng::{Purpose, Streams};
 use super::TracePoint;
 
 /// Bootstrap resamples (Efron and Tibshirani 1993 suggest >= 1000 for percentiles).
-pub const BOOTSTRAP_SAMPLES: usize = 1000;
+pub(crate) const BOOTSTRAP_SAMPLES: usize = 1000;
 /// Seed of the bootstrap streams (fixed: the summary is a function of the runs only).
-pub const BOOTSTRAP_SEED: u64 = 20_240_611;
+pub(crate) const BOOTSTRAP_SEED: u64 = 20_240_611;
 /// Target errors per decade (COCO: 5 per decade, "1e2..1e-8, 51 targets").
-pub const TARGETS_PER_DECADE: usize = 5;
+pub(crate) const TARGETS_PER_DECADE: usize = 5;
 /// Largest and smallest target error (m): 1e-3 to 1e-8 m.
-pub const TARGET_RANGE_M: (i32, i32) = (-3, -8);
+pub(crate) const TARGET_RANGE_M: (i32, i32) = (-3, -8);
 
 /// Whether two target errors are the same target (to 1e-9 relative: a target written
 /// in a file against one of [`targets`], which are computed by powers of ten).
-pub fn same_target(a: f64, b: f64) -> bool {
+pub(crate) fn same_target(a: f64, b: f64) -> bool {
     (a / b - 1.0).abs() < 1e-9
 }
 
 /// The target errors (m), largest first: 10^(-3 - k / 5), k = 0..=25.
-pub fn targets() -> Vec<f64> {
+pub(crate) fn targets() -> Vec<f64> {
     let (hi, lo) = TARGET_RANGE_M;
     let steps = (hi - lo) as usize * TARGETS_PER_DECADE;
     (0..=steps)
@@ -68,7 +68,7 @@ impl RunRecord {
 }
 
 /// Quantile `q` of `values` with linear interpolation (Hyndman and Fan 1996, type 7).
-pub fn quantile(values: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile(values: &[f64], q: f64) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     if v.is_empty() {
@@ -126,7 +126,7 @@ fn finite(v: f64) -> Option<f64> {
 }
 
 /// Target statistics; `stream` separates the bootstrap streams of different methods.
-pub fn target_stats(runs: &[RunRecord], stream: usize) -> Vec<TargetStat> {
+pub(crate) fn target_stats(runs: &[RunRecord], stream: usize) -> Vec<TargetStat> {
     let streams = Streams::new(BOOTSTRAP_SEED);
     let n = runs.len();
     targets()
@@ -173,7 +173,7 @@ pub struct BudgetStat {
 }
 
 /// Fixed-budget statistics at 1, 2, 5, 10, 20, ... simulations and at `budget`.
-pub fn budget_stats(runs: &[RunRecord], budget: u64) -> Vec<BudgetStat> {
+pub(crate) fn budget_stats(runs: &[RunRecord], budget: u64) -> Vec<BudgetStat> {
     let mut grid = Vec::new();
     let mut decade = 1u64;
     'outer: loop {
@@ -200,7 +200,7 @@ pub fn budget_stats(runs: &[RunRecord], budget: u64) -> Vec<BudgetStat> {
 }
 
 /// Fraction of (run, target) pairs reached within `evaluations` simulations.
-pub fn ecdf(runs: &[RunRecord], evaluations: u64) -> f64 {
+pub(crate) fn ecdf(runs: &[RunRecord], evaluations: u64) -> f64 {
     let targets = targets();
     let hits = runs
         .iter()

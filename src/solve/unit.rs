@@ -6,7 +6,7 @@ use crate::problem::Bound;
 use crate::rng::GaRng;
 
 /// `x` in unit coordinates: (x - lower) / width (0 for a zero-width bound).
-pub fn to_unit(x: &[f64], bounds: &[Bound]) -> Vec<f64> {
+pub(crate) fn to_unit(x: &[f64], bounds: &[Bound]) -> Vec<f64> {
     x.iter()
         .zip(bounds)
         .map(|(&v, b)| {
@@ -21,7 +21,7 @@ pub fn to_unit(x: &[f64], bounds: &[Bound]) -> Vec<f64> {
 
 /// The design of unit coordinates `u`, inside the bounds also after rounding (each
 /// `u_i` is first clamped to [0, 1]).
-pub fn from_unit(u: &[f64], bounds: &[Bound]) -> Vec<f64> {
+pub(crate) fn from_unit(u: &[f64], bounds: &[Bound]) -> Vec<f64> {
     u.iter()
         .zip(bounds)
         .map(|(&v, b)| (b.lower + v.clamp(0.0, 1.0) * b.width()).clamp(b.lower, b.upper))
@@ -29,14 +29,14 @@ pub fn from_unit(u: &[f64], bounds: &[Bound]) -> Vec<f64> {
 }
 
 /// Indices ordered by cost (lowest first), ties by index.
-pub fn ranked(costs: &[f64]) -> Vec<usize> {
+pub(crate) fn ranked(costs: &[f64]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..costs.len()).collect();
     order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
     order
 }
 
 /// A point drawn uniformly in the box.
-pub fn uniform(bounds: &[Bound], rng: &mut GaRng) -> Vec<f64> {
+pub(crate) fn uniform(bounds: &[Bound], rng: &mut GaRng) -> Vec<f64> {
     bounds
         .iter()
         .map(|b| rng.within(b.lower, b.upper))
@@ -44,7 +44,7 @@ pub fn uniform(bounds: &[Bound], rng: &mut GaRng) -> Vec<f64> {
 }
 
 /// Largest coordinate spread of `points` (unit coordinates), 0 for one point.
-pub fn spread(points: &[Vec<f64>]) -> f64 {
+pub(crate) fn spread(points: &[Vec<f64>]) -> f64 {
     let n = points.first().map_or(0, Vec::len);
     (0..n)
         .map(|j| {

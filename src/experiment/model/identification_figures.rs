@@ -2,7 +2,7 @@
 //! [`crate::experiment::studies::identification_report::study`] and as [`FigureSpec`]s drawn by `report::plot`:
 //!
 //! - [`ProfileStudy`]: cost slices along each parameter, the others at the optimum
-//!   ([`crate::identify::uncertainty::profiles`]), for the paper problem at 30 dB (the scenario of
+//!   (`crate::identify::uncertainty::profiles`), for the paper problem at 30 dB (the scenario of
 //!   `experiments/identify/lengths-30db.toml`), on the normalised axis (p - p*) / (hi - lo);
 //! - [`ValleyMap`]: the noise-free cost over (l2, p3) with l1 at the truth, for p3 = the
 //!   rod's Young modulus and the slider mass ratio, on a grid fine enough to show the

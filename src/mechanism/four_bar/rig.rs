@@ -1,6 +1,6 @@
 //! The four-bar's rig file (`mechanism = "four-bar"`): every physical and numerical
 //! parameter of one simulation, read from TOML (`experiments/rigs/four-bar.toml`), with
-//! `--set dotted.key=value` overrides ([`crate::rig::apply_override`]) and checked by
+//! `--set dotted.key=value` overrides (`crate::rig::apply_override`) and checked by
 //! [`FourBarRig::validate`] before any model is built. SI units throughout.
 //!
 //! Tables: `[crank]` (the slider crank's [`Crank`]), `[coupler]` (the fields of the

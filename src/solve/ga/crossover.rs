@@ -23,7 +23,7 @@ pub trait Crossover: Sync {
 }
 
 /// The crossover operator configured by `kind`.
-pub fn build(kind: CrossoverKind) -> Box<dyn Crossover> {
+pub(crate) fn build(kind: CrossoverKind) -> Box<dyn Crossover> {
     match kind {
         CrossoverKind::OnePoint => Box::new(OnePoint),
     }

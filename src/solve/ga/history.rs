@@ -52,7 +52,7 @@ impl GenerationRecord {
 }
 
 /// Index of the lowest cost; the first one on ties.
-pub fn argmin(costs: &[f64]) -> usize {
+pub(crate) fn argmin(costs: &[f64]) -> usize {
     let mut best = 0;
     for (i, &c) in costs.iter().enumerate() {
         if c < costs[best] {

@@ -17,7 +17,7 @@ pub trait Mutation: Sync {
 }
 
 /// The mutation operator configured by `kind`.
-pub fn build(kind: MutationKind) -> Box<dyn Mutation> {
+pub(crate) fn build(kind: MutationKind) -> Box<dyn Mutation> {
     match kind {
         MutationKind::UniformReset => Box::new(UniformReset),
     }

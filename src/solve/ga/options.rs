@@ -39,7 +39,7 @@ pub enum FitnessTransform {
 }
 
 /// Default epsilon of [`FitnessTransform::Inverse`].
-pub fn default_epsilon() -> f64 {
+pub(crate) fn default_epsilon() -> f64 {
     1e-12
 }
 

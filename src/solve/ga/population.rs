@@ -28,7 +28,7 @@ pub enum Initial {
 }
 
 /// Check that every bound can be sampled from.
-pub fn check_bounds(bounds: &[Bound]) -> Result<(), GaError> {
+pub(crate) fn check_bounds(bounds: &[Bound]) -> Result<(), GaError> {
     for (index, b) in bounds.iter().enumerate() {
         if !(b.lower.is_finite() && b.upper.is_finite() && b.lower <= b.upper) {
             return Err(GaError::InvalidBound {
@@ -42,7 +42,7 @@ pub fn check_bounds(bounds: &[Bound]) -> Result<(), GaError> {
 }
 
 /// Check an explicit initial population against the bounds.
-pub fn check_explicit(population: &[Chromosome], bounds: &[Bound]) -> Result<(), GaError> {
+pub(crate) fn check_explicit(population: &[Chromosome], bounds: &[Bound]) -> Result<(), GaError> {
     if population.len() < 2 {
         return Err(GaError::InvalidPopulation(format!(
             "{} chromosome(s) given, at least 2 are required",
@@ -77,7 +77,11 @@ fn check_chromosome(chromosome: usize, x: &[f64], bounds: &[Bound]) -> Result<()
 }
 
 /// `size` chromosomes drawn uniformly within `bounds`.
-pub fn random_population(size: usize, bounds: &[Bound], streams: &Streams) -> Vec<Chromosome> {
+pub(crate) fn random_population(
+    size: usize,
+    bounds: &[Bound],
+    streams: &Streams,
+) -> Vec<Chromosome> {
     (0..size)
         .map(|i| {
             let mut rng = streams.stream(Purpose::Init, 0, i);

@@ -22,7 +22,7 @@ pub trait Selector: Sync {
 }
 
 /// The selection operator configured by `kind` and `transform`.
-pub fn build(kind: SelectionKind, transform: FitnessTransform) -> Box<dyn Selection> {
+pub(crate) fn build(kind: SelectionKind, transform: FitnessTransform) -> Box<dyn Selection> {
     match kind {
         SelectionKind::Roulette => Box::new(Roulette { transform }),
     }
