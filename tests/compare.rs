@@ -238,6 +238,28 @@ fn merge_rechecks_each_seeded_runs_success_against_its_instance() {
         &["runs.csv line 2 best_error = -0", "never -0"],
     );
     std::fs::write(b.join("runs.csv"), &runs).unwrap();
+    // the shard files are CSV: a quoted field reads as the plain one, so the merge of a
+    // shard whose runs.csv quotes every field is byte-identical to the plain merge
+    let merged = |what: &str| {
+        let (code, err) = cli(&["merge", &path(&a), &path(&b), "--out-dir", &o]);
+        assert_eq!(code, 0, "{what}: {err}");
+        let bytes = std::fs::read(out.join("runs.csv")).unwrap();
+        std::fs::remove_dir_all(&out).unwrap();
+        bytes
+    };
+    let plain = merged("plain");
+    let quoted: String = (runs.lines().enumerate())
+        .map(|(i, l)| match i {
+            0 => format!("{l}\n"),
+            _ => {
+                let f: Vec<String> = l.split(',').map(|v| format!("\"{v}\"")).collect();
+                format!("{}\n", f.join(","))
+            }
+        })
+        .collect();
+    std::fs::write(b.join("runs.csv"), &quoted).unwrap();
+    assert_eq!(merged("quoted"), plain);
+    std::fs::write(b.join("runs.csv"), &runs).unwrap();
     // a seeded run's success flipped (a plausible edit: the row otherwise intact)
     let runs = std::fs::read_to_string(b.join("runs.csv")).unwrap();
     let (n, line) = runs

@@ -35,7 +35,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::file::spec::{self, within_tolerances};
-use crate::experiment::results::{file_error, read_json, read_text};
+use crate::experiment::results::table::Table;
+use crate::experiment::results::{file_error, read_json};
 use crate::experiment::{invalid, studies::synth, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::io::{atomic_write, csv_bytes};
@@ -923,89 +924,6 @@ impl Comparison {
 /// The columns of `trace.csv`.
 const TRACE_HEADER: [&str; 5] = ["method", "instance", "seed", "evaluations", "best_error"];
 
-/// A data line of a shard's CSV file (line 2 on), split at its commas: exactly one
-/// field per column of the header. Errors name the file, the line and the column.
-struct Row<'a> {
-    path: &'a str,
-    header: &'a [String],
-    n: usize,
-    line: &'a str,
-    f: Vec<&'a str>,
-}
-
-impl Row<'_> {
-    /// Column `k` of the line holds `value`, which breaks `rule`.
-    fn bad(&self, k: usize, value: impl std::fmt::Display, rule: &str) -> ExperimentError {
-        let field = format!("{} line {} {}", self.path, self.n, self.header[k]);
-        invalid(&field, value, rule)
-    }
-
-    /// The whole line breaks `rule`.
-    fn bad_line(&self, rule: &str) -> ExperimentError {
-        invalid(&format!("{} line {}", self.path, self.n), self.line, rule)
-    }
-
-    /// Column `k`, parsed.
-    fn get<T: std::str::FromStr>(&self, k: usize) -> Result<T, ExperimentError> {
-        (self.f[k].parse()).map_err(|_| self.bad(k, self.f[k], "is not a valid value"))
-    }
-
-    /// Column `k`, a number that must be finite and not negative.
-    fn finite(&self, k: usize) -> Result<f64, ExperimentError> {
-        let x: f64 = self.get(k)?;
-        // -0 is refused too: a run writes 0
-        if x.is_finite() && x.is_sign_positive() {
-            Ok(x)
-        } else {
-            Err(self.bad(
-                k,
-                self.f[k],
-                "must be finite and not negative (a run writes 0, never -0)",
-            ))
-        }
-    }
-}
-
-/// The shard file `name` of `dir` whose first line must be `header`: its path as
-/// messages show it, and its text.
-fn read_with_header(
-    dir: &Path,
-    name: &str,
-    header: &[String],
-) -> Result<(String, String), ExperimentError> {
-    let path = dir.join(name);
-    let text = read_text(&path)?;
-    let p = path.display().to_string();
-    if text.lines().next() != Some(header.join(",").as_str()) {
-        return Err(invalid(
-            &format!("{p} line 1"),
-            "(header)",
-            &format!("must be {}", header.join(",")),
-        ));
-    }
-    Ok((p, text))
-}
-
-/// The data lines of the text of the file `path` whose header is `header`.
-fn rows<'a>(
-    path: &'a str,
-    header: &'a [String],
-    text: &'a str,
-) -> impl Iterator<Item = Result<Row<'a>, ExperimentError>> {
-    (text.lines().skip(1).enumerate()).map(move |(i, line)| {
-        let row = Row {
-            path,
-            header,
-            n: i + 2,
-            line,
-            f: line.split(',').collect(),
-        };
-        if row.f.len() != header.len() {
-            return Err(row.bad_line(&format!("must have {} fields", header.len())));
-        }
-        Ok(row)
-    })
-}
 /// Check a manifest against the rules a single run obeys.
 fn check_manifest(dir: &Path, m: &Manifest) -> Result<(), ExperimentError> {
     let field = |name: &str| format!("{}/manifest.json {name}", dir.display());
@@ -1096,14 +1014,13 @@ pub fn read(dir: &Path) -> Result<Comparison, ExperimentError> {
 
 fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
     let header = c.runs_header();
-    let (p, text) = read_with_header(dir, "runs.csv", &header)?;
+    let t = Table::with_header(&dir.join("runs.csv"), &header)?;
     let k = c.manifest.keys.len();
     let budget = c.manifest.budget;
-    for row in rows(&p, &header, &text) {
-        let r = row?;
+    for r in t.rows() {
         let instance = r.f[1].to_string();
         if instance != PAPER_INSTANCE && instance != SEEDED_INSTANCE {
-            return Err(r.bad(1, r.f[1], "must be paper or seed"));
+            return Err(r.bad(1, &r.f[1], "must be paper or seed"));
         }
         let evaluations: u64 = r.get(3)?;
         let penalised: u64 = r.get(5)?;
@@ -1120,7 +1037,7 @@ fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
                 if v.is_finite() {
                     Ok(v)
                 } else {
-                    Err(r.bad(j, r.f[j], "must be finite"))
+                    Err(r.bad(j, &r.f[j], "must be finite"))
                 }
             })
             .collect::<Result<Vec<f64>, _>>()?;
@@ -1131,7 +1048,7 @@ fn read_runs(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
                 if mm.to_bits() != (best[j] * 1e3).to_bits() {
                     return Err(r.bad(
                         at,
-                        r.f[at],
+                        &r.f[at],
                         &format!("must equal {} x 1000 = {}", header[7 + j], best[j] * 1e3),
                     ));
                 }
@@ -1160,13 +1077,11 @@ fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError>
     if !dir.join("instances.csv").exists() {
         return Ok(());
     }
-    let header = c.instances_header();
-    let (p, text) = read_with_header(dir, "instances.csv", &header)?;
+    let t = Table::with_header(&dir.join("instances.csv"), &c.instances_header())?;
     let m = &c.manifest;
     let seeds: Vec<u64> = (0..m.seeds).filter(|s| m.shard.holds(*s)).collect();
     let mut out = Vec::with_capacity(seeds.len());
-    for (i, row) in rows(&p, &header, &text).enumerate() {
-        let r = row?;
+    for (i, r) in t.rows().enumerate() {
         let seed: u64 = r.get(0)?;
         if seeds.get(i) != Some(&seed) {
             return Err(r.bad(
@@ -1197,7 +1112,7 @@ fn read_instances(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError>
     }
     if out.len() != seeds.len() {
         return Err(invalid(
-            &p,
+            t.path(),
             format!("{} rows", out.len()),
             &format!("must list the shard's {} seeded instances", seeds.len()),
         ));
@@ -1231,16 +1146,14 @@ fn drawn_reference(m: &Manifest, seed: u64, reference: &[f64]) -> bool {
 }
 
 fn read_trace(dir: &Path, c: &mut Comparison) -> Result<(), ExperimentError> {
-    let header = TRACE_HEADER.map(String::from);
-    let (p, text) = read_with_header(dir, "trace.csv", &header)?;
+    let t = Table::with_header(&dir.join("trace.csv"), &TRACE_HEADER)?;
     let index: std::collections::HashMap<(String, String, u64), usize> = c
         .runs
         .iter()
         .enumerate()
         .map(|(i, r)| ((r.method.clone(), r.instance.clone(), r.seed), i))
         .collect();
-    for row in rows(&p, &header, &text) {
-        let r = row?;
+    for r in t.rows() {
         let seed: u64 = r.get(2)?;
         let at = *index
             .get(&(r.f[0].to_string(), r.f[1].to_string(), seed))

@@ -17,6 +17,7 @@ use crate::experiment::model::figures::{
 use crate::experiment::model::format::error_m;
 use crate::experiment::model::identification_figures::slice_floor;
 use crate::experiment::results::file_error;
+use crate::experiment::results::table::Table;
 use crate::experiment::studies::four_bar::{
     ResponseCurve, LANDSCAPE_CSV, LANDSCAPE_HEADER, RESPONSE_CSV, RESPONSE_HEADER,
 };
@@ -49,7 +50,10 @@ const COST: ErrorWords = ErrorWords {
 /// these (0: no file); `None` (a folder of an older version): the file's, if any.
 pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>, ExperimentError> {
     let dir = results.join("four-bar");
-    let mut out = response_figures(&read_rows(&dir.join(RESPONSE_CSV), &RESPONSE_HEADER)?)?;
+    let mut out = response_figures(&Table::with_header(
+        &dir.join(RESPONSE_CSV),
+        &RESPONSE_HEADER,
+    )?)?;
     let landscape = dir.join(LANDSCAPE_CSV);
     let present = landscape.exists();
     match slices {
@@ -68,7 +72,7 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
         _ => {}
     }
     if present {
-        let slices_read = self::slices(&read_rows(&landscape, &LANDSCAPE_HEADER)?, &landscape)?;
+        let slices_read = self::slices(&Table::with_header(&landscape, &LANDSCAPE_HEADER)?)?;
         if let Some(n) = slices.filter(|&n| n != slices_read.len()) {
             return Err(file_error(
                 &landscape,
@@ -91,43 +95,11 @@ pub fn figures(results: &Path, slices: Option<usize>) -> Result<Vec<FigureSpec>,
     Ok(out)
 }
 
-/// The rows of a CSV file whose header must be `header`.
-fn read_rows(path: &Path, header: &[&str]) -> Result<Vec<csv::StringRecord>, ExperimentError> {
-    // only a regular file is read (a FIFO would block)
-    let file = crate::io::open_input("results", path, crate::io::MAX_RESULT_BYTES)
-        .map_err(|e| file_error(path, e.rule))?;
-    let mut r = csv::Reader::from_reader(file);
-    let head = r.headers().map_err(|e| file_error(path, e))?;
-    if head.iter().ne(header.iter().copied()) {
-        return Err(file_error(
-            path,
-            format!(
-                "header {:?}: must be {}",
-                head.iter().collect::<Vec<_>>(),
-                header.join(",")
-            ),
-        ));
-    }
-    r.records()
-        .collect::<Result<_, _>>()
-        .map_err(|e| file_error(path, e))
-}
-
-/// Column `i` of `row` as a number (`NaN` allowed: a failed simulation).
-fn number(path: &Path, row: &csv::StringRecord, i: usize) -> Result<f64, ExperimentError> {
-    let v = row.get(i).unwrap_or("");
-    v.parse().map_err(|_| {
-        let line = row.position().map_or(0, |p| p.line());
-        file_error(path, format!("line {line}: {v:?} is not a number"))
-    })
-}
-
-fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, ExperimentError> {
-    let path = Path::new(RESPONSE_CSV);
+fn response_figures(t: &Table) -> Result<Vec<FigureSpec>, ExperimentError> {
     let mut curves: Vec<ResponseCurve> = Vec::new();
-    for row in rows {
-        let name = row.get(0).unwrap_or("");
-        if curves.last().is_none_or(|c| c.name != name) {
+    for row in t.rows() {
+        let name = &row.f[0];
+        if curves.last().is_none_or(|c| &c.name != name) {
             curves.push(ResponseCurve {
                 name: name.to_string(),
                 t: Vec::new(),
@@ -136,12 +108,12 @@ fn response_figures(rows: &[csv::StringRecord]) -> Result<Vec<FigureSpec>, Exper
             });
         }
         let c = curves.last_mut().expect("pushed");
-        c.t.push(number(path, row, 1)?);
-        c.w_mid.push(number(path, row, 2)?);
-        c.theta3.push(number(path, row, 3)?);
+        c.t.push(row.get(1)?);
+        c.w_mid.push(row.get(2)?);
+        c.theta3.push(row.get(3)?);
     }
     if curves.is_empty() {
-        return Err(file_error(path, "no samples"));
+        return Err(file_error(Path::new(t.path()), "no samples"));
     }
     // the engine dashed over each peer curve (solid), as a response over its target
     let style = |k: usize| {
@@ -202,11 +174,12 @@ struct Slice {
 }
 
 /// The slices of `landscape.csv`, each a full grid (x fastest, as written).
-fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, ExperimentError> {
+fn slices(t: &Table) -> Result<Vec<Slice>, ExperimentError> {
+    let path = Path::new(t.path());
     let mut out: Vec<Slice> = Vec::new();
     let mut cells: Vec<Vec<[f64; 3]>> = Vec::new();
-    for row in rows {
-        let field = |i: usize| row.get(i).unwrap_or("").to_string();
+    for row in t.rows() {
+        let field = |i: usize| row.f[i].clone();
         let (experiment, keys) = (field(0), [field(1), field(2)]);
         if out
             .last()
@@ -222,20 +195,11 @@ fn slices(rows: &[csv::StringRecord], path: &Path) -> Result<Vec<Slice>, Experim
             });
             cells.push(Vec::new());
         }
-        let v = [
-            number(path, row, 4)?,
-            number(path, row, 5)?,
-            number(path, row, 6)?,
-        ];
-        match row.get(3) {
-            Some("cell") => cells.last_mut().expect("pushed").push(v),
-            Some("reference") => out.last_mut().expect("pushed").reference = Some(v),
-            other => {
-                return Err(file_error(
-                    path,
-                    format!("layer {other:?}: must be \"cell\" or \"reference\""),
-                ))
-            }
+        let v = [row.get(4)?, row.get(5)?, row.get(6)?];
+        match row.f[3].as_str() {
+            "cell" => cells.last_mut().expect("pushed").push(v),
+            "reference" => out.last_mut().expect("pushed").reference = Some(v),
+            other => return Err(row.bad(3, other, "must be \"cell\" or \"reference\"")),
         }
     }
     for (s, c) in out.iter_mut().zip(&cells) {

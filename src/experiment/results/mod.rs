@@ -18,6 +18,7 @@
 //! computed one.
 
 pub mod output;
+pub(crate) mod table;
 
 use crate::experiment::compare::Comparison;
 use crate::experiment::file::meta::{Family, Kind, Meta};
@@ -36,6 +37,7 @@ use crate::solve::ga::{GaResult, GenerationRecord, Totals};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use table::Table;
 
 /// `reproduction.json`: what the reproduction's other files do not say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -255,71 +257,6 @@ fn check_identification(
     Ok(s)
 }
 
-/// A CSV result file as its header and rows of fields, every row as wide as the header
-/// (`path` names it in errors).
-struct Table<'a> {
-    path: &'a Path,
-    header: Vec<String>,
-    rows: Vec<Vec<String>>,
-}
-
-impl<'a> Table<'a> {
-    fn read(path: &'a Path) -> Result<Self, ExperimentError> {
-        let mut r = csv::Reader::from_reader(std::io::Cursor::new(read_text(path)?));
-        let header = r
-            .headers()
-            .map_err(|e| file_error(path, e))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                rec.map(|rec| rec.iter().map(str::to_string).collect())
-                    .map_err(|e| file_error(path, e))
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Self { path, header, rows })
-    }
-
-    /// Field `k` of row `i` (0-based after the header) parsed; the error names the file,
-    /// the line, the column and the value.
-    fn field<T: std::str::FromStr>(&self, i: usize, k: usize) -> Result<T, ExperimentError> {
-        let v = &self.rows[i][k];
-        v.parse().map_err(|_| {
-            file_error(
-                self.path,
-                format!(
-                    "line {} column {}: {v:?} is not a valid value",
-                    i + 2,
-                    self.header[k]
-                ),
-            )
-        })
-    }
-
-    /// The columns named `names`, every value parsed.
-    fn columns<T: std::str::FromStr>(
-        &self,
-        names: &[&str],
-    ) -> Result<Vec<Vec<T>>, ExperimentError> {
-        let at: Vec<usize> = names
-            .iter()
-            .map(|n| {
-                self.header.iter().position(|h| h == n).ok_or_else(|| {
-                    file_error(
-                        self.path,
-                        format!("has no column {n} (columns: {})", self.header.join(",")),
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        at.iter()
-            .map(|&k| (0..self.rows.len()).map(|i| self.field(i, k)).collect())
-            .collect()
-    }
-}
-
 /// The part of a scenario's `summary.json` the report reads.
 #[derive(Deserialize)]
 struct ScenarioSummary {
@@ -344,12 +281,12 @@ fn read_history(path: &Path, keys: usize) -> Result<Vec<GenerationRecord>, Exper
             format!("has {width} columns, must have {}", 7 + keys),
         ));
     }
-    (0..t.rows.len())
-        .map(|i| {
-            let f = |k: usize| t.field::<f64>(i, k);
-            let n = |k: usize| t.field::<u64>(i, k);
+    t.rows()
+        .map(|r| {
+            let f = |k: usize| r.get::<f64>(k);
+            let n = |k: usize| r.get::<u64>(k);
             Ok(GenerationRecord {
-                generation: t.field(i, 0)?,
+                generation: r.get(0)?,
                 best: f(1)?,
                 mean: f(2)?,
                 worst: f(3)?,
@@ -404,19 +341,19 @@ fn read_robustness(path: &Path, exp: &Experiment) -> Result<Vec<SeedOutcome>, Ex
             format!("must have the columns {}", want.join(",")),
         ));
     }
-    (0..t.rows.len())
-        .map(|i| {
-            let f = |k: usize| t.field::<f64>(i, k);
+    t.rows()
+        .map(|r| {
+            let f = |k: usize| r.get::<f64>(k);
             Ok(SeedOutcome {
-                seed: t.field(i, 0)?,
+                seed: r.get(0)?,
                 best_l1_mm: f(1)?,
                 best_l2_mm: f(2)?,
                 best_error_m: f(3)?,
-                convergence_generation: t.field(i, 4)?,
-                evaluations: t.field(i, 5)?,
-                success: t.field(i, 6)?,
+                convergence_generation: r.get(4)?,
+                evaluations: r.get(5)?,
+                success: r.get(6)?,
             })
-            .and_then(|o| check_success(path, i, exp, o))
+            .and_then(|o| check_success(path, r.n, exp, o))
         })
         .collect()
 }
@@ -575,7 +512,7 @@ fn check_robustness(
 /// says of its lengths.
 fn check_success(
     path: &Path,
-    row: usize,
+    line: usize,
     exp: &Experiment,
     o: SeedOutcome,
 ) -> Result<SeedOutcome, ExperimentError> {
@@ -593,7 +530,7 @@ fn check_success(
         path,
         format!(
             "line {}: success = {}, but ({}, {}) mm is {}within the tolerance of the reference {} mm",
-            row + 2,
+            line,
             o.success,
             o.best_l1_mm,
             o.best_l2_mm,
