@@ -453,9 +453,10 @@ fn check_comparison_resources(
     budget: &study::Budget,
     plan: &crate::experiment::compare::Plan,
 ) -> Result<(), CommandError> {
+    let compared = budget.compare.iter().flat_map(|c| &c.scenarios);
     for f in study::scenario_files(experiments).map_err(input)? {
         let exp = LoadedExperiment::load(&f, &[]).map_err(input)?;
-        if study::compared(budget, &exp.experiment.name) {
+        if compared.clone().any(|s| *s == exp.experiment.name) {
             crate::experiment::compare::check_plan(&exp, plan).map_err(input)?;
         }
     }

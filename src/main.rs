@@ -388,9 +388,6 @@ impl study::StudyProgress for StudyBar {
             b.inc(1);
         }
     }
-    fn landscape(&self) {
-        self.stage("landscape");
-    }
     fn stage(&self, name: &str) {
         match &self.bar {
             Some(b) => b.set_message(name.to_string()),

@@ -36,6 +36,13 @@ impl Bound {
     pub fn width(&self) -> f64 {
         self.upper - self.lower
     }
+    /// `n` evenly spaced points from the lower to the upper bound (both included; one
+    /// point: the lower bound).
+    pub fn grid(&self, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| self.lower + self.width() * i as f64 / (n.max(2) - 1) as f64)
+            .collect()
+    }
 }
 
 /// Why a design could not be evaluated. Solvers treat it as a penalised design.

@@ -4,15 +4,13 @@
 //! snapshots, then review every changed `.snap` file with `git diff golden/` (or
 //! `cargo insta review` before blessing) and commit them with the change that moved them.
 //! Rounding: lengths to 6 significant digits (0.1 um), errors to 4.
-use flexcrank::experiment::studies::study::{
-    self, RobustnessSummary, PAPER_SCENARIOS, VARIANT_SCENARIOS,
-};
+use flexcrank::experiment::studies::study::{self, RobustnessSummary};
 use flexcrank::experiment::{studies::runs, studies::synth, LoadedExperiment};
 use flexcrank::solve::ga::NoopObserver;
 use std::path::PathBuf;
 
 mod common;
-use common::{sig, summary_text};
+use common::{sig, summary_text, PAPER_SCENARIOS, VARIANT_SCENARIOS};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -5,9 +5,8 @@
 //! `FLEXCRANK_REPORT_OUT=dir cargo test --release --test report_pipeline -- --ignored`
 //! writes a full-budget report (100 seeds, or `FLEXCRANK_REPORT_SEEDS`) into `dir`.
 
-use flexcrank::experiment::studies::study::{
-    reproduce, Reproduction, PAPER_SCENARIOS, VARIANT_SCENARIOS,
-};
+use common::{PAPER_SCENARIOS, VARIANT_SCENARIOS};
+use flexcrank::experiment::studies::study::{reproduce, Reproduction};
 use flexcrank::report::markdown::TIMING_HEADING;
 use flexcrank::report::{write_report, ReportFiles};
 use std::fs;
@@ -475,7 +474,11 @@ fn the_report_is_made_from_the_result_files_and_they_hold_the_reproduction() {
     for (a, b) in r.scenarios.iter().zip(&rep.scenarios) {
         let name = &b.experiment.name;
         assert_eq!(a.experiment, b.experiment, "{name}: experiment");
-        assert_eq!(a.ga, b.ga, "{name}: GA record");
+        assert_eq!(
+            Some(&a.ga),
+            b.seeded.solution.ga.as_ref(),
+            "{name}: GA record"
+        );
         assert_eq!(a.rig, b.seeded.rig, "{name}: rig");
         assert_eq!(a.seed, b.seeded.seed, "{name}: seed");
         assert_eq!(a.times, b.seeded.times, "{name}: times");

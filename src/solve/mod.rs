@@ -78,6 +78,20 @@ pub struct Setup {
     pub stop_cost: Option<f64>,
 }
 
+impl Setup {
+    /// A method from `initial` inside `bounds` at `seed` (`ga`: the GA's settings) that
+    /// spends its whole budget (no `stop_cost`).
+    pub fn new(bounds: &[Bound], initial: Vec<Vec<f64>>, seed: u64, ga: GaOptions) -> Self {
+        Self {
+            bounds: bounds.to_vec(),
+            initial,
+            seed,
+            ga,
+            stop_cost: None,
+        }
+    }
+}
+
 /// A registered method: its contract name and how to build it.
 pub struct Method {
     pub name: &'static str,

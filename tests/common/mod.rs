@@ -16,6 +16,27 @@ pub fn rig(name: &str, overrides: &[&str]) -> Rig {
     Rig::load(&rig_path(name), &o).expect("preset loads")
 }
 
+/// The eight paper scenarios (`experiments/paper/`), in the paper's order. `reproduce`
+/// finds its scenarios with `studies::study::scenario_files`.
+pub const PAPER_SCENARIOS: [&str; 8] = [
+    "reduced-10x50",
+    "reduced-10x250",
+    "reduced-20x50",
+    "reduced-20x250",
+    "enlarged-10x50",
+    "enlarged-10x250",
+    "enlarged-20x50",
+    "enlarged-20x250",
+];
+
+/// The [30, 80] mm variants of the enlarged scenarios (`experiments/paper/variants/`).
+pub const VARIANT_SCENARIOS: [&str; 4] = [
+    "enlarged30-10x50",
+    "enlarged30-10x250",
+    "enlarged30-20x50",
+    "enlarged30-20x250",
+];
+
 /// Reference solution of the IVP Test Set `crank` at t = 0.1 (MEBDFI, atol = rtol = 1e-14),
 /// first seven components (phi1, phi2, x3, q1..q4), from shared/reference/simeon-crank.md.
 /// Digits as published (more than an f64 holds, on purpose).

@@ -172,6 +172,12 @@ impl Plan {
             flags,
         })
     }
+
+    /// A comparison inside `reproduce` (the four-bar study's too): every method at
+    /// `budget` simulations per run over seeds 0..`seeds`, named as `reproduce`'s options.
+    pub(crate) fn reproduce(budget: u64, seeds: u64) -> Result<Self, ExperimentError> {
+        Self::named(None, budget, seeds, None, Flags::REPRODUCE)
+    }
 }
 
 fn parse_methods(list: &str) -> Result<Vec<&'static Method>, ExperimentError> {
@@ -629,13 +635,12 @@ fn instance_runs<P: Problem>(
     methods: &[&Method],
     budget: u64,
 ) -> Vec<RunRow> {
-    let setup = Setup {
-        bounds: problem.bounds().to_vec(),
-        initial: instance.initial.clone(),
-        seed: instance.seed,
-        ga: e.ga.clone(),
-        stop_cost: None,
-    };
+    let setup = Setup::new(
+        problem.bounds(),
+        instance.initial.clone(),
+        instance.seed,
+        e.ga.clone(),
+    );
     let mut solvers: Vec<Box<dyn solve::Solver>> =
         methods.iter().map(|m| (m.build)(&setup)).collect();
     let mut runs: Vec<(solve::Runner<'_, P>, &mut dyn solve::Solver)> = Vec::new();

@@ -159,11 +159,8 @@ fn registry(
     };
     let m = m.expect("validated at load");
     let setup = Setup {
-        bounds: problem.bounds().to_vec(),
-        initial,
-        seed,
-        ga: e.ga.clone(),
         stop_cost,
+        ..Setup::new(problem.bounds(), initial, seed, e.ga.clone())
     };
     let out = solve::run_method(m, problem, &setup, budget(e), &mut Silent);
     let (x, cost) = out

@@ -19,11 +19,11 @@ use crate::experiment::model::figures::{
     Drawing, FigureSpec, Heatmap, LineChart, Marker, MarkerShape, Series, SeriesStyle,
 };
 use crate::experiment::model::format::{error_m, fixed, mm_pair, short};
-use crate::experiment::studies::identification::noise;
+use crate::experiment::studies::identification::noisy;
 use crate::identify::lsq::{levenberg_marquardt, LmOptions};
 use crate::identify::uncertainty::{self, Profile};
 use crate::identify::{invalid, Design, Identification, IdentifyError, Target};
-use crate::problem::{Bound, CostError};
+use crate::problem::CostError;
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -91,8 +91,7 @@ pub fn profile_study(
     f: &Figures,
 ) -> Result<ProfileStudy, IdentifyError> {
     let clean = crate::experiment::studies::identification::clean_lengths(rig, lengths)?;
-    let mut target = clean.target().clone();
-    target.add_noise(&noise(f.snr_db, f.profile_seed));
+    let target = noisy(clean.target(), f.snr_db, f.profile_seed);
     let p = Identification::new(rig, lengths.designs(), target, None)?;
     let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default()).map_err(failed)?;
     let profiles = uncertainty::profiles(&p, p.designs(), &fit.x, f.profile_points);
@@ -115,13 +114,6 @@ fn failed(e: CostError) -> IdentifyError {
     invalid("identification figure", "fit", &e.to_string())
 }
 
-/// `n` evenly spaced points from the lower to the upper bound (both included).
-pub(crate) fn grid(b: Bound, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| b.lower + b.width() * i as f64 / (n - 1) as f64)
-        .collect()
-}
-
 /// The valley map of (l1, l2, `third`) with the truth (`lengths.reference`, the third's
 /// reference).
 pub fn valley_map(
@@ -136,8 +128,8 @@ pub fn valley_map(
     let truth = [lengths.reference[0], lengths.reference[1], p3_ref];
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
     let (l2, p3) = (
-        grid(designs[1].bound, f.map_cells[0]),
-        grid(third.bound, f.map_cells[1]),
+        designs[1].bound.grid(f.map_cells[0]),
+        third.bound.grid(f.map_cells[1]),
     );
     let cells: Vec<[f64; 3]> = p3
         .iter()
@@ -146,12 +138,13 @@ pub fn valley_map(
     let cost = crate::experiment::studies::study::costs(&clean, &cells, f64::NAN);
     let target = clean.target();
     let slice_floor = slice_floor(&l2, &p3, &cost);
-    let floor = grid(designs[1].bound, f.floor_points)
+    let floor = designs[1]
+        .bound
+        .grid(f.floor_points)
         .par_iter()
         .map(|&l| floor_point(rig, target, &designs, l, [truth[0], p3_ref]))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut probe = target.clone();
-    probe.add_noise(&noise(f.snr_db, 0));
+    let probe = noisy(target, f.snr_db, 0);
     let threshold = probe.noise_sigma[0] * (CHI2_95_1 / target.len() as f64).sqrt();
     let inside: Vec<&[f64; 4]> = floor.iter().filter(|f| f[3] <= threshold).collect();
     let span = inside.first().zip(inside.last()).map(|(a, b)| [a[0], b[0]]);

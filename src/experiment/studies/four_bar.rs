@@ -9,8 +9,10 @@
 //! folder; the report's section and its figures are drawn from them
 //! ([`crate::experiment::model::four_bar_figures`]).
 
-use crate::experiment::compare::{self, Comparison, Flags, Plan};
-use crate::experiment::file::four_bar_study::{FourBarLandscape, FourBarStudy, FourBarValidation};
+use crate::experiment::compare::{self, Comparison, Plan};
+use crate::experiment::file::four_bar_study::{
+    FourBarLandscape, FourBarStudy, FourBarValidation, PeerCase,
+};
 use crate::experiment::results::file_error;
 use crate::experiment::studies::{describe, synth};
 use crate::experiment::{invalid, ExperimentError, LoadedExperiment};
@@ -215,7 +217,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
                     study
                         .peer
                         .par_iter()
-                        .map(|c| peer_gap(&study.rig, c))
+                        .map(|c| against_curve(&load_rig(&study.rig, &c.set)?, c, false))
                         .collect::<Vec<_>>()
                 },
                 || engine_curve(&rig),
@@ -223,17 +225,16 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
         },
     );
     let validation = validation?;
-    let compared_to_peer = compared_to_peer
+    let (peer, curves): (Vec<PeerGap>, Vec<ResponseCurve>) = (compared_to_peer
         .into_iter()
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut response = vec![engine?];
-    let mut peer = Vec::new();
-    for (gap, curve) in compared_to_peer {
-        if gap.set.is_empty() {
-            response.push(curve);
-        }
-        peer.push(gap);
-    }
+        .collect::<Result<Vec<_>, _>>()?)
+    .into_iter()
+    .unzip();
+    // the engine's response, then the peer's at the preset (the cases without `set`)
+    let preset = (peer.iter().zip(curves)).filter(|(g, _)| g.set.is_empty());
+    let response = std::iter::once(engine?)
+        .chain(preset.map(|(_, c)| c))
+        .collect();
     let jobs: Vec<(usize, u64)> = (0..study.experiments.len())
         .flat_map(|i| (0..study.seeds).map(move |s| (i, s)))
         .collect();
@@ -254,8 +255,7 @@ pub fn run(path: &Path) -> Result<FourBarResults, ExperimentError> {
     let c = &study.comparison;
     let exp = LoadedExperiment::load(&c.experiment, &c.set)?;
     let synthesis_models = model_gaps(&study, &loaded, &exp)?;
-    let plan = Plan::named(None, c.budget, c.seeds, None, Flags::REPRODUCE)?;
-    let (compared, _) = compare::run(&exp, &plan)?;
+    let (compared, _) = compare::run(&exp, &Plan::reproduce(c.budget, c.seeds)?)?;
     Ok(FourBarResults {
         rig: rig.name.clone(),
         rig_rows: rig_rows(&rig),
@@ -328,24 +328,18 @@ fn cost_slices(
         };
         let reference = references(&exp.experiment);
         let designs = problem.designs();
-        let grid = crate::experiment::model::identification_figures::grid;
         let (x, y) = (
-            grid(designs[ix].bound, l.points),
-            grid(designs[iy].bound, l.points),
+            designs[ix].bound.grid(l.points),
+            designs[iy].bound.grid(l.points),
         );
-        let mut cells: Vec<Vec<f64>> = y
-            .iter()
-            .flat_map(|&b| {
-                let reference = &reference;
-                x.iter().map(move |&a| {
-                    let mut d = reference.clone();
-                    d[ix] = a;
-                    d[iy] = b;
-                    d
-                })
+        let cells: Vec<Vec<f64>> = (y.iter().flat_map(|&b| x.iter().map(move |&a| (a, b))))
+            .map(|(a, b)| {
+                let mut d = reference.clone();
+                (d[ix], d[iy]) = (a, b);
+                d
             })
+            .chain([reference.clone()])
             .collect();
-        cells.push(reference.clone());
         let mut cost = super::study::costs(problem, &cells, f64::NAN);
         let at_reference = cost.pop().unwrap_or(f64::NAN);
         out.push(CostSlice {
@@ -381,53 +375,15 @@ fn validate(rig: &FourBarRig, v: &FourBarValidation) -> Result<Validation, Exper
     })
 }
 
-/// The engine at the peer case's design and speed against its curve.
-fn peer_gap(
-    rig_path: &Path,
-    case: &crate::experiment::file::four_bar_study::PeerCase,
-) -> Result<(PeerGap, ResponseCurve), ExperimentError> {
-    let rig = load_rig(rig_path, &case.set)?;
-    let shown = case.curve.display().to_string();
-    let g = against_curve(&rig, case, false)?;
-    let gap = PeerGap {
-        name: case.name.clone(),
-        curve: case
-            .curve
-            .file_name()
-            .map_or(shown, |n| n.to_string_lossy().into_owned()),
-        set: case.set.clone(),
-        peer_rms_w_mid: g.peer_rms_w_mid,
-        w_mid_gap: g.w_mid_gap,
-        theta3_gap_rad: g.theta3_gap_rad,
-    };
-    let curve = ResponseCurve {
-        name: format!("FE peer ({})", case.name),
-        t: g.times,
-        w_mid: g.peer_w_mid,
-        theta3: g.peer_theta3,
-    };
-    Ok((gap, curve))
-}
-
-/// What [`against_curve`] finds: the gaps, and the peer's curve on the rig's times.
-struct Gaps {
-    peer_rms_w_mid: f64,
-    w_mid_gap: f64,
-    theta3_gap_rad: f64,
-    times: Vec<f64>,
-    peer_w_mid: Vec<f64>,
-    peer_theta3: Vec<f64>,
-}
-
 /// `rig` simulated on its own samples against the peer case's curve (its times must be
 /// the rig's, row for row; with `leading`, its first rows, the curve may run longer):
-/// the gaps, the times and the peer's w_mid and theta3.
+/// the gaps, and the peer's curve on the rig's times.
 fn against_curve(
     rig: &FourBarRig,
-    case: &crate::experiment::file::four_bar_study::PeerCase,
+    case: &PeerCase,
     leading: bool,
-) -> Result<Gaps, ExperimentError> {
-    use crate::identify::target::Target;
+) -> Result<(PeerGap, ResponseCurve), ExperimentError> {
+    use crate::identify::target::{rms, Target};
     let read = if leading {
         Target::from_csv_leading
     } else {
@@ -437,35 +393,36 @@ fn against_curve(
     let bad = |rule: String| invalid("four-bar: peer.curve", &shown, &rule);
     let traj = crate::mechanism::four_bar::simulate(rig)
         .map_err(|e| bad(format!("the engine's run failed: {e}")))?;
-    let times: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
+    let t: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
     let columns = ["w_mid".to_string(), "theta3".to_string()];
-    let peer = read(&case.curve, "t", &columns, &times).map_err(|e| bad(e.to_string()))?;
-    let rms = crate::identify::target::rms;
-    let [w, th]: [Vec<f64>; 2] = peer
+    let peer = read(&case.curve, "t", &columns, &t).map_err(|e| bad(e.to_string()))?;
+    let [w_mid, theta3]: [Vec<f64>; 2] = peer
         .values
         .try_into()
         .map_err(|_| bad("two columns expected".into()))?;
-    let peer_rms = rms(&w);
-    let diff: Vec<f64> = traj
-        .samples
-        .iter()
-        .zip(&w)
+    let diff: Vec<f64> = (traj.samples.iter().zip(&w_mid))
         .map(|(s, p)| s.w_mid - p)
         .collect();
-    let theta3_gap_rad = traj
-        .samples
-        .iter()
-        .zip(&th)
-        .map(|(s, p)| (s.p[2] - p).abs())
-        .fold(0.0, f64::max);
-    Ok(Gaps {
-        peer_rms_w_mid: peer_rms,
-        w_mid_gap: rms(&diff) / peer_rms,
-        theta3_gap_rad,
-        times,
-        peer_w_mid: w,
-        peer_theta3: th,
-    })
+    let gap = PeerGap {
+        name: case.name.clone(),
+        curve: (case.curve.file_name()).map_or(shown.clone(), |n| n.to_string_lossy().into()),
+        set: case.set.clone(),
+        peer_rms_w_mid: rms(&w_mid),
+        w_mid_gap: rms(&diff) / rms(&w_mid),
+        theta3_gap_rad: (traj.samples.iter().zip(&theta3))
+            .map(|(s, p)| (s.p[2] - p).abs())
+            .fold(0.0, f64::max),
+    };
+    let name = format!("FE peer ({})", case.name);
+    Ok((
+        gap,
+        ResponseCurve {
+            name,
+            t,
+            w_mid,
+            theta3,
+        },
+    ))
 }
 
 /// Each distinct model of the synthesis and of the comparison (`compared`) on the
@@ -498,7 +455,7 @@ fn model_gaps(
             continue;
         }
         let rig = load_rig(&study.rig, set)?;
-        let g = against_curve(&rig, case, true)?;
+        let (g, _) = against_curve(&rig, case, true)?;
         out.push(ModelGap {
             used_by: vec![name],
             rig_set: set.clone(),
@@ -559,13 +516,11 @@ fn synthesis_row(
     let d = describe::describe(problem, r.best(), r.solution.cost);
     let reference = references(&exp.experiment);
     let max_relative_error = max_relative_error(r.best(), &reference);
-    let n = reference.len();
-    let max_correlation = (d.at_optimum && !d.uncertainty.correlation.is_empty()).then(|| {
-        let c = &d.uncertainty.correlation;
-        (0..n)
-            .flat_map(|i| (0..i).map(move |j| (i, j)))
-            .map(|(i, j)| c[i][j].abs())
-            .fold(0.0, f64::max)
+    let c = &d.uncertainty.correlation;
+    let max_correlation = (d.at_optimum && !c.is_empty()).then(|| {
+        (c.iter().enumerate())
+            .flat_map(|(i, row)| &row[..i])
+            .fold(0.0, |m: f64, r| m.max(r.abs()))
     });
     Ok(SynthRow {
         experiment: exp.experiment.name.clone(),
@@ -601,65 +556,60 @@ pub fn check_read(
     r: FourBarResults,
     compare_dir: &Path,
 ) -> Result<FourBarResults, ExperimentError> {
-    let bad = |field: String, rule: String| file_error(path, format!("{field}: {rule}"));
-    let compared = crate::experiment::compare::read(compare_dir)?;
-    let m = &compared.manifest;
-    let c = &r.comparison;
-    if c.experiment != m.experiment || c.seeds != m.seeds || c.budget != m.budget {
-        return Err(bad(
-            "comparison".into(),
-            format!(
-                "experiment {:?}, {} seeds, budget {} must be the comparison's own ({:?}, {}, {} in {})",
-                c.experiment,
-                c.seeds,
-                c.budget,
-                m.experiment,
-                m.seeds,
-                m.budget,
-                compare_dir.join("manifest.json").display()
-            ),
-        ));
-    }
-    let derived = method_rows(&compared);
-    let same = |a: &[MethodRow], b: &[MethodRow]| {
-        serde_json::to_value(a).ok() == serde_json::to_value(b).ok()
+    let ensure = |ok: bool, field: String, rule: String| match ok {
+        true => Ok(()),
+        false => Err(file_error(path, format!("{field}: {rule}"))),
     };
-    if !same(&c.methods, &derived) {
-        return Err(bad(
-            "comparison.methods".into(),
-            format!(
-                "must be what {} gives (runs, runs within tolerance, median and best cost per method)",
-                compare_dir.join("runs.csv").display()
-            ),
-        ));
-    }
+    let compared = crate::experiment::compare::read(compare_dir)?;
+    let (m, c) = (&compared.manifest, &r.comparison);
+    ensure(
+        c.experiment == m.experiment && c.seeds == m.seeds && c.budget == m.budget,
+        "comparison".into(),
+        format!(
+            "experiment {:?}, {} seeds, budget {} must be the comparison's own ({:?}, {}, {} in {})",
+            c.experiment,
+            c.seeds,
+            c.budget,
+            m.experiment,
+            m.seeds,
+            m.budget,
+            compare_dir.join("manifest.json").display()
+        ),
+    )?;
+    let json = |rows: &[MethodRow]| serde_json::to_value(rows).ok();
+    ensure(
+        json(&c.methods) == json(&method_rows(&compared)),
+        "comparison.methods".into(),
+        format!(
+            "must be what {} gives (runs, runs within tolerance, median and best cost per method)",
+            compare_dir.join("runs.csv").display()
+        ),
+    )?;
     for (i, row) in r.synthesis.iter().enumerate() {
         let field = |name: &str| format!("synthesis[{i}].{name}");
         let error = max_relative_error(&row.best, &row.reference);
-        if row.best.len() != row.keys.len() || row.reference.len() != row.keys.len() {
-            return Err(bad(
-                field("best"),
-                "one value per design variable, as its reference".into(),
-            ));
-        }
-        if error.to_bits() != row.max_relative_error.to_bits() {
-            return Err(bad(
-                field("max_relative_error"),
-                format!(
-                    "{} must be max |best - reference| / |reference| = {error}",
-                    row.max_relative_error
-                ),
-            ));
-        }
-        if row.recovered != (error < r.recovered_relative) {
-            return Err(bad(
-                field("recovered"),
-                format!(
-                    "{} must say whether that error {error} is below recovered_relative = {}",
-                    row.recovered, r.recovered_relative
-                ),
-            ));
-        }
+        let n = row.keys.len();
+        ensure(
+            row.best.len() == n && row.reference.len() == n,
+            field("best"),
+            "one value per design variable, as its reference".into(),
+        )?;
+        ensure(
+            error.to_bits() == row.max_relative_error.to_bits(),
+            field("max_relative_error"),
+            format!(
+                "{} must be max |best - reference| / |reference| = {error}",
+                row.max_relative_error
+            ),
+        )?;
+        ensure(
+            row.recovered == (error < r.recovered_relative),
+            field("recovered"),
+            format!(
+                "{} must say whether that error {error} is below recovered_relative = {}",
+                row.recovered, r.recovered_relative
+            ),
+        )?;
         let statistic = row
             .condition_number
             .is_none_or(|k| k.is_finite() && k >= 1.0)
@@ -668,21 +618,19 @@ pub fn check_read(
                 || (row.condition_number.is_none() && row.max_correlation.is_none()))
             && row.cost.is_finite()
             && row.cost >= 0.0;
-        if !statistic {
-            return Err(bad(
-                field("condition_number"),
-                "a condition number >= 1, a largest |correlation| in [0, 1] (both only at a verified optimum) and a finite cost >= 0".into(),
-            ));
-        }
+        ensure(
+            statistic,
+            field("condition_number"),
+            "a condition number >= 1, a largest |correlation| in [0, 1] (both only at a verified optimum) and a finite cost >= 0".into(),
+        )?;
     }
     let gap = |g: f64| g.is_finite() && g >= 0.0;
     for (i, p) in r.peer.iter().enumerate() {
-        if !(gap(p.w_mid_gap) && gap(p.theta3_gap_rad) && p.peer_rms_w_mid > 0.0) {
-            return Err(bad(
-                format!("peer[{i}]"),
-                "gaps finite and >= 0, the peer's RMS > 0".into(),
-            ));
-        }
+        ensure(
+            gap(p.w_mid_gap) && gap(p.theta3_gap_rad) && p.peer_rms_w_mid > 0.0,
+            format!("peer[{i}]"),
+            "gaps finite and >= 0, the peer's RMS > 0".into(),
+        )?;
     }
     for (i, g) in r.synthesis_models.iter().enumerate() {
         let stated = |key: &str| {
@@ -695,18 +643,17 @@ pub fn check_read(
         };
         let consistent = stated("simulation.t_end").is_none_or(|t| t == g.t_end_s)
             && stated("simulation.samples").is_none_or(|n| n == g.samples as f64);
-        if !(gap(g.w_mid_gap)
-            && gap(g.theta3_gap_rad)
-            && g.samples >= 2
-            && g.t_end_s > 0.0
-            && consistent
-            && !g.used_by.is_empty())
-        {
-            return Err(bad(
-                format!("synthesis_models[{i}]"),
-                "gaps finite and >= 0, samples and t_end_s those of its rig_set, used by an experiment".into(),
-            ));
-        }
+        ensure(
+            gap(g.w_mid_gap)
+                && gap(g.theta3_gap_rad)
+                && g.samples >= 2
+                && g.t_end_s > 0.0
+                && consistent
+                && !g.used_by.is_empty(),
+            format!("synthesis_models[{i}]"),
+            "gaps finite and >= 0, samples and t_end_s those of its rig_set, used by an experiment"
+                .into(),
+        )?;
     }
     Ok(r)
 }
@@ -778,7 +725,7 @@ pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
         "summary.json",
         &serde_json::to_vec_pretty(r).expect("serialises"),
     )?;
-    write("synthesis.csv", synthesis_csv(&r.synthesis).as_bytes())?;
+    write("synthesis.csv", &synthesis_csv(&r.synthesis))?;
     write(RESPONSE_CSV, &response_csv(&r.response))?;
     if !r.landscape.is_empty() {
         write(LANDSCAPE_CSV, &landscape_csv(&r.landscape))?;
@@ -841,30 +788,32 @@ pub fn landscape_csv(slices: &[CostSlice]) -> Vec<u8> {
     csv_bytes(&LANDSCAPE_HEADER, rows)
 }
 
-fn synthesis_csv(rows: &[SynthRow]) -> String {
-    let mut out = String::from(
-        "experiment,seed,method,key,reference_si,best_si,max_relative_error,recovered,cost,evaluations,at_optimum,warnings\n",
-    );
-    for r in rows {
-        for (k, (t, b)) in r.keys.iter().zip(r.reference.iter().zip(&r.best)) {
-            out.push_str(&format!(
-                "{},{},{},{},{},{},{:e},{},{:e},{},{},{}\n",
-                r.experiment,
-                r.seed,
-                r.method,
+/// `four-bar/synthesis.csv`: one row per design variable of each synthesis run.
+fn synthesis_csv(rows: &[SynthRow]) -> Vec<u8> {
+    const HEADER: &str = "experiment,seed,method,key,reference_si,best_si,max_relative_error,recovered,cost,evaluations,at_optimum,warnings";
+    let lines = rows.iter().flat_map(|r| {
+        let (e, c) = (
+            format!("{:e}", r.max_relative_error),
+            format!("{:e}", r.cost),
+        );
+        (r.keys.iter().zip(r.reference.iter().zip(&r.best))).map(move |(k, (t, b))| {
+            strings([
+                &r.experiment,
+                &r.seed,
+                &r.method,
                 k,
                 t,
                 b,
-                r.max_relative_error,
-                r.recovered,
-                r.cost,
-                r.evaluations,
-                r.at_optimum,
-                r.warnings
-            ));
-        }
-    }
-    out
+                &e,
+                &r.recovered,
+                &c,
+                &r.evaluations,
+                &r.at_optimum,
+                &r.warnings,
+            ])
+        })
+    });
+    csv_bytes(&HEADER.split(',').collect::<Vec<_>>(), lines)
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! The identification studies as library code (the report section
-//! "Identification beyond the paper" is to be built from these; see the notes): (a)
+//! "Identification beyond the paper" is built from these by
+//! [`super::identification_report`]): (a)
 //! model-form error, (l1, l2) from an ANCF peer curve with one stiffening model and mode
 //! count ([`model_form_row`]); (b) noise, the paper problem at one SNR over seeds 0..n
 //! ([`noise_row`]). Least squares ([`crate::identify::lsq`]) over the lengths, their truth
@@ -8,16 +9,33 @@
 //! the numbers do not depend on the thread count.
 
 use crate::experiment::file::study_file::Lengths;
-use crate::identify::lsq::{levenberg_marquardt, LmOptions};
-use crate::identify::uncertainty::{self, ParameterEstimate};
+use crate::identify::lsq::{levenberg_marquardt, LmOptions, LmResult};
+use crate::identify::uncertainty;
 use crate::identify::{Identification, IdentifyError, NoiseSpec, Target};
+use crate::problem::CostError;
 use crate::rig::Rig;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-fn covers(p: &ParameterEstimate) -> bool {
-    matches!((p.ci95, p.reference), (Some([lo, hi]), Some(r)) if lo <= r && r <= hi)
+/// What a fit of the lengths says of them: its error (identified minus true, m), its
+/// standard errors (NaN where there is none) and whether each 95 % interval covers the
+/// truth.
+type SeedFit = ([f64; 2], [f64; 2], [bool; 2]);
+
+/// Least squares on the lengths problem `p` from `start`, and what it says of the
+/// lengths at its optimum (against their truth, the designs' reference).
+fn fit_lengths(p: &Identification, start: &[f64]) -> Result<(LmResult, SeedFit), CostError> {
+    let fit = levenberg_marquardt(p, start, &LmOptions::default())?;
+    let u = uncertainty::at_optimum(p, p.designs(), &fit.x)?;
+    let at = |k: usize| {
+        let q = &u.parameters[k];
+        let truth = q.reference.unwrap_or(f64::NAN);
+        let covers = matches!(q.ci95, Some([lo, hi]) if lo <= truth && truth <= hi);
+        (fit.x[k] - truth, q.std_error.unwrap_or(f64::NAN), covers)
+    };
+    let [a, b] = [at(0), at(1)];
+    Ok((fit, ([a.0, b.0], [a.1, b.1], [a.2, b.2])))
 }
 
 /// One row of the model-form table.
@@ -55,22 +73,19 @@ pub fn model_form_row(
     let target = Target::from_csv(peer_csv, "t", &["w_mid".into()], &times)?;
     let rms_peer = crate::identify::target::rms(&target.values[0]);
     let p = Identification::new(rig, lengths.designs_at(peer_design), target, None)?;
-    let failed = |e: crate::problem::CostError| {
+    let (fit, (bias, std_error, covers)) = fit_lengths(&p, &lengths.start).map_err(|e| {
         crate::identify::invalid("peer", peer_csv.display(), &format!("the fit failed: {e}"))
-    };
-    let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default()).map_err(failed)?;
-    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(failed)?;
-    let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
+    })?;
     Ok(ModelFormRow {
         omega: rig.drive.omega,
         stiffening: format!("{:?}", rig.rod.stiffening).to_lowercase(),
         modes: rig.rod.lateral_modes,
         x: [fit.x[0], fit.x[1]],
-        bias: bias(&fit.x, peer_design),
+        bias,
         cost: fit.cost,
         relative_cost: fit.cost / rms_peer,
-        std_error: [se(0), se(1)],
-        covers: [covers(&u.parameters[0]), covers(&u.parameters[1])],
+        std_error,
+        covers,
     })
 }
 
@@ -98,9 +113,6 @@ pub struct NoiseRow {
     pub coverage: [u64; 2],
 }
 
-/// One fit of the noise study: (error l1, error l2, se l1, se l2, covers l1, covers l2).
-type SeedFit = ([f64; 2], [f64; 2], [bool; 2]);
-
 /// The lengths problem with its noise-free target: w_mid simulated at `lengths.reference`.
 pub(crate) fn clean_lengths(rig: &Rig, lengths: &Lengths) -> Result<Identification, IdentifyError> {
     Identification::simulated(
@@ -111,39 +123,15 @@ pub(crate) fn clean_lengths(rig: &Rig, lengths: &Lengths) -> Result<Identificati
     )
 }
 
-/// Noise at `snr_db` drawn from `seed`.
-pub(crate) fn noise(snr_db: f64, seed: u64) -> NoiseSpec {
-    NoiseSpec {
+/// `clean` with noise at `snr_db` drawn from `seed`.
+pub(crate) fn noisy(clean: &Target, snr_db: f64, seed: u64) -> Target {
+    let mut target = clean.clone();
+    target.add_noise(&NoiseSpec {
         sigma_m: None,
         snr_db: Some(snr_db),
         seed,
-    }
-}
-
-/// Identified minus true lengths (m).
-fn bias(x: &[f64], truth: [f64; 2]) -> [f64; 2] {
-    [x[0] - truth[0], x[1] - truth[1]]
-}
-
-fn noise_fit(
-    rig: &Rig,
-    lengths: &Lengths,
-    clean: &Target,
-    snr_db: f64,
-    seed: u64,
-) -> Result<SeedFit, String> {
-    let mut target = clean.clone();
-    target.add_noise(&noise(snr_db, seed));
-    let p = Identification::new(rig, lengths.designs(), target, None).map_err(|e| e.to_string())?;
-    let fit = levenberg_marquardt(&p, &lengths.start, &LmOptions::default())
-        .map_err(|e| e.to_string())?;
-    let u = uncertainty::at_optimum(&p, p.designs(), &fit.x).map_err(|e| e.to_string())?;
-    let se = |k: usize| u.parameters[k].std_error.unwrap_or(f64::NAN);
-    Ok((
-        bias(&fit.x, lengths.reference),
-        [se(0), se(1)],
-        [covers(&u.parameters[0]), covers(&u.parameters[1])],
-    ))
+    });
+    target
 }
 
 /// The lengths problem (the rig at `lengths.reference`) with noise at `snr_db`, noise
@@ -158,11 +146,16 @@ pub fn noise_row(
     let clean = clean_lengths(rig, lengths)?;
     let fits: Vec<SeedFit> = (first_seed..first_seed + seeds)
         .into_par_iter()
-        .map(|s| noise_fit(rig, lengths, clean.target(), snr_db, s))
-        .collect::<Result<_, _>>()
+        .map(|s| {
+            let target = noisy(clean.target(), snr_db, s);
+            let p = Identification::new(rig, lengths.designs(), target, None)
+                .map_err(|e| e.to_string())?;
+            let (_, fit) = fit_lengths(&p, &lengths.start).map_err(|e| e.to_string())?;
+            Ok(fit)
+        })
+        .collect::<Result<_, String>>()
         .map_err(|e| crate::identify::invalid("noise study", snr_db, &e))?;
-    let mut probe = clean.target().clone();
-    probe.add_noise(&noise(snr_db, first_seed));
+    let probe = noisy(clean.target(), snr_db, first_seed);
     let n = fits.len() as f64;
     let mean = |f: &dyn Fn(&SeedFit) -> f64| fits.iter().map(f).sum::<f64>() / n;
     let sd = |f: &dyn Fn(&SeedFit) -> f64| {

@@ -144,19 +144,13 @@ pub fn study(
         )?);
     }
     let profile = identification_figures::profile_study(rig, &f.lengths, &f.figures)?;
-    let mut figure_files = vec![identification_figures::PROFILE_FIGURE.to_string()];
-    figure_files.extend(
-        valleys
-            .iter()
-            .map(|v| identification_figures::valley_figure_name(&v.design.key)),
-    );
     let sentences = vec![
         model_form_sentence(&model_form),
         noise_sentence(&noise, f.lengths.tolerance),
         more_sentence(&more),
         valley_sentence(&valleys),
     ];
-    Ok(IdentificationStudy {
+    let mut study = IdentificationStudy {
         lengths: f.lengths,
         peer_design: f.model_form.peer_design,
         noise_seeds: n,
@@ -173,9 +167,11 @@ pub fn study(
         more,
         profile,
         valleys,
-        figure_files,
+        figure_files: Vec::new(),
         sentences,
-    })
+    };
+    study.figure_files = figures(&study).into_iter().map(|f| f.name).collect();
+    Ok(study)
 }
 
 fn valley_sentence(valleys: &[ValleyMap]) -> String {
@@ -224,10 +220,10 @@ fn more_row(
     designs.push(third.clone());
     let truth = [lengths.reference[0], lengths.reference[1], reference];
     let clean = Identification::simulated(rig, designs.clone(), &truth, &["w_mid".into()])?;
-    let mut target = clean.target().clone();
-    if let Some(db) = snr {
-        target.add_noise(&identification::noise(db, spec.noise_seed));
-    }
+    let target = match snr {
+        Some(db) => identification::noisy(clean.target(), db, spec.noise_seed),
+        None => clean.target().clone(),
+    };
     let p = Identification::new(rig, designs, target, None)?;
     let failed =
         |e: crate::problem::CostError| invalid("identification study", key, &e.to_string());
@@ -285,13 +281,7 @@ struct Fit {
 /// run reached the best design when its own best lies within `spec.same_optimum` of
 /// each bound's width of it. `None` if no design could be simulated.
 fn least_squares(p: &Identification, starts: Vec<Vec<f64>>, spec: &More) -> Option<Fit> {
-    let setup = Setup {
-        bounds: p.bounds().to_vec(),
-        initial: starts,
-        seed: spec.restart_seed,
-        ga: GaOptions::default(),
-        stop_cost: None,
-    };
+    let setup = Setup::new(p.bounds(), starts, spec.restart_seed, GaOptions::default());
     let (out, runs) = run_recorded::<LmRun, _>(p, &setup, spec.budget as u64, &mut Silent);
     let (x, cost) = out.best?;
     let near = |y: &[f64]| {

@@ -5,7 +5,8 @@
 //! - [`describe`]: whether its best design is a verified optimum, its warnings and intervals;
 //! - [`study`], [`runs`]: the paper scenarios' seeded runs, robustness and landscape;
 //! - [`stats`]: the statistics behind the verdicts;
-//! - [`identification`], [`identification_report`]: the identification studies.
+//! - [`identification`], [`identification_report`]: the identification studies;
+//! - [`four_bar`]: the four-bar study (rig checks, synthesis, comparison, figures' data).
 
 pub mod describe;
 pub mod four_bar;

@@ -5,15 +5,20 @@
 //! Everything here is deterministic for a given budget; wall-clock times are kept in
 //! separate fields that never reach snapshot or result files other than `timing.json`.
 
+use crate::experiment::compare::{Comparison, Plan};
 use crate::experiment::file::plan::{LocalMinimaStudy, Rules};
+use crate::experiment::file::study_file::LoadedStudy;
 use crate::experiment::results::file_error;
+use crate::experiment::studies::describe::{self, Description};
+use crate::experiment::studies::identification_report::{self, IdentificationStudy};
 use crate::experiment::studies::runs;
+use crate::experiment::studies::stats::{median, quantile};
 use crate::experiment::studies::synth::{self, SynthResult};
 use crate::experiment::{Experiment, ExperimentError, LoadedExperiment};
 use crate::identify::Identification;
 use crate::problem::{evaluate_all, Problem, Want};
 use crate::rig::fmt_num;
-use crate::solve::ga::{GaResult, NoopObserver, Observer};
+use crate::solve::ga::{GaResult, NoopObserver};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -143,10 +148,8 @@ pub struct ScenarioOutcome {
     pub experiment: Experiment,
     /// The run with the experiment file's own seed.
     pub seeded: SynthResult,
-    /// Its GA record (scenarios run the paper's GA).
-    pub ga: GaResult,
     /// What can be said of its best design (`summary.json`).
-    pub description: crate::experiment::studies::describe::Description,
+    pub description: Description,
     /// The scenario's identification problem.
     pub problem: Identification,
     pub robustness: Vec<SeedOutcome>,
@@ -239,9 +242,7 @@ pub trait StudyProgress: Sync {
     fn scenario(&self, _name: &str, _index: usize, _total: usize, _seeds: u64) {}
     /// One robustness run finished.
     fn seed_done(&self) {}
-    /// The landscape starts.
-    fn landscape(&self) {}
-    /// A later stage starts (the identification studies, the comparison, ...).
+    /// A later stage starts (the landscape, the identification studies, ...).
     fn stage(&self, _name: &str) {}
     /// A stage ended after `seconds` of wall time.
     fn stage_done(&self, _name: &str, _seconds: f64) {}
@@ -269,22 +270,17 @@ fn finish_scenario(
     (exp, rig, problem): runs::Loaded,
     robustness: Vec<SeedOutcome>,
     wall_robustness_s: f64,
-    observer: &mut dyn Observer,
 ) -> Result<ScenarioOutcome, ExperimentError> {
     let start = Instant::now();
-    let seeded = synth::run_with(&exp, &rig, &problem, exp.experiment.seed, observer)?;
-    let ga = seeded.solution.ga.clone().ok_or_else(|| {
-        crate::experiment::invalid(
+    let seeded = synth::run_with(&exp, &rig, &problem, exp.experiment.seed, &mut NoopObserver)?;
+    if seeded.solution.ga.is_none() {
+        return Err(crate::experiment::invalid(
             "optimizer.method",
             seeded.solution.method.clone(),
             "a scenario of the reproduction runs the paper's GA (ga-paper)",
-        )
-    })?;
-    let description = crate::experiment::studies::describe::describe(
-        &problem,
-        seeded.best(),
-        seeded.solution.cost,
-    );
+        ));
+    }
+    let description = describe::describe(&problem, seeded.best(), seeded.solution.cost);
     let wall_seeded_s = start.elapsed().as_secs_f64();
     let paper_response = exp
         .experiment
@@ -298,7 +294,6 @@ fn finish_scenario(
         paper_response,
         experiment: exp.experiment,
         seeded,
-        ga,
         description,
         problem,
         robustness,
@@ -309,13 +304,9 @@ fn finish_scenario(
 
 /// Error landscape of `problem` (a paper design) on an n1 x n2 grid over its bounds.
 pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscape {
-    let bounds = problem.bounds();
-    let axis = |b: &crate::problem::Bound, n: usize| -> Vec<f64> {
-        (0..n)
-            .map(|i| (b.lower + b.width() * i as f64 / (n.max(2) - 1) as f64) * 1e3)
-            .collect()
-    };
-    let (l1_mm, l2_mm) = (axis(&bounds[0], n1), axis(&bounds[1], n2));
+    let b = problem.bounds();
+    let mm = |x: Vec<f64>| -> Vec<f64> { x.iter().map(|v| v * 1e3).collect() };
+    let (l1_mm, l2_mm) = (mm(b[0].grid(n1)), mm(b[1].grid(n2)));
     let cells: Vec<[f64; 2]> = (0..n1 * n2)
         .map(|k| [l1_mm[k % n1] * 1e-3, l2_mm[k / n1] * 1e-3])
         .collect();
@@ -325,8 +316,6 @@ pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscap
         l2_mm,
     }
 }
-
-pub use crate::experiment::studies::stats::quantile;
 
 /// Robustness statistics of one scenario over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -344,22 +333,17 @@ pub struct RobustnessSummary {
 
 impl RobustnessSummary {
     pub fn new(runs: &[SeedOutcome]) -> Self {
-        let sorted = |f: &dyn Fn(&SeedOutcome) -> f64| {
-            let mut v: Vec<f64> = runs.iter().map(f).collect();
-            v.sort_by(f64::total_cmp);
-            v
-        };
-        let err = sorted(&|r| r.best_error_m);
-        let conv = sorted(&|r| r.convergence_generation as f64);
-        let evals = sorted(&|r| r.evaluations as f64);
+        let mut err: Vec<f64> = runs.iter().map(|r| r.best_error_m).collect();
+        err.sort_by(f64::total_cmp);
+        let median = |f: fn(&SeedOutcome) -> f64| median(&runs.iter().map(f).collect::<Vec<_>>());
         Self {
             seeds: runs.len(),
             median_error_m: quantile(&err, 0.5),
             q1_error_m: quantile(&err, 0.25),
             q3_error_m: quantile(&err, 0.75),
             success_fraction: success_fraction(runs),
-            median_convergence_generation: quantile(&conv, 0.5),
-            median_evaluations: quantile(&evals, 0.5),
+            median_convergence_generation: median(|r| r.convergence_generation as f64),
+            median_evaluations: median(|r| r.evaluations as f64),
         }
     }
 }
@@ -368,7 +352,7 @@ impl RobustnessSummary {
 #[derive(Debug, Clone)]
 pub struct Reproduction {
     pub budget: Budget,
-    /// The paper scenarios in the order of `paper_scenarios`, then the variants.
+    /// Every scenario, in report order ([`scenario_files`]).
     pub scenarios: Vec<ScenarioOutcome>,
     /// Landscape over the enlarged interval of the first enlarged scenario.
     pub landscape: Landscape,
@@ -388,8 +372,7 @@ pub struct Reproduction {
     pub stage_s: Vec<(String, f64)>,
     /// The identification studies (`None` without `../rigs/paper-rig.toml` and
     /// `../../golden/peer` next to the experiments folder).
-    pub identification:
-        Option<crate::experiment::studies::identification_report::IdentificationStudy>,
+    pub identification: Option<IdentificationStudy>,
 }
 
 /// Where a local method ends from one initial chromosome.
@@ -419,13 +402,8 @@ fn local_minima(s: &ScenarioOutcome, study: &LocalMinimaStudy) -> Vec<LocalMinim
         .par_iter()
         .filter_map(|&(name, k)| {
             let m = crate::solve::METHODS.iter().find(|m| m.name == name)?;
-            let setup = crate::solve::Setup {
-                bounds: e.bounds().to_vec(),
-                initial: vec![initial[k].clone()],
-                seed: e.seed,
-                ga: e.ga.clone(),
-                stop_cost: None,
-            };
+            let start = vec![initial[k].clone()];
+            let setup = crate::solve::Setup::new(&e.bounds(), start, e.seed, e.ga.clone());
             let out = crate::solve::run_method(
                 m,
                 problem,
@@ -451,127 +429,46 @@ pub struct FamilyComparison {
     pub family: crate::experiment::file::meta::Family,
     /// Index into [`Reproduction::scenarios`] of the scenario compared on.
     pub scenario: usize,
-    pub comparison: crate::experiment::compare::Comparison,
+    pub comparison: Comparison,
     pub wall_s: f64,
 }
 
 /// The comparison's plan from `reproduce`'s options (named as `reproduce` spells them);
 /// none without a comparison study.
-pub fn compare_plan(
-    budget: &Budget,
-) -> Result<Option<crate::experiment::compare::Plan>, ExperimentError> {
-    let Some(c) = &budget.compare else {
-        return Ok(None);
-    };
-    crate::experiment::compare::Plan::named(
-        None,
-        c.budget,
-        c.seeds,
-        None,
-        crate::experiment::compare::Flags::REPRODUCE,
-    )
-    .map(Some)
+pub fn compare_plan(budget: &Budget) -> Result<Option<Plan>, ExperimentError> {
+    (budget.compare.as_ref())
+        .map(|c| Plan::reproduce(c.budget, c.seeds))
+        .transpose()
 }
 
-/// Whether the comparison study compares the scenario called `name`.
-pub fn compared(budget: &Budget, name: &str) -> bool {
-    budget
-        .compare
-        .as_ref()
-        .is_some_and(|c| c.scenarios.iter().any(|s| s == name))
-}
-
-/// The scenarios the comparison study names, each compared with every method at
-/// `budget.compare` (in the order of the study file).
+/// The scenarios at `compared` (indices into `scenarios`, in the order of the comparison
+/// study), each compared with every method at `budget.compare`.
 fn comparisons(
     scenarios: &[ScenarioOutcome],
     files: &[PathBuf],
+    compared: &[usize],
     budget: &Budget,
 ) -> Result<Vec<FamilyComparison>, ExperimentError> {
-    let (Some(c), Some(plan)) = (&budget.compare, compare_plan(budget)?) else {
+    let Some(plan) = compare_plan(budget)? else {
         return Ok(Vec::new());
     };
-    let mut out = Vec::new();
-    for name in &c.scenarios {
-        let i = scenario_index(scenarios, "comparison: scenarios", name)?;
-        let family = scenarios[i]
-            .experiment
-            .meta
-            .as_ref()
-            .map(|m| m.family)
-            .ok_or_else(|| {
-                crate::experiment::invalid("comparison: scenarios", name, "needs a [meta] table")
+    (compared.iter())
+        .map(|&i| {
+            let e = &scenarios[i].experiment;
+            let family = (e.meta.as_ref().map(|m| m.family)).ok_or_else(|| {
+                crate::experiment::invalid("comparison: scenarios", &e.name, "needs a [meta] table")
             })?;
-        let exp = LoadedExperiment::load(&files[i], &[])?;
-        let (comparison, timing) = crate::experiment::compare::run(&exp, &plan)?;
-        out.push(FamilyComparison {
-            family,
-            scenario: i,
-            comparison,
-            wall_s: timing.wall_s,
-        });
-    }
-    Ok(out)
+            let exp = LoadedExperiment::load(&files[i], &[])?;
+            let (comparison, timing) = crate::experiment::compare::run(&exp, &plan)?;
+            Ok(FamilyComparison {
+                family,
+                scenario: i,
+                comparison,
+                wall_s: timing.wall_s,
+            })
+        })
+        .collect()
 }
-
-/// Index of the scenario called `name` among `names` (an error naming `field` if there
-/// is none).
-fn name_index(names: &[&str], field: &str, name: &str) -> Result<usize, ExperimentError> {
-    names.iter().position(|n| *n == name).ok_or_else(|| {
-        crate::experiment::invalid(
-            field,
-            name,
-            &format!(
-                "must name a scenario of the reproduction: {}",
-                names.join(", ")
-            ),
-        )
-    })
-}
-
-/// Every scenario the study files name exists (checked before any work).
-fn check_names(names: &[&str], budget: &Budget) -> Result<(), ExperimentError> {
-    name_index(names, "landscape: scenario", &budget.landscape_scenario)?;
-    name_index(names, "landscape: paths", &budget.paths_scenario)?;
-    for c in budget.compare.iter().flat_map(|c| &c.scenarios) {
-        name_index(names, "comparison: scenarios", c)?;
-    }
-    Ok(())
-}
-
-/// Index of the scenario called `name` (an error naming `field` if there is none).
-fn scenario_index(
-    scenarios: &[ScenarioOutcome],
-    field: &str,
-    name: &str,
-) -> Result<usize, ExperimentError> {
-    let names: Vec<&str> = scenarios
-        .iter()
-        .map(|s| s.experiment.name.as_str())
-        .collect();
-    name_index(&names, field, name)
-}
-
-/// The eight paper scenarios (`experiments/paper/`), in the paper's order. Only the
-/// golden tests use this list; `reproduce` finds its scenarios with [`scenario_files`].
-pub const PAPER_SCENARIOS: [&str; 8] = [
-    "reduced-10x50",
-    "reduced-10x250",
-    "reduced-20x50",
-    "reduced-20x250",
-    "enlarged-10x50",
-    "enlarged-10x250",
-    "enlarged-20x50",
-    "enlarged-20x250",
-];
-
-/// The [30, 80] mm variants of the enlarged scenarios (`experiments/paper/variants/`).
-pub const VARIANT_SCENARIOS: [&str; 4] = [
-    "enlarged30-10x50",
-    "enlarged30-10x250",
-    "enlarged30-20x50",
-    "enlarged30-20x250",
-];
 
 /// The `*.toml` entries of `dir`, sorted by name; one that is not a regular file is
 /// refused when it is read, not skipped.
@@ -625,11 +522,23 @@ pub fn reproduce(
         .iter()
         .map(|f| load_scenario(f, budget))
         .collect::<Result<_, _>>()?;
-    let names: Vec<&str> = loaded
-        .iter()
+    // every scenario the study files name exists (checked before any work)
+    let names: Vec<&str> = (loaded.iter())
         .map(|l| l.0.experiment.name.as_str())
         .collect();
-    check_names(&names, budget)?;
+    let pick = |field: &str, name: &str| {
+        let rule = format!(
+            "must name a scenario of the reproduction: {}",
+            names.join(", ")
+        );
+        (names.iter().position(|n| *n == name))
+            .ok_or_else(|| crate::experiment::invalid(field, name, &rule))
+    };
+    let mapped = pick("landscape: scenario", &budget.landscape_scenario)?;
+    let paths = pick("landscape: paths", &budget.paths_scenario)?;
+    let compared = (budget.compare.iter().flat_map(|c| &c.scenarios))
+        .map(|c| pick("comparison: scenarios", c))
+        .collect::<Result<Vec<_>, _>>()?;
     let rules = rules(budget)?;
     rules.check(Path::new("budget.rules"))?;
     if budget.compare.is_some() && rules.cheapest.is_none() {
@@ -641,39 +550,34 @@ pub fn reproduce(
     }
     let mut stage_s = Vec::new();
     let mut clock = Instant::now();
-    let mut done = |name: &str, clock: &mut Instant| {
+    let mut done = |name: &str| {
         let s = clock.elapsed().as_secs_f64();
         progress.stage_done(name, s);
         stage_s.push((name.to_string(), s));
-        *clock = Instant::now();
+        clock = Instant::now();
     };
     let robustness = runs::robustness(&loaded.iter().collect::<Vec<_>>(), budget.seeds, progress)?;
     let mut scenarios = Vec::new();
     for (l, (runs, wall)) in loaded.into_iter().zip(robustness) {
-        scenarios.push(finish_scenario(l, runs, wall, &mut NoopObserver)?);
+        scenarios.push(finish_scenario(l, runs, wall)?);
     }
-    done("robustness", &mut clock);
-    progress.landscape();
-    let mapped = &scenarios[scenario_index(
-        &scenarios,
-        "landscape: scenario",
-        &budget.landscape_scenario,
-    )?];
+    done("robustness");
+    progress.stage("landscape");
+    let mapped = &scenarios[mapped];
     let landscape_clock = Instant::now();
     let landscape = landscape(&mapped.problem, budget.landscape);
     let landscape_s = landscape_clock.elapsed().as_secs_f64();
     let (times, target) = (mapped.seeded.times.clone(), mapped.seeded.target[0].clone());
-    done("landscape", &mut clock);
+    done("landscape");
     progress.stage("identification studies");
     let identification = identification(budget.identification.as_deref())?;
-    done("identification studies", &mut clock);
+    done("identification studies");
     progress.stage("optimiser comparison");
-    let comparisons = comparisons(&scenarios, &files, budget)?;
-    done("optimiser comparison", &mut clock);
+    let comparisons = comparisons(&scenarios, &files, &compared, budget)?;
+    done("optimiser comparison");
     progress.stage("local minima");
-    let paths = scenario_index(&scenarios, "landscape: paths", &budget.paths_scenario)?;
     let local_minima = local_minima(&scenarios[paths], &rules.local_minima);
-    done("local minima", &mut clock);
+    done("local minima");
     Ok(Reproduction {
         budget: budget.clone(),
         scenarios,
@@ -702,19 +606,14 @@ pub(crate) fn rules(budget: &Budget) -> Result<&Rules, ExperimentError> {
 }
 
 /// The identification studies declared by the study file `path` (none without it).
-fn identification(
-    path: Option<&Path>,
-) -> Result<
-    Option<crate::experiment::studies::identification_report::IdentificationStudy>,
-    ExperimentError,
-> {
-    let Some(path) = path else {
+fn identification(path: Option<&Path>) -> Result<Option<IdentificationStudy>, ExperimentError> {
+    let Some(loaded) = path.map(LoadedStudy::load).transpose()? else {
         return Ok(None);
     };
-    let loaded = crate::experiment::file::study_file::LoadedStudy::load(path)?;
     let rig = crate::rig::Rig::load(&loaded.rig_path(), &[])?;
-    let study = &loaded.study;
-    Ok(Some(
-        crate::experiment::studies::identification_report::study(&rig, study, &loaded.peer_dir())?,
-    ))
+    Ok(Some(identification_report::study(
+        &rig,
+        &loaded.study,
+        &loaded.peer_dir(),
+    )?))
 }

@@ -117,31 +117,16 @@ fn check_designs(exp: &LoadedExperiment, rig: &AnyRig) -> Result<Estimate, Exper
 /// variable at each of its bounds with the others at their lower bounds.
 fn corners(e: &Experiment) -> Vec<Vec<f64>> {
     let b = e.bounds();
-    let p = b.len();
-    if p <= 4 {
-        return (0..1usize << p)
-            .map(|mask| {
-                (0..p)
-                    .map(|j| {
-                        if mask >> j & 1 == 1 {
-                            b[j].upper
-                        } else {
-                            b[j].lower
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+    // the corner with variable j at its upper bound where bit j of `mask` is set
+    let at = |mask: usize| -> Vec<f64> {
+        (b.iter().enumerate())
+            .map(|(j, b)| [b.lower, b.upper][mask >> j & 1])
+            .collect()
+    };
+    match b.len() {
+        p @ 0..=4 => (0..1usize << p).map(at).collect(),
+        p => (0..p).map(|j| at(1 << j)).chain([at(0)]).collect(),
     }
-    let low: Vec<f64> = b.iter().map(|b| b.lower).collect();
-    (0..p)
-        .map(|j| {
-            let mut x = low.clone();
-            x[j] = b[j].upper;
-            x
-        })
-        .chain(std::iter::once(low.clone()))
-        .collect()
 }
 
 /// A rig check that fails at the reference: a design key is named as the file wrote the
