@@ -742,16 +742,16 @@ pub fn write(dir: &Path, r: &FourBarResults) -> std::io::Result<()> {
 
 /// The response's file under `four-bar/`: `curve,t_s,w_mid_m,theta3_rad`, one row per
 /// sample of each curve (SI).
-pub const RESPONSE_CSV: &str = "response.csv";
+pub(crate) const RESPONSE_CSV: &str = "response.csv";
 /// The landscape's file under `four-bar/`:
 /// `experiment,x_key,y_key,layer,x_si,y_si,cost`, layer `cell` for each grid cell
 /// (row-major: x fastest) and `reference` for the reference; cost `NaN` where the
 /// simulation fails.
-pub const LANDSCAPE_CSV: &str = "landscape.csv";
+pub(crate) const LANDSCAPE_CSV: &str = "landscape.csv";
 /// The columns of [`RESPONSE_CSV`].
-pub const RESPONSE_HEADER: [&str; 4] = ["curve", "t_s", "w_mid_m", "theta3_rad"];
+pub(crate) const RESPONSE_HEADER: [&str; 4] = ["curve", "t_s", "w_mid_m", "theta3_rad"];
 /// The columns of [`LANDSCAPE_CSV`].
-pub const LANDSCAPE_HEADER: [&str; 7] = [
+pub(crate) const LANDSCAPE_HEADER: [&str; 7] = [
     "experiment",
     "x_key",
     "y_key",
@@ -766,7 +766,7 @@ fn strings<const N: usize>(v: [&dyn std::fmt::Display; N]) -> Vec<String> {
 }
 
 /// `four-bar/response.csv` (see [`RESPONSE_CSV`]).
-pub fn response_csv(curves: &[ResponseCurve]) -> Vec<u8> {
+pub(crate) fn response_csv(curves: &[ResponseCurve]) -> Vec<u8> {
     let rows = curves.iter().flat_map(|c| {
         (c.t.iter().zip(&c.w_mid).zip(&c.theta3)).map(|((t, w), th)| strings([&c.name, t, w, th]))
     });
@@ -774,7 +774,7 @@ pub fn response_csv(curves: &[ResponseCurve]) -> Vec<u8> {
 }
 
 /// `four-bar/landscape.csv` (see [`LANDSCAPE_CSV`]).
-pub fn landscape_csv(slices: &[CostSlice]) -> Vec<u8> {
+pub(crate) fn landscape_csv(slices: &[CostSlice]) -> Vec<u8> {
     let rows = slices.iter().flat_map(|s| {
         let nx = s.x.len();
         let [k0, k1] = &s.keys;

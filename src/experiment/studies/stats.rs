@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 /// Median, quartiles of a sorted sample (linear interpolation between order statistics).
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
@@ -15,7 +15,7 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Median (linear interpolation between order statistics; NaN for an empty sample).
-pub fn median(values: &[f64]) -> f64 {
+pub(crate) fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     quantile(&v, 0.5)

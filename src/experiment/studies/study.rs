@@ -92,7 +92,7 @@ pub(crate) fn success_mm<'a>(
 
 /// Largest length deviation max(|l1 - l1_ref|, |l2 - l2_ref|) (mm) of a design from the
 /// reference (mm); NaN if either length is NaN.
-pub fn deviation_mm(l_mm: [f64; 2], reference_mm: [f64; 2]) -> f64 {
+pub(crate) fn deviation_mm(l_mm: [f64; 2], reference_mm: [f64; 2]) -> f64 {
     let d = [
         (l_mm[0] - reference_mm[0]).abs(),
         (l_mm[1] - reference_mm[1]).abs(),
@@ -105,7 +105,7 @@ pub fn deviation_mm(l_mm: [f64; 2], reference_mm: [f64; 2]) -> f64 {
 }
 
 /// Fraction of runs that succeed ([`Experiment::is_success`]); 0 for no runs.
-pub fn success_fraction(runs: &[SeedOutcome]) -> f64 {
+pub(crate) fn success_fraction(runs: &[SeedOutcome]) -> f64 {
     runs.iter().filter(|r| r.success).count() as f64 / runs.len().max(1) as f64
 }
 
@@ -303,7 +303,7 @@ fn finish_scenario(
 }
 
 /// Error landscape of `problem` (a paper design) on an n1 x n2 grid over its bounds.
-pub fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscape {
+pub(crate) fn landscape(problem: &Identification, (n1, n2): (usize, usize)) -> Landscape {
     let b = problem.bounds();
     let mm = |x: Vec<f64>| -> Vec<f64> { x.iter().map(|v| v * 1e3).collect() };
     let (l1_mm, l2_mm) = (mm(b[0].grid(n1)), mm(b[1].grid(n2)));
@@ -435,7 +435,7 @@ pub struct FamilyComparison {
 
 /// The comparison's plan from `reproduce`'s options (named as `reproduce` spells them);
 /// none without a comparison study.
-pub fn compare_plan(budget: &Budget) -> Result<Option<Plan>, ExperimentError> {
+pub(crate) fn compare_plan(budget: &Budget) -> Result<Option<Plan>, ExperimentError> {
     (budget.compare.as_ref())
         .map(|c| Plan::reproduce(c.budget, c.seeds))
         .transpose()
