@@ -128,7 +128,7 @@ fn augmented_fixture<const D: usize, const S: usize>(rig: &Rig) -> RhsFixture<Au
         .map(|s| {
             let p = SVector::<f64, D>::from_column_slice(&s.p);
             let v = SVector::<f64, D>::from_column_slice(&s.v);
-            (s.t, Augmented::<D, S>::join(&p, &v))
+            (s.t, flexcrank::integrate::join(&p, &v))
         })
         .collect();
     RhsFixture {

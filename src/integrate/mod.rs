@@ -33,6 +33,30 @@ pub trait OdeSystem<const S: usize> {
     }
 }
 
+/// The first-order state y = (p, v) of a second-order system (S = 2 D) split into its
+/// halves.
+#[inline]
+pub fn split<const D: usize, const S: usize>(
+    y: &SVector<f64, S>,
+) -> (SVector<f64, D>, SVector<f64, D>) {
+    (
+        y.fixed_rows::<D>(0).into_owned(),
+        y.fixed_rows::<D>(D).into_owned(),
+    )
+}
+
+/// The first-order state y = (p, v) from its halves ([`split`]'s inverse).
+#[inline]
+pub fn join<const D: usize, const S: usize>(
+    p: &SVector<f64, D>,
+    v: &SVector<f64, D>,
+) -> SVector<f64, S> {
+    let mut y = SVector::<f64, S>::zeros();
+    y.fixed_rows_mut::<D>(0).copy_from(p);
+    y.fixed_rows_mut::<D>(D).copy_from(v);
+    y
+}
+
 /// Coefficients of a linear second-order system q'' = force - stiffness q at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearCoefficients<const N: usize> {

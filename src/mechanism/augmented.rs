@@ -26,13 +26,15 @@
 //! stiffening follows from the kinematics.
 //!
 //! The system is solved by a Cholesky factorisation of M and the 3x3 Schur complement
-//! G M^-1 G^T, on fixed-size nalgebra types: no heap allocation per right-hand side.
+//! G M^-1 G^T ([`schur_solve`]), on fixed-size nalgebra types: no heap allocation per
+//! right-hand side. The coordinate projection and the first-order form are [`Index1`]'s,
+//! shared with the four-bar's model.
 
 use super::axial_force::AxialLoad;
 use super::kinematics::SliderCrank;
 use super::nonlinear::ExactKinematics;
 use super::Mechanism;
-use crate::integrate::OdeSystem;
+use crate::integrate::{join, split, OdeSystem};
 use crate::linalg::cholesky_solve;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -175,54 +177,14 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
         self
     }
 
-    /// Positions moved onto phi(t, p) = phi0 along M^-1 G^T (simplified Newton, minimal
-    /// change in the mass metric), then velocities onto G v = nu.
-    pub fn project_state(
-        &self,
-        t: f64,
-        p: &SVector<f64, D>,
-        v: &SVector<f64, D>,
-    ) -> (SVector<f64, D>, SVector<f64, D>) {
-        let mut p = *p;
-        for _ in 0..3 {
-            let phi = self.constraints(t, &p) - self.phi0;
-            if phi.amax() < 1e-15 {
-                break;
-            }
-            p += self
-                .solve_with(&Trig::new(&p), &p, &SVector::zeros(), &(-phi))
-                .acc;
-        }
-        let v = self.project_velocity(&p, v);
-        (p, v)
-    }
-
-    /// Distance crank pin -> slider pin: l2 plus the axial far-end displacement, or the
-    /// chord l2 - c(q) of the inextensible rod.
+    /// The rod's end-to-end chord, crank pin -> slider pin (or the four-bar's rocker
+    /// pin): l2 plus the axial far-end displacement, or l2 - c(q) of the inextensible rod.
     #[inline]
-    fn length(&self, p: &SVector<f64, D>) -> f64 {
+    pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
         match &self.exact {
             Some(e) => e.chord(p),
             None => self.l2 + self.axial_end.map_or(0.0, |i| p[i]),
         }
-    }
-
-    /// Rate of `length` and the part of its second derivative that is not
-    /// grad(length) . p''.
-    #[inline]
-    fn length_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
-        match &self.exact {
-            Some(e) => e.chord_rates(p, v),
-            None => (self.axial_end.map_or(0.0, |i| v[i]), 0.0),
-        }
-    }
-
-    /// The rod's end-to-end chord for a loop closure other than the slider's (the
-    /// four-bar's): its length (`length`), its gradient with respect to p (nonzero only
-    /// for the inextensible rod's foreshortening) and its rates (`length_rates`).
-    #[inline]
-    pub fn chord(&self, p: &SVector<f64, D>) -> f64 {
-        self.length(p)
     }
 
     /// Gradient of [`Augmented::chord`] (zero without the nonlinear stiffening model or
@@ -244,7 +206,10 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     /// its gradient times p''.
     #[inline]
     pub fn chord_rates(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
-        self.length_rates(p, v)
+        match &self.exact {
+            Some(e) => e.chord_rates(p, v),
+            None => (self.axial_end.map_or(0.0, |i| v[i]), 0.0),
+        }
     }
 
     /// Whether the chord is the constant l2 (no foreshortening, no axial field).
@@ -352,7 +317,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     fn jacobian_with(&self, tr: &Trig, p: &SVector<f64, D>) -> SMatrix<f64, 3, D> {
         let (s1, c1, s2, c2) = (tr.s1, tr.c1, tr.s2, tr.c2);
-        let len = self.length(p);
+        let len = self.chord(p);
         let mut g = SMatrix::<f64, 3, D>::zeros();
         if let Some(e) = &self.exact {
             let grad = e.chord_gradient(p);
@@ -381,8 +346,8 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
 
     fn gamma_with(&self, tr: &Trig, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
         let (s1, c1, s2, c2) = (tr.s1, tr.c1, tr.s2, tr.c2);
-        let len = self.length(p);
-        let (ud, udd) = self.length_rates(p, v);
+        let len = self.chord(p);
+        let (ud, udd) = self.chord_rates(p, v);
         let (w1, w2) = (v[0], v[1]);
         Vector3::new(
             self.l1 * s1 * w1 * w1 + len * s2 * w2 * w2 - 2.0 * w2 * c2 * ud - s2 * udd,
@@ -395,7 +360,7 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     pub fn constraints(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64> {
         let (s1, c1) = p[0].sin_cos();
         let (s2, c2) = p[1].sin_cos();
-        let len = self.length(p);
+        let len = self.chord(p);
         let drive = if self.driven {
             p[0] - self.theta0 - self.omega * t
         } else {
@@ -406,70 +371,6 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
             p[2] - self.l1 * c1 - len * c2,
             drive,
         )
-    }
-
-    /// Velocity constraints G v - nu, nu = (0, 0, omega) for a driven crank.
-    pub fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
-        self.jacobian(p) * v - self.nu()
-    }
-
-    fn nu(&self) -> Vector3<f64> {
-        Vector3::new(0.0, 0.0, if self.driven { self.omega } else { 0.0 })
-    }
-
-    /// Schur-complement solve of the augmented system with right-hand sides `f`, `gamma`.
-    /// Returns NaNs if M is not positive definite (the integrator then reports it).
-    fn solve_with(
-        &self,
-        tr: &Trig,
-        p: &SVector<f64, D>,
-        f: &SVector<f64, D>,
-        gamma: &Vector3<f64>,
-    ) -> Solved<D> {
-        let g = self.jacobian_with(tr, p);
-        // One factorisation and solve for [G^T | f]: columns 0..3 become M^-1 G^T, column 3
-        // M^-1 f.
-        let mut rhs = SMatrix::<f64, D, 4>::zeros();
-        rhs.fixed_columns_mut::<3>(0).copy_from(&g.transpose());
-        rhs.set_column(3, f);
-        if !cholesky_solve(self.mass_matrix_with(tr, p), &mut rhs) {
-            return Solved {
-                acc: SVector::from_element(f64::NAN),
-                lambda: Vector3::from_element(f64::NAN),
-            };
-        }
-        let y = rhs.fixed_columns::<3>(0);
-        let z = rhs.column(3);
-        let mut schur: Matrix3<f64> = g * y;
-        let mut b = g * z - gamma;
-        if !self.driven {
-            schur[(2, 2)] = 1.0;
-            b[2] = 0.0;
-        }
-        let lambda = schur
-            .cholesky()
-            .map_or(Vector3::from_element(f64::NAN), |c| c.solve(&b));
-        Solved {
-            acc: z - y * lambda,
-            lambda,
-        }
-    }
-
-    /// Accelerations and multipliers at (t, p, v).
-    pub fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
-        let tr = Trig::new(p);
-        let f = self.forces_with(&tr, t, p, v);
-        let gamma = self.gamma_with(&tr, p, v);
-        self.solve_with(&tr, p, &f, &gamma)
-    }
-
-    /// Velocities corrected by an impulse in the mass metric so that G v = nu:
-    /// dv = -M^-1 G^T (G M^-1 G^T)^-1 (G v - nu); positions are left as given.
-    pub fn project_velocity(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
-        let viol = self.velocity_constraints(p, v);
-        let sol = self.solve_with(&Trig::new(p), p, &SVector::zeros(), &(-viol));
-        // solve_with returns acc = -M^-1 G^T (G M^-1 G^T)^-1 (viol): exactly dv.
-        v + sol.acc
     }
 
     /// Kinetic energy 1/2 v^T M v and potential energy (strain + gravity).
@@ -491,46 +392,200 @@ impl<const D: usize, const S: usize> Augmented<D, S> {
     pub fn w_mid(&self, p: &SVector<f64, D>) -> f64 {
         self.mid.dot(p)
     }
+}
 
-    /// Split a state into positions and velocities.
-    #[inline]
-    pub fn split(y: &SVector<f64, S>) -> (SVector<f64, D>, SVector<f64, D>) {
-        (
-            y.fixed_rows::<D>(0).into_owned(),
-            y.fixed_rows::<D>(D).into_owned(),
-        )
+/// The index-1 systems of the slider crank ([`Augmented`]) and of the four-bar
+/// (`four_bar::model::FourBarModel`): their constraint residuals and solve, from which
+/// the coordinate projection and the first-order form follow, written once here.
+pub trait Index1<const D: usize> {
+    /// Position constraints minus the residual the projection preserves.
+    fn drift(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64>;
+
+    /// Velocity constraints G v - nu.
+    fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64>;
+
+    /// The system at p solved with the right-hand sides `f`, `gamma` ([`schur_solve`]).
+    fn solve_with(
+        &self,
+        p: &SVector<f64, D>,
+        f: &SVector<f64, D>,
+        gamma: &Vector3<f64>,
+    ) -> Solved<D>;
+
+    /// Accelerations and multipliers at (t, p, v).
+    fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D>;
+
+    /// Positions moved onto drift = 0 along M^-1 G^T (simplified Newton, at most 3
+    /// iterations, minimal change in the mass metric), then velocities onto G v = nu.
+    fn project_state(
+        &self,
+        t: f64,
+        p: &SVector<f64, D>,
+        v: &SVector<f64, D>,
+    ) -> (SVector<f64, D>, SVector<f64, D>) {
+        let mut p = *p;
+        for _ in 0..3 {
+            let phi = self.drift(t, &p);
+            if phi.amax() < 1e-15 {
+                break;
+            }
+            p += self.solve_with(&p, &SVector::zeros(), &(-phi)).acc;
+        }
+        let v = self.project_velocity(&p, v);
+        (p, v)
     }
 
+    /// Velocities corrected by an impulse in the mass metric so that G v = nu:
+    /// dv = -M^-1 G^T (G M^-1 G^T)^-1 (G v - nu); positions are left as given.
+    fn project_velocity(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, D> {
+        let viol = self.velocity_constraints(p, v);
+        // the solve returns acc = -M^-1 G^T (G M^-1 G^T)^-1 (viol): exactly dv
+        v + self.solve_with(p, &SVector::zeros(), &(-viol)).acc
+    }
+
+    /// [`OdeSystem::rhs`] of the first-order form y = (p, v).
     #[inline]
-    pub fn join(p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, S> {
-        let mut y = SVector::<f64, S>::zeros();
-        y.fixed_rows_mut::<D>(0).copy_from(p);
-        y.fixed_rows_mut::<D>(D).copy_from(v);
-        y
+    fn first_order_rhs<const S: usize>(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
+        let (p, v) = split::<D, S>(y);
+        join(&v, &self.solve(t, &p, &v).acc)
+    }
+
+    /// [`OdeSystem::project`] of the first-order form: [`Index1::project_state`] when the
+    /// drift or the velocity residual exceeds `tolerance` (`None`: never). A non-finite
+    /// state is left as it is, for the integrator to report.
+    fn first_order_project<const S: usize>(
+        &self,
+        tolerance: Option<f64>,
+        t: f64,
+        y: &mut SVector<f64, S>,
+    ) -> bool {
+        let Some(tol) = tolerance else {
+            return false;
+        };
+        let (p, v) = split::<D, S>(y);
+        let drift = self
+            .drift(t, &p)
+            .amax()
+            .max(self.velocity_constraints(&p, &v).amax());
+        if drift <= tol || !drift.is_finite() {
+            return false;
+        }
+        let (p, v) = self.project_state(t, &p, &v);
+        *y = join(&p, &v);
+        true
+    }
+}
+
+/// The augmented system [M G^T; G 0] (p'', lambda) = (f, gamma) by a Cholesky
+/// factorisation of M and the 3 x 3 Schur complement G M^-1 G^T; without a drive
+/// (`driven` false, the third row of G zero) lambda_3 = 0. NaNs where M or the Schur
+/// complement is not positive definite (the integrator then reports a non-finite state).
+pub fn schur_solve<const D: usize>(
+    m: SMatrix<f64, D, D>,
+    g: &SMatrix<f64, 3, D>,
+    f: &SVector<f64, D>,
+    gamma: &Vector3<f64>,
+    driven: bool,
+) -> Solved<D> {
+    // One factorisation and solve for [G^T | f]: columns 0..3 become M^-1 G^T, column 3
+    // M^-1 f.
+    let mut rhs = SMatrix::<f64, D, 4>::zeros();
+    rhs.fixed_columns_mut::<3>(0).copy_from(&g.transpose());
+    rhs.set_column(3, f);
+    if !cholesky_solve(m, &mut rhs) {
+        return Solved {
+            acc: SVector::from_element(f64::NAN),
+            lambda: Vector3::from_element(f64::NAN),
+        };
+    }
+    let y = rhs.fixed_columns::<3>(0);
+    let z = rhs.column(3);
+    let mut schur: Matrix3<f64> = g * y;
+    let mut b = g * z - gamma;
+    if !driven {
+        schur[(2, 2)] = 1.0;
+        b[2] = 0.0;
+    }
+    let lambda = schur
+        .cholesky()
+        .map_or(Vector3::from_element(f64::NAN), |c| c.solve(&b));
+    Solved {
+        acc: z - y * lambda,
+        lambda,
+    }
+}
+
+impl<const D: usize, const S: usize> Index1<D> for Augmented<D, S> {
+    fn drift(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64> {
+        self.constraints(t, p) - self.phi0
+    }
+
+    /// G v - nu, nu = (0, 0, omega) for a driven crank.
+    fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
+        let omega = if self.driven { self.omega } else { 0.0 };
+        self.jacobian(p) * v - Vector3::new(0.0, 0.0, omega)
+    }
+
+    fn solve_with(
+        &self,
+        p: &SVector<f64, D>,
+        f: &SVector<f64, D>,
+        gamma: &Vector3<f64>,
+    ) -> Solved<D> {
+        let tr = Trig::new(p);
+        let g = self.jacobian_with(&tr, p);
+        schur_solve(self.mass_matrix_with(&tr, p), &g, f, gamma, self.driven)
+    }
+
+    fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
+        let tr = Trig::new(p);
+        let f = self.forces_with(&tr, t, p, v);
+        let gamma = self.gamma_with(&tr, p, v);
+        let g = self.jacobian_with(&tr, p);
+        schur_solve(self.mass_matrix_with(&tr, p), &g, &f, &gamma, self.driven)
     }
 }
 
 impl<const D: usize, const S: usize> OdeSystem<S> for Augmented<D, S> {
     #[inline]
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
-        let (p, v) = Self::split(y);
-        let acc = self.solve(t, &p, &v).acc;
-        Self::join(&v, &acc)
+        self.first_order_rhs(t, y)
     }
 
     fn project(&self, t: f64, y: &mut SVector<f64, S>) -> bool {
-        let Some(tol) = self.projection else {
-            return false;
-        };
-        let (p, v) = Self::split(y);
-        let drift = (self.constraints(t, &p) - self.phi0)
-            .amax()
-            .max(self.velocity_constraints(&p, &v).amax());
-        if drift <= tol {
-            return false;
-        }
-        let (p, v) = self.project_state(t, &p, &v);
-        *y = Self::join(&p, &v);
-        true
+        self.first_order_project(self.projection, t, y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::mechanism::{SimError, Simulator};
+    use crate::rig::Rig;
+
+    /// A run that blows up (RK4 far beyond its stability limit, not refused here since
+    /// `Simulator::run` skips `health::check_run`) ends in the integrator's report of
+    /// the non-finite state, projection on: the projection leaves a non-finite state
+    /// alone for that report.
+    #[test]
+    fn a_diverging_run_is_reported_as_a_non_finite_state() {
+        let overrides = [
+            "simulation.formulation=augmented",
+            "simulation.integrator=rk4",
+            "simulation.substeps=1",
+            "simulation.samples=101",
+        ]
+        .map(String::from);
+        let path = std::path::Path::new("experiments/rigs/paper-rig.toml");
+        let rig = Rig::load(path, &overrides).unwrap();
+        assert!(rig.simulation.projection_tolerance >= 0.0);
+        let err = Simulator::new(&rig).run().unwrap_err();
+        assert!(matches!(err, SimError::Integrate(_)), "{err:?}");
+        assert_eq!(
+            err.to_string(),
+            "integration failed: non-finite state at t = 6.000000000000001e-3: the motion \
+             diverged (the drive, drive.omega, loads the links beyond what the model can \
+             follow, or a fixed step is too coarse for the motion: simulation.substeps, \
+             simulation.integrator)"
+        );
     }
 }

@@ -1145,7 +1145,8 @@ impl<const D: usize> ExactKinematics<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mechanism::augmented::Augmented;
+    use crate::integrate::{join, split};
+    use crate::mechanism::augmented::{Augmented, Index1};
     use crate::mechanism::reduced::Reduced;
     use crate::rig::{Rig, Stiffening};
 
@@ -1347,11 +1348,11 @@ mod tests {
         let v0 = SVector::<f64, 5>::from([300.0, -300.0 * 0.05 / 0.35, 0.0, 0.0, 0.0]);
         let (p0, v0) = model.project_state(0.0, &p0, &v0);
         let energy = |y: &SVector<f64, 10>| {
-            let (p, v) = Augmented::<5, 10>::split(y);
+            let (p, v) = split::<5, 10>(y);
             let (k, u) = model.energy(&p, &v);
             k + u
         };
-        let y0 = Augmented::<5, 10>::join(&p0, &v0);
+        let y0 = join(&p0, &v0);
         let e0 = energy(&y0);
         let times: Vec<f64> = (0..=50).map(|i| i as f64 * 4e-4).collect();
         let opts = dopri5::Options {

@@ -19,7 +19,7 @@ use super::axial_force::AxialLoad;
 use super::kinematics::{RigidState, SliderCrank};
 use super::nonlinear::{Frame, SecondOrder};
 use super::Mechanism;
-use crate::integrate::{Linear, LinearCoefficients, OdeSystem};
+use crate::integrate::{join, split, Linear, LinearCoefficients, OdeSystem};
 use crate::lanes::{gather, gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
@@ -173,17 +173,9 @@ impl<const N: usize, R: Real> Driven<N, R> {
     /// The rigid states on the grid t_k = k dt, k = 0, 1, ... ([`Grid`]).
     #[inline(always)]
     pub(crate) fn grid(&self, dt: f64) -> Grid<R> {
-        let (sd, cd) = (self.omega * dt).sin_cos();
         Grid {
             sc: self.sc,
-            theta0: self.theta0,
-            omega: self.omega,
-            dt,
-            sd,
-            cd,
-            s1: R::splat(0.0),
-            c1: R::splat(1.0),
-            k: 0,
+            crank: CrankGrid::new(self.theta0, self.omega, dt),
         }
     }
 }
@@ -370,22 +362,13 @@ impl<const N: usize, const S: usize> Reduced<N, S> {
     pub fn w_mid(&self, q: &SVector<f64, N>) -> f64 {
         self.mid.dot(q)
     }
-
-    #[inline]
-    pub fn split(y: &SVector<f64, S>) -> (SVector<f64, N>, SVector<f64, N>) {
-        (
-            y.fixed_rows::<N>(0).into_owned(),
-            y.fixed_rows::<N>(N).into_owned(),
-        )
-    }
 }
 
-/// Rigid states on the uniform grid t_k = k dt, k = 0, 1, ..., with the crank angle's
-/// sine and cosine advanced by exact rotation (angle addition) and re-synchronised with
-/// `sin_cos` every 64 points (rounding drift below 1e-14).
+/// The driven crank's angle th1 = theta0 + omega k dt on the uniform grid k = 0, 1, ...,
+/// its sine and cosine advanced by exact rotation (angle addition) and re-synchronised
+/// with `sin_cos` every 64 points (rounding drift below 1e-14).
 #[derive(Debug, Clone)]
-pub(crate) struct Grid<R = f64> {
-    sc: SliderCrank<R>,
+pub(crate) struct CrankGrid<R = f64> {
     theta0: R,
     omega: R,
     dt: f64,
@@ -396,20 +379,51 @@ pub(crate) struct Grid<R = f64> {
     k: usize,
 }
 
-impl<R: Real> Grid<R> {
-    /// The state at the next grid point (t_0 first).
+impl<R: Real> CrankGrid<R> {
     #[inline(always)]
-    pub(crate) fn next_state(&mut self) -> RigidState<R> {
+    pub(crate) fn new(theta0: R, omega: R, dt: f64) -> Self {
+        let (sd, cd) = (omega * dt).sin_cos();
+        Self {
+            theta0,
+            omega,
+            dt,
+            sd,
+            cd,
+            s1: R::splat(0.0),
+            c1: R::splat(1.0),
+            k: 0,
+        }
+    }
+
+    /// (th1, sin th1, cos th1) at the next grid point (t_0 first).
+    #[inline(always)]
+    pub(crate) fn next_angle(&mut self) -> (R, R, R) {
         let k = self.k;
         let th1 = self.theta0 + self.omega * (k as f64 * self.dt);
         if k % 64 == 0 {
             (self.s1, self.c1) = th1.sin_cos();
         }
         let (s1, c1) = (self.s1, self.c1);
-        let kin = self.sc.state_from(th1, s1, c1, self.omega, R::splat(0.0));
         (self.s1, self.c1) = (s1 * self.cd + c1 * self.sd, c1 * self.cd - s1 * self.sd);
         self.k = k + 1;
-        kin
+        (th1, s1, c1)
+    }
+}
+
+/// Rigid states of the slider crank on the uniform grid of a [`CrankGrid`].
+#[derive(Debug, Clone)]
+pub(crate) struct Grid<R = f64> {
+    sc: SliderCrank<R>,
+    crank: CrankGrid<R>,
+}
+
+impl<R: Real> Grid<R> {
+    /// The state at the next grid point (t_0 first).
+    #[inline(always)]
+    pub(crate) fn next_state(&mut self) -> RigidState<R> {
+        let (th1, s1, c1) = self.crank.next_angle();
+        let omega = self.crank.omega;
+        self.sc.state_from(th1, s1, c1, omega, R::splat(0.0))
     }
 }
 
@@ -433,15 +447,12 @@ fn derivative<const N: usize, const S: usize>(
     frame: Option<&Frame>,
     y: &SVector<f64, S>,
 ) -> SVector<f64, S> {
-    let (q, qd) = Reduced::<N, S>::split(y);
+    let (q, qd) = split::<N, S>(y);
     let mut acc = m.acceleration(c, &q, &qd);
     if let (Some(nl), Some(f)) = (&m.rod.nonlinear, frame) {
         acc = nonlinear_acceleration(nl, f, &q, &qd, &acc);
     }
-    let mut dy = SVector::<f64, S>::zeros();
-    dy.fixed_rows_mut::<N>(0).copy_from(&qd);
-    dy.fixed_rows_mut::<N>(N).copy_from(&acc);
-    dy
+    join(&qd, &acc)
 }
 
 /// Out of line, so that the linear path of [`derivative`] stays inlined in the

@@ -4,11 +4,13 @@
 //! The model sizes are compile-time constants (fixed-size nalgebra types); this module
 //! maps the rig's runtime mode count onto them.
 
-use super::augmented::Augmented;
+use super::augmented::{Augmented, Index1};
 use super::nonlinear::{Frame, SecondOrder};
 use super::reduced::{Driven, Grid, Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{dopri5, numerov, rk4, IntegrateError, Linear, OdeSystem, Stats};
+use crate::integrate::{
+    dopri5, join, numerov, rk4, split, IntegrateError, Linear, OdeSystem, Stats,
+};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F64x4;
 use crate::lanes::Real;
@@ -439,9 +441,9 @@ fn run_augmented<const D: usize, const S: usize>(sim: &Simulator) -> Result<Traj
     let phi0 = model.constraints(0.0, &p0);
     let model = model.with_projection((tol >= 0.0).then_some(tol), phi0);
     let mut samples = Vec::with_capacity(sim.times.len());
-    let y0 = Augmented::<D, S>::join(&p0, &v0);
+    let y0 = join(&p0, &v0);
     let stats = integrate_first_order(&sim.rig.simulation, &model, y0, &sim.times, |_, t, y| {
-        let (p, v) = Augmented::<D, S>::split(y);
+        let (p, v) = split::<D, S>(y);
         samples.push(sample(&model, t, &p, &v));
     })?;
     finish(sim, &model, Formulation::Augmented, samples, stats)
@@ -515,10 +517,7 @@ fn emit_grid<const N: usize, const S: usize>(
         } else {
             finite_difference_rate(q, k, h)
         };
-        let mut y = SVector::<f64, S>::zeros();
-        y.fixed_rows_mut::<N>(0).copy_from(&q[k]);
-        y.fixed_rows_mut::<N>(N).copy_from(&rate);
-        out(i, t, &y);
+        out(i, t, &join(&q[k], &rate));
     }
     Ok(Stats {
         accepted: count,
@@ -691,7 +690,7 @@ fn run_reduced<const N: usize, const S: usize, const D: usize, const S2: usize>(
     let full = Augmented::<D, S2>::new(&sim.mech);
     let mut samples = Vec::with_capacity(sim.times.len());
     let stats = integrate_reduced(sim, &model, true, |_, t, y| {
-        let (q, qd) = Reduced::<N, S>::split(y);
+        let (q, qd) = split::<N, S>(y);
         let (rigid_p, rigid_v) = model.rigid_coordinates(t, &q, &qd);
         let mut p = SVector::<f64, D>::zeros();
         let mut v = SVector::<f64, D>::zeros();

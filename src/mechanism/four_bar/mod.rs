@@ -22,7 +22,8 @@
 //!   and acceleration analysis, the assembly branch, full-rotation (Grashof) feasibility;
 //! - `axial`: the coupler's axial force in the rigid motion (geometric stiffening);
 //! - `model`: the index-1 system (M and f from the slider crank's `augmented` model,
-//!   the four-bar's G and gamma, Schur-complement solve, projection, energy, joint forces);
+//!   the four-bar's G and gamma; the Schur-complement solve and the projection of
+//!   `augmented`; energy, joint forces);
 //! - `reduced`: for a coupler without axial field, the elastic rows alone with the
 //!   rigid motion in closed form (the slider crank's reduced rod equations; with the
 //!   consistent stiffening, their second-order terms with the rocker's circle for the

@@ -37,7 +37,8 @@
 //! - `"rigid"`: K_g(t) q added to the elastic forces, K_g from the quasi-static axial
 //!   force of the coupler in the driven rigid four-bar's motion (`axial`).
 //!
-//! Solved by a Cholesky factorisation of M and the 3 x 3 Schur complement G M^-1 G^T,
+//! Solved by a Cholesky factorisation of M and the 3 x 3 Schur complement G M^-1 G^T
+//! (the slider crank's `augmented::schur_solve`, with its projection, `Index1`),
 //! which is singular exactly at a toggle (sin(th2 - th3) = 0): the solve then returns
 //! NaNs and the integrator reports a non-finite state; nothing panics.
 //!
@@ -47,10 +48,9 @@ use super::axial::CouplerLoad;
 use super::body::Bodies;
 use super::kinematics::{Branch, Geometry};
 use crate::integrate::OdeSystem;
-use crate::linalg::cholesky_solve;
-use crate::mechanism::augmented::Augmented;
+use crate::mechanism::augmented::{schur_solve, Augmented, Index1, Solved};
 use crate::mechanism::Mechanism;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector3};
 
 /// Physical data of the four-bar beyond the crank-coupler body model (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,13 +84,6 @@ pub struct JointForces {
     pub o4: [f64; 2],
     /// Torque of the drive on the crank (N m): -lambda_3.
     pub drive_torque: f64,
-}
-
-/// Accelerations and multipliers at one state.
-#[derive(Debug, Clone, Copy)]
-pub struct Solved<const D: usize> {
-    pub acc: SVector<f64, D>,
-    pub lambda: Vector3<f64>,
 }
 
 /// The rigid-motion geometric stiffness of the coupler: G^0..G^2 embedded, the load
@@ -317,72 +310,6 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         )
     }
 
-    /// Velocity constraints G v - nu, nu = (0, 0, omega).
-    pub fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
-        self.jacobian(p) * v - Vector3::new(0.0, 0.0, self.links.omega)
-    }
-
-    /// Schur-complement solve with right-hand sides `f`, `gamma` (NaNs when M or the
-    /// Schur complement is not positive definite: a toggle).
-    fn solve_with(
-        &self,
-        p: &SVector<f64, D>,
-        f: &SVector<f64, D>,
-        gamma: &Vector3<f64>,
-    ) -> Solved<D> {
-        let g = self.jacobian(p);
-        let mut rhs = SMatrix::<f64, D, 4>::zeros();
-        rhs.fixed_columns_mut::<3>(0).copy_from(&g.transpose());
-        rhs.set_column(3, f);
-        let nan = Solved {
-            acc: SVector::from_element(f64::NAN),
-            lambda: Vector3::from_element(f64::NAN),
-        };
-        if !cholesky_solve(self.mass_matrix(p), &mut rhs) {
-            return nan;
-        }
-        let y = rhs.fixed_columns::<3>(0);
-        let z = rhs.column(3);
-        let schur: Matrix3<f64> = g * y;
-        let b = g * z - gamma;
-        match schur.cholesky() {
-            Some(c) => {
-                let lambda = c.solve(&b);
-                Solved {
-                    acc: z - y * lambda,
-                    lambda,
-                }
-            }
-            None => nan,
-        }
-    }
-
-    /// Accelerations and multipliers at (t, p, v).
-    pub fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
-        self.solve_with(p, &self.forces(t, p, v), &self.gamma(p, v))
-    }
-
-    /// Positions moved onto phi = 0 along M^-1 G^T (simplified Newton, at most 3
-    /// iterations), then velocities onto G v = nu by an impulse in the mass metric.
-    pub fn project_state(
-        &self,
-        t: f64,
-        p: &SVector<f64, D>,
-        v: &SVector<f64, D>,
-    ) -> (SVector<f64, D>, SVector<f64, D>) {
-        let mut p = *p;
-        for _ in 0..3 {
-            let phi = self.constraints(t, &p);
-            if phi.amax() < 1e-15 {
-                break;
-            }
-            p += self.solve_with(&p, &SVector::zeros(), &(-phi)).acc;
-        }
-        let viol = self.velocity_constraints(&p, v);
-        let v = v + self.solve_with(&p, &SVector::zeros(), &(-viol)).acc;
-        (p, v)
-    }
-
     /// Kinetic energy 1/2 v^T M v and potential energy (strain + gravity of all links).
     pub fn energy(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> (f64, f64) {
         let (kin, pot) = self.body.energy(p, v);
@@ -435,29 +362,18 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         ];
         // a flexible rocker: its momentum rate d/dt R(th3) (S3, c.r), as the coupler's
         let dp3 = match self.body.rocker_moment_rates(p, v, acc) {
-            Some(m) => momentum_rate((s3, c3), w3, a3, m),
+            Some(m) => momentum_rate([-0.0; 2], (s3, c3), w3, a3, m),
             None => [l.m3 * ag3[0], l.m3 * ag3[1]],
         };
         let o4 = [dp3[0] - lam[0], dp3[1] - lam[1] + l.m3 * l.gravity];
         let b = [-lam[0], -lam[1]];
         // coupler momentum rate: m2 r_A'' + d^2/dt^2 (R c), c = (S2 + a.q, b.q)
-        let mom = self.first_moment_rates(p, v, acc);
         let ra = [
             l.l1 * (-s1 * a1 - c1 * w1 * w1),
             l.l1 * (c1 * a1 - s1 * w1 * w1),
         ];
-        let (c, dc, ddc) = mom;
-        // R c'' + 2 w2 R J c' + (a2 R J - w2^2 R) c with J = [[0, -1], [1, 0]]
-        let rot = |x: [f64; 2]| [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1]];
-        let perp = |x: [f64; 2]| [-x[1], x[0]];
-        let t1 = rot(ddc);
-        let t2 = rot(perp(dc));
-        let t3 = rot(perp(c));
-        let t4 = rot(c);
-        let dp = [
-            l.m2 * ra[0] + t1[0] + 2.0 * w2 * t2[0] + a2 * t3[0] - w2 * w2 * t4[0],
-            l.m2 * ra[1] + t1[1] + 2.0 * w2 * t2[1] + a2 * t3[1] - w2 * w2 * t4[1],
-        ];
+        let mom = self.first_moment_rates(p, v, acc);
+        let dp = momentum_rate([l.m2 * ra[0], l.m2 * ra[1]], (s2, c2), w2, a2, mom);
         let a = [dp[0] - b[0], dp[1] - b[1] + l.m2 * l.gravity];
         // crank: centre of mass at l1 / 2
         let o2 = [
@@ -491,48 +407,50 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
             [self.a.dot(acc), self.b.dot(acc)],
         )
     }
+}
 
-    #[inline]
-    pub fn split(y: &SVector<f64, S>) -> (SVector<f64, D>, SVector<f64, D>) {
-        Augmented::<D, S>::split(y)
+impl<const D: usize, const S: usize, B: Bodies<D>> Index1<D> for FourBarModel<D, S, B> {
+    fn drift(&self, t: f64, p: &SVector<f64, D>) -> Vector3<f64> {
+        self.constraints(t, p)
     }
 
-    #[inline]
-    pub fn join(p: &SVector<f64, D>, v: &SVector<f64, D>) -> SVector<f64, S> {
-        Augmented::<D, S>::join(p, v)
+    /// G v - nu, nu = (0, 0, omega).
+    fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64> {
+        self.jacobian(p) * v - Vector3::new(0.0, 0.0, self.links.omega)
+    }
+
+    fn solve_with(
+        &self,
+        p: &SVector<f64, D>,
+        f: &SVector<f64, D>,
+        gamma: &Vector3<f64>,
+    ) -> Solved<D> {
+        let g = self.jacobian(p);
+        schur_solve(self.mass_matrix(p), &g, f, gamma, true)
+    }
+
+    fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
+        self.solve_with(p, &self.forces(t, p, v), &self.gamma(p, v))
     }
 }
 
 impl<const D: usize, const S: usize, B: Bodies<D>> OdeSystem<S> for FourBarModel<D, S, B> {
     #[inline]
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
-        let (p, v) = Self::split(y);
-        let acc = self.solve(t, &p, &v).acc;
-        Self::join(&v, &acc)
+        self.first_order_rhs(t, y)
     }
 
     fn project(&self, t: f64, y: &mut SVector<f64, S>) -> bool {
-        let Some(tol) = self.projection else {
-            return false;
-        };
-        let (p, v) = Self::split(y);
-        let drift = self
-            .constraints(t, &p)
-            .amax()
-            .max(self.velocity_constraints(&p, &v).amax());
-        if drift <= tol || !drift.is_finite() {
-            return false;
-        }
-        let (p, v) = self.project_state(t, &p, &v);
-        *y = Self::join(&p, &v);
-        true
+        self.first_order_project(self.projection, t, y)
     }
 }
 
-/// d/dt of R(th) c for a body turning at rate w and acceleration a, with (c, c', c'')
-/// its first moment of mass in its frame: R c'' + 2 w R J c' + (a R J - w^2 R) c, J =
-/// [[0, -1], [1, 0]].
+/// `base` plus d/dt of R(th) c for a body turning at rate w and acceleration a, with
+/// (c, c', c'') its first moment of mass in its frame: R c'' + 2 w R J c' + (a R J - w^2
+/// R) c, J = [[0, -1], [1, 0]], summed left to right after `base` (-0.0 for none: -0.0 + x
+/// is x to the bit).
 fn momentum_rate(
+    base: [f64; 2],
     (s, c): (f64, f64),
     w: f64,
     a: f64,
@@ -542,7 +460,7 @@ fn momentum_rate(
     let perp = |x: [f64; 2]| [-x[1], x[0]];
     let (t1, t2, t3, t4) = (rot(ddm), rot(perp(dm)), rot(perp(m)), rot(m));
     [
-        t1[0] + 2.0 * w * t2[0] + a * t3[0] - w * w * t4[0],
-        t1[1] + 2.0 * w * t2[1] + a * t3[1] - w * w * t4[1],
+        base[0] + t1[0] + 2.0 * w * t2[0] + a * t3[0] - w * w * t4[0],
+        base[1] + t1[1] + 2.0 * w * t2[1] + a * t3[1] - w * w * t4[1],
     ]
 }

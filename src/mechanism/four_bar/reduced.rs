@@ -49,11 +49,11 @@ use super::kinematics::{Branch, Geometry};
 use super::model::coupler_load;
 use super::rig::FourBarRig;
 use super::simulate::{links, FourBarError};
-use crate::integrate::{numerov, IntegrateError, Linear, OdeSystem, Stats};
+use crate::integrate::{join, numerov, split, IntegrateError, Linear, OdeSystem, Stats};
 use crate::lanes::Real;
 use crate::mechanism::kinematics::RigidState;
 use crate::mechanism::nonlinear::{EndPath, Frame, SecondOrder};
-use crate::mechanism::reduced::{Coefficients, Reduced};
+use crate::mechanism::reduced::{Coefficients, CrankGrid, Reduced};
 use crate::mechanism::simulate::{integrate_first_order, MEAN_STRIDE, START_SUBSTEPS};
 use crate::mechanism::Mechanism;
 use crate::rig::IntegratorKind;
@@ -78,10 +78,6 @@ pub struct FourBarReduced<const N: usize, const S: usize> {
     end_mass: f64,
     gravity: f64,
 }
-
-/// Grid points between fresh sines and cosines of the crank angle in [`FourBarReduced`]'s
-/// table (between them a rotation by omega h: the error grows by ~1e-16 per step).
-const ANCHOR: usize = 64;
 
 /// The rigid four-bar at one instant: the crank angle, the rocker's direction, the
 /// rates, and the chord's state as the rod equations read it.
@@ -374,7 +370,7 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
             return self.numerov(times, s.substeps, rates, out);
         }
         let first_order = |i: usize, t: f64, y: &SVector<f64, S>| {
-            let (q, qd) = Reduced::<N, S>::split(y);
+            let (q, qd) = split::<N, S>(y);
             out(i, t, &q, &qd);
         };
         let y0 = SVector::<f64, S>::zeros();
@@ -382,19 +378,13 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
     }
 
     /// The coefficients at t_k = k h, k = 0..=count: the crank's sine and cosine by a
-    /// rotation from grid point to grid point, fresh every [`ANCHOR`] points.
+    /// rotation from grid point to grid point, fresh every 64 points ([`CrankGrid`]).
     fn table(&self, h: f64, count: usize) -> Vec<Coefficients<N>> {
-        let (sd, cd) = (self.omega * h).sin_cos();
-        let (mut s1, mut c1) = (0.0, 1.0);
+        let mut crank = CrankGrid::new(self.theta0, self.omega, h);
         (0..=count)
-            .map(|k| {
-                let th1 = self.theta0 + self.omega * (k as f64 * h);
-                if k % ANCHOR == 0 {
-                    (s1, c1) = th1.sin_cos();
-                }
-                let c = self.coefficients_of(self.rigid_at(th1, s1, c1));
-                (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
-                c
+            .map(|_| {
+                let (th1, s1, c1) = crank.next_angle();
+                self.coefficients_of(self.rigid_at(th1, s1, c1))
             })
             .collect()
     }
@@ -412,24 +402,18 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
         h: f64,
         count: usize,
     ) -> Option<PerturbedSetup<N>> {
-        let (sd, cd) = (self.omega * h).sin_cos();
-        let (mut s1, mut c1) = (0.0, 1.0);
+        let mut crank = CrankGrid::new(self.theta0, self.omega, h);
         let nan = Linear {
             force: [f64::NAN; N],
             stiffness: [[f64::NAN; N]; N],
         };
         let table: Vec<(Linear<N>, Frame)> = (0..=count)
-            .map(|k| {
-                let th1 = self.theta0 + self.omega * (k as f64 * h);
-                if k % ANCHOR == 0 {
-                    (s1, c1) = th1.sin_cos();
-                }
-                let row = match self.rigid_at(th1, s1, c1) {
+            .map(|_| {
+                let (th1, s1, c1) = crank.next_angle();
+                match self.rigid_at(th1, s1, c1) {
                     Some(r) => (self.linear_of(&r), self.frame_of(nl, &r)),
                     None => (nan, nan_frame()),
-                };
-                (s1, c1) = (s1 * cd + c1 * sd, c1 * cd - s1 * sd);
-                row
+                }
             })
             .collect();
         let start = numerov::rk4_start::<N, S>(self, h, START_SUBSTEPS)?;
@@ -763,7 +747,7 @@ impl<const N: usize, const S: usize> OdeSystem<S> for FourBarReduced<N, S> {
     fn rhs(&self, t: f64, y: &SVector<f64, S>) -> SVector<f64, S> {
         let rigid = self.rigid(t);
         let c = self.coefficients_of(rigid);
-        let (q, qd) = Reduced::<N, S>::split(y);
+        let (q, qd) = split::<N, S>(y);
         let mut acc = self.coupler.acceleration(&c, &q, &qd);
         if let Some(nl) = self.nonlinear() {
             acc = match rigid {
@@ -771,9 +755,6 @@ impl<const N: usize, const S: usize> OdeSystem<S> for FourBarReduced<N, S> {
                 None => SVector::repeat(f64::NAN),
             };
         }
-        let mut dy = SVector::<f64, S>::zeros();
-        dy.fixed_rows_mut::<N>(0).copy_from(&qd);
-        dy.fixed_rows_mut::<N>(N).copy_from(&acc);
-        dy
+        join(&qd, &acc)
     }
 }

@@ -22,7 +22,8 @@ use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
-use crate::integrate::{IntegrateError, Stats};
+use crate::integrate::{join, split, IntegrateError, Stats};
+use crate::mechanism::augmented::Index1;
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
@@ -742,9 +743,9 @@ fn integrate_model<const D: usize, const S: usize, B: Bodies<D>>(
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
     let times = sample_times(&rig.simulation);
     let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
-    let y0 = FourBarModel::<D, S, B>::join(&p0, &v0);
+    let y0 = join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
-        let (p, v) = FourBarModel::<D, S, B>::split(y);
+        let (p, v) = split::<D, S>(y);
         states.push((t, p, v));
     };
     let stats = integrate_first_order(s, &model, y0, &times, out)?;
