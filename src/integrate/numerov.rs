@@ -29,7 +29,7 @@
 //! Hairer, Norsett & Wanner, sec. III.10, with an explicit part of Adams-Bashforth type.
 
 use super::{Linear, LinearCoefficients as Linear2};
-use crate::lanes::Real;
+use crate::lanes::{gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
 /// One RK4 step of q'' = f - S q (first-order form) over [t, t + h] given coefficients
@@ -174,6 +174,20 @@ pub const START: usize = 4;
 
 /// Start values of [`integrate_perturbed`]: (q_k, q'_k), k = 0..START.
 pub type Start<const N: usize, R> = [([R; N], [R; N]); START];
+
+/// The start values `start(p)` of the `R::LANES` systems `parts` in lanes.
+pub fn gather_start<T, const N: usize, R: Real>(
+    parts: &[&T],
+    start: impl Fn(&T) -> &Start<N, f64>,
+) -> Start<N, R> {
+    std::array::from_fn(|k| {
+        let at = |p: &T| start(p)[k];
+        (
+            gather_array(parts, |p| at(p).0),
+            gather_array(parts, |p| at(p).1),
+        )
+    })
+}
 
 /// Start values of [`integrate_perturbed`] for a system at rest at t = 0 (q = q' = 0):
 /// the first-order system `sys` (state (q, q'), S = 2 N) by RK4 with `substeps` steps

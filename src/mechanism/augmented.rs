@@ -109,15 +109,17 @@ impl Trig {
     }
 }
 
-fn embed<const D: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, D, D> {
+/// An elastic block (of the rod's coordinates) embedded in D x D from row and column 3 on.
+pub(crate) fn embed<const D: usize>(m: &nalgebra::DMatrix<f64>) -> SMatrix<f64, D, D> {
     let mut out = SMatrix::<f64, D, D>::zeros();
-    out.view_mut((3, 3), (D - 3, D - 3)).copy_from(m);
+    out.view_mut((3, 3), (m.nrows(), m.ncols())).copy_from(m);
     out
 }
 
-fn embed_vec<const D: usize>(v: &nalgebra::DVector<f64>) -> SVector<f64, D> {
+/// An elastic vector embedded in D from row 3 on.
+pub(crate) fn embed_vec<const D: usize>(v: &nalgebra::DVector<f64>) -> SVector<f64, D> {
     let mut out = SVector::<f64, D>::zeros();
-    out.rows_mut(3, D - 3).copy_from(v);
+    out.rows_mut(3, v.len()).copy_from(v);
     out
 }
 

@@ -5,12 +5,10 @@
 //! maps the rig's runtime mode count onto them.
 
 use super::augmented::{Augmented, Index1};
-use super::nonlinear::{Frame, SecondOrder};
-use super::reduced::{Driven, Grid, Reduced, Tabulated};
+use super::nonlinear::Perturbation;
+use super::reduced::{Driven, Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{
-    dopri5, join, numerov, rk4, split, IntegrateError, Linear, OdeSystem, Stats,
-};
+use crate::integrate::{dopri5, join, numerov, rk4, split, IntegrateError, OdeSystem, Stats};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F64x4;
 use crate::lanes::Real;
@@ -265,13 +263,9 @@ fn lane_grids<const N: usize, const S: usize>(
     let lane: [usize; 4] = std::array::from_fn(|l| l.min(models.len() - 1));
     let rods = lane.map(|l| models[l].driven());
     let rod = Driven::<N, F64x4>::gather(&rods)?;
-    let b = std::array::from_fn(|j| F64x4::from_lanes(|l| setups[lane[l]].1[j]));
-    let start: numerov::Start<N, F64x4> = std::array::from_fn(|k| {
-        let at = |part: fn(&([f64; N], [f64; N])) -> [f64; N]| {
-            std::array::from_fn(|j| F64x4::from_lanes(|l| part(&setups[lane[l]].0[k])[j]))
-        };
-        (at(|p| p.0), at(|p| p.1))
-    });
+    let parts = lane.map(|l| &setups[l]);
+    let b = crate::lanes::gather_array::<_, F64x4, N>(&parts, |s| s.1);
+    let start = numerov::gather_start(&parts, |s| &s.0);
     let mut q: Vec<Vec<SVector<f64, N>>> = models
         .iter()
         .map(|_| Vec::with_capacity(count + 1))
@@ -619,41 +613,13 @@ fn run_perturbed<const N: usize, R: Real>(
     out: impl FnMut(usize, &[R; N]),
 ) {
     let nl = rod.nonlinear().expect("nonlinear model");
-    let mut sys = SecondOrderSystem {
-        rod,
-        nl,
-        grid: rod.grid(h),
-        frame: Frame::default(),
-    };
+    // linear coefficients and frames generated along the grid
+    let mut grid = rod.grid(h);
+    let mut sys = Perturbation::new(nl, |_| {
+        let kin = grid.next_state();
+        (rod.coefficients(&kin), rod.frame(&kin))
+    });
     numerov::integrate_perturbed(count, h, b, start, &mut sys, out);
-}
-
-/// The nonlinear model as the perturbed system of the Numerov scheme: linear
-/// coefficients and frames generated along the grid, and the second-order terms (the
-/// nonlinear acceleration minus the linear one) at the current frame.
-struct SecondOrderSystem<'a, const N: usize, R> {
-    rod: &'a Driven<N, R>,
-    nl: &'a SecondOrder<N, R>,
-    grid: Grid<R>,
-    frame: Frame<R>,
-}
-
-impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_, N, R> {
-    #[inline(always)]
-    fn coefficients(&mut self, _k: usize) -> Linear<N, R> {
-        let kin = self.grid.next_state();
-        self.frame = self.rod.frame(&kin);
-        self.rod.coefficients(&kin)
-    }
-
-    #[inline(always)]
-    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
-        let mut acc = self.nl.accelerate(&self.frame, q, v, lin);
-        for (a, l) in acc.iter_mut().zip(lin) {
-            *a -= *l;
-        }
-        acc
-    }
 }
 
 /// dq/dt at grid point k by 4th-order central differences, one-sided near the ends; on a

@@ -68,12 +68,16 @@ pub trait Bodies<const D: usize>: Clone + std::fmt::Debug + Send + Sync {
     /// (`None`: a rigid rocker, whose centre of mass is at l3 / 2).
     fn rocker_moment_rates(
         &self,
-        p: &SVector<f64, D>,
-        v: &SVector<f64, D>,
-        acc: &SVector<f64, D>,
-    ) -> Option<MomentRates>;
+        _p: &SVector<f64, D>,
+        _v: &SVector<f64, D>,
+        _acc: &SVector<f64, D>,
+    ) -> Option<MomentRates> {
+        None
+    }
     /// The rocker's midpoint deflection from its chord (`None`: rigid).
-    fn rocker_w_mid(&self, p: &SVector<f64, D>) -> Option<f64>;
+    fn rocker_w_mid(&self, _p: &SVector<f64, D>) -> Option<f64> {
+        None
+    }
     /// A foreshortening rocker's chord O4 -> B: its length L3 and gradient (`None`: the
     /// constant l3).
     fn rocker_chord(&self, _p: &SVector<f64, D>) -> Option<(f64, SVector<f64, D>)> {
@@ -130,17 +134,6 @@ impl<const D: usize, const S: usize> Bodies<D> for Augmented<D, S> {
         acc: &SVector<f64, D>,
     ) -> Option<MomentRates> {
         self.exact().map(|e| e.first_moment_rates(p, v, acc))
-    }
-    fn rocker_moment_rates(
-        &self,
-        _p: &SVector<f64, D>,
-        _v: &SVector<f64, D>,
-        _acc: &SVector<f64, D>,
-    ) -> Option<MomentRates> {
-        None
-    }
-    fn rocker_w_mid(&self, _p: &SVector<f64, D>) -> Option<f64> {
-        None
     }
     fn elastic(&self) -> (usize, usize) {
         (D - 3, 0)

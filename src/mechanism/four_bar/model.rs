@@ -48,7 +48,7 @@ use super::axial::CouplerLoad;
 use super::body::Bodies;
 use super::kinematics::{Branch, Geometry};
 use crate::integrate::OdeSystem;
-use crate::mechanism::augmented::{schur_solve, Augmented, Index1, Solved};
+use crate::mechanism::augmented::{embed, embed_vec, schur_solve, Augmented, Index1, Solved};
 use crate::mechanism::Mechanism;
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -144,17 +144,8 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         branch: Branch,
         make: impl FnOnce(&Mechanism) -> B,
     ) -> Self {
-        let n = body.shape.a.len();
-        let (mut a, mut b) = (SVector::<f64, D>::zeros(), SVector::<f64, D>::zeros());
-        a.rows_mut(3, n).copy_from(&body.shape.a);
-        b.rows_mut(3, n).copy_from(&body.shape.b);
         let rigid_kg = body.geometric_stiffening && !body.nonlinear();
         let geometric = rigid_kg.then(|| {
-            let embed = |m: &nalgebra::DMatrix<f64>| {
-                let mut out = SMatrix::<f64, D, D>::zeros();
-                out.view_mut((3, 3), (m.nrows(), m.ncols())).copy_from(m);
-                out
-            };
             let g = &body.shape.geometric;
             Stiffening {
                 g: [embed(&g[0]), embed(&g[1]), embed(&g[2])],
@@ -176,8 +167,8 @@ impl<const D: usize, const S: usize, B: Bodies<D>> FourBarModel<D, S, B> {
         Self {
             body: make(&plain),
             links,
-            a,
-            b,
+            a: embed_vec(&body.shape.a),
+            b: embed_vec(&body.shape.b),
             s2: body.s2,
             geometric,
             projection: None,

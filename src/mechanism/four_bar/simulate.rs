@@ -23,7 +23,7 @@ use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
 use crate::integrate::{join, split, IntegrateError, Stats};
-use crate::mechanism::augmented::Index1;
+use crate::mechanism::augmented::{embed_vec, Index1};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
@@ -513,10 +513,8 @@ fn pick_columns<const D: usize>(
     states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
     columns: &[String],
 ) -> Result<Vec<Vec<f64>>, FourBarError> {
-    let n = body.shape.mid_weights.len();
     // the index-1 model's w_mid weights (`Augmented::w_mid`): the same bits as `simulate`
-    let mut mid = SVector::<f64, D>::zeros();
-    mid.rows_mut(3, n).copy_from(&body.shape.mid_weights);
+    let mid = embed_vec::<D>(&body.shape.mid_weights);
     let mut out = vec![Vec::with_capacity(states.len()); columns.len()];
     for (t, p, _) in states {
         let w_mid = sample_checks(&p, t, rig.initial.branch, mid.dot(&p), rig.coupler.length)?;
