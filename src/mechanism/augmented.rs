@@ -406,13 +406,20 @@ pub trait Index1<const D: usize> {
     /// Velocity constraints G v - nu.
     fn velocity_constraints(&self, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Vector3<f64>;
 
+    /// The mass matrix M and the constraint Jacobian G at p, and whether the drive
+    /// constraint (G's third row) acts.
+    fn system(&self, p: &SVector<f64, D>) -> (SMatrix<f64, D, D>, SMatrix<f64, 3, D>, bool);
+
     /// The system at p solved with the right-hand sides `f`, `gamma` ([`schur_solve`]).
     fn solve_with(
         &self,
         p: &SVector<f64, D>,
         f: &SVector<f64, D>,
         gamma: &Vector3<f64>,
-    ) -> Solved<D>;
+    ) -> Solved<D> {
+        let (m, g, driven) = self.system(p);
+        schur_solve(m, &g, f, gamma, driven)
+    }
 
     /// Accelerations and multipliers at (t, p, v).
     fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D>;
@@ -528,15 +535,10 @@ impl<const D: usize, const S: usize> Index1<D> for Augmented<D, S> {
         self.jacobian(p) * v - Vector3::new(0.0, 0.0, omega)
     }
 
-    fn solve_with(
-        &self,
-        p: &SVector<f64, D>,
-        f: &SVector<f64, D>,
-        gamma: &Vector3<f64>,
-    ) -> Solved<D> {
+    fn system(&self, p: &SVector<f64, D>) -> (SMatrix<f64, D, D>, SMatrix<f64, 3, D>, bool) {
         let tr = Trig::new(p);
         let g = self.jacobian_with(&tr, p);
-        schur_solve(self.mass_matrix_with(&tr, p), &g, f, gamma, self.driven)
+        (self.mass_matrix_with(&tr, p), g, self.driven)
     }
 
     fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {

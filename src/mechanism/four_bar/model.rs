@@ -48,7 +48,7 @@ use super::axial::CouplerLoad;
 use super::body::Bodies;
 use super::kinematics::{Branch, Geometry};
 use crate::integrate::OdeSystem;
-use crate::mechanism::augmented::{embed, embed_vec, schur_solve, Augmented, Index1, Solved};
+use crate::mechanism::augmented::{embed, embed_vec, Augmented, Index1, Solved};
 use crate::mechanism::Mechanism;
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -410,14 +410,9 @@ impl<const D: usize, const S: usize, B: Bodies<D>> Index1<D> for FourBarModel<D,
         self.jacobian(p) * v - Vector3::new(0.0, 0.0, self.links.omega)
     }
 
-    fn solve_with(
-        &self,
-        p: &SVector<f64, D>,
-        f: &SVector<f64, D>,
-        gamma: &Vector3<f64>,
-    ) -> Solved<D> {
+    fn system(&self, p: &SVector<f64, D>) -> (SMatrix<f64, D, D>, SMatrix<f64, 3, D>, bool) {
         let g = self.jacobian(p);
-        schur_solve(self.mass_matrix(p), &g, f, gamma, true)
+        (self.mass_matrix(p), g, true)
     }
 
     fn solve(&self, t: f64, p: &SVector<f64, D>, v: &SVector<f64, D>) -> Solved<D> {
