@@ -81,7 +81,6 @@
 
 use super::kinematics::RigidState;
 use super::Mechanism;
-use crate::integrate::{numerov, Linear};
 use crate::lanes::{gather, gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
@@ -717,48 +716,6 @@ impl<const N: usize, R: Real> SecondOrder<N, R> {
             }
         }
         x
-    }
-}
-
-/// The second-order terms as the perturbation of the IMEX Numerov scheme
-/// (`numerov::integrate_perturbed`): `grid(k)` gives the linear coefficients and the frame
-/// of grid point k, and the perturbation is the nonlinear acceleration minus the linear
-/// one at that frame (one design, or several in lanes).
-pub(crate) struct Perturbation<'a, const N: usize, R, F> {
-    nl: &'a SecondOrder<N, R>,
-    grid: F,
-    frame: Frame<R>,
-}
-
-impl<'a, const N: usize, R: Real, F> Perturbation<'a, N, R, F>
-where
-    F: FnMut(usize) -> (Linear<N, R>, Frame<R>),
-{
-    #[inline(always)]
-    pub(crate) fn new(nl: &'a SecondOrder<N, R>, grid: F) -> Self {
-        let frame = Frame::default();
-        Self { nl, grid, frame }
-    }
-}
-
-impl<const N: usize, R: Real, F> numerov::Perturbed<N, R> for Perturbation<'_, N, R, F>
-where
-    F: FnMut(usize) -> (Linear<N, R>, Frame<R>),
-{
-    #[inline(always)]
-    fn coefficients(&mut self, k: usize) -> Linear<N, R> {
-        let (lin, frame) = (self.grid)(k);
-        self.frame = frame;
-        lin
-    }
-
-    #[inline(always)]
-    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
-        let mut acc = self.nl.accelerate(&self.frame, q, v, lin);
-        for (a, l) in acc.iter_mut().zip(lin) {
-            *a -= *l;
-        }
-        acc
     }
 }
 

@@ -5,10 +5,12 @@
 //! maps the rig's runtime mode count onto them.
 
 use super::augmented::{Augmented, Index1};
-use super::nonlinear::Perturbation;
-use super::reduced::{Driven, Reduced, Tabulated};
+use super::nonlinear::{Frame, SecondOrder};
+use super::reduced::{Driven, Grid, Reduced, Tabulated};
 use super::Mechanism;
-use crate::integrate::{dopri5, join, numerov, rk4, split, IntegrateError, OdeSystem, Stats};
+use crate::integrate::{
+    dopri5, join, numerov, rk4, split, IntegrateError, Linear, OdeSystem, Stats,
+};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F64x4;
 use crate::lanes::Real;
@@ -613,13 +615,41 @@ fn run_perturbed<const N: usize, R: Real>(
     out: impl FnMut(usize, &[R; N]),
 ) {
     let nl = rod.nonlinear().expect("nonlinear model");
-    // linear coefficients and frames generated along the grid
-    let mut grid = rod.grid(h);
-    let mut sys = Perturbation::new(nl, |_| {
-        let kin = grid.next_state();
-        (rod.coefficients(&kin), rod.frame(&kin))
-    });
+    let mut sys = SecondOrderSystem {
+        rod,
+        nl,
+        grid: rod.grid(h),
+        frame: Frame::default(),
+    };
     numerov::integrate_perturbed(count, h, b, start, &mut sys, out);
+}
+
+/// The nonlinear model as the perturbed system of the Numerov scheme: linear
+/// coefficients and frames generated along the grid, and the second-order terms (the
+/// nonlinear acceleration minus the linear one) at the current frame.
+struct SecondOrderSystem<'a, const N: usize, R> {
+    rod: &'a Driven<N, R>,
+    nl: &'a SecondOrder<N, R>,
+    grid: Grid<R>,
+    frame: Frame<R>,
+}
+
+impl<const N: usize, R: Real> numerov::Perturbed<N, R> for SecondOrderSystem<'_, N, R> {
+    #[inline(always)]
+    fn coefficients(&mut self, _k: usize) -> Linear<N, R> {
+        let kin = self.grid.next_state();
+        self.frame = self.rod.frame(&kin);
+        self.rod.coefficients(&kin)
+    }
+
+    #[inline(always)]
+    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
+        let mut acc = self.nl.accelerate(&self.frame, q, v, lin);
+        for (a, l) in acc.iter_mut().zip(lin) {
+            *a -= *l;
+        }
+        acc
+    }
 }
 
 /// dq/dt at grid point k by 4th-order central differences, one-sided near the ends; on a

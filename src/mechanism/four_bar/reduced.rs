@@ -52,7 +52,7 @@ use super::simulate::{links, FourBarError};
 use crate::integrate::{join, numerov, split, IntegrateError, Linear, OdeSystem, Stats};
 use crate::lanes::{gather_array, Real};
 use crate::mechanism::kinematics::RigidState;
-use crate::mechanism::nonlinear::{EndPath, Frame, Perturbation, SecondOrder};
+use crate::mechanism::nonlinear::{EndPath, Frame, SecondOrder};
 use crate::mechanism::reduced::{Coefficients, CrankGrid, Reduced};
 use crate::mechanism::simulate::{integrate_first_order, MEAN_STRIDE, START_SUBSTEPS};
 use crate::mechanism::Mechanism;
@@ -679,11 +679,36 @@ fn run_setups<const N: usize, R: Real>(
     let b: [R; N] = gather_array(setups, |s| s.b);
     let start = numerov::gather_start(setups, |s| &s.start);
     let mut out = vec![Vec::with_capacity(count / stride + 1); R::LANES];
-    // the coefficients and the frame of grid point k gathered into lanes
-    let mut sys = Perturbation::new(&nl, |k| {
-        let row = |l: usize| &setups[l].table[k];
+    let mut sys = Tables {
+        setups,
+        nl: &nl,
+        frame: Frame::default(),
+    };
+    numerov::integrate_perturbed(count, h, &b, &start, &mut sys, |k, q| {
+        if k % stride == 0 {
+            for (l, o) in out.iter_mut().enumerate() {
+                o.push(SVector::from_fn(|j, _| q[j].lane(l)));
+            }
+        }
+    });
+    out
+}
+
+/// The tabulated designs as the perturbed system of the Numerov scheme: the
+/// coefficients and the frame of grid point k gathered into lanes, and the second-order
+/// terms (the nonlinear acceleration minus the linear one) at that frame.
+struct Tables<'a, const N: usize, R> {
+    setups: &'a [&'a PerturbedSetup<N>],
+    nl: &'a SecondOrder<N, R>,
+    frame: Frame<R>,
+}
+
+impl<const N: usize, R: Real> numerov::Perturbed<N, R> for Tables<'_, N, R> {
+    #[inline(always)]
+    fn coefficients(&mut self, k: usize) -> Linear<N, R> {
+        let row = |l: usize| &self.setups[l].table[k];
         let f = |get: fn(&Frame) -> f64| R::from_lanes(|l| get(&row(l).1));
-        let frame = Frame {
+        self.frame = Frame {
             dth2: f(|x| x.dth2),
             ddth2: f(|x| x.ddth2),
             th_c: f(|x| x.th_c),
@@ -695,22 +720,22 @@ fn run_setups<const N: usize, R: Real>(
             gg: f(|x| x.gg),
             n_bq: f(|x| x.n_bq),
         };
-        let lin = Linear {
+        Linear {
             force: std::array::from_fn(|i| R::from_lanes(|l| row(l).0.force[i])),
             stiffness: std::array::from_fn(|i| {
                 std::array::from_fn(|j| R::from_lanes(|l| row(l).0.stiffness[i][j]))
             }),
-        };
-        (lin, frame)
-    });
-    numerov::integrate_perturbed(count, h, &b, &start, &mut sys, |k, q| {
-        if k % stride == 0 {
-            for (l, o) in out.iter_mut().enumerate() {
-                o.push(SVector::from_fn(|j, _| q[j].lane(l)));
-            }
         }
-    });
-    out
+    }
+
+    #[inline(always)]
+    fn perturbation(&self, q: &[R; N], v: &[R; N], lin: &[R; N]) -> [R; N] {
+        let mut acc = self.nl.accelerate(&self.frame, q, v, lin);
+        for (a, l) in acc.iter_mut().zip(lin) {
+            *a -= *l;
+        }
+        acc
+    }
 }
 
 impl<const N: usize, const S: usize> OdeSystem<S> for FourBarReduced<N, S> {
