@@ -7,7 +7,11 @@ use nalgebra::SMatrix;
 /// Solve `a x = b` in place for symmetric positive definite `a` by Cholesky
 /// factorisation (a = L L^T, lower triangle of `a` used). Returns false, leaving `b`
 /// unspecified, when `a` is not positive definite.
-#[inline]
+///
+/// Always inlined, so that `a` is factorised where the caller built it (no copy) and the
+/// loops unroll in the caller's context. Left to the inliner, it was called out of line
+/// from `augmented::schur_solve` (+3-4 % instructions in the Simeon run).
+#[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops read like the textbook algorithm
 pub fn cholesky_solve<const D: usize, const C: usize>(
     a: SMatrix<f64, D, D>,

@@ -418,7 +418,7 @@ pub trait Index1<const D: usize> {
         gamma: &Vector3<f64>,
     ) -> Solved<D> {
         let (m, g, driven) = self.system(p);
-        schur_solve(m, &g, f, gamma, driven)
+        schur_solve(|| m, &g, f, gamma, driven)
     }
 
     /// Accelerations and multipliers at (t, p, v).
@@ -489,8 +489,12 @@ pub trait Index1<const D: usize> {
 /// factorisation of M and the 3 x 3 Schur complement G M^-1 G^T; without a drive
 /// (`driven` false, the third row of G zero) lambda_3 = 0. NaNs where M or the Schur
 /// complement is not positive definite (the integrator then reports a non-finite state).
+///
+/// M is built where the inlined `cholesky_solve` starts (`mass` is called there): an M
+/// passed by value was copied once more per solve (a 392-byte memcpy for D = 7, +2 %
+/// instructions in the Simeon run).
 pub fn schur_solve<const D: usize>(
-    m: SMatrix<f64, D, D>,
+    mass: impl FnOnce() -> SMatrix<f64, D, D>,
     g: &SMatrix<f64, 3, D>,
     f: &SVector<f64, D>,
     gamma: &Vector3<f64>,
@@ -501,7 +505,7 @@ pub fn schur_solve<const D: usize>(
     let mut rhs = SMatrix::<f64, D, 4>::zeros();
     rhs.fixed_columns_mut::<3>(0).copy_from(&g.transpose());
     rhs.set_column(3, f);
-    if !cholesky_solve(m, &mut rhs) {
+    if !cholesky_solve(mass(), &mut rhs) {
         return Solved {
             acc: SVector::from_element(f64::NAN),
             lambda: Vector3::from_element(f64::NAN),
@@ -546,7 +550,13 @@ impl<const D: usize, const S: usize> Index1<D> for Augmented<D, S> {
         let f = self.forces_with(&tr, t, p, v);
         let gamma = self.gamma_with(&tr, p, v);
         let g = self.jacobian_with(&tr, p);
-        schur_solve(self.mass_matrix_with(&tr, p), &g, &f, &gamma, self.driven)
+        schur_solve(
+            || self.mass_matrix_with(&tr, p),
+            &g,
+            &f,
+            &gamma,
+            self.driven,
+        )
     }
 }
 
