@@ -22,7 +22,8 @@ use super::kinematics::Branch;
 use super::model::{coupler_load, FourBarModel, JointForces, Links};
 use super::reduced::{emit_grid, grid_shape, stiffened_grids, Angles, FourBarReduced};
 use super::rig::FourBarRig;
-use crate::integrate::{IntegrateError, Stats};
+use crate::integrate::{join, split, IntegrateError, Stats};
+use crate::mechanism::augmented::{embed_vec, Index1};
 use crate::mechanism::health::{self, DOPRI5_MAX_STEPS, DOPRI5_REACH, RK4_LIMIT};
 use crate::mechanism::simulate::{integrate_first_order, sample_times};
 use crate::mechanism::Mechanism;
@@ -512,10 +513,8 @@ fn pick_columns<const D: usize>(
     states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)>,
     columns: &[String],
 ) -> Result<Vec<Vec<f64>>, FourBarError> {
-    let n = body.shape.mid_weights.len();
     // the index-1 model's w_mid weights (`Augmented::w_mid`): the same bits as `simulate`
-    let mut mid = SVector::<f64, D>::zeros();
-    mid.rows_mut(3, n).copy_from(&body.shape.mid_weights);
+    let mid = embed_vec::<D>(&body.shape.mid_weights);
     let mut out = vec![Vec::with_capacity(states.len()); columns.len()];
     for (t, p, _) in states {
         let w_mid = sample_checks(&p, t, rig.initial.branch, mid.dot(&p), rig.coupler.length)?;
@@ -742,9 +741,9 @@ fn integrate_model<const D: usize, const S: usize, B: Bodies<D>>(
     (v0[0], v0[1], v0[2]) = (k.dth1, k.dth2, k.dth3);
     let times = sample_times(&rig.simulation);
     let mut states: Vec<(f64, SVector<f64, D>, SVector<f64, D>)> = Vec::with_capacity(times.len());
-    let y0 = FourBarModel::<D, S, B>::join(&p0, &v0);
+    let y0 = join(&p0, &v0);
     let out = |_: usize, t: f64, y: &SVector<f64, S>| {
-        let (p, v) = FourBarModel::<D, S, B>::split(y);
+        let (p, v) = split::<D, S>(y);
         states.push((t, p, v));
     };
     let stats = integrate_first_order(s, &model, y0, &times, out)?;
