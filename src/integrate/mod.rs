@@ -36,7 +36,7 @@ pub trait OdeSystem<const S: usize> {
 /// The first-order state y = (p, v) of a second-order system (S = 2 D) split into its
 /// halves.
 #[inline]
-pub fn split<const D: usize, const S: usize>(
+pub(crate) fn split<const D: usize, const S: usize>(
     y: &SVector<f64, S>,
 ) -> (SVector<f64, D>, SVector<f64, D>) {
     (
@@ -45,7 +45,7 @@ pub fn split<const D: usize, const S: usize>(
     )
 }
 
-/// The first-order state y = (p, v) from its halves ([`split`]'s inverse).
+/// The first-order state y = (p, v) from its halves (`split`'s inverse).
 #[inline]
 pub fn join<const D: usize, const S: usize>(
     p: &SVector<f64, D>,

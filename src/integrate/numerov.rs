@@ -19,7 +19,7 @@
 //! 2004, sec. 3.4):
 //!
 //! q_{n+1} - 2 q_n + q_{n-1} = h^2 (b_i (a_{n+1} + a_{n-1}) + (1 - 2 b_i) a_n),
-//! b_i = (H^2 - 2 (1 - cos H)) / (2 H^2 (1 - cos H)), H = w_i h ([`fitted_weight`]),
+//! b_i = (H^2 - 2 (1 - cos H)) / (2 H^2 (1 - cos H)), H = w_i h (`fitted_weight`),
 //!
 //! exact for cos(w_i t), sin(w_i t) and still of order 4 (b_i = 1/12 + H^2/240 + ...).
 //! Fitted to the mean natural frequencies of the elastic modes, the free vibrations of
@@ -99,7 +99,7 @@ pub fn integrate<const N: usize>(
 
 /// Numerov weight b fitted to the frequency w for the step h (module docs); 1/12 (plain
 /// Numerov) for w^2 <= 0, the series 1/12 + u/240 + u^2/6048 (u = H^2) for small H.
-pub fn fitted_weight(w2: f64, h: f64) -> f64 {
+pub(crate) fn fitted_weight(w2: f64, h: f64) -> f64 {
     let u = w2 * h * h;
     if u <= 0.0 || u.is_nan() {
         1.0 / 12.0
@@ -170,13 +170,13 @@ fn sum<const N: usize, R: Real>(a: &[R; N], b: &[R; N]) -> [R; N] {
 }
 
 /// Grid values the perturbed scheme starts from: q_k, q'_k at t = k h, k = 0..START.
-pub const START: usize = 4;
+pub(crate) const START: usize = 4;
 
 /// Start values of [`integrate_perturbed`]: (q_k, q'_k), k = 0..START.
 pub type Start<const N: usize, R> = [([R; N], [R; N]); START];
 
 /// The start values `start(p)` of the `R::LANES` systems `parts` in lanes.
-pub fn gather_start<T, const N: usize, R: Real>(
+pub(crate) fn gather_start<T, const N: usize, R: Real>(
     parts: &[&T],
     start: impl Fn(&T) -> &Start<N, f64>,
 ) -> Start<N, R> {
@@ -192,7 +192,7 @@ pub fn gather_start<T, const N: usize, R: Real>(
 /// Start values of [`integrate_perturbed`] for a system at rest at t = 0 (q = q' = 0):
 /// the first-order system `sys` (state (q, q'), S = 2 N) by RK4 with `substeps` steps
 /// per grid interval h up to t = (START - 1) h; `None` if a step failed.
-pub fn rk4_start<const N: usize, const S: usize>(
+pub(crate) fn rk4_start<const N: usize, const S: usize>(
     sys: &impl super::OdeSystem<S>,
     h: f64,
     substeps: usize,
@@ -231,7 +231,7 @@ pub trait Perturbed<const N: usize, R: Real> {
 
 /// Integrate q'' = f(t) - S(t) q + g(k, q, q', f - S q) over the grid t_k = k h,
 /// k = 0..=count, of the system `sys` ([`Perturbed`]) with the fitted weights `b`
-/// ([`fitted_weight`]; 1/12 is plain Numerov), from the `START` grid states `start`
+/// (`fitted_weight`; 1/12 is plain Numerov), from the `START` grid states `start`
 /// (q_k, q'_k, k = 0..START, e.g. by a fine RK4 run), calling `out(k, q_k)` at every grid
 /// point (the start ones included). A singular step matrix I + h^2 b S makes the
 /// values from there on non-finite.

@@ -234,7 +234,7 @@ impl AnyRig {
     /// [`Self::responses`] of several rigs, in order, each to the bit what
     /// [`Self::responses`] returns for it: slider cranks with `w_mid` alone go through
     /// the batch simulator ([`super::responses`]), four-bars on the stiffened reduced
-    /// equations through theirs ([`four_bar::simulate::kinematic_responses_batch`]),
+    /// equations through theirs (`four_bar::simulate::kinematic_responses_batch`),
     /// anything else rig by rig.
     pub fn responses_batch(
         rigs: &[AnyRig],
@@ -269,9 +269,9 @@ impl AnyRig {
 }
 
 /// The `mechanism` key of the slider crank (the default).
-pub const SLIDER_CRANK: &str = "slider-crank";
+pub(crate) const SLIDER_CRANK: &str = "slider-crank";
 /// The `mechanism` key of the four-bar.
-pub const FOUR_BAR: &str = "four-bar";
+pub(crate) const FOUR_BAR: &str = "four-bar";
 
 /// The columns are `w_mid` alone (the slider crank's fast path and its batch path).
 pub fn w_mid_only(columns: &[String]) -> bool {
@@ -280,7 +280,7 @@ pub fn w_mid_only(columns: &[String]) -> bool {
 
 /// The columns `columns` of rows laid out as `header` (every name checked beforehand
 /// against the header).
-pub fn pick(
+pub(crate) fn pick(
     header: &[String],
     rows: impl Iterator<Item = Vec<f64>>,
     columns: &[String],
@@ -348,7 +348,7 @@ fn four_bar_direct<'r>(r: &'r mut FourBarRig, key: &str) -> Option<&'r mut f64> 
 }
 
 /// Refuse a rig of another mechanism than `wanted` (commands that only know one).
-pub fn expect(rig: &AnyRig, wanted: &str, why: &str) -> Result<(), RigError> {
+pub(crate) fn expect(rig: &AnyRig, wanted: &str, why: &str) -> Result<(), RigError> {
     if rig.mechanism() == wanted {
         return Ok(());
     }

@@ -26,7 +26,7 @@
 //! stiffening follows from the kinematics.
 //!
 //! The system is solved by a Cholesky factorisation of M and the 3x3 Schur complement
-//! G M^-1 G^T ([`schur_solve`]), on fixed-size nalgebra types: no heap allocation per
+//! G M^-1 G^T (`schur_solve`), on fixed-size nalgebra types: no heap allocation per
 //! right-hand side. The coordinate projection and the first-order form are [`Index1`]'s,
 //! shared with the four-bar's model.
 
@@ -410,7 +410,7 @@ pub trait Index1<const D: usize> {
     /// constraint (G's third row) acts.
     fn system(&self, p: &SVector<f64, D>) -> (SMatrix<f64, D, D>, SMatrix<f64, 3, D>, bool);
 
-    /// The system at p solved with the right-hand sides `f`, `gamma` ([`schur_solve`]).
+    /// The system at p solved with the right-hand sides `f`, `gamma` (`schur_solve`).
     fn solve_with(
         &self,
         p: &SVector<f64, D>,
@@ -493,7 +493,7 @@ pub trait Index1<const D: usize> {
 /// M is built where the inlined `cholesky_solve` starts (`mass` is called there): an M
 /// passed by value was copied once more per solve (a 392-byte memcpy for D = 7, +2 %
 /// instructions in the Simeon run).
-pub fn schur_solve<const D: usize>(
+pub(crate) fn schur_solve<const D: usize>(
     mass: impl FnOnce() -> SMatrix<f64, D, D>,
     g: &SMatrix<f64, 3, D>,
     f: &SVector<f64, D>,

@@ -79,7 +79,7 @@ impl<R: Real> AxialLoad<R> {
 /// Shared by the slider crank's rod and the four-bar's coupler, which differ only in the
 /// end force.
 #[inline(always)]
-pub fn along_rod<R: Real>(rho_a: R, l2: R, axial: R, dth2: R, n_end: R) -> [R; 3] {
+pub(crate) fn along_rod<R: Real>(rho_a: R, l2: R, axial: R, dth2: R, n_end: R) -> [R; 3] {
     let lin = rho_a * axial;
     let quad = rho_a * -0.5 * dth2 * dth2;
     let n0 = n_end - lin * l2 - quad * l2 * l2;

@@ -32,19 +32,19 @@ pub enum Output {
 
 /// Largest memory a run may need (bytes): 4 GiB, a sixth of the 24 GiB machine, so that
 /// two helpers' builds and a run fit side by side.
-pub const MEMORY_LIMIT: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+pub(crate) const MEMORY_LIMIT: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 /// Longest estimated single-core time of one command (s): 6 h.
-pub const TIME_LIMIT: f64 = 6.0 * 3600.0;
+pub(crate) const TIME_LIMIT: f64 = 6.0 * 3600.0;
 /// Safety factor on the fixed-step stability limits.
-pub const STABILITY_MARGIN: f64 = 0.9;
+pub(crate) const STABILITY_MARGIN: f64 = 0.9;
 /// RK4 stability limit of h omega on the imaginary axis: 2 sqrt(2).
-pub const RK4_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;
+pub(crate) const RK4_LIMIT: f64 = 2.0 * std::f64::consts::SQRT_2;
 /// Numerov's interval of periodicity: h omega < sqrt(6).
-pub const NUMEROV_LIMIT: f64 = 2.449_489_742_783_178;
+pub(crate) const NUMEROV_LIMIT: f64 = 2.449_489_742_783_178;
 /// DOPRI5's reach on the imaginary axis, |h lambda| ~ 3.3.
-pub const DOPRI5_REACH: f64 = 3.3;
+pub(crate) const DOPRI5_REACH: f64 = 3.3;
 /// DOPRI5's step budget (`dopri5::Options::default().max_steps`).
-pub const DOPRI5_MAX_STEPS: f64 = 1e6;
+pub(crate) const DOPRI5_MAX_STEPS: f64 = 1e6;
 
 /// Estimated needs of one simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,7 +60,7 @@ pub struct Estimate {
 }
 
 /// Highest modal frequency omega_max (rad/s) of the rod's elastic coordinates.
-pub fn highest_frequency(mech: &Mechanism) -> f64 {
+pub(crate) fn highest_frequency(mech: &Mechanism) -> f64 {
     let loads: Vec<([f64; 3], f64)> = if mech.geometric_stiffening && mech.driven {
         let (sc, load) = (mech.slider_crank(), mech.axial_load());
         (0..36)
@@ -79,7 +79,7 @@ pub fn highest_frequency(mech: &Mechanism) -> f64 {
 /// Highest modal frequency of the rod's elastic coordinates, unloaded and under each
 /// axial load `(n, th2')` of `loads`: N(s) = n0 + n1 s + n2 s^2 and the rod's angular
 /// rate, i.e. the largest |eigenvalue| of M_e^-1 (K + sum_j n_j G^j - th2'^2 M_e).
-pub fn highest_frequency_under(mech: &Mechanism, loads: &[([f64; 3], f64)]) -> f64 {
+pub(crate) fn highest_frequency_under(mech: &Mechanism, loads: &[([f64; 3], f64)]) -> f64 {
     let m = &mech.shape.mass;
     let Some(chol) = m.clone().cholesky() else {
         return f64::INFINITY;
@@ -154,7 +154,7 @@ pub fn estimate(rig: &Rig, output: Output) -> Estimate {
 }
 
 /// Short human form of a byte count.
-pub fn fmt_bytes(b: f64) -> String {
+pub(crate) fn fmt_bytes(b: f64) -> String {
     const GIB: f64 = 1024.0 * 1024.0 * 1024.0;
     if b >= GIB {
         format!("{} GiB", fmt_num(round3(b / GIB)))
@@ -164,7 +164,7 @@ pub fn fmt_bytes(b: f64) -> String {
 }
 
 /// Short human form of a duration.
-pub fn fmt_seconds(s: f64) -> String {
+pub(crate) fn fmt_seconds(s: f64) -> String {
     if s >= 3600.0 {
         format!("{} h", fmt_num(round3(s / 3600.0)))
     } else {
@@ -173,7 +173,7 @@ pub fn fmt_seconds(s: f64) -> String {
 }
 
 /// Validate `rig`, then check the stability limit of its integrator and its memory and
-/// time estimate against [`MEMORY_LIMIT`] and [`TIME_LIMIT`]. The error names the field
+/// time estimate against `MEMORY_LIMIT` and `TIME_LIMIT`. The error names the field
 /// to change and says what would work or what the run would need.
 pub fn check_run(rig: &Rig, output: Output) -> Result<Estimate, RigError> {
     rig.validate()?;
@@ -266,7 +266,7 @@ pub(crate) fn check_inertia(
 }
 
 /// Memory and time of an estimate against the limits; `field` is the one to lower.
-pub fn check_budget(est: &Estimate, field: &str, value: &str) -> Result<(), RigError> {
+pub(crate) fn check_budget(est: &Estimate, field: &str, value: &str) -> Result<(), RigError> {
     if est.memory_bytes > MEMORY_LIMIT || est.seconds > TIME_LIMIT {
         return Err(invalid(
             field,

@@ -85,7 +85,7 @@ use crate::lanes::{gather, gather_array, Real};
 use nalgebra::{SMatrix, SVector};
 
 /// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence).
-pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+pub(crate) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
     let legendre = |z: f64| {
         let (mut p1, mut p2) = (1.0, 0.0);
         for j in 0..n {
@@ -113,7 +113,7 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 }
 
 /// Composite Gauss-Legendre rule on [0, l]: (node, weight) pairs.
-pub fn composite_rule(l: f64, panels: usize, order: usize) -> Vec<(f64, f64)> {
+pub(crate) fn composite_rule(l: f64, panels: usize, order: usize) -> Vec<(f64, f64)> {
     let base = gauss_legendre(order);
     let h = l / panels as f64;
     (0..panels)
@@ -133,7 +133,7 @@ fn wavenumbers(mech: &Mechanism) -> Vec<f64> {
 }
 
 /// G_ij(s) = int_0^s phi_i' phi_j' for the sine modes with wavenumbers `k`.
-pub fn foreshortening_matrix(k: &[f64], s: f64) -> Vec<f64> {
+pub(crate) fn foreshortening_matrix(k: &[f64], s: f64) -> Vec<f64> {
     let n = k.len();
     let mut g = vec![0.0; n * n];
     for i in 0..n {

@@ -830,7 +830,7 @@ fn finish<const D: usize, const S: usize>(
 /// Tolerances of the position residual (m, rad) and velocity residual (m/s, rad/s):
 /// 1e-6 l2 and 1e-6 l2 (1/s + |omega|). Both presets stay below 2e-10 and 1e-12; a
 /// larger residual means the output no longer describes the closed mechanism.
-pub fn residual_tolerances(rig: &Rig) -> (f64, f64) {
+pub(crate) fn residual_tolerances(rig: &Rig) -> (f64, f64) {
     let l2 = rig.rod.length;
     (1e-6 * l2, 1e-6 * l2 * (1.0 + rig.drive.omega.abs()))
 }

@@ -111,7 +111,7 @@ pub struct FourBarModel<const D: usize, const S: usize, B = Augmented<D, S>> {
 }
 
 /// The coupler's axial-load data of a four-bar body model.
-pub fn coupler_load(body: &Mechanism, links: &Links) -> CouplerLoad {
+pub(crate) fn coupler_load(body: &Mechanism, links: &Links) -> CouplerLoad {
     CouplerLoad {
         l1: links.l1,
         l2: links.l2,

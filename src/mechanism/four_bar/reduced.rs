@@ -154,7 +154,7 @@ fn nearest_turn(raw: f64, last: f64) -> f64 {
 /// length without geometric stiffening; with it, its chord foreshortens (the
 /// `"nonlinear"` model, `stiffened`) or it is stiffened by its rigid-motion axial force
 /// alone (`"rigid"`).
-pub fn reduced_allowed(rig: &FourBarRig) -> bool {
+pub(crate) fn reduced_allowed(rig: &FourBarRig) -> bool {
     !rig.coupler.axial
         && rig.rocker.flexible.is_none()
         && rig.drive.mode == crate::rig::DriveMode::Driven
@@ -163,12 +163,12 @@ pub fn reduced_allowed(rig: &FourBarRig) -> bool {
 /// Whether `"auto"` takes the reduced equations: [`reduced_allowed`] and a coupler of
 /// constant chord length (no geometric stiffening). A stiffened coupler stays on the
 /// index-1 model unless `"reduced"` is asked for.
-pub fn reduced_by_default(rig: &FourBarRig) -> bool {
+pub(crate) fn reduced_by_default(rig: &FourBarRig) -> bool {
     reduced_allowed(rig) && !rig.coupler.geometric_stiffening
 }
 
 impl<const N: usize, const S: usize> FourBarReduced<N, S> {
-    /// `rig` must be valid and [`reduced_allowed`], with N lateral modes; `body` its
+    /// `rig` must be valid and `reduced_allowed`, with N lateral modes; `body` its
     /// crank-coupler body (`simulate::body_mechanism`).
     pub fn new(rig: &FourBarRig, body: &Mechanism) -> Self {
         assert!(
@@ -474,7 +474,7 @@ impl<const N: usize, const S: usize> FourBarReduced<N, S> {
 /// The Numerov grid of a run sampled at `times` with `substeps` steps per sample: its
 /// step h, its step count and the stride of the grid values kept (every one with
 /// `rates`, for the finite differences; else every `substeps`-th, the samples').
-pub fn grid_shape(times: &[f64], substeps: usize, rates: bool) -> (f64, usize, usize) {
+pub(crate) fn grid_shape(times: &[f64], substeps: usize, rates: bool) -> (f64, usize, usize) {
     let t_end = times.last().copied().unwrap_or(0.0);
     let count = (times.len() - 1) * substeps;
     (
@@ -488,7 +488,7 @@ pub fn grid_shape(times: &[f64], substeps: usize, rates: bool) -> (f64, usize, u
 /// `grid` ([`grid_shape`]; `solved` false if the start or a step failed), the rates from
 /// 4th-order differences of the grid values with `rates`, else zeros. A grid value that
 /// is not finite (where the loop stopped closing) is an error at its time.
-pub fn emit_grid<const N: usize>(
+pub(crate) fn emit_grid<const N: usize>(
     grid: Vec<SVector<f64, N>>,
     solved: bool,
     times: &[f64],
@@ -531,7 +531,7 @@ pub fn emit_grid<const N: usize>(
 /// (every one with [`FourBarReduced::nonlinear`] and undamped, on one grid), four at a
 /// time in the vector lanes ([`perturbed_grids`]); `None` for a design whose start
 /// failed. Each is to the bit what the design's own run gives.
-pub fn stiffened_grids<const N: usize, const S: usize>(
+pub(crate) fn stiffened_grids<const N: usize, const S: usize>(
     models: &[&FourBarReduced<N, S>],
     h: f64,
     count: usize,

@@ -56,7 +56,7 @@ pub struct FlexibleRocker {
     /// Second moment of area I of the section for bending in the plane, in m^4 (no
     /// default).
     pub second_moment: f64,
-    /// Number of lateral modes, 1..=[`MAX_ROCKER_MODES`] (no default).
+    /// Number of lateral modes, 1..=`MAX_ROCKER_MODES` (no default).
     pub lateral_modes: usize,
     /// Modal damping ratio of every rocker mode (default: 0).
     #[serde(default)]
@@ -73,7 +73,7 @@ fn yes() -> bool {
 
 /// Most lateral modes of a flexible rocker (our choice: each count is a compiled model
 /// size; the rocker's bending is far stiffer than the coupler's in the usual designs).
-pub const MAX_ROCKER_MODES: usize = 4;
+pub(crate) const MAX_ROCKER_MODES: usize = 4;
 
 /// The ground link O2 O4 along the x axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,7 +119,7 @@ pub struct FourBarRig {
 /// Smallest admissible transmission angle over a crank turn (deg): nearer a toggle the
 /// constraint Jacobian's (th2, th3) block, with determinant l2 l3 sin(th2 - th3), is too
 /// ill-conditioned for the multipliers to mean anything.
-pub const MIN_TRANSMISSION_DEG: f64 = 1.0;
+pub(crate) const MIN_TRANSMISSION_DEG: f64 = 1.0;
 
 impl FourBarRig {
     /// Parse from TOML text, apply `--set` overrides, validate.
@@ -146,7 +146,7 @@ impl FourBarRig {
     }
 
     /// The formulation actually used: `auto` is the reduced equations for a coupler of
-    /// constant chord length ([`super::reduced::reduced_by_default`]), else the index-1
+    /// constant chord length (`super::reduced::reduced_by_default`), else the index-1
     /// (augmented) model.
     pub fn resolved_formulation(&self) -> Formulation {
         match self.simulation.formulation {
@@ -173,7 +173,7 @@ impl FourBarRig {
     }
 
     /// Check every field against its admissible range and the assembly (the driven crank
-    /// must turn fully, the transmission angle stay above [`MIN_TRANSMISSION_DEG`]).
+    /// must turn fully, the transmission angle stay above `MIN_TRANSMISSION_DEG`).
     pub fn validate(&self) -> Result<(), RigError> {
         self.validate_lengths()?;
         self.validate_links()?;

@@ -8,8 +8,8 @@
 //! equations (`reduced`; Numerov when undamped, else RK4, or DOPRI5), whose states give
 //! the multipliers, forces and energies through the index-1 model. A synthesis's
 //! responses (angles and w_mid) on the reduced equations skip those
-//! ([`kinematic_responses`]; several designs of the stiffened coupler at once in vector
-//! lanes, [`kinematic_responses_batch`]).
+//! (`kinematic_responses`; several designs of the stiffened coupler at once in vector
+//! lanes, `kinematic_responses_batch`).
 //!
 //! The branch is chosen once, by the closed-form assembly at t = 0
 //! (`kinematics::Geometry::position`); afterwards the integration is continuous and the
@@ -79,7 +79,7 @@ impl From<IntegrateError> for FourBarError {
 
 /// Smallest |sin(th3 - th2)| a sample may show: half a degree (validation admits
 /// designs down to 1 deg, `rig::MIN_TRANSMISSION_DEG`).
-pub const TOGGLE_SIN: f64 = 0.008_726_535_498_373_935; // sin(0.5 deg)
+pub(crate) const TOGGLE_SIN: f64 = 0.008_726_535_498_373_935; // sin(0.5 deg)
 
 /// One output sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,7 +120,7 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// CSV column names, in the order of [`Trajectory::rows`] ([`header`]).
+    /// CSV column names, in the order of [`Trajectory::rows`] (`header`).
     pub fn header(&self) -> Vec<String> {
         header(self.modes, self.rocker_modes)
     }
@@ -163,7 +163,7 @@ impl Trajectory {
 /// modes, then the axial nodes) and `rocker_modes` of a flexible rocker (its midpoint
 /// deflection `rocker_w_mid` after `w_mid`, its coordinates r1.. after the coupler's),
 /// in the order of [`Trajectory::rows`].
-pub fn header(modes: usize, rocker_modes: usize) -> Vec<String> {
+pub(crate) fn header(modes: usize, rocker_modes: usize) -> Vec<String> {
     let (n, m) = (modes, rocker_modes);
     let mut h: Vec<String> = ["t", "theta1", "theta2", "theta3", "w_mid"]
         .map(String::from)
@@ -226,12 +226,12 @@ fn body_rig(rig: &FourBarRig) -> Rig {
 
 /// Memory and time of one simulation of a validated rig ([`health::estimate`] of its
 /// crank-coupler body: the same integrator, samples and modes).
-pub fn estimate(rig: &FourBarRig, output: health::Output) -> health::Estimate {
+pub(crate) fn estimate(rig: &FourBarRig, output: health::Output) -> health::Estimate {
     health::estimate(&body_rig(rig), output)
 }
 
 /// Link data of the model.
-pub fn links(rig: &FourBarRig, body: &Mechanism) -> Links {
+pub(crate) fn links(rig: &FourBarRig, body: &Mechanism) -> Links {
     let g = rig.geometry();
     let (m3, j3) = rig.rocker_mass_inertia();
     Links {
@@ -252,7 +252,7 @@ pub fn links(rig: &FourBarRig, body: &Mechanism) -> Links {
 /// Highest modal frequency of the coupler (rad/s), unloaded and, with geometric
 /// stiffening, under the rigid four-bar's axial load at 36 crank angles (`axial`), as
 /// `health::highest_frequency` does for the rod of the slider crank.
-pub fn highest_frequency(rig: &FourBarRig) -> f64 {
+pub(crate) fn highest_frequency(rig: &FourBarRig) -> f64 {
     let body = body_mechanism(rig);
     let g = rig.geometry();
     let load = coupler_load(&body, &links(rig, &body));
@@ -273,7 +273,7 @@ pub fn highest_frequency(rig: &FourBarRig) -> f64 {
 }
 
 /// The modal data of a flexible rocker (`None`: rigid).
-pub fn rocker_modes(rig: &FourBarRig) -> Option<RockerModes> {
+pub(crate) fn rocker_modes(rig: &FourBarRig) -> Option<RockerModes> {
     let f = rig.rocker.flexible.as_ref()?;
     Some(RockerModes::new(
         f,
@@ -294,7 +294,7 @@ pub(crate) fn check_coupler_inertia(rig: &FourBarRig) -> Result<(), RigError> {
 /// 0.9 x 2 sqrt 2 with omega_max the coupler's highest modal frequency; Numerov on the
 /// reduced undamped equations: 0.9 x sqrt 6) or DOPRI5's step budget, as
 /// `health::check_run` does for the slider crank. Returns omega_max.
-pub fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
+pub(crate) fn check_run(rig: &FourBarRig) -> Result<f64, RigError> {
     rig.validate()?;
     check_coupler_inertia(rig)?;
     let omega_max = highest_frequency(rig);
@@ -476,7 +476,7 @@ fn reduced_states<const N: usize, const S: usize, const D: usize>(
 /// reduced equations or a column is not one of these. The same checks as [`simulate`]
 /// except the multipliers' and the constraint residuals' (the rigid motion is closed
 /// form, the residuals those of the kinematics).
-pub fn kinematic_responses(
+pub(crate) fn kinematic_responses(
     rig: &FourBarRig,
     columns: &[String],
 ) -> Option<Result<Vec<Vec<f64>>, FourBarError>> {
@@ -530,7 +530,7 @@ fn pick_columns<const D: usize>(
     Ok(out)
 }
 
-/// Designs per call of [`kinematic_responses_batch`] for rigs like `rig` and these
+/// Designs per call of `kinematic_responses_batch` for rigs like `rig` and these
 /// columns: 4 (the vector lanes of AVX2) where the rig runs on the stiffened reduced
 /// equations under Numerov (with the consistent stiffening, undamped) and the processor has AVX2, else 1. The
 /// results do not depend on it (lanes give the same bits).
@@ -559,7 +559,7 @@ fn lane_ready(rig: &FourBarRig, columns: &[String]) -> bool {
 /// the rigs simulated four at a time in vector lanes; `None` unless there are 2 or more
 /// rigs, all on those equations with one mode count and one sample grid (then each rig goes
 /// its own way).
-pub fn kinematic_responses_batch(
+pub(crate) fn kinematic_responses_batch(
     rigs: &[&FourBarRig],
     columns: &[String],
 ) -> Option<Vec<Result<Vec<Vec<f64>>, FourBarError>>> {
