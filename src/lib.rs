@@ -14,12 +14,19 @@
 //! - `identify` (the engine side of identification: design variables, targets, problems,
 //!   least squares, uncertainty) uses `solve` (the LM iteration), `problem`, `mechanism`,
 //!   `rig`, `io` and `rng`;
-//! - `experiment` (experiment files, runs, studies, the report model) uses `identify`,
-//!   `solve` and those below; its child `experiment::file` holds the
-//!   experiment-facing side of identification (the `[[design]]`/`[target]`/`[optimizer]`
-//!   tables, the `synth` path, the report section and its figures);
+//! - `experiment` (experiment and study files, runs, studies, the comparison, verdicts,
+//!   result files, the report model) uses `identify`, `solve` and those below; its
+//!   children are split by concept: `file` (the files as read, the
+//!   `[[design]]`/`[target]`/`[optimizer]` tables included), `studies` (one synthesis
+//!   run and every study `reproduce` runs), `compare`, `verdicts`, `results` (written
+//!   and read back) and `model` (what the report shows, built from the result files);
 //! - `report` renders `experiment`'s model (uses `experiment`, `io`);
 //! - `app` (the command layer of the binary) uses them all.
+//!
+//! Public surface: the engine (`rig`, `mechanism`, `integrate`, `problem`, `solve`,
+//! `identify`, `rng`, `lanes`, `linalg`) exports its types, traits and their methods;
+//! its helpers are crate-private. In `experiment`, `report`, `app` and `io` an item is
+//! public only where the binary, the tests, the benches or the Python package use it.
 
 pub mod app;
 pub mod experiment;
