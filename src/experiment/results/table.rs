@@ -87,10 +87,7 @@ impl Table {
             .map(|n| {
                 self.header.iter().position(|h| h == n).ok_or_else(|| {
                     let rule = format!("has no column {n} (columns: {})", self.header.join(","));
-                    ExperimentError::File {
-                        path: self.path.clone(),
-                        reason: rule,
-                    }
+                    file_error(Path::new(&self.path), rule)
                 })
             })
             .collect::<Result<_, _>>()?;
